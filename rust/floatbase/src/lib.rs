@@ -1,0 +1,10 @@
+//! floatbase: floating-base rigid-body dynamics, contact simulation and whole-body control for humanoids.
+//!
+//! The layout follows Pinocchio and MuJoCo: a constant [`model::Model`] and a scratch [`model::Data`];
+//! every algorithm is a free function in [`algorithms`] that reads the first and writes the second.
+
+pub mod algorithms;
+pub mod model;
+pub mod spatial;
+
+pub use model::{Data, Model, ModelError};

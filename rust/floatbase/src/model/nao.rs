@@ -1,0 +1,1 @@
+//! The built-in NAO H25 V5 (to be written).

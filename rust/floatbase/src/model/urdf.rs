@@ -1,0 +1,1 @@
+//! URDF loader (to be written).
