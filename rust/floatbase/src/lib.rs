@@ -8,3 +8,6 @@ pub mod model;
 pub mod spatial;
 
 pub use model::{Data, Model, ModelError};
+
+#[cfg(test)]
+pub(crate) mod testing;

@@ -157,3 +157,32 @@ impl Joint {
         self.kind.nv()
     }
 }
+
+impl JointKind {
+    /// `placement · M_J(q)` without forming `M_J`: a rotation about a coordinate axis only mixes two columns.
+    #[inline]
+    pub fn local_placement(&self, placement: &SE3, q: &[f64]) -> SE3 {
+        let p = &placement.rot;
+        match self {
+            JointKind::Revolute(axis) | JointKind::RevoluteUnbounded(axis) => {
+                let (c, s) = match self {
+                    JointKind::Revolute(_) => {
+                        let (s, c) = q[0].sin_cos();
+                        (c, s)
+                    }
+                    _ => (q[0], q[1]),
+                };
+                let rot = match axis {
+                    Axis::X => Mat3::from_columns(&[p.column(0).into(), p.column(1) * c + p.column(2) * s, p.column(2) * c - p.column(1) * s]),
+                    Axis::Y => Mat3::from_columns(&[p.column(0) * c - p.column(2) * s, p.column(1).into(), p.column(0) * s + p.column(2) * c]),
+                    Axis::Z => Mat3::from_columns(&[p.column(0) * c + p.column(1) * s, p.column(1) * c - p.column(0) * s, p.column(2).into()]),
+                    Axis::Unit(_) => p * axis.rotation(c, s),
+                };
+                SE3::new(rot, placement.trans)
+            }
+            JointKind::Prismatic(axis) => SE3::new(*p, placement.trans + p * (axis.vector() * q[0])),
+            JointKind::Universe => *placement,
+            JointKind::FreeFlyer => placement.compose(&self.transform(q)),
+        }
+    }
+}
