@@ -1,0 +1,42 @@
+"""floatbase: a floating-base humanoid simulator and whole-body controller written in Rust.
+
+The dynamics follow Pinocchio's conventions, so results compare one to one:
+
+* ``q = [x y z qx qy qz qw, joints]`` (base position and unit quaternion, then the joints in the URDF's
+  depth-first order; a continuous joint takes two coordinates ``(cos, sin)``),
+* ``v = [base linear, base angular (both in the base frame), joint rates]``,
+* 6-D quantities ordered ``[linear; angular]``.
+
+>>> import floatbase as fb
+>>> m = fb.Model.nao()
+>>> q = m.neutral()
+>>> tau = m.rnea(q, 0 * q[:-1], 0 * q[:-1])   # gravity compensation at the neutral pose
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+
+from ._floatbase import Model, __version__, nao_urdf
+
+__all__ = ["Model", "nao_urdf", "nao_urdf_path", "__version__"]
+
+
+def nao_urdf_path() -> str:
+    """Path of a file holding the built-in NAO URDF (``nao_urdf()``), e.g. to load it in Pinocchio.
+
+    The file is written once per content into the temporary directory and reused afterwards.
+    """
+    text = nao_urdf()
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder = os.path.join(tempfile.gettempdir(), f"floatbase-{digest}")
+    path = os.path.join(folder, "nao_floatbase.urdf")
+    if not os.path.isfile(path):
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".urdf.tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    return path
