@@ -4,6 +4,7 @@
 //! every algorithm is a free function in [`algorithms`] that reads the first and writes the second.
 
 pub mod algorithms;
+pub mod contact;
 pub mod model;
 pub mod spatial;
 

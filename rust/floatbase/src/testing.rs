@@ -45,6 +45,8 @@ pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
     let mut rng = Rng::new(seed);
     let mut model = Model::new("random");
     let mut chain = vec![0usize];
+    // With a floating base every other joint hangs below it.
+    let min_chain = if floating { 2 } else { 1 };
     if floating {
         let id = model.add_joint(0, JointKind::FreeFlyer, "root_joint", SE3::identity(), JointLimits::default()).unwrap();
         model.inertias[id] = random_inertia(&mut rng);
@@ -53,7 +55,7 @@ pub fn random_tree(seed: u64, n: usize, floating: bool) -> Model {
     for k in 0..n {
         // Parent: the last joint or one of its ancestors, so the order stays depth-first.
         let back = (rng.next_u64() % 3) as usize;
-        let keep = chain.len().saturating_sub(back).max(1);
+        let keep = chain.len().saturating_sub(back).max(min_chain);
         chain.truncate(keep);
         let parent = *chain.last().unwrap();
         let axis = match k % 5 {

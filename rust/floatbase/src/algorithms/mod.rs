@@ -4,12 +4,14 @@
 //! [`Data`]: crate::model::Data
 
 pub mod aba;
+pub mod cholesky;
 pub mod com;
 pub mod configuration;
 pub mod crba;
 pub mod frames;
 pub mod jacobian;
 pub mod kinematics;
+pub mod momentum;
 pub mod rnea;
 
 pub use aba::aba;
@@ -19,4 +21,5 @@ pub use crba::crba;
 pub use frames::{frame_placement, update_frame_placements};
 pub use jacobian::{compute_joint_jacobians, frame_jacobian, frame_jacobian_drift, ReferenceFrame};
 pub use kinematics::{forward_kinematics, forward_kinematics_vel};
+pub use momentum::world_momentum;
 pub use rnea::{nonlinear_effects, rnea};

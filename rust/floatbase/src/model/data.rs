@@ -30,6 +30,8 @@ pub struct Data {
     pub ddq: Vec<f64>,
     /// Joint-space inertia matrix (CRBA), `nv × nv`, both triangles filled.
     pub mass_matrix: DMatrix<f64>,
+    /// The sparse `M = Lᵀ D L` factor of `mass_matrix` (cholesky): `L` below the diagonal, `D` on it.
+    pub mass_factor: DMatrix<f64>,
     /// A frame Jacobian, `6 × nv`.
     pub jacobian: DMatrix<f64>,
     /// Centre of mass and its Jacobian (`3 × nv`).
@@ -63,6 +65,7 @@ impl Data {
             tau: vec![0.0; nv],
             ddq: vec![0.0; nv],
             mass_matrix: DMatrix::zeros(nv, nv),
+            mass_factor: DMatrix::zeros(nv, nv),
             jacobian: DMatrix::zeros(6, nv),
             com: Vec3::zeros(),
             com_jacobian: DMatrix::zeros(3, nv),

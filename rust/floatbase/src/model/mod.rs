@@ -77,6 +77,9 @@ pub struct Model {
     pub effort_limit: Vec<f64>,
     /// The joint owning each velocity coordinate.
     pub dof_joint: Vec<usize>,
+    /// The parent of each velocity coordinate in the tree of coordinates (`λ(k)` of Featherstone's sparse
+    /// factorization): the previous coordinate of the same joint, else the last of the parent joint.
+    pub dof_parent: Vec<Option<usize>>,
     pub gravity: Vec3,
 }
 
@@ -106,6 +109,7 @@ impl Model {
             velocity_limit: Vec::new(),
             effort_limit: Vec::new(),
             dof_joint: Vec::new(),
+            dof_parent: Vec::new(),
             gravity: Vec3::new(0.0, 0.0, -9.81),
         }
     }
@@ -169,8 +173,10 @@ impl Model {
                 self.effort_limit.push(limits.effort);
             }
         }
-        for _ in 0..kind.nv() {
+        let parent_last = if parent == 0 { None } else { Some(self.joints[parent].idx_v + self.joints[parent].nv() - 1) };
+        for k in 0..kind.nv() {
             self.dof_joint.push(id);
+            self.dof_parent.push(if k == 0 { parent_last } else { Some(self.nv + k - 1) });
         }
         self.nq += kind.nq();
         self.nv += kind.nv();

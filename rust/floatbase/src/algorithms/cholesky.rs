@@ -1,0 +1,104 @@
+//! Sparse factorization `M = Lᵀ D L` of the joint-space inertia matrix exploiting branch-induced sparsity
+//! (Featherstone, "Efficient factorization of the joint-space inertia matrix for branched kinematic
+//! trees", IJRR 2005): `L` is unit lower triangular with `L[k, i] ≠ 0` only for `i` an ancestor of `k`
+//! in the tree of coordinates, so factoring and solving cost O(n·depth) instead of O(n³).
+
+use crate::model::{Data, Model};
+
+/// Factors `data.mass_matrix` into `data.mass_factor` (call `crba` first).
+pub fn decompose(model: &Model, data: &mut Data) {
+    data.mass_factor.copy_from(&data.mass_matrix);
+    factor(model, &mut data.mass_factor);
+}
+
+/// Factors a matrix with the sparsity of `model`'s mass matrix in place (`Lᵀ D L`, as [`decompose`]).
+pub fn factor(model: &Model, h: &mut nalgebra::DMatrix<f64>) {
+    let par = &model.dof_parent;
+    for k in (0..model.nv).rev() {
+        let mut i = par[k];
+        while let Some(ii) = i {
+            let a = h[(k, ii)] / h[(k, k)];
+            let mut j = i;
+            while let Some(jj) = j {
+                h[(ii, jj)] -= a * h[(k, jj)];
+                j = par[jj];
+            }
+            h[(k, ii)] = a;
+            i = par[ii];
+        }
+    }
+}
+
+/// `b ← L⁻ᵀ b`.
+#[inline]
+pub fn solve_lt(model: &Model, data: &Data, b: &mut [f64]) {
+    let h = &data.mass_factor;
+    for i in (0..model.nv).rev() {
+        let bi = b[i];
+        if bi == 0.0 {
+            continue;
+        }
+        let mut j = model.dof_parent[i];
+        while let Some(jj) = j {
+            b[jj] -= h[(i, jj)] * bi;
+            j = model.dof_parent[jj];
+        }
+    }
+}
+
+/// `b ← L⁻¹ b`.
+#[inline]
+pub fn solve_l(model: &Model, data: &Data, b: &mut [f64]) {
+    let h = &data.mass_factor;
+    for i in 0..model.nv {
+        let mut j = model.dof_parent[i];
+        let mut s = b[i];
+        while let Some(jj) = j {
+            s -= h[(i, jj)] * b[jj];
+            j = model.dof_parent[jj];
+        }
+        b[i] = s;
+    }
+}
+
+/// `b ← D⁻¹ b`.
+#[inline]
+pub fn solve_d(model: &Model, data: &Data, b: &mut [f64]) {
+    for i in 0..model.nv {
+        b[i] /= data.mass_factor[(i, i)];
+    }
+}
+
+/// `b ← M⁻¹ b = L⁻¹ D⁻¹ L⁻ᵀ b`.
+pub fn solve(model: &Model, data: &Data, b: &mut [f64]) {
+    solve_lt(model, data, b);
+    solve_d(model, data, b);
+    solve_l(model, data, b);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::crba;
+    use crate::testing::{random_state, random_tree, Rng};
+    use nalgebra::DVector;
+
+    #[test]
+    fn solve_inverts_the_mass_matrix() {
+        for (seed, floating) in [(61, true), (62, false)] {
+            let model = random_tree(seed, 15, floating);
+            let mut data = Data::new(&model);
+            let mut rng = Rng::new(seed);
+            for _ in 0..10 {
+                let (q, _) = random_state(&model, &mut rng);
+                crba(&model, &mut data, &q);
+                decompose(&model, &mut data);
+                let b = rng.vec(model.nv, -1.0, 1.0);
+                let mut x = b.clone();
+                solve(&model, &data, &mut x);
+                let r = &data.mass_matrix * DVector::from_column_slice(&x) - DVector::from_column_slice(&b);
+                assert!(r.amax() < 1e-10, "{}", r.amax());
+            }
+        }
+    }
+}

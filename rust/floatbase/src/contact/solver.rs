@@ -1,0 +1,129 @@
+//! Projected Gauss–Seidel on the Delassus operator `W = J M⁻¹ Jᵀ` (velocity level, impulses `λ`):
+//! find `λ` with `u = W λ + b` such that, per block,
+//! - friction contact `[n, t₁, t₂]`: `λₙ ≥ 0 ⟂ uₙ ≥ 0` and `‖λₜ‖ ≤ μ λₙ`, opposing `uₜ` when sliding
+//!   (stiction `uₜ = 0` inside the cone);
+//! - unilateral row (joint stop): `λ ≥ 0 ⟂ u ≥ 0`.
+//!
+//! Each sweep solves every block against the others' latest impulses, normal before tangent, and
+//! projects (Moreau; Jean's non-smooth contact dynamics). `u` is kept up to date column by column.
+
+use nalgebra::DMatrix;
+
+/// The kind of a block of rows of the constraint problem, starting at row `start`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Block {
+    /// Three rows `[n, t₁, t₂]` with friction coefficient `mu`.
+    Friction { start: usize, mu: f64 },
+    /// One row, `λ ≥ 0`.
+    Unilateral { start: usize },
+}
+
+/// Solver settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    pub max_iterations: usize,
+    /// Stop when no impulse changes by more than this in a sweep (N·s).
+    pub tolerance: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings { max_iterations: 100, tolerance: 1e-10 }
+    }
+}
+
+/// Solves the problem in place: `lambda` holds the warm start and returns the impulses, `u` returns
+/// `W λ + b`. Returns the number of sweeps made.
+pub fn solve(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings, lambda: &mut [f64], u: &mut [f64]) -> usize {
+    let n = b.len();
+    debug_assert!(w.nrows() == n && lambda.len() == n && u.len() == n);
+    // u = W λ + b.
+    for r in 0..n {
+        let mut s = b[r];
+        for c in 0..n {
+            s += w[(r, c)] * lambda[c];
+        }
+        u[r] = s;
+    }
+    let update = |u: &mut [f64], col: usize, d: f64| {
+        if d != 0.0 {
+            for (r, ur) in u.iter_mut().enumerate() {
+                *ur += w[(r, col)] * d;
+            }
+        }
+    };
+    let mut sweeps = 0;
+    while sweeps < settings.max_iterations {
+        sweeps += 1;
+        let mut change: f64 = 0.0;
+        for block in blocks {
+            match *block {
+                Block::Unilateral { start: r } => {
+                    let new = (lambda[r] - u[r] / w[(r, r)]).max(0.0);
+                    let d = new - lambda[r];
+                    lambda[r] = new;
+                    update(u, r, d);
+                    change = change.max(d.abs());
+                }
+                Block::Friction { start: s, mu } => {
+                    let (n_, t1, t2) = (s, s + 1, s + 2);
+                    let new_n = (lambda[n_] - u[n_] / w[(n_, n_)]).max(0.0);
+                    let dn = new_n - lambda[n_];
+                    lambda[n_] = new_n;
+                    update(u, n_, dn);
+                    // Tangent: the 2×2 block solve, then radial projection onto the disc of radius μ λₙ.
+                    let (a, bb, d) = (w[(t1, t1)], w[(t1, t2)], w[(t2, t2)]);
+                    let det = a * d - bb * bb;
+                    let (r1, r2) = (u[t1], u[t2]);
+                    let (mut x1, mut x2) = if det > 1e-18 * (a * d).max(1e-300) {
+                        (lambda[t1] - (d * r1 - bb * r2) / det, lambda[t2] - (a * r2 - bb * r1) / det)
+                    } else {
+                        (lambda[t1] - r1 / a, lambda[t2] - r2 / d)
+                    };
+                    let limit = mu * new_n;
+                    let norm = (x1 * x1 + x2 * x2).sqrt();
+                    if norm > limit {
+                        let k = if norm > 0.0 { limit / norm } else { 0.0 };
+                        x1 *= k;
+                        x2 *= k;
+                    }
+                    let (d1, d2) = (x1 - lambda[t1], x2 - lambda[t2]);
+                    lambda[t1] = x1;
+                    lambda[t2] = x2;
+                    update(u, t1, d1);
+                    update(u, t2, d2);
+                    change = change.max(dn.abs()).max(d1.abs()).max(d2.abs());
+                }
+            }
+        }
+        if change <= settings.tolerance {
+            break;
+        }
+    }
+    sweeps
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_mass_on_the_ground_is_held_or_slides_by_coulomb() {
+        // Unit mass: W = I. Free velocity after one step of gravity and a tangential push.
+        let w = DMatrix::<f64>::identity(3, 3);
+        let blocks = [Block::Friction { start: 0, mu: 0.5 }];
+        let s = Settings::default();
+        let (mut l, mut u) = (vec![0.0; 3], vec![0.0; 3]);
+        // Push below the cone: stiction, everything stops.
+        solve(&w, &[-1.0, 0.3, 0.0], &blocks, &s, &mut l, &mut u);
+        assert!(u.iter().all(|x| x.abs() < 1e-12) && (l[0] - 1.0).abs() < 1e-12);
+        // Push above the cone: slides with the friction impulse on the cone's edge.
+        let (mut l, mut u) = (vec![0.0; 3], vec![0.0; 3]);
+        solve(&w, &[-1.0, 0.8, 0.0], &blocks, &s, &mut l, &mut u);
+        assert!((l[1] + 0.5).abs() < 1e-12 && (u[1] - 0.3).abs() < 1e-12 && u[0].abs() < 1e-12);
+        // Separating: no impulse.
+        let (mut l, mut u) = (vec![0.0; 3], vec![0.0; 3]);
+        solve(&w, &[0.5, 0.8, 0.0], &blocks, &s, &mut l, &mut u);
+        assert!(l.iter().all(|x| *x == 0.0));
+    }
+}
