@@ -6,6 +6,7 @@
 pub mod algorithms;
 pub mod contact;
 pub mod model;
+pub mod sim;
 pub mod spatial;
 
 pub use model::{Data, Model, ModelError};

@@ -13,35 +13,40 @@ pub fn decompose(model: &Model, data: &mut Data) {
 
 /// Factors a matrix with the sparsity of `model`'s mass matrix in place (`Lᵀ D L`, as [`decompose`]).
 pub fn factor(model: &Model, h: &mut nalgebra::DMatrix<f64>) {
-    let par = &model.dof_parent;
-    for k in (0..model.nv).rev() {
-        let mut i = par[k];
-        while let Some(ii) = i {
-            let a = h[(k, ii)] / h[(k, k)];
-            let mut j = i;
-            while let Some(jj) = j {
-                h[(ii, jj)] -= a * h[(k, jj)];
-                j = par[jj];
+    let nv = model.nv;
+    let h = h.as_mut_slice();
+    for k in (0..nv).rev() {
+        let anc = &model.dof_ancestors[k];
+        let dk = h[k * nv + k];
+        for (m, &i) in anc.iter().enumerate() {
+            let a = h[i * nv + k] / dk; // H[k, i]
+            // H[i, j] -= a H[k, j] for j = i and its ancestors, kept symmetric in the lower triangle.
+            for &j in &anc[m..] {
+                h[j * nv + i] -= a * h[j * nv + k];
             }
-            h[(k, ii)] = a;
-            i = par[ii];
+            h[i * nv + k] = a;
         }
     }
+}
+
+/// `L[i, j]` of the factor (column-major storage).
+#[inline(always)]
+fn l_at(h: &[f64], nv: usize, i: usize, j: usize) -> f64 {
+    h[j * nv + i]
 }
 
 /// `b ← L⁻ᵀ b`.
 #[inline]
 pub fn solve_lt(model: &Model, data: &Data, b: &mut [f64]) {
-    let h = &data.mass_factor;
-    for i in (0..model.nv).rev() {
+    let nv = model.nv;
+    let h = data.mass_factor.as_slice();
+    let b = &mut b[..nv];
+    for i in (0..nv).rev() {
         let bi = b[i];
-        if bi == 0.0 {
-            continue;
-        }
-        let mut j = model.dof_parent[i];
-        while let Some(jj) = j {
-            b[jj] -= h[(i, jj)] * bi;
-            j = model.dof_parent[jj];
+        if bi != 0.0 {
+            for &j in &model.dof_ancestors[i] {
+                b[j] -= l_at(h, nv, i, j) * bi;
+            }
         }
     }
 }
@@ -49,13 +54,13 @@ pub fn solve_lt(model: &Model, data: &Data, b: &mut [f64]) {
 /// `b ← L⁻¹ b`.
 #[inline]
 pub fn solve_l(model: &Model, data: &Data, b: &mut [f64]) {
-    let h = &data.mass_factor;
-    for i in 0..model.nv {
-        let mut j = model.dof_parent[i];
+    let nv = model.nv;
+    let h = data.mass_factor.as_slice();
+    let b = &mut b[..nv];
+    for i in 0..nv {
         let mut s = b[i];
-        while let Some(jj) = j {
-            s -= h[(i, jj)] * b[jj];
-            j = model.dof_parent[jj];
+        for &j in &model.dof_ancestors[i] {
+            s -= l_at(h, nv, i, j) * b[j];
         }
         b[i] = s;
     }

@@ -8,6 +8,12 @@ use crate::model::{Data, Model};
 /// The joint-space inertia matrix `M(q)` into `data.mass_matrix` (both triangles).
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!(q.len(), model.nq);
+    composites(model, data, q);
+    mass_matrix_from_composites(model, data);
+}
+
+/// Placements, world columns and world inertias at `q`, then the composites `Y_c,i` leaves first.
+pub(crate) fn composites(model: &Model, data: &mut Data, q: &[f64]) {
     let n = model.njoints();
     for i in 1..n {
         let j = &model.joints[i];
@@ -17,13 +23,24 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
         data.o_ycrb[i] = model.inertias[i].transformed(&data.o_m_i[i]);
         update_joint_subspace(model, data, i);
     }
+    for i in (2..n).rev() {
+        let p = model.joints[i].parent;
+        if p != 0 {
+            let y = data.o_ycrb[i];
+            data.o_ycrb[p] += y;
+        }
+    }
+}
+
+/// `M[j, i] = ⁰S_jᵀ Y_c,i ⁰S_i` from the composites and world columns in `data`.
+pub(crate) fn mass_matrix_from_composites(model: &Model, data: &mut Data) {
     let m = &mut data.mass_matrix;
-    for i in (1..n).rev() {
+    for i in 1..model.njoints() {
         let j = &model.joints[i];
-        let y = data.o_ycrb[i];
+        let y = &data.o_ycrb[i];
         for c in j.idx_v..j.idx_v + j.nv() {
             let f = y.mul_motion(&data.o_s[c]);
-            // Columns of this joint at and before c, then every ancestor's.
+            // Columns of this joint up to c, then every ancestor's.
             for r in j.idx_v..=c {
                 let x = data.o_s[r].dot(&f);
                 m[(r, c)] = x;
@@ -39,9 +56,6 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) {
                 }
                 a = ja.parent;
             }
-        }
-        if j.parent != 0 {
-            data.o_ycrb[j.parent] += y;
         }
     }
 }

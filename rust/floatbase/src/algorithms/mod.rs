@@ -4,6 +4,7 @@
 //! [`Data`]: crate::model::Data
 
 pub mod aba;
+pub mod all_terms;
 pub mod cholesky;
 pub mod com;
 pub mod configuration;
@@ -15,6 +16,7 @@ pub mod momentum;
 pub mod rnea;
 
 pub use aba::aba;
+pub use all_terms::compute_all_terms;
 pub use com::{center_of_mass, com_jacobian};
 pub use configuration::{difference, integrate, random_configuration};
 pub use crba::crba;

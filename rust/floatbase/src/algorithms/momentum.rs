@@ -28,6 +28,18 @@ pub fn world_momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> (
     (h, total)
 }
 
+/// World momentum `h = Σₖ Y_c,j(k) ⁰Sₖ vₖ` from the composite inertias and world columns a [`crba`] pass
+/// left in `data` (each coordinate moves its joint's whole subtree).
+///
+/// [`crba`]: super::crba
+pub fn momentum_from_composites(model: &Model, data: &Data, v: &[f64]) -> Force {
+    let mut h = Force::zero();
+    for k in 0..model.nv {
+        h += data.o_ycrb[model.dof_joint[k]].mul_motion(&(data.o_s[k] * v[k]));
+    }
+    h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -44,6 +56,8 @@ mod tests {
         let (h, _) = world_momentum(&model, &mut data, &q, &v);
         let base = data.o_m_i[1];
         crba(&model, &mut data, &q);
+        let hc = momentum_from_composites(&model, &data, &v);
+        assert!((hc.to_vec6() - h.to_vec6()).amax() < 1e-12);
         let mv = &data.mass_matrix * DVector::from_column_slice(&v);
         let hb = base.act_inv_force(&h).to_vec6();
         for k in 0..6 {

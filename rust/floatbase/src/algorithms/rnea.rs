@@ -9,24 +9,34 @@ use crate::spatial::{Force, Motion};
 /// `τ = M(q) a + h(q, v)` into `data.tau`.
 pub fn rnea(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) {
     debug_assert!(q.len() == model.nq && v.len() == model.nv && a.len() == model.nv);
-    newton_euler(model, data, q, v, Some(a));
+    placements(model, data, q);
+    newton_euler_from_placements(model, data, v, Some(a));
 }
 
 /// The nonlinear effects `h(q, v) = C(q, v) v + g(q)` (RNEA with `a = 0`) into `data.tau`.
 pub fn nonlinear_effects(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     debug_assert!(q.len() == model.nq && v.len() == model.nv);
-    newton_euler(model, data, q, v, None);
+    placements(model, data, q);
+    newton_euler_from_placements(model, data, v, None);
 }
 
 #[inline(always)]
-fn newton_euler(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: Option<&[f64]>) {
+fn placements(model: &Model, data: &mut Data, q: &[f64]) {
+    for i in 1..model.njoints() {
+        let j = &model.joints[i];
+        data.li_m_i[i] = j.kind.local_placement(&j.placement, &q[j.idx_q..]);
+    }
+}
+
+/// The two RNEA passes from the local placements `data.li_m_i` already computed for `q`.
+#[inline(always)]
+pub(crate) fn newton_euler_from_placements(model: &Model, data: &mut Data, v: &[f64], a: Option<&[f64]>) {
     let n = model.njoints();
     data.v[0] = Motion::zero();
     data.a[0] = Motion::new(-model.gravity, crate::spatial::Vec3::zeros());
     for i in 1..n {
         let j = &model.joints[i];
-        let li = j.kind.local_placement(&j.placement, &q[j.idx_q..]);
-        data.li_m_i[i] = li;
+        let li = data.li_m_i[i];
         let vj = joint_motion(&j.kind, &v[j.idx_v..]);
         let vi = li.act_inv_motion(&data.v[j.parent]) + vj;
         let mut ai = li.act_inv_motion(&data.a[j.parent]) + vi.cross(&vj);

@@ -80,6 +80,8 @@ pub struct Model {
     /// The parent of each velocity coordinate in the tree of coordinates (`λ(k)` of Featherstone's sparse
     /// factorization): the previous coordinate of the same joint, else the last of the parent joint.
     pub dof_parent: Vec<Option<usize>>,
+    /// The strict ancestors of each coordinate, nearest first (`λ(k), λ(λ(k)), …`).
+    pub dof_ancestors: Vec<Vec<usize>>,
     pub gravity: Vec3,
 }
 
@@ -110,6 +112,7 @@ impl Model {
             effort_limit: Vec::new(),
             dof_joint: Vec::new(),
             dof_parent: Vec::new(),
+            dof_ancestors: Vec::new(),
             gravity: Vec3::new(0.0, 0.0, -9.81),
         }
     }
@@ -176,7 +179,13 @@ impl Model {
         let parent_last = if parent == 0 { None } else { Some(self.joints[parent].idx_v + self.joints[parent].nv() - 1) };
         for k in 0..kind.nv() {
             self.dof_joint.push(id);
-            self.dof_parent.push(if k == 0 { parent_last } else { Some(self.nv + k - 1) });
+            let p = if k == 0 { parent_last } else { Some(self.nv + k - 1) };
+            self.dof_parent.push(p);
+            let ancestors = match p {
+                Some(p) => std::iter::once(p).chain(self.dof_ancestors[p].iter().copied()).collect(),
+                None => Vec::new(),
+            };
+            self.dof_ancestors.push(ancestors);
         }
         self.nq += kind.nq();
         self.nv += kind.nv();

@@ -13,6 +13,36 @@ pub fn nao() -> Model {
     parse_urdf(NAO_URDF, true).expect("the built-in NAO model is a valid URDF")
 }
 
+/// NAO's standing posture, by joint name (others at zero): knees bent with hip + knee + ankle pitch = 0
+/// so the soles stay parallel to the trunk, arms hanging slightly forward and out.
+pub const STANDING_POSTURE: [(&str, f64); 14] = [
+    ("LHipPitch", -0.25),
+    ("LKneePitch", 0.5),
+    ("LAnklePitch", -0.25),
+    ("RHipPitch", -0.25),
+    ("RKneePitch", 0.5),
+    ("RAnklePitch", -0.25),
+    ("LShoulderPitch", 1.45),
+    ("LShoulderRoll", 0.15),
+    ("LElbowYaw", -1.2),
+    ("LElbowRoll", -0.5),
+    ("RShoulderPitch", 1.45),
+    ("RShoulderRoll", -0.15),
+    ("RElbowYaw", 1.2),
+    ("RElbowRoll", 0.5),
+];
+
+/// The neutral configuration of `model` with the joints of [`STANDING_POSTURE`] it has set to their angles.
+pub fn standing_configuration(model: &Model) -> Vec<f64> {
+    let mut q = model.neutral();
+    for (name, angle) in STANDING_POSTURE {
+        if let Ok(j) = model.joint_id(name) {
+            q[model.joints[j].idx_q] = angle;
+        }
+    }
+    q
+}
+
 impl Model {
     /// The built-in NAO H25 V5; see [`nao()`].
     pub fn nao() -> Model {

@@ -1,0 +1,129 @@
+//! Constraint rows stored on their body's path, and the Delassus operator built from the sparse factor.
+//!
+//! A row acting on the body of joint `j` is non-zero only on the path of `j`: the coordinates of `j` and
+//! its ancestors, ascending. A path is a chain, so `L` restricted to it is dense lower triangular and
+//! `Z = L⁻ᵀ Jᵀ` stays on the path (a small triangular solve per row). Two paths share the path of the
+//! bodies' deepest common ancestor, a prefix of both in depth-first order, so
+//! `W[r, c] = Σ_prefix Z_r D⁻¹ Z_c` is one contiguous dot product.
+
+use crate::model::{Data, Model};
+use crate::spatial::Vec3;
+use nalgebra::DMatrix;
+
+/// The coordinates of every joint's path (the joint's and its ancestors', ascending).
+pub fn joint_paths(model: &Model) -> Vec<Vec<usize>> {
+    (0..model.njoints()).map(|i| (0..model.nv).filter(|&k| model.supports(model.dof_joint[k], i)).collect()).collect()
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Rows {
+    /// The body (joint) each row acts on.
+    pub joint: Vec<usize>,
+    /// Where each row's values start in `values` / `z`; a row has `paths[joint].len()` values.
+    pub start: Vec<usize>,
+    /// `J` on the path, then overwritten by `Z = L⁻ᵀ Jᵀ`.
+    pub values: Vec<f64>,
+    /// `D⁻¹ Z` on the path.
+    scaled: Vec<f64>,
+}
+
+impl Rows {
+    pub fn clear(&mut self) {
+        self.joint.clear();
+        self.start.clear();
+        self.values.clear();
+    }
+    pub fn len(&self) -> usize {
+        self.joint.len()
+    }
+    /// The row `dᵀ J_p` of the velocity of world point `p` of joint `joint`'s body along `d`.
+    pub fn push_point(&mut self, data: &Data, path: &[usize], joint: usize, p: &Vec3, d: &Vec3) {
+        self.joint.push(joint);
+        self.start.push(self.values.len());
+        let pd = p.cross(d);
+        for &k in path {
+            let s = &data.o_s[k];
+            self.values.push(d.dot(&s.lin) + pd.dot(&s.ang));
+        }
+    }
+    /// The row `sign · e_k` of one coordinate of joint `joint`.
+    pub fn push_coordinate(&mut self, path: &[usize], joint: usize, k: usize, sign: f64) {
+        self.joint.push(joint);
+        self.start.push(self.values.len());
+        self.values.extend(path.iter().map(|&m| if m == k { sign } else { 0.0 }));
+    }
+    /// `J_r · x`.
+    pub fn dot(&self, paths: &[Vec<usize>], r: usize, x: &[f64]) -> f64 {
+        let p = &paths[self.joint[r]];
+        self.values[self.start[r]..self.start[r] + p.len()].iter().zip(p).map(|(a, &k)| a * x[k]).sum()
+    }
+
+    /// Turns the rows into `Z = L⁻ᵀ Jᵀ` and writes `W = Zᵀ D⁻¹ Z` into `w` (resized to `len × len`).
+    pub fn delassus(&mut self, model: &Model, data: &Data, paths: &[Vec<usize>], w: &mut DMatrix<f64>) {
+        let nv = model.nv;
+        let h = data.mass_factor.as_slice();
+        let n = self.len();
+        self.scaled.clear();
+        for r in 0..n {
+            let p = &paths[self.joint[r]];
+            let z = &mut self.values[self.start[r]..self.start[r] + p.len()];
+            for m in (0..p.len()).rev() {
+                let zm = z[m];
+                if zm != 0.0 {
+                    let col = p[m];
+                    for nn in 0..m {
+                        z[nn] -= h[p[nn] * nv + col] * zm; // L[p[m], p[nn]]
+                    }
+                }
+            }
+            for (m, &k) in p.iter().enumerate() {
+                self.scaled.push(z[m] / h[k * nv + k]);
+            }
+        }
+        if w.nrows() != n {
+            *w = DMatrix::zeros(n, n);
+        }
+        let mut cached = (usize::MAX, usize::MAX, 0);
+        for r in 0..n {
+            let jr = self.joint[r];
+            for c in r..n {
+                let jc = self.joint[c];
+                if (cached.0, cached.1) != (jr, jc) {
+                    cached = (jr, jc, paths[common_ancestor(model, jr, jc)].len());
+                }
+                let len = cached.2;
+                let zr = &self.scaled[self.start[r]..self.start[r] + len];
+                let zc = &self.values[self.start[c]..self.start[c] + len];
+                let s: f64 = zr.iter().zip(zc).map(|(a, b)| a * b).sum();
+                w[(r, c)] = s;
+                w[(c, r)] = s;
+            }
+        }
+    }
+
+    /// `out = D⁻¹ Z λ` (dense, `nv`), after [`Rows::delassus`]; `L⁻¹ out` is then `M⁻¹ Jᵀ λ`.
+    pub fn scaled_impulse(&self, paths: &[Vec<usize>], lambda: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|x| *x = 0.0);
+        for (r, &l) in lambda.iter().enumerate() {
+            if l != 0.0 {
+                let p = &paths[self.joint[r]];
+                for (z, &k) in self.scaled[self.start[r]..self.start[r] + p.len()].iter().zip(p) {
+                    out[k] += z * l;
+                }
+            }
+        }
+    }
+}
+
+/// The deepest joint supporting both `a` and `b` (depth-first order: a parent precedes its children).
+#[inline]
+pub fn common_ancestor(model: &Model, mut a: usize, mut b: usize) -> usize {
+    while a != b {
+        if a > b {
+            a = model.joints[a].parent;
+        } else {
+            b = model.joints[b].parent;
+        }
+    }
+    a
+}

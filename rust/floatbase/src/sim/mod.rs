@@ -1,0 +1,512 @@
+//! The simulator: a model standing on a ground plane, stepped at a fixed time step by a velocity-level,
+//! contact-aware semi-implicit Euler scheme (Stewart & Trinkle 1996; Anitescu & Potra 1997), the
+//! scheme of MuJoCo, Bullet and ODE, with the contact problem solved exactly per step:
+//!
+//! 1. `M' = M + A + dt K` (armature `A`, implicit damping and friction slope `K`), factored sparsely;
+//! 2. free velocity `v_f = v + dt M'⁻¹ (Sᵀ τ − h(q, v) + τ_passive + J_pushᵀ F)`;
+//! 3. constraint rows `J` for ground contacts (normal and two tangents per point) and joint stops, with
+//!    `b = J v_f + stabilization`; impulses `λ` from PGS on the Delassus operator `W = J M'⁻¹ Jᵀ`
+//!    (built from the factor: `W = Zᵀ D⁻¹ Z`, `Z = L⁻ᵀ Jᵀ`);
+//! 4. `v⁺ = v_f + M'⁻¹ Jᵀ λ`, `q⁺ = q ⊕ dt v⁺`;
+//! 5. for a floating base, the base velocity is corrected so the world momentum equals the momentum
+//!    before the step plus the step's external impulses (gravity, contacts, pushes), which the
+//!    continuous dynamics conserve and the discrete update keeps only to O(dt²).
+//!
+//! Why a velocity-level complementarity solve rather than a compliant (spring–damper) contact: it gives
+//! true stiction (a resting contact has zero slip velocity, not a creep set by a spring), contact forces
+//! inside the Coulomb cone by construction, no penetration beyond the stabilization term, and no stiff
+//! springs to limit the step: the NAO stands still at 1 ms and the forces it reports are those that hold
+//! it. Speculative contacts (points within `contact_margin` above the ground) let an impact be stopped
+//! within the step it happens in.
+
+pub mod actuators;
+mod constraints;
+pub mod sensors;
+
+pub use actuators::ActuatorOptions;
+
+use crate::algorithms::momentum::momentum_from_composites;
+use crate::algorithms::{cholesky, compute_all_terms, integrate, world_momentum};
+use crate::contact::solver::{self, Block, Settings};
+use crate::contact::{detect, Contact, Ground};
+use crate::model::{Data, JointKind, Model, ModelError};
+use crate::spatial::{Force, Mat3, Motion, Vec3};
+use std::fmt;
+
+/// Simulation settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Time step (s); 1 ms by default, SL's servo rate.
+    pub dt: f64,
+    /// Coulomb friction coefficient between the robot and the ground.
+    pub friction: f64,
+    pub ground: Ground,
+    pub gravity: Vec3,
+    /// Points closer than this to the ground (m) enter the contact problem.
+    pub contact_margin: f64,
+    /// Fraction of a penetration removed per step (Baumgarte-style stabilization), in [0, 1].
+    pub stabilization: f64,
+    /// Joint position limits act as hard stops.
+    pub joint_stops: bool,
+    pub actuators: ActuatorOptions,
+    pub solver: Settings,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            dt: 0.001,
+            friction: 0.8,
+            ground: Ground::default(),
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            contact_margin: 0.002,
+            stabilization: 0.2,
+            joint_stops: true,
+            actuators: ActuatorOptions::default(),
+            solver: Settings::default(),
+        }
+    }
+}
+
+/// Why a step did not go through.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// The state became non-finite; the simulator keeps the last finite state.
+    Diverged { time: f64 },
+    Invalid(String),
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Diverged { time } => write!(f, "the simulation diverged at t = {time} s"),
+            SimError::Invalid(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<ModelError> for SimError {
+    fn from(e: ModelError) -> Self {
+        SimError::Invalid(e.to_string())
+    }
+}
+
+/// A force applied to a body through its centre of mass for a number of steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Push {
+    pub joint: usize,
+    /// World force (N).
+    pub force: Vec3,
+    pub steps_left: usize,
+}
+
+/// A contact of the last step and the force the ground exerted there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    pub contact: Contact,
+    pub normal: Vec3,
+    /// World force on the robot (N), `λ / dt`.
+    pub force: Vec3,
+}
+
+/// Everything that determines the future: restoring it replays bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimState {
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub time: f64,
+    pub steps: u64,
+    pub pushes: Vec<Push>,
+    pub contacts: Vec<ContactForce>,
+    /// Contact impulses `[λₙ, λₜ₁, λₜ₂]` of the last step, the next step's warm start.
+    pub warm: Vec<(usize, u8, [f64; 3])>,
+    pub imu: sensors::ImuState,
+}
+
+/// A model on the ground with its state and all scratch space.
+#[derive(Clone, Debug)]
+pub struct Sim {
+    pub model: Model,
+    pub options: SimOptions,
+    data: Data,
+    state: SimState,
+    actuated: Vec<usize>,
+    imu_frames: Option<(usize, usize)>,
+    feet: Vec<sensors::Foot>,
+    // Per-step scratch, kept to avoid allocating in the loop.
+    tau_full: Vec<f64>,
+    v_free: Vec<f64>,
+    rows: constraints::Rows,
+    /// Every joint's path: the coordinates of it and its ancestors.
+    paths: Vec<Vec<usize>>,
+    distances: Vec<f64>,
+    blocks: Vec<Block>,
+    w: nalgebra::DMatrix<f64>,
+    b: Vec<f64>,
+    lambda: Vec<f64>,
+    u: Vec<f64>,
+    work: Vec<f64>,
+    q_next: Vec<f64>,
+    detected: Vec<Contact>,
+    new_contacts: Vec<ContactForce>,
+    new_warm: Vec<(usize, u8, [f64; 3])>,
+}
+
+impl Sim {
+    /// A simulator of `model` at rest in its neutral configuration.
+    pub fn new(mut model: Model, options: SimOptions) -> Result<Sim, SimError> {
+        if !(options.dt > 0.0 && options.dt.is_finite()) {
+            return Err(SimError::Invalid(format!("dt must be positive and finite, got {}", options.dt)));
+        }
+        if !(options.friction >= 0.0 && options.friction.is_finite()) {
+            return Err(SimError::Invalid(format!("friction must be a finite number >= 0, got {}", options.friction)));
+        }
+        if !(0.0..=1.0).contains(&options.stabilization) {
+            return Err(SimError::Invalid(format!("stabilization must be in [0, 1], got {}", options.stabilization)));
+        }
+        let nrm = options.ground.normal.norm();
+        if !((nrm - 1.0).abs() < 1e-9) {
+            return Err(SimError::Invalid(format!("the ground normal must be a unit vector, got norm {nrm}")));
+        }
+        model.gravity = options.gravity;
+        let data = Data::new(&model);
+        let actuated: Vec<usize> = model.joints.iter().filter(|j| !matches!(j.kind, JointKind::FreeFlyer | JointKind::Universe)).flat_map(|j| j.idx_v..j.idx_v + j.nv()).collect();
+        let imu_frames = match (model.frame_id("ImuTorsoGyrometer_frame"), model.frame_id("ImuTorsoAccelerometer_frame")) {
+            (Ok(g), Ok(a)) => Some((g, a)),
+            _ => None,
+        };
+        let feet = sensors::Foot::find_all(&model);
+        let paths = constraints::joint_paths(&model);
+        let (nq, nv) = (model.nq, model.nv);
+        let state = SimState {
+            q: model.neutral(),
+            v: vec![0.0; nv],
+            time: 0.0,
+            steps: 0,
+            pushes: Vec::new(),
+            contacts: Vec::new(),
+            warm: Vec::new(),
+            imu: sensors::ImuState::default(),
+        };
+        let mut sim = Sim {
+            model,
+            options,
+            data,
+            state,
+            actuated,
+            imu_frames,
+            feet,
+            tau_full: vec![0.0; nv],
+            v_free: vec![0.0; nv],
+            rows: constraints::Rows::default(),
+            paths,
+            distances: Vec::new(),
+            blocks: Vec::new(),
+            w: nalgebra::DMatrix::zeros(0, 0),
+            b: Vec::new(),
+            lambda: Vec::new(),
+            u: Vec::new(),
+            work: vec![0.0; nv],
+            q_next: vec![0.0; nq],
+            detected: Vec::new(),
+            new_contacts: Vec::new(),
+            new_warm: Vec::new(),
+        };
+        let q = sim.state.q.clone();
+        sim.reset_to(&q, &vec![0.0; nv])?;
+        Ok(sim)
+    }
+
+    /// Number of actuated coordinates (the length of `tau` in [`Sim::step`]).
+    pub fn nu(&self) -> usize {
+        self.actuated.len()
+    }
+    pub fn actuated_dofs(&self) -> &[usize] {
+        &self.actuated
+    }
+    pub fn q(&self) -> &[f64] {
+        &self.state.q
+    }
+    pub fn v(&self) -> &[f64] {
+        &self.state.v
+    }
+    pub fn time(&self) -> f64 {
+        self.state.time
+    }
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+    /// Contacts of the last step with their forces.
+    pub fn contacts(&self) -> &[ContactForce] {
+        &self.state.contacts
+    }
+    pub fn get_state(&self) -> SimState {
+        self.state.clone()
+    }
+    pub fn set_state(&mut self, state: &SimState) -> Result<(), SimError> {
+        if state.q.len() != self.model.nq || state.v.len() != self.model.nv {
+            return Err(SimError::Invalid("the state belongs to another model".into()));
+        }
+        self.state.clone_from(state);
+        Ok(())
+    }
+
+    /// The torso IMU's readings now (`None` for a model without the NAO's IMU frames).
+    pub fn imu(&mut self) -> Option<sensors::ImuReading> {
+        let frames = self.imu_frames?;
+        Some(sensors::imu_reading(&self.model, &mut self.data, &self.state.q, &self.state.v, frames, &self.state.imu, &self.options.gravity))
+    }
+
+    /// The foot force sensors (N), four per foot in the order FL, FR, RL, RR, left foot first, from the
+    /// contact forces of the last step (empty for a model without the NAO's feet).
+    pub fn fsr(&mut self) -> Vec<f64> {
+        crate::algorithms::forward_kinematics(&self.model, &mut self.data, &self.state.q);
+        crate::algorithms::update_frame_placements(&self.model, &mut self.data);
+        let frame = self.options.ground.frame();
+        let tangents = (frame.column(0).into_owned(), frame.column(1).into_owned());
+        self.feet.iter().flat_map(|f| f.fsr(&self.data, &self.state.contacts, tangents)).collect()
+    }
+
+    /// Puts the robot at `q, v` (no contacts yet, no pushes, time 0).
+    pub fn reset_to(&mut self, q: &[f64], v: &[f64]) -> Result<(), SimError> {
+        if q.len() != self.model.nq || v.len() != self.model.nv {
+            return Err(SimError::Invalid(format!("q and v must have {} and {} entries", self.model.nq, self.model.nv)));
+        }
+        self.state.q.copy_from_slice(q);
+        self.state.v.copy_from_slice(v);
+        self.state.time = 0.0;
+        self.state.steps = 0;
+        self.state.pushes.clear();
+        self.state.contacts.clear();
+        self.state.warm.clear();
+        self.state.imu = sensors::ImuState::default();
+        if let Some((_, acc)) = self.imu_frames {
+            self.state.imu.point_velocity = sensors::frame_point_velocity(&self.model, &mut self.data, &self.state.q, &self.state.v, acc);
+        }
+        self.state.imu.initialized = false;
+        Ok(())
+    }
+
+    /// The configuration `q` lowered or raised along the ground normal so that the lowest collision point
+    /// touches the ground (floating base only; `q` is returned unchanged otherwise).
+    pub fn on_ground(&mut self, q: &[f64]) -> Vec<f64> {
+        let mut q = q.to_vec();
+        if !self.model.has_floating_base() || self.model.geometries.is_empty() {
+            return q;
+        }
+        crate::algorithms::forward_kinematics(&self.model, &mut self.data, &q);
+        detect(&self.model, &self.data, &self.options.ground, f64::INFINITY, &mut self.detected);
+        let lowest = self.detected.iter().map(|c| c.distance).fold(f64::INFINITY, f64::min);
+        if lowest.is_finite() {
+            let n = self.options.ground.normal;
+            for k in 0..3 {
+                q[k] -= n[k] * lowest;
+            }
+        }
+        q
+    }
+
+    /// Standing at rest: the NAO's standing posture (the neutral one for other models) with the lowest
+    /// points on the ground.
+    pub fn reset_standing(&mut self) -> Result<(), SimError> {
+        let q0 = crate::model::nao::standing_configuration(&self.model);
+        let q = self.on_ground(&q0);
+        let v = vec![0.0; self.model.nv];
+        self.reset_to(&q, &v)
+    }
+
+    /// Applies `impulse` (N·s, world) to the body of joint `joint` through its centre of mass, spread
+    /// evenly over `duration` seconds (at least one step).
+    pub fn push(&mut self, joint: usize, impulse: Vec3, duration: f64) -> Result<(), SimError> {
+        if joint == 0 || joint >= self.model.njoints() {
+            return Err(SimError::Invalid(format!("no body of joint {joint} to push")));
+        }
+        if !(duration >= 0.0 && duration.is_finite()) || !impulse.iter().all(|x| x.is_finite()) {
+            return Err(SimError::Invalid("push impulse and duration must be finite, duration >= 0".into()));
+        }
+        let steps = ((duration / self.options.dt).round() as usize).max(1);
+        let force = impulse / (steps as f64 * self.options.dt);
+        self.state.pushes.push(Push { joint, force, steps_left: steps });
+        Ok(())
+    }
+
+    /// One time step with actuator commands `tau` (`nu` entries, in `actuated_dofs` order).
+    pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
+        if tau.len() != self.actuated.len() {
+            return Err(SimError::Invalid(format!("tau must have {} entries, got {}", self.actuated.len(), tau.len())));
+        }
+        if let Some(k) = tau.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::Invalid(format!("tau[{k}] is not finite")));
+        }
+        let dt = self.options.dt;
+        let nv = self.model.nv;
+        let model = &self.model;
+        let data = &mut self.data;
+        let st = &mut self.state;
+        let act = &self.options.actuators;
+
+        // 1. Dynamics at (q, v): M (leaves placements, world columns, composite inertias), h.
+        compute_all_terms(model, data, &st.q, &st.v);
+        let floating = model.has_floating_base();
+        let h_before = if floating { momentum_from_composites(model, data, &st.v) } else { Force::zero() };
+        data.mass_factor.copy_from(&data.mass_matrix);
+        self.tau_full.iter_mut().for_each(|x| *x = 0.0);
+        for (i, &k) in self.actuated.iter().enumerate() {
+            let qd = st.v[k];
+            let (passive, slope) = act.passive(qd);
+            self.tau_full[k] = act.saturate(model, k, tau[i], qd) + passive;
+            data.mass_factor[(k, k)] += act.armature + dt * slope;
+        }
+        cholesky::factor(model, &mut data.mass_factor);
+
+        // 2. Free velocity, with the pushes' generalized forces.
+        let mut external = Force::zero(); // world wrench of the pushes, about the origin
+        for k in 0..nv {
+            self.work[k] = self.tau_full[k] - data.tau[k];
+        }
+        for p in st.pushes.iter() {
+            let com = data.o_m_i[p.joint].act_point(&model.inertias[p.joint].com());
+            add_point_force(model, data, p.joint, &com, &p.force, &mut self.work);
+            external += Force::at_point(p.force, &com);
+        }
+        cholesky::solve(model, data, &mut self.work);
+        for k in 0..nv {
+            self.v_free[k] = st.v[k] + dt * self.work[k];
+        }
+
+        // 3. Constraint rows: contacts, then joint stops.
+        detect(model, data, &self.options.ground, self.options.contact_margin, &mut self.detected);
+        let frame: Mat3 = self.options.ground.frame();
+        let dirs = [frame.column(2).into_owned(), frame.column(0).into_owned(), frame.column(1).into_owned()];
+        self.rows.clear();
+        self.distances.clear();
+        self.blocks.clear();
+        for c in &self.detected {
+            self.blocks.push(Block::Friction { start: self.rows.len(), mu: self.options.friction });
+            for (r, d) in dirs.iter().enumerate() {
+                self.rows.push_point(data, &self.paths[c.joint], c.joint, &c.point, d);
+                self.distances.push(if r == 0 { c.distance } else { f64::NAN });
+            }
+        }
+        if self.options.joint_stops {
+            for (i, j) in model.joints.iter().enumerate().skip(1) {
+                if !matches!(j.kind, JointKind::Revolute(_) | JointKind::Prismatic(_)) {
+                    continue;
+                }
+                let (qk, k) = (st.q[j.idx_q], j.idx_v);
+                let (lo, hi) = (model.lower_limit[j.idx_q], model.upper_limit[j.idx_q]);
+                let reach = st.v[k].abs() * dt + 1e-3;
+                for (dist, sign) in [(qk - lo, 1.0), (hi - qk, -1.0)] {
+                    if dist.is_finite() && dist < reach {
+                        self.blocks.push(Block::Unilateral { start: self.rows.len() });
+                        self.rows.push_coordinate(&self.paths[i], i, k, sign);
+                        self.distances.push(dist);
+                    }
+                }
+            }
+        }
+        let nrows = self.rows.len();
+
+        // 4. Delassus operator and impulses.
+        let mut contact_impulse = Force::zero();
+        if nrows > 0 {
+            let erp = self.options.stabilization;
+            self.b.clear();
+            for r in 0..nrows {
+                let mut s = self.rows.dot(&self.paths, r, &self.v_free);
+                let d = self.distances[r];
+                if !d.is_nan() {
+                    s += if d >= 0.0 { d / dt } else { erp * d / dt };
+                }
+                self.b.push(s);
+            }
+            self.rows.delassus(model, data, &self.paths, &mut self.w);
+            // Warm start from the last step's impulses at the same points.
+            self.lambda.clear();
+            self.lambda.resize(nrows, 0.0);
+            self.u.clear();
+            self.u.resize(nrows, 0.0);
+            for (i, c) in self.detected.iter().enumerate() {
+                if let Some((_, _, l)) = st.warm.iter().find(|(g, f, _)| *g == c.geometry && *f == c.feature) {
+                    self.lambda[3 * i..3 * i + 3].copy_from_slice(l);
+                }
+            }
+            solver::solve(&self.w, &self.b, &self.blocks, &self.options.solver, &mut self.lambda, &mut self.u);
+            // v⁺ = v_f + L⁻¹ D⁻¹ Z λ.
+            self.rows.scaled_impulse(&self.paths, &self.lambda, &mut self.work);
+            cholesky::solve_l(model, data, &mut self.work);
+            for k in 0..nv {
+                self.v_free[k] += self.work[k];
+            }
+        }
+        self.new_warm.clear();
+        self.new_contacts.clear();
+        for (i, c) in self.detected.iter().enumerate() {
+            let l = [self.lambda[3 * i], self.lambda[3 * i + 1], self.lambda[3 * i + 2]];
+            self.new_warm.push((c.geometry, c.feature, l));
+            let f = dirs[0] * l[0] + dirs[1] * l[1] + dirs[2] * l[2];
+            contact_impulse += Force::at_point(f, &c.point);
+            self.new_contacts.push(ContactForce { contact: *c, normal: dirs[0], force: f / dt });
+        }
+
+        // 5. Integrate and keep the world momentum.
+        integrate(model, &st.q, &self.v_free, dt, &mut self.q_next);
+        if floating {
+            // Composite inertia of the root's subtree (the whole robot) from the CRBA at q.
+            let whole = data.o_ycrb[1];
+            let gravity = Force::at_point(model.gravity * whole.mass, &whole.com());
+            let target = h_before + (gravity + external) * dt + contact_impulse;
+            let (h_after, total) = world_momentum(model, data, &self.q_next, &self.v_free);
+            let dh = (target - h_after).to_vec6();
+            if let Some(ch) = total.matrix().cholesky() {
+                let dv_world = Motion::from_vec6(&ch.solve(&dh));
+                let base = model.joints[1].idx_v;
+                let dv = data.o_m_i[1].act_inv_motion(&dv_world);
+                for k in 0..3 {
+                    self.v_free[base + k] += dv.lin[k];
+                    self.v_free[base + 3 + k] += dv.ang[k];
+                }
+            }
+        }
+        if self.q_next.iter().chain(self.v_free.iter()).any(|x| !x.is_finite()) {
+            return Err(SimError::Diverged { time: st.time });
+        }
+        st.q.copy_from_slice(&self.q_next);
+        st.v.copy_from_slice(&self.v_free);
+        std::mem::swap(&mut st.warm, &mut self.new_warm);
+        std::mem::swap(&mut st.contacts, &mut self.new_contacts);
+        st.time = (st.steps + 1) as f64 * dt;
+        st.steps += 1;
+        st.pushes.retain_mut(|p| {
+            p.steps_left -= 1;
+            p.steps_left > 0
+        });
+        if let Some((_, acc)) = self.imu_frames {
+            // The momentum pass left the world columns of q⁺ (with a fixed base, compute them).
+            if !floating {
+                crate::algorithms::compute_joint_jacobians(model, data, &st.q);
+            }
+            let vp = sensors::point_velocity_from_columns(model, data, acc, &st.v);
+            st.imu.update(vp, dt);
+        }
+        Ok(())
+    }
+}
+
+/// `out += J_pᵀ f`: the generalized force of a world force `f` at world point `p` on joint `joint`'s body.
+fn add_point_force(model: &Model, data: &Data, joint: usize, p: &Vec3, f: &Vec3, out: &mut [f64]) {
+    let mut i = joint;
+    while i != 0 {
+        let j = &model.joints[i];
+        for k in j.idx_v..j.idx_v + j.nv() {
+            let s = &data.o_s[k];
+            out[k] += f.dot(&(s.lin + s.ang.cross(p)));
+        }
+        i = j.parent;
+    }
+}
+
+#[cfg(test)]
+mod tests;
