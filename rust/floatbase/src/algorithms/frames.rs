@@ -12,8 +12,8 @@ pub fn update_frame_placements(model: &Model, data: &mut Data) {
 
 /// World placement of one frame at configuration `q`.
 pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: usize) -> SE3 {
-    super::forward_kinematics(model, data, q);
     let f = &model.frames[frame];
+    super::kinematics::forward_kinematics_chain(model, data, q, f.parent_joint);
     let m = data.o_m_i[f.parent_joint].compose(&f.placement);
     data.o_m_f[frame] = m;
     m

@@ -5,7 +5,7 @@
 //! A frame's Jacobian takes the columns of the joints on its path to the world and rewrites them:
 //! world (`⁰S`), local (`ᶠX₀ ⁰S`) or local-world-aligned (linear part at the frame origin, world axes).
 
-use super::kinematics::{forward_kinematics, forward_kinematics_vel};
+use super::kinematics::{forward_kinematics, forward_kinematics_chain, forward_kinematics_vel_chain};
 use crate::model::{Data, JointKind, Model};
 use crate::spatial::{Motion, Vec3, SE3};
 
@@ -78,8 +78,8 @@ pub(crate) fn fill_frame_jacobian(model: &Model, data: &Data, joint: usize, o_m_
 
 /// The Jacobian of frame `frame` at `q` into `data.jacobian` (6 × nv).
 pub fn frame_jacobian(model: &Model, data: &mut Data, q: &[f64], frame: usize, reference: ReferenceFrame) {
-    forward_kinematics(model, data, q);
     let f = &model.frames[frame];
+    forward_kinematics_chain(model, data, q, f.parent_joint);
     let mut i = f.parent_joint;
     while i != 0 {
         update_joint_subspace(model, data, i);
@@ -97,13 +97,9 @@ pub fn frame_jacobian(model: &Model, data: &mut Data, q: &[f64], frame: usize, r
 /// the classical acceleration `[p̈; ω̇]` of the frame origin, `p̈ = a + ω × v` (the time derivative of
 /// `J_lwa q̇ = [ṗ; ω]`).
 pub fn frame_jacobian_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64], frame: usize, reference: ReferenceFrame) -> Motion {
-    // q̈ = 0, in the scratch vector `ddq` so nothing is allocated.
-    let mut zeros = std::mem::take(&mut data.ddq);
-    zeros.iter_mut().for_each(|x| *x = 0.0);
-    forward_kinematics_vel(model, data, q, v, &zeros);
-    data.ddq = zeros;
     let f = &model.frames[frame];
     let i = f.parent_joint;
+    forward_kinematics_vel_chain(model, data, q, v, i);
     let a_f = f.placement.act_inv_motion(&data.a[i]);
     let o_m_f = data.o_m_i[i].compose(&f.placement);
     data.o_m_f[frame] = o_m_f;

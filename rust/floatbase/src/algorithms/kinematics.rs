@@ -41,3 +41,33 @@ pub fn forward_kinematics_vel(model: &Model, data: &mut Data, q: &[f64], v: &[f6
         data.v[i] = vi;
     }
 }
+
+/// Placements of joint `joint` and its ancestors only (a frame's Jacobian or placement needs no more).
+pub fn forward_kinematics_chain(model: &Model, data: &mut Data, q: &[f64], joint: usize) {
+    if joint == 0 {
+        return;
+    }
+    let j = &model.joints[joint];
+    forward_kinematics_chain(model, data, q, j.parent);
+    let li = j.kind.local_placement(&j.placement, &q[j.idx_q..]);
+    data.li_m_i[joint] = li;
+    data.o_m_i[joint] = if j.parent == 0 { li } else { data.o_m_i[j.parent].compose(&li) };
+}
+
+/// [`forward_kinematics_vel`] for joint `joint` and its ancestors only, with `q̈ = 0`.
+pub fn forward_kinematics_vel_chain(model: &Model, data: &mut Data, q: &[f64], v: &[f64], joint: usize) {
+    if joint == 0 {
+        data.v[0] = Motion::zero();
+        data.a[0] = Motion::zero();
+        return;
+    }
+    let j = &model.joints[joint];
+    forward_kinematics_vel_chain(model, data, q, v, j.parent);
+    let li = j.kind.local_placement(&j.placement, &q[j.idx_q..]);
+    data.li_m_i[joint] = li;
+    data.o_m_i[joint] = if j.parent == 0 { li } else { data.o_m_i[j.parent].compose(&li) };
+    let vj = joint_motion(&j.kind, &v[j.idx_v..]);
+    let vi = li.act_inv_motion(&data.v[j.parent]) + vj;
+    data.a[joint] = li.act_inv_motion(&data.a[j.parent]) + vi.cross(&vj);
+    data.v[joint] = vi;
+}
