@@ -3,31 +3,19 @@
 use crate::model::{Axis, Frame, FrameKind, JointKind, JointLimits, Model};
 use crate::spatial::{Inertia, Mat3, Vec3, SE3};
 
-/// SplitMix64: small, seeded, reproducible.
-pub struct Rng(u64);
+pub use crate::rng::Rng;
 
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    pub fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+/// Test helpers on top of the generator.
+pub trait RngExt {
+    fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64>;
+    fn vec3(&mut self, s: f64) -> Vec3;
+}
+
+impl RngExt for Rng {
+    fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
         (0..n).map(|_| self.range(lo, hi)).collect()
     }
-    pub fn vec3(&mut self, s: f64) -> Vec3 {
+    fn vec3(&mut self, s: f64) -> Vec3 {
         Vec3::new(self.range(-s, s), self.range(-s, s), self.range(-s, s))
     }
 }

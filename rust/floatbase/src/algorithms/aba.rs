@@ -87,7 +87,7 @@ pub fn aba(model: &Model, data: &mut Data, q: &[f64], v: &[f64], tau: &[f64]) {
 mod tests {
     use super::*;
     use crate::algorithms::rnea;
-    use crate::testing::{max_abs_diff, random_state, random_tree, Rng};
+    use crate::testing::{max_abs_diff, random_state, random_tree, Rng, RngExt};
 
     #[test]
     fn aba_inverts_rnea() {

@@ -85,7 +85,7 @@ pub fn solve(model: &Model, data: &Data, b: &mut [f64]) {
 mod tests {
     use super::*;
     use crate::algorithms::crba;
-    use crate::testing::{random_state, random_tree, Rng};
+    use crate::testing::{random_state, random_tree, Rng, RngExt};
     use nalgebra::DVector;
 
     #[test]

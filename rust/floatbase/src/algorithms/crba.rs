@@ -64,7 +64,7 @@ pub(crate) fn mass_matrix_from_composites(model: &Model, data: &mut Data) {
 mod tests {
     use super::*;
     use crate::algorithms::rnea;
-    use crate::testing::{random_state, random_tree, Rng};
+    use crate::testing::{random_state, random_tree, Rng, RngExt};
 
     #[test]
     fn mass_matrix_is_symmetric_positive_definite_and_matches_rnea() {

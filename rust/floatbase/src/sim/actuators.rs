@@ -20,11 +20,16 @@ pub struct ActuatorOptions {
     /// Let the available torque fall linearly to zero at the model's velocity limit when the motor
     /// drives in the direction of motion (DC motor line); braking keeps the full limit.
     pub speed_torque: bool,
+    /// Position-servo gains of the drives (N·m/rad, N·m·s/rad): the delivered command is
+    /// `τ + kp (q* − q) − kd q̇` toward the targets set with `Sim::set_targets`; zero by default (torque
+    /// control), as NAO's own joint loop is a position servo.
+    pub kp: f64,
+    pub kd: f64,
 }
 
 impl Default for ActuatorOptions {
     fn default() -> Self {
-        ActuatorOptions { damping: 0.05, coulomb: 0.02, coulomb_velocity: 0.05, armature: 0.005, torque_limits: true, speed_torque: true }
+        ActuatorOptions { damping: 0.05, coulomb: 0.02, coulomb_velocity: 0.05, armature: 0.005, torque_limits: true, speed_torque: true, kp: 0.0, kd: 0.0 }
     }
 }
 

@@ -30,6 +30,7 @@ use crate::algorithms::{cholesky, compute_all_terms, integrate, world_momentum};
 use crate::contact::solver::{self, Block, Settings};
 use crate::contact::{detect, Contact, Ground};
 use crate::model::{Data, JointKind, Model, ModelError};
+use crate::rng::Rng;
 use crate::spatial::{Force, Mat3, Motion, Vec3};
 use std::fmt;
 
@@ -50,6 +51,12 @@ pub struct SimOptions {
     pub joint_stops: bool,
     pub actuators: ActuatorOptions,
     pub solver: Settings,
+    /// Standard deviations of the sensor noise: gyrometer (rad/s), accelerometer (m/s²), FSR (N).
+    pub gyro_noise: f64,
+    pub accelerometer_noise: f64,
+    pub fsr_noise: f64,
+    /// Seed of the sensor noise.
+    pub seed: u64,
 }
 
 impl Default for SimOptions {
@@ -64,6 +71,10 @@ impl Default for SimOptions {
             joint_stops: true,
             actuators: ActuatorOptions::default(),
             solver: Settings::default(),
+            gyro_noise: 0.0,
+            accelerometer_noise: 0.0,
+            fsr_noise: 0.0,
+            seed: 0,
         }
     }
 }
@@ -123,6 +134,9 @@ pub struct SimState {
     /// Contact impulses `[λₙ, λₜ₁, λₜ₂]` of the last step, the next step's warm start.
     pub warm: Vec<(usize, u8, [f64; 3])>,
     pub imu: sensors::ImuState,
+    pub rng: Rng,
+    /// Position-servo targets of the actuated coordinates (`nu`).
+    pub targets: Vec<f64>,
 }
 
 /// A model on the ground with its state and all scratch space.
@@ -166,6 +180,11 @@ impl Sim {
         if !(0.0..=1.0).contains(&options.stabilization) {
             return Err(SimError::Invalid(format!("stabilization must be in [0, 1], got {}", options.stabilization)));
         }
+        for (name, x) in [("gyro_noise", options.gyro_noise), ("accelerometer_noise", options.accelerometer_noise), ("fsr_noise", options.fsr_noise)] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(SimError::Invalid(format!("{name} must be a finite number >= 0, got {x}")));
+            }
+        }
         let nrm = options.ground.normal.norm();
         if !((nrm - 1.0).abs() < 1e-9) {
             return Err(SimError::Invalid(format!("the ground normal must be a unit vector, got norm {nrm}")));
@@ -189,6 +208,8 @@ impl Sim {
             contacts: Vec::new(),
             warm: Vec::new(),
             imu: sensors::ImuState::default(),
+            rng: Rng::new(options.seed),
+            targets: Vec::new(),
         };
         let mut sim = Sim {
             model,
@@ -256,7 +277,14 @@ impl Sim {
     /// The torso IMU's readings now (`None` for a model without the NAO's IMU frames).
     pub fn imu(&mut self) -> Option<sensors::ImuReading> {
         let frames = self.imu_frames?;
-        Some(sensors::imu_reading(&self.model, &mut self.data, &self.state.q, &self.state.v, frames, &self.state.imu, &self.options.gravity))
+        let mut r = sensors::imu_reading(&self.model, &mut self.data, &self.state.q, &self.state.v, frames, &self.state.imu, &self.options.gravity);
+        let (sg, sa) = (self.options.gyro_noise, self.options.accelerometer_noise);
+        if sg > 0.0 || sa > 0.0 {
+            let rng = &mut self.state.rng;
+            r.gyro += Vec3::new(rng.normal(), rng.normal(), rng.normal()) * sg;
+            r.accelerometer += Vec3::new(rng.normal(), rng.normal(), rng.normal()) * sa;
+        }
+        Some(r)
     }
 
     /// The foot force sensors (N), four per foot in the order FL, FR, RL, RR, left foot first, from the
@@ -266,7 +294,29 @@ impl Sim {
         crate::algorithms::update_frame_placements(&self.model, &mut self.data);
         let frame = self.options.ground.frame();
         let tangents = (frame.column(0).into_owned(), frame.column(1).into_owned());
-        self.feet.iter().flat_map(|f| f.fsr(&self.data, &self.state.contacts, tangents)).collect()
+        let mut out: Vec<f64> = self.feet.iter().flat_map(|f| f.fsr(&self.data, &self.state.contacts, tangents)).collect();
+        if self.options.fsr_noise > 0.0 {
+            for x in out.iter_mut() {
+                *x = (*x + self.options.fsr_noise * self.state.rng.normal()).max(0.0);
+            }
+        }
+        out
+    }
+
+    /// Sets the position-servo targets (`nu` angles, in `actuated_dofs` order); see `ActuatorOptions::kp`.
+    pub fn set_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
+        if targets.len() != self.actuated.len() || targets.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::Invalid(format!("targets must be {} finite numbers", self.actuated.len())));
+        }
+        self.state.targets.clear();
+        self.state.targets.extend_from_slice(targets);
+        Ok(())
+    }
+
+    /// Restarts the sensor-noise stream from `seed`.
+    pub fn seed(&mut self, seed: u64) {
+        self.options.seed = seed;
+        self.state.rng = Rng::new(seed);
     }
 
     /// Puts the robot at `q, v` (no contacts yet, no pushes, time 0).
@@ -286,6 +336,10 @@ impl Sim {
             self.state.imu.point_velocity = sensors::frame_point_velocity(&self.model, &mut self.data, &self.state.q, &self.state.v, acc);
         }
         self.state.imu.initialized = false;
+        self.state.targets.clear();
+        for &k in &self.actuated {
+            self.state.targets.push(q[self.model.joints[self.model.dof_joint[k]].idx_q]);
+        }
         Ok(())
     }
 
@@ -353,10 +407,15 @@ impl Sim {
         let h_before = if floating { momentum_from_composites(model, data, &st.v) } else { Force::zero() };
         data.mass_factor.copy_from(&data.mass_matrix);
         self.tau_full.iter_mut().for_each(|x| *x = 0.0);
+        let servo = (act.kp != 0.0 || act.kd != 0.0) && st.targets.len() == tau.len();
         for (i, &k) in self.actuated.iter().enumerate() {
             let qd = st.v[k];
             let (passive, slope) = act.passive(qd);
-            self.tau_full[k] = act.saturate(model, k, tau[i], qd) + passive;
+            let mut command = tau[i];
+            if servo {
+                command += act.kp * (st.targets[i] - st.q[model.joints[model.dof_joint[k]].idx_q]) - act.kd * qd;
+            }
+            self.tau_full[k] = act.saturate(model, k, command, qd) + passive;
             data.mass_factor[(k, k)] += act.armature + dt * slope;
         }
         cholesky::factor(model, &mut data.mass_factor);
