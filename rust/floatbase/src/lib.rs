@@ -5,6 +5,7 @@
 
 pub mod algorithms;
 pub mod contact;
+pub mod control;
 pub mod model;
 pub mod rng;
 pub mod sim;

@@ -1,0 +1,6 @@
+//! The model-based controllers of the lecture (CS545, floating-base control), in floatbase's coordinate
+//! order `v = [base (6); joints (n)]` with the selection matrix `S = [0 I_n]` (`Sᵀτ` acts on the joints):
+//! operational space control, floating-base inverse dynamics (the force-measurement law and the QR law
+//! of Mistry, Buchli & Schaal, ICRA 2010), COG inverse kinematics, and the balance controller.
+
+pub mod osc;

@@ -1,0 +1,1 @@
+//! Operational space control (to be written).
