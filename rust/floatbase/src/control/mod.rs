@@ -3,4 +3,9 @@
 //! operational space control, floating-base inverse dynamics (the force-measurement law and the QR law
 //! of Mistry, Buchli & Schaal, ICRA 2010), COG inverse kinematics, and the balance controller.
 
+pub mod contacts;
+pub mod inverse_dynamics;
 pub mod osc;
+
+pub use contacts::ContactSet;
+pub use inverse_dynamics::{force_law, project_consistent, qr_law, IdSolution};

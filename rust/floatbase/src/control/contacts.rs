@@ -1,0 +1,59 @@
+//! Contact frames (soles) whose 6 DoF are constrained while active, and their stacked Jacobian and drift.
+
+use crate::algorithms::{frame_jacobian, frame_jacobian_drift, ReferenceFrame};
+use crate::model::{Data, Model, ModelError};
+use nalgebra::{DMatrix, DVector};
+
+/// Named frames, each constraining the 6 DoF of its body while its flag is on (a flat sole contact).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ContactSet {
+    pub names: Vec<String>,
+    pub frames: Vec<usize>,
+    pub active: Vec<bool>,
+}
+
+impl ContactSet {
+    pub fn new(model: &Model, names: &[&str]) -> Result<ContactSet, ModelError> {
+        let frames = names.iter().map(|n| model.frame_id(n)).collect::<Result<Vec<_>, _>>()?;
+        Ok(ContactSet { names: names.iter().map(|s| s.to_string()).collect(), frames, active: vec![true; names.len()] })
+    }
+    /// The NAO's soles, both active.
+    pub fn nao_feet(model: &Model) -> Result<ContactSet, ModelError> {
+        ContactSet::new(model, &["l_sole", "r_sole"])
+    }
+    pub fn set_active(&mut self, name: &str, on: bool) -> Result<(), ModelError> {
+        let k = self.names.iter().position(|n| n == name).ok_or_else(|| ModelError::UnknownFrame(name.into()))?;
+        self.active[k] = on;
+        Ok(())
+    }
+    /// Number of constraint rows, `k = 6 · active`.
+    pub fn rows(&self) -> usize {
+        6 * self.active.iter().filter(|a| **a).count()
+    }
+    /// `J_c` (`k × nv`, local-world-aligned: `[ṗ; ω]` of each active sole) into `jc`, resized if needed.
+    pub fn jacobian(&self, model: &Model, data: &mut Data, q: &[f64], jc: &mut DMatrix<f64>) {
+        let k = self.rows();
+        if jc.shape() != (k, model.nv) {
+            *jc = DMatrix::zeros(k, model.nv);
+        }
+        let mut r = 0;
+        for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
+            frame_jacobian(model, data, q, f, ReferenceFrame::LocalWorldAligned);
+            jc.view_mut((r, 0), (6, model.nv)).copy_from(&data.jacobian);
+            r += 6;
+        }
+    }
+    /// `J̇_c v` (`k`): the classical accelerations of the active soles at `q̈ = 0`.
+    pub fn drift(&self, model: &Model, data: &mut Data, q: &[f64], v: &[f64], out: &mut DVector<f64>) {
+        let k = self.rows();
+        if out.len() != k {
+            *out = DVector::zeros(k);
+        }
+        let mut r = 0;
+        for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
+            let a = frame_jacobian_drift(model, data, q, v, f, ReferenceFrame::LocalWorldAligned).to_vec6();
+            out.rows_mut(r, 6).copy_from(&a);
+            r += 6;
+        }
+    }
+}

@@ -1,0 +1,225 @@
+//! Floating-base inverse dynamics: joint torques that realize a reference acceleration `q̈_ref` of
+//! `M q̈ + h = Sᵀ τ + J_cᵀ λ`, with `S = [0 I_n]` selecting the `n` joints after the 6 base coordinates.
+//!
+//! **Force-measurement law.** Multiply by `S M⁻¹`: `S q̈ + S M⁻¹ (h − J_cᵀ λ) = (S M⁻¹ Sᵀ) τ`, so
+//! `τ = (S M⁻¹ Sᵀ)⁻¹ S q̈_ref + S̄ᵀ (h − J_cᵀ λ)` with `S̄ = M⁻¹ Sᵀ (S M⁻¹ Sᵀ)⁻¹` (the lecture's slide
+//! writes the first factor without its inverse). It needs the contact forces `λ`, measured.
+//!
+//! **QR law** (Mistry, Buchli & Schaal, ICRA 2010). With `J_cᵀ = Q [R; 0]` (`Q` orthonormal, `R` upper
+//! triangular `k × k`), `Qᵀ` splits the dynamics into `k` rows that hold `λ`, `S_c Qᵀ (M q̈ + h − Sᵀτ) = R λ`,
+//! and `n + 6 − k` rows free of it, `S_u Qᵀ (M q̈ + h) = S_u Qᵀ Sᵀ τ`, `S_u = [0 I]`. Hence
+//! `τ = (S_u Qᵀ Sᵀ)⁺ S_u Qᵀ (M q̈_ref + h)` (the minimum-norm torque when the feet leave internal-force
+//! freedom) and `λ = R⁻¹ S_c Qᵀ (M q̈_ref + h − Sᵀ τ)`, with no contact force measured. Both need a
+//! consistent `q̈_ref`, `J_c q̈_ref + J̇_c v = 0`; [`project_consistent`] makes one.
+
+use crate::model::Model;
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, QR};
+
+/// `q̈ ← q̈ − J_c⁺ (J_c q̈ + J̇_c v)`: the nearest acceleration (Euclidean) that keeps the contacts.
+pub fn project_consistent(jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
+    if jc.nrows() == 0 {
+        return;
+    }
+    let residual = jc * &*qdd + drift;
+    let jjt = jc * jc.transpose();
+    if let Some(ch) = Cholesky::new(jjt) {
+        let y = ch.solve(&residual);
+        *qdd -= jc.transpose() * y;
+    }
+}
+
+/// `x = A⁺ b` for a full-rank `A` (rows ≤ cols: `Aᵀ (A Aᵀ)⁻¹ b`; else `(AᵀA)⁻¹ Aᵀ b`), with the SVD
+/// pseudo-inverse as the fallback when `A` is rank deficient.
+fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    let solved = if a.nrows() <= a.ncols() {
+        Cholesky::new(a * a.transpose()).map(|ch| a.transpose() * ch.solve(b))
+    } else {
+        Cholesky::new(a.transpose() * a).map(|ch| ch.solve(&(a.transpose() * b)))
+    };
+    solved.unwrap_or_else(|| a.clone().svd(true, true).solve(b, 1e-10).unwrap_or_else(|_| DVector::zeros(a.ncols())))
+}
+
+/// The result of a floating-base inverse dynamics law: joint torques and the contact forces implied.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IdSolution {
+    /// Joint torques (`n = nv − 6`).
+    pub tau: DVector<f64>,
+    /// Contact wrenches `[f; n]` of the active contacts, world axes, moments about each contact frame.
+    pub lambda: DVector<f64>,
+}
+
+/// `M q̈ + h` for the reference acceleration.
+fn inverse_dynamics_rhs(m: &DMatrix<f64>, h: &DVector<f64>, qdd: &DVector<f64>) -> DVector<f64> {
+    m * qdd + h
+}
+
+/// The QR law: torques from `M`, `h`, the contact Jacobian `J_c` (`k × nv`) and a consistent `q̈_ref`.
+pub fn qr_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
+    let nv = model.nv;
+    let nb = nv - actuated(model);
+    let k = jc.nrows();
+    let b = inverse_dynamics_rhs(m, h, qdd_ref);
+    // Qᵀ b and Qᵀ Sᵀ, applying the Householder reflections of the QR of J_cᵀ (the full Q, never formed).
+    let mut qt_b = b.clone();
+    let mut qt_st = DMatrix::zeros(nv, nv - nb);
+    qt_st.view_mut((nb, 0), (nv - nb, nv - nb)).fill_with_identity();
+    let qr: Option<QR<f64, Dyn, Dyn>> = if k > 0 { Some(jc.transpose().qr()) } else { None };
+    if let Some(qr) = &qr {
+        qr.q_tr_mul(&mut qt_b);
+        qr.q_tr_mul(&mut qt_st);
+    }
+    let a_u = qt_st.rows(k, nv - k).into_owned();
+    let b_u = qt_b.rows(k, nv - k).into_owned();
+    let tau = pinv_solve(&a_u, &b_u);
+    // λ = R⁻¹ S_c Qᵀ (M q̈ + h − Sᵀ τ) = R⁻¹ (S_c Qᵀ b − S_c Qᵀ Sᵀ τ).
+    let lambda = match &qr {
+        Some(qr) => {
+            let top = qt_b.rows(0, k) - qt_st.rows(0, k) * &tau;
+            qr.r().solve_upper_triangular(&top).unwrap_or_else(|| DVector::zeros(k))
+        }
+        None => DVector::zeros(0),
+    };
+    IdSolution { tau, lambda }
+}
+
+/// The force-measurement law: torques from `M`, `h`, `J_c`, the measured contact wrenches `λ` and `q̈_ref`.
+pub fn force_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>) -> DVector<f64> {
+    let nv = model.nv;
+    let n = actuated(model);
+    let nb = nv - n;
+    // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)].
+    let Some(mch) = Cholesky::new(m.clone()) else { return DVector::zeros(n) };
+    let minv = mch.inverse();
+    let smst = minv.view((nb, nb), (n, n)).into_owned();
+    let bias = if jc.nrows() > 0 { h - jc.transpose() * lambda } else { h.clone() };
+    let rhs = qdd_ref.rows(nb, n) + minv.rows(nb, n) * bias;
+    Cholesky::new(smst).map(|ch| ch.solve(&rhs)).unwrap_or_else(|| DVector::zeros(n))
+}
+
+/// Number of actuated coordinates (all but a free-flyer root's six).
+pub fn actuated(model: &Model) -> usize {
+    if model.has_floating_base() {
+        model.nv - 6
+    } else {
+        model.nv
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::{crba, nonlinear_effects};
+    use crate::control::ContactSet;
+    use crate::model::nao::nao;
+    use crate::model::Data;
+    use crate::rng::Rng;
+    use crate::sim::{ActuatorOptions, Sim, SimOptions};
+    use crate::spatial::Vec3;
+
+    fn dynamics(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
+        crba(model, data, q);
+        let m = data.mass_matrix.clone();
+        nonlinear_effects(model, data, q, v);
+        (m, DVector::from_column_slice(&data.tau))
+    }
+
+    fn random_qdd(rng: &mut Rng, nv: usize, scale: f64) -> DVector<f64> {
+        DVector::from_fn(nv, |_, _| rng.range(-scale, scale))
+    }
+
+    #[test]
+    fn qr_law_satisfies_the_equations_of_motion_and_matches_the_force_law() {
+        let model = nao();
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(1);
+        let mut feet = ContactSet::nao_feet(&model).unwrap();
+        for one_foot in [false, true] {
+            feet.active[1] = !one_foot;
+            for _ in 0..10 {
+                let mut q = crate::model::nao::standing_configuration(&model);
+                for x in q[7..].iter_mut() {
+                    *x += rng.range(-0.2, 0.2);
+                }
+                let v: Vec<f64> = (0..model.nv).map(|_| rng.range(-0.5, 0.5)).collect();
+                let (m, h) = dynamics(&model, &mut data, &q, &v);
+                let mut jc = DMatrix::zeros(0, 0);
+                let mut drift = DVector::zeros(0);
+                feet.jacobian(&model, &mut data, &q, &mut jc);
+                feet.drift(&model, &mut data, &q, &v, &mut drift);
+                let mut qdd = random_qdd(&mut rng, model.nv, 2.0);
+                project_consistent(&jc, &drift, &mut qdd);
+                assert!((&jc * &qdd + &drift).amax() < 1e-9);
+                let sol = qr_law(&model, &m, &h, &jc, &qdd);
+                // M q̈ + h = Sᵀ τ + J_cᵀ λ, every row.
+                let mut st_tau = DVector::zeros(model.nv);
+                st_tau.rows_mut(6, model.nv - 6).copy_from(&sol.tau);
+                let residual = &m * &qdd + &h - st_tau - jc.transpose() * &sol.lambda;
+                assert!(residual.amax() < 1e-9, "{}", residual.amax());
+                let tau_f = force_law(&model, &m, &h, &jc, &sol.lambda, &qdd);
+                assert!((&tau_f - &sol.tau).amax() < 1e-8, "{}", (&tau_f - &sol.tau).amax());
+            }
+        }
+    }
+
+    /// The wrench `[f; n]` the ground exerts on a sole, moments about the sole frame origin.
+    fn sole_wrench(sim: &Sim, geometry: &str, origin: &Vec3) -> DVector<f64> {
+        let g = sim.model.geometries.iter().position(|x| x.name == geometry).unwrap();
+        let (mut f, mut n) = (Vec3::zeros(), Vec3::zeros());
+        for c in sim.contacts().iter().filter(|c| c.contact.geometry == g) {
+            f += c.force;
+            n += (c.contact.point - origin).cross(&c.force);
+        }
+        DVector::from_column_slice(&[f.x, f.y, f.z, n.x, n.y, n.z])
+    }
+
+    #[test]
+    fn qr_torques_realize_the_reference_in_the_simulator_and_predict_its_contact_forces() {
+        // Passive drive effects off so the simulator's dynamics are exactly M q̈ + h = Sᵀτ + J_cᵀλ.
+        let actuators = ActuatorOptions { damping: 0.0, coulomb: 0.0, armature: 0.0, torque_limits: false, ..ActuatorOptions::default() };
+        let options = SimOptions { actuators, joint_stops: false, ..SimOptions::default() };
+        let mut sim = Sim::new(nao(), options).unwrap();
+        let model = sim.model.clone();
+        let mut data = Data::new(&model);
+        let feet = ContactSet::nao_feet(&model).unwrap();
+        let mut rng = Rng::new(2);
+        let mut worst = (0.0f64, 0.0f64);
+        for _ in 0..10 {
+            sim.reset_standing().unwrap();
+            // Settle so the contacts carry the weight.
+            for _ in 0..5 {
+                let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
+                let (m, h) = dynamics(&model, &mut data, &q, &v);
+                let mut jc = DMatrix::zeros(0, 0);
+                feet.jacobian(&model, &mut data, &q, &mut jc);
+                let mut qdd = DVector::zeros(model.nv);
+                let mut drift = DVector::zeros(0);
+                feet.drift(&model, &mut data, &q, &v, &mut drift);
+                project_consistent(&jc, &drift, &mut qdd);
+                let sol = qr_law(&model, &m, &h, &jc, &qdd);
+                sim.step(sol.tau.as_slice()).unwrap();
+            }
+            let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
+            let (m, h) = dynamics(&model, &mut data, &q, &v);
+            let mut jc = DMatrix::zeros(0, 0);
+            let mut drift = DVector::zeros(0);
+            feet.jacobian(&model, &mut data, &q, &mut jc);
+            feet.drift(&model, &mut data, &q, &v, &mut drift);
+            let mut qdd = random_qdd(&mut rng, model.nv, 1.0);
+            project_consistent(&jc, &drift, &mut qdd);
+            let sol = qr_law(&model, &m, &h, &jc, &qdd);
+            sim.step(sol.tau.as_slice()).unwrap();
+            let qdd_sim = (DVector::from_column_slice(sim.v()) - DVector::from_column_slice(&v)) / sim.options.dt;
+            let err = (&qdd_sim - &qdd).amax() / qdd.amax();
+            let origins: Vec<Vec3> = feet.frames.iter().map(|&f| crate::algorithms::frame_placement(&model, &mut data, &q, f).trans).collect();
+            let mut wrench = sole_wrench(&sim, "l_sole", &origins[0]);
+            wrench = DVector::from_iterator(12, wrench.iter().copied().chain(sole_wrench(&sim, "r_sole", &origins[1]).iter().copied()));
+            let ferr = (&wrench - &sol.lambda).amax() / sol.lambda.amax();
+            worst = (worst.0.max(err), worst.1.max(ferr));
+            // The force law fed the simulator's forces gives the QR torques back.
+            let tau_f = force_law(&model, &m, &h, &jc, &wrench, &qdd);
+            assert!((&tau_f - &sol.tau).amax() < 1e-3 * sol.tau.amax().max(1.0), "{}", (&tau_f - &sol.tau).amax());
+        }
+        eprintln!("qdd relative error {:.2e}, contact wrench relative error {:.2e}", worst.0, worst.1);
+        assert!(worst.0 < 1e-3 && worst.1 < 1e-3);
+    }
+}
