@@ -11,6 +11,9 @@ The dynamics follow Pinocchio's conventions, so results compare one to one:
 >>> m = fb.Model.nao()
 >>> q = m.neutral()
 >>> tau = m.rnea(q, 0 * q[:-1], 0 * q[:-1])   # gravity compensation at the neutral pose
+>>> sim = fb.Sim(m, dt=0.001, friction=0.8)       # the NAO on the ground
+>>> sim.reset()                                  # standing at rest
+>>> sim.step(0 * sim.q[7:])                      # one 1 ms step with zero joint torques
 """
 
 from __future__ import annotations
@@ -19,9 +22,9 @@ import hashlib
 import os
 import tempfile
 
-from ._floatbase import Model, __version__, nao_urdf
+from ._floatbase import Model, Sim, SimState, SimulationDiverged, __version__, nao_urdf
 
-__all__ = ["Model", "nao_urdf", "nao_urdf_path", "__version__"]
+__all__ = ["Model", "Sim", "SimState", "SimulationDiverged", "nao_urdf", "nao_urdf_path", "__version__"]
 
 
 def nao_urdf_path() -> str:

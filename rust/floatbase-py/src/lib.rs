@@ -28,6 +28,8 @@ use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
+mod sim;
+
 // ---------------------------------------------------------------------------------------------------------
 // Argument conversion and validation
 // ---------------------------------------------------------------------------------------------------------
@@ -777,6 +779,9 @@ fn nao_urdf() -> &'static str {
 #[pymodule]
 fn _floatbase(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
+    m.add_class::<sim::Sim>()?;
+    m.add_class::<sim::SimState>()?;
+    m.add("SimulationDiverged", m.py().get_type::<sim::SimulationDiverged>())?;
     m.add_function(wrap_pyfunction!(nao_urdf, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
