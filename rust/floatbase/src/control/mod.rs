@@ -3,9 +3,13 @@
 //! operational space control, floating-base inverse dynamics (the force-measurement law and the QR law
 //! of Mistry, Buchli & Schaal, ICRA 2010), COG inverse kinematics, and the balance controller.
 
+pub mod balance;
+pub mod cog_ik;
 pub mod contacts;
 pub mod inverse_dynamics;
 pub mod osc;
 
+pub use balance::{BalanceController, BalanceGains, BalanceTargets};
+pub use cog_ik::{CogIk, JointRow};
 pub use contacts::ContactSet;
 pub use inverse_dynamics::{force_law, project_consistent, qr_law, IdSolution};
