@@ -16,7 +16,7 @@ def test_bench_sim_quick(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     rows = json.loads(out.read_text())["results"]
     assert rows["floatbase"]["us_per_step"] > 0 and rows["floatbase_batched"]["rtf"] > 0
-    assert "torso z = 0.3" in r.stdout  # floatbase still standing at the end
+    assert "floatbase end state: torso z = 0.3" in r.stdout  # still standing at the end
     mj, why = bench_sim.load_mjnao()
     if mj is None:
         assert why.split(";")[0] in r.stderr
