@@ -281,14 +281,15 @@ def test_energy_drift_of_the_flailing_nao_is_first_order_in_dt():
     assert d2 < d1 / 1.5, (d1, d2)
 
 
-@pytest.mark.xfail(reason=COM_DRIFT_BUG, strict=False)
-def test_energy_in_free_fall_drifts_only_by_the_ballistic_euler_error(nao, pin_nao):
-    """The floating NAO in free fall (gravity, zero torque, no contact, random velocity). Semi-implicit
-    Euler drops the COM by an extra g dt t / 2, so the energy falls by m g^2 dt t / 2 (2.55 J over 10 s
-    at 1 ms); what is left must be the small internal integration error."""
+def free_fall_energy_error(nao, pin_nao, seed=0):
+    """The floating NAO in free fall for 10 s (gravity, zero torque, no contact, random velocity):
+    returns (E(10 s) - E0, the ballistic Euler term, max over time of |E - E0 - ballistic term|).
+
+    Semi-implicit Euler drops the COM by an extra g dt t / 2 below the exact parabola (its velocity is
+    exact), so the energy falls by m g^2 dt t / 2: 2.55 J over 10 s at 1 ms. The rest is the integration
+    error of the internal motion."""
     pm, pdata = pin_nao
-    rng = np.random.default_rng(0)
-    sim = flying_nao(nao, rng, gravity=(0.0, 0.0, -G))
+    sim = flying_nao(nao, np.random.default_rng(seed), gravity=(0.0, 0.0, -G))
 
     def energy(q, v):
         return (pin.computeKineticEnergy(pm, pdata, q, v) + 0.5 * 0.005 * v[6:] @ v[6:]
@@ -299,7 +300,24 @@ def test_energy_in_free_fall_drifts_only_by_the_ballistic_euler_error(nao, pin_n
     for _ in range(100):
         sim.step(n=100)
         ballistic = -0.5 * nao.total_mass * G * G * sim.dt * sim.time
-        worst = max(worst, abs(energy(sim.q, sim.v) - e0 - ballistic))
+        de = energy(sim.q, sim.v) - e0
+        worst = max(worst, abs(de - ballistic))
+    assert not sim.contacts() and sim.time == pytest.approx(10.0)
+    return de, ballistic, worst
+
+
+def test_energy_in_free_fall_drifts_by_the_ballistic_euler_error(nao, pin_nao):
+    """The floating base: over 10 s of free fall the energy drift is the ballistic Euler term within
+    10 % (seen: 5 % with the current core, 0.01 % with the COM fix of COM_DRIFT_BUG)."""
+    de, ballistic, _ = free_fall_energy_error(nao, pin_nao)
+    assert de == pytest.approx(ballistic, rel=0.10), (de, ballistic)
+
+
+@pytest.mark.xfail(reason=COM_DRIFT_BUG, strict=False)
+def test_energy_in_free_fall_drifts_only_by_the_ballistic_euler_error(nao, pin_nao):
+    """What is left after the ballistic term must be the small internal integration error (< 0.01 J
+    in 10 s; seen with the COM fix: 2.6e-4 J at 1 ms, halving with dt)."""
+    _, _, worst = free_fall_energy_error(nao, pin_nao)
     assert worst < 0.01, worst
 
 
