@@ -10,6 +10,7 @@ pub mod model;
 pub mod rng;
 pub mod sim;
 pub mod spatial;
+pub mod tasks;
 
 pub use model::{Data, Model, ModelError};
 

@@ -1,10 +1,10 @@
 //! The balance controller (the lecture's NAO implementation): COG IK gives `q_des, v_des, q̈_des`, a joint
 //! PD turns them into `q̈_ref = q̈_des + K_d (v_des − v) + K_p (q_des ⊖ q)`, projected to be consistent with
-//! the active contacts, and the QR law turns `q̈_ref` into torques, at every servo tick. The base of the
-//! IK state follows the measured base each tick, so the IK plans joint motion from where the robot is.
+//! the active contacts, and the QR law turns `q̈_ref` into torques, at every servo tick. The IK state is the
+//! whole desired configuration, base included; the PD on the base error acts through the contacts.
 
-use super::cog_ik::{CogIk, JointRow};
-use super::inverse_dynamics::{project_consistent, qr_law, IdSolution};
+use super::cog_ik::{CogIk, FrameRow, JointRow};
+use super::inverse_dynamics::{distribute_internal_forces, project_consistent, qr_law, IdSolution};
 use super::ContactSet;
 use crate::algorithms::{compute_all_terms, difference};
 use crate::model::{Data, Model};
@@ -20,13 +20,17 @@ pub struct BalanceGains {
     pub com_gain: f64,
     /// IK posture gain (1/s).
     pub posture_gain: f64,
-    /// Rotor inertia the controller adds to `M`'s joint diagonal (its model of the drives).
+    /// The controller's model of the drives: rotor inertia added to `M`'s joint diagonal, and the viscous
+    /// and Coulomb friction it compensates (the simulator's `ActuatorOptions` defaults).
     pub armature: f64,
+    pub damping: f64,
+    pub coulomb: f64,
+    pub coulomb_velocity: f64,
 }
 
 impl Default for BalanceGains {
     fn default() -> Self {
-        BalanceGains { kp: 400.0, kd: 40.0, com_gain: 10.0, posture_gain: 2.0, armature: 0.005 }
+        BalanceGains { kp: 400.0, kd: 40.0, com_gain: 10.0, posture_gain: 2.0, armature: 0.005, damping: 0.05, coulomb: 0.02, coulomb_velocity: 0.05 }
     }
 }
 
@@ -37,6 +41,8 @@ pub struct BalanceTargets {
     pub com_vel: Vec3,
     /// Joints that follow their own trajectory (a lifted leg): coordinate, position, velocity.
     pub joints: Vec<(usize, f64, f64)>,
+    /// Frames that follow a pose trajectory (a foot being put down).
+    pub frames: Vec<FrameRow>,
 }
 
 /// COG IK + joint PD + QR inverse dynamics.
@@ -53,6 +59,9 @@ pub struct BalanceController {
     rows: Vec<JointRow>,
     pub last: IdSolution,
     pub qdd_ref: DVector<f64>,
+    /// Centre of a sole's support area in its frame (world axes; the NAO's is 2 cm ahead of the ankle).
+    pub sole_centre: Vec3,
+    last_active: Vec<bool>,
 }
 
 impl BalanceController {
@@ -70,6 +79,8 @@ impl BalanceController {
             rows: Vec::new(),
             last: IdSolution { tau: DVector::zeros(nv - 6), lambda: DVector::zeros(0) },
             qdd_ref: DVector::zeros(nv),
+            sole_centre: Vec3::new(0.02, 0.0, 0.0),
+            last_active: contacts.active.clone(),
             model,
             gains,
             contacts,
@@ -83,19 +94,68 @@ impl BalanceController {
         self.ik.posture.copy_from_slice(q);
     }
 
+    /// Spreads the contact wrench over the two soles in proportion to where its centre of pressure lies
+    /// between the sole centres (all of it on one sole when the pressure centre is over it), each sole
+    /// pressing at its centre, using the internal-force freedom the QR law leaves; the desired split always
+    /// sums to the total wrench the motion needs, so it is attainable exactly.
+    fn distribute(&mut self, q: &[f64]) {
+        let model = &self.model;
+        let active: Vec<usize> = self.contacts.frames.iter().zip(&self.contacts.active).filter(|(_, a)| **a).map(|(f, _)| *f).collect();
+        if active.len() != 2 {
+            return;
+        }
+        let p: Vec<Vec3> = active.iter().map(|&f| crate::algorithms::frame_placement(model, &mut self.data, q, f).trans).collect();
+        let l = &self.last.lambda;
+        let part = |k: usize| (Vec3::new(l[6 * k], l[6 * k + 1], l[6 * k + 2]), Vec3::new(l[6 * k + 3], l[6 * k + 4], l[6 * k + 5]));
+        // Total wrench about the world origin, and its centre of pressure on the plane of the soles.
+        let (mut f, mut n) = (Vec3::zeros(), Vec3::zeros());
+        for k in 0..2 {
+            let (fk, nk) = part(k);
+            f += fk;
+            n += nk + p[k].cross(&fk);
+        }
+        if f.z <= 1e-6 {
+            return;
+        }
+        let z = 0.5 * (p[0].z + p[1].z);
+        let cop = Vec3::new((f.x * z - n.y) / f.z, (n.x + f.y * z) / f.z, z);
+        let centre = |k: usize| p[k] + self.sole_centre;
+        let axis = centre(0) - centre(1);
+        let share0 = ((cop - centre(1)).xy().dot(&axis.xy()) / axis.xy().norm_squared()).clamp(0.0, 1.0);
+        // Each sole: its share of the force with the pressure centre at its centre, plus its share of what
+        // remains of the moment about the blended centre c* (so the parts add up to the total).
+        let shares = [share0, 1.0 - share0];
+        let blended = centre(0) * shares[0] + centre(1) * shares[1];
+        let residual = n - blended.cross(&f);
+        let mut desired = DVector::zeros(12);
+        let mut weights = DVector::zeros(12);
+        for (k, share) in [(0, shares[0]), (1, shares[1])] {
+            let fk = f * share;
+            desired.rows_mut(6 * k, 3).copy_from(&fk);
+            desired.rows_mut(6 * k + 3, 3).copy_from(&((centre(k) - p[k]).cross(&fk) + residual * share));
+            weights.rows_mut(6 * k, 3).fill(1.0);
+            weights.rows_mut(6 * k + 3, 3).fill(400.0); // (1 / 5 cm)²: a moment is a force at a lever arm
+        }
+        distribute_internal_forces(model, &self.jc, &desired, &weights, &mut self.last);
+    }
+
     /// Joint torques for the measured state `q, v` at one tick of `dt`.
     pub fn compute(&mut self, q: &[f64], v: &[f64], targets: &BalanceTargets, dt: f64) -> &IdSolution {
         let model = &self.model;
         let nv = model.nv;
-        // The IK plans from the measured base.
-        self.ik.q_des[..7].copy_from_slice(&q[..7]);
+        // A change of the contacts opens or closes directions of motion; holding the posture where the IK
+        // is at that moment keeps v_des continuous across it.
+        if self.contacts.active != self.last_active {
+            self.ik.posture.copy_from_slice(&self.ik.q_des);
+            self.last_active.clone_from(&self.contacts.active);
+        }
         self.rows.clear();
         for &(dof, pos, vel) in &targets.joints {
             let iq = model.joints[model.dof_joint[dof]].idx_q;
             // Track the trajectory, correcting the IK state's drift from it.
             self.rows.push(JointRow { dof, velocity: vel + self.gains.posture_gain * 10.0 * (pos - self.ik.q_des[iq]) });
         }
-        self.ik.step(model, &self.contacts, &self.rows, &targets.com, &targets.com_vel, dt);
+        self.ik.step(model, &self.contacts, &self.rows, &targets.frames, &targets.com, &targets.com_vel, dt);
         // q̈_des = a_des + K_d (v_des − v) + K_p (q_des ⊖ q), then consistent with the contacts.
         let mut err = vec![0.0; nv];
         difference(model, q, &self.ik.q_des, &mut err);
@@ -113,6 +173,16 @@ impl BalanceController {
         self.contacts.drift(model, &mut self.data, q, v, &mut self.drift);
         project_consistent(&self.jc, &self.drift, &mut qdd);
         self.last = qr_law(model, &self.m, &h, &self.jc, &qdd);
+        if self.jc.nrows() > 6 {
+            self.distribute(q);
+        }
+        // Friction compensation: the drives' viscous and (regularized) Coulomb friction at the measured speed.
+        for (i, tau) in self.last.tau.iter_mut().enumerate() {
+            let qd = v[6 + i];
+            let vs = self.gains.coulomb_velocity.max(1e-9);
+            let coulomb = if qd.abs() < vs { self.gains.coulomb * qd / vs } else { self.gains.coulomb * qd.signum() };
+            *tau += self.gains.damping * qd + coulomb;
+        }
         self.qdd_ref = qdd;
         &self.last
     }
@@ -147,6 +217,7 @@ mod tests {
                 com: start + Vec3::new(0.0, 0.02 * (1.0 - (w * t).cos()), 0.0),
                 com_vel: Vec3::new(0.0, 0.02 * w * (w * t).sin(), 0.0),
                 joints: vec![],
+                frames: vec![],
             };
             let tau = ctrl.compute(sim.q(), sim.v(), &targets, 1e-3).tau.clone();
             max_tau = max_tau.max(tau.amax());

@@ -2,12 +2,12 @@
 //! inverse kinematics"), on the full floating-base velocity `v = [base; joints]`:
 //!
 //! - constraints `J_c v = c` (active soles: `c = 0`, no slipping; joint rows for a leg that follows its
-//!   own trajectory: `c = θ̇_traj`), with `J_c⁺ = J_cᵀ (J_c J_cᵀ)⁻¹` and `N_c = I − J_c⁺ J_c`;
+//!   own trajectory: `c = θ̇_traj`; a foot following a pose trajectory: its twist), with `J_c⁺ = J_cᵀ (J_c J_cᵀ)⁻¹` and `N_c = I − J_c⁺ J_c`;
 //! - `J_cog,const = J_cog N_c`, `ẋ_cog,ref = k_p (x_cog,des − x_cog) + ẋ_cog,des`;
 //! - `v_des = J_c⁺ c + J_cog,const⁺ (ẋ_cog,ref − J_cog J_c⁺ c) + (N_c − J_cog,const⁺ J_cog,const) v_posture`,
 //!   so `J_c v_des = c` and `J_cog v_des = ẋ_cog,ref` exactly, and a posture velocity (joints toward a
 //!   nominal posture, trunk upright) acts in the null space left by both;
-//! - `q_des(t + Δt) = q_des(t) ⊕ v_des Δt`, `q̈_des = (v_des(t) − v_des(t − Δt)) / Δt`.
+//! - `q_des(t + Δt) = q_des(t) ⊕ v_des Δt`, `q̈_des = (v_des(t) − v_des(t − Δt)) / Δt`, low-passed.
 
 use crate::algorithms::{com_jacobian, integrate};
 use crate::control::ContactSet;
@@ -22,6 +22,18 @@ pub struct JointRow {
     pub velocity: f64,
 }
 
+/// A frame that follows a pose trajectory (a foot being put down): the rows of its local-world-aligned
+/// Jacobian with target twist `[ṗ_d + k (p_d − p); ω_d + k log(R_d Rᵀ)]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameRow {
+    pub frame: usize,
+    pub position: Vec3,
+    pub rotation: Matrix3<f64>,
+    pub velocity: Vec3,
+    pub angular_velocity: Vec3,
+    pub gain: f64,
+}
+
 /// The COG IK state (desired configuration and velocity) and its gains.
 #[derive(Clone, Debug)]
 pub struct CogIk {
@@ -31,6 +43,8 @@ pub struct CogIk {
     pub posture_gain: f64,
     /// Regularization of `J_cog,const J_cog,constᵀ` near singularities (m²/s²·s², tiny).
     pub damping: f64,
+    /// Time constant (s) of the low-pass on `q̈_des`.
+    pub accel_filter: f64,
     pub posture: Vec<f64>,
     pub q_des: Vec<f64>,
     pub v_des: DVector<f64>,
@@ -46,6 +60,7 @@ impl CogIk {
             com_gain: 20.0,
             posture_gain: 2.0,
             damping: 1e-8,
+            accel_filter: 0.02,
             posture: q0.to_vec(),
             q_des: q0.to_vec(),
             v_des: DVector::zeros(model.nv),
@@ -70,28 +85,42 @@ impl CogIk {
     }
 
     /// The constraint rows of `contacts` and `joints` at the desired configuration, and their targets.
-    fn constraints(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow]) -> DVector<f64> {
+    fn constraints(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow]) -> DVector<f64> {
         let mut feet = DMatrix::zeros(0, 0);
         contacts.jacobian(model, &mut self.data, &self.q_des, &mut feet);
-        let k = feet.nrows() + joints.len();
+        let nf = feet.nrows();
+        let k = nf + joints.len() + 6 * frames.len();
         if self.jc.nrows() != k {
             self.jc = DMatrix::zeros(k, model.nv);
         } else {
             self.jc.fill(0.0);
         }
-        self.jc.view_mut((0, 0), (feet.nrows(), model.nv)).copy_from(&feet);
+        self.jc.view_mut((0, 0), (nf, model.nv)).copy_from(&feet);
         let mut c = DVector::zeros(k);
         for (i, row) in joints.iter().enumerate() {
-            self.jc[(feet.nrows() + i, row.dof)] = 1.0;
-            c[feet.nrows() + i] = row.velocity;
+            self.jc[(nf + i, row.dof)] = 1.0;
+            c[nf + i] = row.velocity;
+        }
+        for (i, f) in frames.iter().enumerate() {
+            let r = nf + joints.len() + 6 * i;
+            crate::algorithms::frame_jacobian(model, &mut self.data, &self.q_des, f.frame, crate::algorithms::ReferenceFrame::LocalWorldAligned);
+            self.jc.view_mut((r, 0), (6, model.nv)).copy_from(&self.data.jacobian);
+            let pose = self.data.o_m_f[f.frame];
+            let lin = f.velocity + (f.position - pose.trans) * f.gain;
+            let rot_err = super::osc::log3(&(f.rotation * pose.rot.transpose()));
+            let ang = f.angular_velocity + rot_err * f.gain;
+            for a in 0..3 {
+                c[r + a] = lin[a];
+                c[r + 3 + a] = ang[a];
+            }
         }
         c
     }
 
     /// One IK step of `dt` toward the COG target; returns `v_des`.
-    pub fn step(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], com: &Vec3, com_vel: &Vec3, dt: f64) -> &DVector<f64> {
+    pub fn step(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow], com: &Vec3, com_vel: &Vec3, dt: f64) -> &DVector<f64> {
         let nv = model.nv;
-        let c = self.constraints(model, contacts, joints);
+        let c = self.constraints(model, contacts, joints, frames);
         com_jacobian(model, &mut self.data, &self.q_des);
         let jcog = self.data.com_jacobian.clone();
         let x = self.data.com;
@@ -150,7 +179,15 @@ impl CogIk {
         let mut q_next = vec![0.0; model.nq];
         integrate(model, &self.q_des, v.as_slice(), dt, &mut q_next);
         self.q_des = q_next;
-        self.a_des = if self.started { (&v - &self.v_des) / dt } else { DVector::zeros(nv) };
+        // q̈_des by difference, low-passed (time constant `accel_filter`) so a change of the constraint set
+        // (a foot released or restored) does not turn a step in v_des into an impulse.
+        if self.started {
+            let alpha = (dt / self.accel_filter.max(dt)).min(1.0);
+            let raw = (&v - &self.v_des) / dt;
+            self.a_des += (raw - &self.a_des) * alpha;
+        } else {
+            self.a_des.fill(0.0);
+        }
         self.v_des = v;
         self.started = true;
         &self.v_des
@@ -178,7 +215,7 @@ mod tests {
             let target = start + Vec3::new(0.0, 0.015 * (1.0 - (w * t).cos()), 0.0);
             let vel = Vec3::new(0.0, 0.015 * w * (w * t).sin(), 0.0);
             let q_before = ik.q_des.clone();
-            let v = ik.step(&model, &feet, &[], &target, &vel, 1e-3).clone();
+            let v = ik.step(&model, &feet, &[], &[], &target, &vel, 1e-3).clone();
             feet.jacobian(&model, &mut data, &q_before, &mut jf);
             assert!((&jf * &v).amax() < 1e-10, "feet move: {}", (&jf * &v).amax());
             let err = (ik.com(&model) - target).norm();

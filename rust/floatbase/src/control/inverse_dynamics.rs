@@ -157,6 +157,16 @@ mod tests {
                 assert!(residual.amax() < 1e-9, "{}", residual.amax());
                 let tau_f = force_law(&model, &m, &h, &jc, &sol.lambda, &qdd);
                 assert!((&tau_f - &sol.tau).amax() < 1e-8, "{}", (&tau_f - &sol.tau).amax());
+                // Redistributing the internal forces keeps the equations of motion and moves λ toward λ_des.
+                let desired = DVector::from_fn(jc.nrows(), |_, _| rng.range(-5.0, 5.0));
+                let weights = DVector::from_element(jc.nrows(), 1.0);
+                let mut moved = sol.clone();
+                distribute_internal_forces(&model, &jc, &desired, &weights, &mut moved);
+                let mut st_tau = DVector::zeros(model.nv);
+                st_tau.rows_mut(6, model.nv - 6).copy_from(&moved.tau);
+                let residual = &m * &qdd + &h - st_tau - jc.transpose() * &moved.lambda;
+                assert!(residual.amax() < 1e-9, "{}", residual.amax());
+                assert!((&moved.lambda - &desired).norm() <= (&sol.lambda - &desired).norm() + 1e-12);
             }
         }
     }
@@ -221,5 +231,35 @@ mod tests {
         }
         eprintln!("qdd relative error {:.2e}, contact wrench relative error {:.2e}", worst.0, worst.1);
         assert!(worst.0 < 1e-3 && worst.1 < 1e-3);
+    }
+}
+
+/// Moves a solution along its internal forces, toward a desired contact-force distribution.
+///
+/// Torque changes `Δτ = −J_c,jᵀ Δλ` with `J_c,bᵀ Δλ = 0` (`J_c = [J_c,b J_c,j]`, base and joint
+/// columns) leave `M q̈ + h = Sᵀ τ + J_cᵀ λ` satisfied at the same `q̈` and change the contact forces by
+/// exactly `Δλ`: they are the internal forces between the contacts (six with two soles, none with one),
+/// which the minimum-norm QR solution fixes arbitrarily. With `B` a basis of `null(J_c,bᵀ)` this picks
+/// `Δλ = B y`, `y = argmin ‖W^½ (λ + B y − λ_des)‖²` (Righetti, Buchli, Mistry & Schaal, ICRA 2011,
+/// optimize the same freedom).
+pub fn distribute_internal_forces(model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
+    let k = jc.nrows();
+    let nb = model.nv - actuated(model);
+    if k <= nb || nb == 0 {
+        return;
+    }
+    let jcb = jc.columns(0, nb).into_owned(); // k × 6
+    // Full Qᵀ of the QR of J_c,b: its last k − 6 rows span null(J_c,bᵀ).
+    let qr = jcb.qr();
+    let mut qt = DMatrix::identity(k, k);
+    qr.q_tr_mul(&mut qt);
+    let basis = qt.rows(nb, k - nb).transpose(); // k × (k − 6)
+    let wb = DMatrix::from_diagonal(weights) * &basis;
+    let lhs = basis.transpose() * &wb;
+    let rhs = -(wb.transpose() * (&sol.lambda - desired));
+    if let Some(ch) = Cholesky::new(lhs) {
+        let dl = &basis * ch.solve(&rhs);
+        sol.tau -= jc.columns(nb, model.nv - nb).transpose() * &dl;
+        sol.lambda += dl;
     }
 }

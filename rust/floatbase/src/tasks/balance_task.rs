@@ -1,0 +1,281 @@
+//! The balance task of SL's `balance_task.cpp`: shift the COG over the stance foot along a min-jerk
+//! trajectory, release the other foot's constraint and lift that leg along a min-jerk joint trajectory,
+//! balance on one foot, put the foot down (back to the pose it was released at, along a min-jerk line),
+//! restore the constraint and shift the COG back; then the same on the other side.
+
+use super::min_jerk::min_jerk;
+use crate::algorithms::{center_of_mass, forward_kinematics, frame_placement, update_frame_placements};
+use crate::control::{BalanceTargets, FrameRow};
+use crate::model::{Data, Model, ModelError};
+use crate::spatial::{Vec3, SE3};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+}
+
+impl Side {
+    pub fn index(self) -> usize {
+        match self {
+            Side::Left => 0,
+            Side::Right => 1,
+        }
+    }
+    pub fn other(self) -> Side {
+        match self {
+            Side::Left => Side::Right,
+            Side::Right => Side::Left,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+}
+
+/// The phases; `side` is the stance side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Shift(Side),
+    Lift(Side),
+    Balance(Side),
+    PutDown(Side),
+    Settle(Side),
+    ShiftBack(Side),
+    Pause,
+    Done,
+}
+
+impl Phase {
+    pub fn name(&self) -> String {
+        match self {
+            Phase::Shift(s) => format!("shift_{}", s.name()),
+            Phase::Lift(s) => format!("lift_{}", s.other().name()),
+            Phase::Balance(s) => format!("balance_on_{}", s.name()),
+            Phase::PutDown(s) => format!("put_down_{}", s.other().name()),
+            Phase::Settle(s) => format!("settle_{}", s.other().name()),
+            Phase::ShiftBack(s) => format!("shift_back_from_{}", s.name()),
+            Phase::Pause => "pause".into(),
+            Phase::Done => "done".into(),
+        }
+    }
+    /// The stance side while one foot is free (lift, balance, put down).
+    pub fn single_support(&self) -> Option<Side> {
+        match self {
+            Phase::Lift(s) | Phase::Balance(s) | Phase::PutDown(s) => Some(*s),
+            _ => None,
+        }
+    }
+    /// A small integer for observations: 0 pause/done, then the phases in order.
+    pub fn code(&self) -> u8 {
+        match self {
+            Phase::Pause | Phase::Done => 0,
+            Phase::Shift(_) => 1,
+            Phase::Lift(_) => 2,
+            Phase::Balance(_) => 3,
+            Phase::PutDown(_) => 4,
+            Phase::Settle(_) => 5,
+            Phase::ShiftBack(_) => 6,
+        }
+    }
+}
+
+/// Durations (s) and the leg lift.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BalanceTaskParams {
+    pub start_pause: f64,
+    pub shift_time: f64,
+    pub lift_time: f64,
+    pub balance_time: f64,
+    pub down_time: f64,
+    pub settle_time: f64,
+    pub back_time: f64,
+    pub pause: f64,
+    /// Change of hip, knee and ankle pitch of the lifted leg (rad); hip + knee + ankle = 0 keeps the sole level.
+    pub lift: [f64; 3],
+    /// Stance sides in order.
+    pub sides: Vec<Side>,
+    /// COG target over the stance foot: the centre of its force-sensor polygon plus this (m, x forward).
+    pub com_offset: [f64; 2],
+}
+
+impl Default for BalanceTaskParams {
+    fn default() -> Self {
+        BalanceTaskParams {
+            start_pause: 0.5,
+            shift_time: 2.0,
+            lift_time: 1.5,
+            balance_time: 10.0,
+            down_time: 1.5,
+            settle_time: 0.3,
+            back_time: 2.0,
+            pause: 0.5,
+            lift: [-0.35, 0.7, -0.35],
+            sides: vec![Side::Left, Side::Right],
+            com_offset: [0.0, 0.0],
+        }
+    }
+}
+
+/// The phase machine, with the joint coordinates of each leg (hip yaw-pitch, hip roll, hip pitch, knee,
+/// ankle pitch, ankle roll) and the foot centres.
+#[derive(Clone, Debug)]
+pub struct BalanceTask {
+    pub params: BalanceTaskParams,
+    segments: Vec<(Phase, f64, f64)>,
+    com0: Vec3,
+    foot_centres: [Vec3; 2],
+    legs: [[usize; 6]; 2],
+    /// The lifted leg's joints when the lift began (where it is put back).
+    swing_start: [f64; 6],
+    swing_side: Option<Side>,
+    soles: [usize; 2],
+    release_pose: SE3,
+    down_start: Option<Vec3>,
+    data: Data,
+}
+
+const LEGS: [[&str; 6]; 2] = [
+    ["LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll"],
+    ["RHipYawPitch", "RHipRoll", "RHipPitch", "RKneePitch", "RAnklePitch", "RAnkleRoll"],
+];
+const FSRS: [[&str; 4]; 2] = [["LFsrFL_frame", "LFsrFR_frame", "LFsrRL_frame", "LFsrRR_frame"], ["RFsrFL_frame", "RFsrFR_frame", "RFsrRL_frame", "RFsrRR_frame"]];
+
+impl BalanceTask {
+    /// The task for the NAO standing at `q0`.
+    pub fn new(model: &Model, q0: &[f64], params: BalanceTaskParams) -> Result<BalanceTask, ModelError> {
+        let mut data = Data::new(model);
+        let com0 = center_of_mass(model, &mut data, q0);
+        forward_kinematics(model, &mut data, q0);
+        update_frame_placements(model, &mut data);
+        let mut foot_centres = [Vec3::zeros(); 2];
+        for side in 0..2 {
+            let mut c = Vec3::zeros();
+            for f in FSRS[side] {
+                c += data.o_m_f[model.frame_id(f)?].trans / 4.0;
+            }
+            foot_centres[side] = c;
+        }
+        let mut legs = [[0; 6]; 2];
+        for side in 0..2 {
+            for (k, name) in LEGS[side].iter().enumerate() {
+                legs[side][k] = model.joints[model.joint_id(name)?].idx_v;
+            }
+        }
+        let p = &params;
+        let mut segments = Vec::new();
+        let mut t = 0.0;
+        let mut add = |phase: Phase, d: f64, t: &mut f64| {
+            segments.push((phase, *t, d));
+            *t += d;
+        };
+        add(Phase::Pause, p.start_pause, &mut t);
+        for &s in &p.sides {
+            add(Phase::Shift(s), p.shift_time, &mut t);
+            add(Phase::Lift(s), p.lift_time, &mut t);
+            add(Phase::Balance(s), p.balance_time, &mut t);
+            add(Phase::PutDown(s), p.down_time, &mut t);
+            add(Phase::Settle(s), p.settle_time, &mut t);
+            add(Phase::ShiftBack(s), p.back_time, &mut t);
+            add(Phase::Pause, p.pause, &mut t);
+        }
+        let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
+        Ok(BalanceTask { params, segments, com0, foot_centres, legs, swing_start: [0.0; 6], swing_side: None, soles, release_pose: SE3::identity(), down_start: None, data })
+    }
+
+    pub fn duration(&self) -> f64 {
+        self.segments.last().map(|(_, t, d)| t + d).unwrap_or(0.0)
+    }
+
+    /// The phase at time `t` and the time spent in it.
+    pub fn phase_at(&self, t: f64) -> (Phase, f64) {
+        for &(phase, start, d) in &self.segments {
+            if t < start + d {
+                return (phase, t - start);
+            }
+        }
+        (Phase::Done, t - self.duration())
+    }
+
+    /// The COG target over the stance foot.
+    pub fn stance_com(&self, side: Side) -> Vec3 {
+        let c = self.foot_centres[side.index()];
+        Vec3::new(c.x + self.params.com_offset[0], c.y + self.params.com_offset[1], self.com0.z)
+    }
+
+    pub fn initial_com(&self) -> Vec3 {
+        self.com0
+    }
+
+    /// The joint coordinates of a leg (hip yaw-pitch … ankle roll).
+    pub fn leg_dofs(&self, side: Side) -> [usize; 6] {
+        self.legs[side.index()]
+    }
+
+    /// Targets and contact flags (left, right) at time `t`; `q_des` is the controller's desired
+    /// configuration (read when a lift begins).
+    pub fn targets(&mut self, model: &Model, t: f64, q_des: &[f64]) -> (Phase, BalanceTargets, [bool; 2]) {
+        let (phase, tp) = self.phase_at(t);
+        let mut out = BalanceTargets { com: self.com0, com_vel: Vec3::zeros(), joints: Vec::new(), frames: Vec::new() };
+        let mut contacts = [true, true];
+        let com_move = |a: Vec3, b: Vec3, d: f64, out: &mut BalanceTargets| {
+            for k in 0..2 {
+                let (x, v, _) = min_jerk(a[k], b[k], d, tp);
+                out.com[k] = x;
+                out.com_vel[k] = v;
+            }
+        };
+        match phase {
+            Phase::Shift(s) => com_move(self.com0, self.stance_com(s), self.params.shift_time, &mut out),
+            Phase::ShiftBack(s) => com_move(self.stance_com(s), self.com0, self.params.back_time, &mut out),
+            Phase::Settle(s) => out.com = self.stance_com(s),
+            Phase::Lift(s) | Phase::Balance(s) | Phase::PutDown(s) => {
+                out.com = self.stance_com(s);
+                let swing = s.other();
+                contacts[swing.index()] = false;
+                let dofs = self.legs[swing.index()];
+                let sole = self.soles[swing.index()];
+                if self.swing_side != Some(swing) {
+                    // The lift begins: remember where the leg and its sole are.
+                    for (k, &d) in dofs.iter().enumerate() {
+                        self.swing_start[k] = q_des[model.joints[model.dof_joint[d]].idx_q];
+                    }
+                    self.release_pose = frame_placement(model, &mut self.data, q_des, sole);
+                    self.swing_side = Some(swing);
+                    self.down_start = None;
+                }
+                if let Phase::PutDown(_) = phase {
+                    // Back to where the sole was released, along a min-jerk line, level.
+                    let from = *self.down_start.get_or_insert_with(|| frame_placement(model, &mut self.data, q_des, sole).trans);
+                    let to = self.release_pose.trans;
+                    let mut position = Vec3::zeros();
+                    let mut velocity = Vec3::zeros();
+                    for a in 0..3 {
+                        let (x, v, _) = min_jerk(from[a], to[a], self.params.down_time, tp);
+                        position[a] = x;
+                        velocity[a] = v;
+                    }
+                    out.frames.push(FrameRow { frame: sole, position, rotation: self.release_pose.rot, velocity, angular_velocity: Vec3::zeros(), gain: 20.0 });
+                } else {
+                    let lift = |k: usize| if (2..5).contains(&k) { self.params.lift[k - 2] } else { 0.0 };
+                    for (k, &d) in dofs.iter().enumerate() {
+                        let (a, b) = (self.swing_start[k], self.swing_start[k] + lift(k));
+                        let (x, v, _) = match phase {
+                            Phase::Lift(_) => min_jerk(a, b, self.params.lift_time, tp),
+                            _ => (b, 0.0, 0.0),
+                        };
+                        out.joints.push((d, x, v));
+                    }
+                }
+            }
+            Phase::Pause | Phase::Done => {}
+        }
+        if phase.single_support().is_none() {
+            self.swing_side = None;
+        }
+        (phase, out, contacts)
+    }
+}

@@ -1,0 +1,9 @@
+//! Tasks built on the controllers: the SL balance task and its trajectory generator.
+
+pub mod balance_run;
+pub mod balance_task;
+pub mod min_jerk;
+
+pub use balance_run::{run_balance_task, BalanceReport, Sample};
+pub use balance_task::{BalanceTask, BalanceTaskParams, Phase, Side};
+pub use min_jerk::min_jerk;
