@@ -4,7 +4,7 @@
 //! whole desired configuration, base included; the PD on the base error acts through the contacts.
 
 use super::cog_ik::{CogIk, FrameRow, JointRow};
-use super::inverse_dynamics::{distribute_internal_forces, project_consistent, qr_law, IdSolution};
+use super::inverse_dynamics::{distribute_internal_forces, ContactQr, IdSolution};
 use super::ContactSet;
 use crate::algorithms::{compute_all_terms, difference};
 use crate::model::{Data, Model};
@@ -62,6 +62,7 @@ pub struct BalanceController {
     /// Centre of a sole's support area in its frame (world axes; the NAO's is 2 cm ahead of the ankle).
     pub sole_centre: Vec3,
     last_active: Vec<bool>,
+    qr: ContactQr,
 }
 
 impl BalanceController {
@@ -81,6 +82,7 @@ impl BalanceController {
             qdd_ref: DVector::zeros(nv),
             sole_centre: Vec3::new(0.02, 0.0, 0.0),
             last_active: contacts.active.clone(),
+            qr: ContactQr::default(),
             model,
             gains,
             contacts,
@@ -171,8 +173,9 @@ impl BalanceController {
         let h = DVector::from_column_slice(&self.data.tau);
         self.contacts.jacobian(model, &mut self.data, q, &mut self.jc);
         self.contacts.drift(model, &mut self.data, q, v, &mut self.drift);
-        project_consistent(&self.jc, &self.drift, &mut qdd);
-        self.last = qr_law(model, &self.m, &h, &self.jc, &qdd);
+        self.qr.factor(&self.jc);
+        self.qr.project(&self.jc, &self.drift, &mut qdd);
+        self.last = self.qr.solve(model, &self.m, &h, &qdd);
         if self.jc.nrows() > 6 {
             self.distribute(q);
         }

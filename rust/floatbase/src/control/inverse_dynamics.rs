@@ -13,18 +13,147 @@
 //! consistent `q̈_ref`, `J_c q̈_ref + J̇_c v = 0`; [`project_consistent`] makes one.
 
 use crate::model::Model;
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, QR};
+use super::householder::Householder;
+use nalgebra::{Cholesky, DMatrix, DVector};
 
 /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + J̇_c v)`: the nearest acceleration (Euclidean) that keeps the contacts.
 pub fn project_consistent(jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
-    if jc.nrows() == 0 {
-        return;
+    if jc.nrows() > 0 {
+        ContactQr::new(jc).project(jc, drift, qdd);
     }
-    let residual = jc * &*qdd + drift;
-    let jjt = jc * jc.transpose();
-    if let Some(ch) = Cholesky::new(jjt) {
-        let y = ch.solve(&residual);
-        *qdd -= jc.transpose() * y;
+}
+
+/// The result of a floating-base inverse dynamics law: joint torques and the contact forces implied.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IdSolution {
+    /// Joint torques (`n = nv − 6`).
+    pub tau: DVector<f64>,
+    /// Contact wrenches `[f; n]` of the active contacts, world axes, moments about each contact frame.
+    pub lambda: DVector<f64>,
+}
+
+/// The QR decomposition `J_cᵀ = Q [R; 0]` of a contact Jacobian, kept as Householder reflections (the full
+/// `Q` is applied, never formed), with what the QR law needs from it.
+#[derive(Clone, Debug, Default)]
+pub struct ContactQr {
+    h: Householder,
+    k: usize,
+    nv: usize,
+}
+
+impl ContactQr {
+    pub fn new(jc: &DMatrix<f64>) -> ContactQr {
+        let mut c = ContactQr::default();
+        c.factor(jc);
+        c
+    }
+
+    /// Factors `J_cᵀ` (reusing the buffers).
+    pub fn factor(&mut self, jc: &DMatrix<f64>) {
+        self.k = jc.nrows();
+        self.nv = jc.ncols();
+        if self.k > 0 {
+            self.h.factor(&jc.transpose());
+        }
+    }
+
+    fn qt(&self, x: &mut DVector<f64>) {
+        if self.k > 0 {
+            self.h.apply_qt(x.as_mut_slice());
+        }
+    }
+
+    fn q(&self, x: &mut DVector<f64>) {
+        if self.k > 0 {
+            self.h.apply_q(x.as_mut_slice());
+        }
+    }
+
+    /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + drift)`, with `J_c⁺ = Q₁ R⁻ᵀ` from the thin factor `J_cᵀ = Q₁ R`.
+    pub fn project(&self, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
+        if self.k == 0 {
+            return;
+        }
+        let residual = jc * &*qdd + drift;
+        let mut full = DVector::zeros(self.nv);
+        full.rows_mut(0, self.k).copy_from(&residual);
+        if self.h.solve_rt(full.as_mut_slice()) {
+            self.q(&mut full);
+            *qdd -= full;
+        }
+    }
+
+    /// The QR law for a consistent `q̈_ref`. With `Q_u` the last `nv − k` columns of `Q`,
+    /// `S_u Qᵀ Sᵀ = Q_uᵀ Sᵀ` has Gram matrix `Q_uᵀ Sᵀ S Q_u = I − Bᵀ B` (`B`: the base rows of `Q_u`, as
+    /// `Q_uᵀ Q_u = I`), so `τ = (Q_uᵀ Sᵀ)⁺ Q_uᵀ b = S Q_u (I − BᵀB)⁻¹ Q_uᵀ b` without forming `Q_uᵀ Sᵀ`.
+    pub fn solve(&self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
+        let nv = model.nv;
+        let nb = nv - actuated(model);
+        let k = self.k;
+        let b = m * qdd_ref + h;
+        let mut qt_b = b.clone();
+        self.qt(&mut qt_b);
+        let nu = nv - k; // rows free of λ
+        if nu > nv - nb {
+            return self.solve_dense(model, &qt_b);
+        }
+        // B = rows 0..nb of Q_u: (Qᵀ e_r)[k..] for the base coordinates r.
+        let mut base_rows = DMatrix::zeros(nb, nu);
+        let mut e = DVector::zeros(nv);
+        for r in 0..nb {
+            e.fill(0.0);
+            e[r] = 1.0;
+            self.qt(&mut e);
+            base_rows.row_mut(r).copy_from(&e.rows(k, nu).transpose());
+        }
+        let gram = DMatrix::identity(nu, nu) - base_rows.transpose() * &base_rows;
+        match Cholesky::new(gram) {
+            Some(ch) => {
+                let y = ch.solve(&qt_b.rows(k, nu).into_owned());
+                let mut full = DVector::zeros(nv);
+                full.rows_mut(k, nu).copy_from(&y);
+                self.q(&mut full);
+                let tau = full.rows(nb, nv - nb).into_owned();
+                let lambda = self.recover_lambda(nb, &qt_b, &tau);
+                IdSolution { tau, lambda }
+            }
+            None => self.solve_dense(model, &qt_b),
+        }
+    }
+
+    /// `λ = R⁻¹ S_c Qᵀ (b − Sᵀ τ)`.
+    fn recover_lambda(&self, nb: usize, qt_b: &DVector<f64>, tau: &DVector<f64>) -> DVector<f64> {
+        if self.k == 0 {
+            return DVector::zeros(0);
+        }
+        let mut st_tau = DVector::zeros(self.nv);
+        st_tau.rows_mut(nb, self.nv - nb).copy_from(tau);
+        self.qt(&mut st_tau);
+        let mut top = (qt_b - st_tau).rows(0, self.k).into_owned();
+        if !self.h.solve_r(top.as_mut_slice()) {
+            top.fill(0.0);
+        }
+        top
+    }
+
+    /// The law with `Q_uᵀ Sᵀ` formed, for what the Gram shortcut does not cover (no contact: more
+    /// λ-free rows than joints, least squares; or a rank-deficient contact set).
+    fn solve_dense(&self, model: &Model, qt_b: &DVector<f64>) -> IdSolution {
+        let nv = model.nv;
+        let nb = nv - actuated(model);
+        let k = self.k;
+        let mut qt_st = DMatrix::zeros(nv, nv - nb);
+        let mut col = DVector::zeros(nv);
+        for c in 0..nv - nb {
+            col.fill(0.0);
+            col[nb + c] = 1.0;
+            self.qt(&mut col);
+            qt_st.set_column(c, &col);
+        }
+        let a_u = qt_st.rows(k, nv - k).into_owned();
+        let tau = pinv_solve(&a_u, &qt_b.rows(k, nv - k).into_owned());
+        let lambda = self.recover_lambda(nb, qt_b, &tau);
+        IdSolution { tau, lambda }
     }
 }
 
@@ -39,47 +168,9 @@ fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
     solved.unwrap_or_else(|| a.clone().svd(true, true).solve(b, 1e-10).unwrap_or_else(|_| DVector::zeros(a.ncols())))
 }
 
-/// The result of a floating-base inverse dynamics law: joint torques and the contact forces implied.
-#[derive(Clone, Debug, PartialEq)]
-pub struct IdSolution {
-    /// Joint torques (`n = nv − 6`).
-    pub tau: DVector<f64>,
-    /// Contact wrenches `[f; n]` of the active contacts, world axes, moments about each contact frame.
-    pub lambda: DVector<f64>,
-}
-
-/// `M q̈ + h` for the reference acceleration.
-fn inverse_dynamics_rhs(m: &DMatrix<f64>, h: &DVector<f64>, qdd: &DVector<f64>) -> DVector<f64> {
-    m * qdd + h
-}
-
 /// The QR law: torques from `M`, `h`, the contact Jacobian `J_c` (`k × nv`) and a consistent `q̈_ref`.
 pub fn qr_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
-    let nv = model.nv;
-    let nb = nv - actuated(model);
-    let k = jc.nrows();
-    let b = inverse_dynamics_rhs(m, h, qdd_ref);
-    // Qᵀ b and Qᵀ Sᵀ, applying the Householder reflections of the QR of J_cᵀ (the full Q, never formed).
-    let mut qt_b = b.clone();
-    let mut qt_st = DMatrix::zeros(nv, nv - nb);
-    qt_st.view_mut((nb, 0), (nv - nb, nv - nb)).fill_with_identity();
-    let qr: Option<QR<f64, Dyn, Dyn>> = if k > 0 { Some(jc.transpose().qr()) } else { None };
-    if let Some(qr) = &qr {
-        qr.q_tr_mul(&mut qt_b);
-        qr.q_tr_mul(&mut qt_st);
-    }
-    let a_u = qt_st.rows(k, nv - k).into_owned();
-    let b_u = qt_b.rows(k, nv - k).into_owned();
-    let tau = pinv_solve(&a_u, &b_u);
-    // λ = R⁻¹ S_c Qᵀ (M q̈ + h − Sᵀ τ) = R⁻¹ (S_c Qᵀ b − S_c Qᵀ Sᵀ τ).
-    let lambda = match &qr {
-        Some(qr) => {
-            let top = qt_b.rows(0, k) - qt_st.rows(0, k) * &tau;
-            qr.r().solve_upper_triangular(&top).unwrap_or_else(|| DVector::zeros(k))
-        }
-        None => DVector::zeros(0),
-    };
-    IdSolution { tau, lambda }
+    ContactQr::new(jc).solve(model, m, h, qdd_ref)
 }
 
 /// The force-measurement law: torques from `M`, `h`, `J_c`, the measured contact wrenches `λ` and `q̈_ref`.
@@ -249,11 +340,17 @@ pub fn distribute_internal_forces(model: &Model, jc: &DMatrix<f64>, desired: &DV
         return;
     }
     let jcb = jc.columns(0, nb).into_owned(); // k × 6
-    // Full Qᵀ of the QR of J_c,b: its last k − 6 rows span null(J_c,bᵀ).
-    let qr = jcb.qr();
-    let mut qt = DMatrix::identity(k, k);
-    qr.q_tr_mul(&mut qt);
-    let basis = qt.rows(nb, k - nb).transpose(); // k × (k − 6)
+    // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
+    let mut qr = Householder::default();
+    qr.factor(&jcb);
+    let mut basis = DMatrix::zeros(k, k - nb);
+    let mut e = vec![0.0; k];
+    for c in 0..k - nb {
+        e.iter_mut().for_each(|x| *x = 0.0);
+        e[nb + c] = 1.0;
+        qr.apply_q(&mut e);
+        basis.set_column(c, &DVector::from_column_slice(&e));
+    }
     let wb = DMatrix::from_diagonal(weights) * &basis;
     let lhs = basis.transpose() * &wb;
     let rhs = -(wb.transpose() * (&sol.lambda - desired));
