@@ -3,15 +3,17 @@
 //! # The law, in floatbase's notation
 //!
 //! The lecture writes `B q̈ + C + g = τ`; here `M(q) v̇ + h(q, v) = τ` with `h = C(q, v) v + g(q)`
-//! (`nonlinear_effects`) and `g = h(q, 0)`. The task is `m` rows of the frame's local-world-aligned
-//! Jacobian: `ẋ = J v` with `J v = [ṗ; ω]` (frame-origin velocity, angular velocity, world axes), and
-//! `ẍ = J v̇ + J̇ v`, `J̇ v` being `frame_jacobian_drift(.., LocalWorldAligned)`.
+//! (`compute_all_terms`) and `g = h(q, 0)` (from the CRBA's composite inertias, no second RNEA).
+//! The task is `m` rows of the frame's local-world-aligned Jacobian: `J v = [ṗ; ω]` (frame-origin
+//! velocity and angular velocity, world axes), `ẍ = J v̇ + J̇ v` with `J̇ v` from
+//! `frame_jacobian_drift(.., LocalWorldAligned)`.
 //!
 //! Multiplying the dynamics by `J M⁻¹` and using `J v̇ = ẍ − J̇ v`:
 //!
 //! `ẍ − J̇ v + J M⁻¹ h = J M⁻¹ τ`.
 //!
-//! With `τ = Jᵀ F` this is the operational space dynamics (lecture: `B̄ ẍ + C̄ + ḡ = F`)
+//! With `τ = Jᵀ F` this is the operational space dynamics (the lecture's `B̄ ẍ + C̄ + ḡ = F`, its
+//! `B̄`, `C̄`, `ḡ` being our `Λ`, `μ`, `p`)
 //!
 //! `Λ ẍ + μ + p = F`,  `Λ = (J M⁻¹ Jᵀ)⁻¹`,  `μ = Λ (J M⁻¹ (h − g) − J̇ v)`,  `p = Λ J M⁻¹ g`,
 //!
@@ -29,15 +31,17 @@
 //! # Drive model
 //!
 //! Geared joints add rotor inertia and viscous friction: `(M + A) v̇ + h + D v = τ` with `A`, `D`
-//! diagonal ([`OperationalSpace::armature`], [`OperationalSpace::damping`], zero by default). Set them
-//! to the plant's (for `Sim`: `ActuatorOptions::armature`, `::damping` on the actuated coordinates), or
-//! `Λ` is that of the bare links and the null space is not dynamically consistent for the real plant.
+//! diagonal ([`OperationalSpace::armature`], [`OperationalSpace::damping`], zero by default); `M` and
+//! `h` above then stand for `M + A` and `h + D v`. Set them to the plant's (for `Sim`:
+//! `ActuatorOptions::armature` and `::damping` on the actuated coordinates), or `Λ` is that of the
+//! bare links and the null space is not dynamically consistent for the real plant. Coulomb friction
+//! is not modelled; the PD absorbs it.
 //!
 //! # Floating base
 //!
 //! `τ` is a full `nv` generalized force. OSC as written needs every coordinate actuated: a fixed base.
-//! On a floating base the first six entries (a base wrench) cannot be applied; use it for the actuated
-//! part under a separate floating-base law (the inverse dynamics laws of this module).
+//! On a floating base the first six entries (a base wrench) cannot be applied: use OSC there for the
+//! actuated part under a separate floating-base law (the floating-base inverse dynamics of `control`).
 //!
 //! # Near singularities
 //!
@@ -46,12 +50,18 @@
 //! shortfall, so `Λ` stays bounded; then `J J̄ = I − δ Λ ≠ I` and [`OperationalSpace::regularization`]
 //! reports `δ` (0 when undamped).
 //!
+//! # Gravity in the null space
+//!
+//! `Jᵀ p` compensates only the task's share of gravity; with `τ_null = 0` the rest of the robot falls
+//! in the null space. `τ_null = g + …` compensates all of it, since `Jᵀ p + (I − Jᵀ J̄ᵀ) g = g`
+//! ([`OperationalSpace::g`] is `g(q)` of the last update).
+//!
 //! Everything is preallocated in [`OperationalSpace::new`]; `update`, `reference` and `torque` allocate
 //! nothing.
 
-use crate::algorithms::{cholesky, compute_all_terms, frame_jacobian, frame_jacobian_drift, nonlinear_effects, ReferenceFrame};
+use crate::algorithms::{cholesky, compute_all_terms, frame_jacobian, frame_jacobian_drift, ReferenceFrame};
 use crate::model::{Data, Model, ModelError};
-use crate::spatial::{Mat3, Vec3, Vec6, SE3};
+use crate::spatial::{Mat3, Motion, Vec3, Vec6, SE3};
 use nalgebra::{Cholesky, DMatrix, DVector, DVectorView, Rotation3, UnitQuaternion};
 
 /// Task rows of the 6-D `[ṗ; ω]` Jacobian: the frame origin's position.
@@ -124,9 +134,10 @@ fn stack(a: &Vec3, b: &Vec3) -> Vec6 {
 /// Results are public fields, valid after [`update`](Self::update).
 #[derive(Clone, Debug)]
 pub struct OperationalSpace {
-    /// The task frame.
-    pub frame: usize,
+    frame: usize,
     rows: Vec<usize>,
+    /// Velocity coordinates of the frame's joint chain: the only nonzero columns of `J`.
+    support: Vec<usize>,
     /// Rotor inertia added to `diag(M)` (`nv`, kg·m²).
     pub armature: Vec<f64>,
     /// Viscous joint friction `D v` added to `h` (`nv`, N·m·s/rad).
@@ -155,7 +166,7 @@ pub struct OperationalSpace {
     /// Coriolis/centrifugal `μ` and gravity `p` task forces (`m`).
     pub mu: DVector<f64>,
     pub p: DVector<f64>,
-    /// `h(q, v) + D v` and `g(q)` (`nv`).
+    /// `h(q, v) + D v` (the bias the law cancels) and `g(q)` (`nv`).
     pub h: DVector<f64>,
     pub g: DVector<f64>,
     /// The last reference `ẍ_ref`, task force `F` and torque `τ`.
@@ -163,7 +174,6 @@ pub struct OperationalSpace {
     pub force: DVector<f64>,
     pub tau: DVector<f64>,
 
-    zeros: Vec<f64>,
     chol: DMatrix<f64>,
     tmp_m: DVector<f64>,
     tmp_nv: DVector<f64>,
@@ -173,15 +183,26 @@ impl OperationalSpace {
     /// A controller of frame `frame` over task rows `rows` (indices into `[ṗ; ω]`, e.g. [`POSITION`]).
     ///
     /// # Panics
-    /// If `frame` is not a frame of `model`, or `rows` is empty, repeats a row or has one above 5.
+    /// If `frame` is not a frame of `model` or is fixed to the world, or `rows` is empty, repeats a row
+    /// or has one above 5.
     pub fn new(model: &Model, frame: usize, rows: &[usize]) -> Self {
         assert!(frame < model.frames.len(), "no frame {frame}");
         assert!(!rows.is_empty() && rows.iter().all(|&r| r < 6), "task rows must be in 0..6, got {rows:?}");
         assert!((0..rows.len()).all(|i| !rows[..i].contains(&rows[i])), "task rows repeat: {rows:?}");
         let (nv, m) = (model.nv, rows.len());
+        let mut support = Vec::new();
+        let mut i = model.frames[frame].parent_joint;
+        while i != 0 {
+            let j = &model.joints[i];
+            support.extend(j.idx_v..j.idx_v + j.nv());
+            i = j.parent;
+        }
+        support.sort_unstable();
+        assert!(!support.is_empty(), "frame {frame} is fixed to the world: no task to control");
         OperationalSpace {
             frame,
             rows: rows.to_vec(),
+            support,
             armature: vec![0.0; nv],
             damping: vec![0.0; nv],
             singular_threshold: 1e-6,
@@ -201,7 +222,6 @@ impl OperationalSpace {
             xdd_ref: DVector::zeros(m),
             force: DVector::zeros(m),
             tau: DVector::zeros(nv),
-            zeros: vec![0.0; nv],
             chol: DMatrix::zeros(m, m),
             tmp_m: DVector::zeros(m),
             tmp_nv: DVector::zeros(nv),
@@ -213,6 +233,10 @@ impl OperationalSpace {
         Ok(Self::new(model, model.frame_id(frame)?, rows))
     }
 
+    /// The task frame.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
     /// Task dimension `m`.
     pub fn dim(&self) -> usize {
         self.rows.len()
@@ -231,20 +255,24 @@ impl OperationalSpace {
         // M + A (factored), h + D v, g.
         compute_all_terms(model, data, q, v);
         data.mass_factor.copy_from(&data.mass_matrix);
-        for k in 0..nv {
-            data.mass_factor[(k, k)] += self.armature[k];
+        for (k, a) in self.armature.iter().enumerate() {
+            data.mass_factor[(k, k)] += a;
             self.h[k] = data.tau[k] + self.damping[k] * v[k];
         }
         cholesky::factor(model, &mut data.mass_factor);
-        nonlinear_effects(model, data, q, &self.zeros);
-        self.g.as_mut_slice().copy_from_slice(&data.tau);
+        // g(q) from the composites the CRBA left: at v = 0, q̈ = 0 every body accelerates by −g₀ in the
+        // world, so the force across coordinate k is Y_c ⁰a with ⁰a = [−g₀; 0], and g_k = ⁰S_kᵀ Y_c ⁰a.
+        let a_g = Motion::new(-model.gravity, Vec3::zeros());
+        for k in 0..nv {
+            self.g[k] = data.o_s[k].dot(&data.o_ycrb[model.dof_joint[k]].mul_motion(&a_g));
+        }
 
         // J, J̇ v, ẋ.
         frame_jacobian(model, data, q, self.frame, ReferenceFrame::LocalWorldAligned);
         self.placement = data.o_m_f[self.frame];
         for (i, &r) in self.rows.iter().enumerate() {
-            for k in 0..nv {
-                self.jacobian[(i, k)] = data.jacobian[(r, k)];
+            for &k in &self.support {
+                self.jacobian[(i, k)] = data.jacobian[(r, k)]; // the other columns stay zero
             }
         }
         let a = frame_jacobian_drift(model, data, q, v, self.frame, ReferenceFrame::LocalWorldAligned).to_vec6();
@@ -253,18 +281,30 @@ impl OperationalSpace {
         }
         self.velocity.gemv(1.0, &self.jacobian, &DVectorView::from_slice(v, nv), 0.0);
 
-        // M⁻¹ Jᵀ by the sparse factor, column by column; J M⁻¹ Jᵀ.
+        // M⁻¹ Jᵀ by the sparse factor, column by column; J M⁻¹ Jᵀ over J's support. (Plain loops: for
+        // m ≥ 6 nalgebra's gemm goes to matrixmultiply, which allocates packing buffers.)
         let m = self.rows.len();
         for i in 0..m {
             let col = &mut self.minv_jt.as_mut_slice()[i * nv..(i + 1) * nv];
-            for (k, c) in col.iter_mut().enumerate() {
-                *c = self.jacobian[(i, k)];
+            col.fill(0.0);
+            for &k in &self.support {
+                col[k] = self.jacobian[(i, k)];
             }
             cholesky::solve(model, data, col);
         }
-        self.lambda_inv.gemm(1.0, &self.jacobian, &self.minv_jt, 0.0);
+        for i in 0..m {
+            for j in i..m {
+                let x: f64 = self.support.iter().map(|&k| self.jacobian[(i, k)] * self.minv_jt[(k, j)]).sum();
+                self.lambda_inv[(i, j)] = x;
+                self.lambda_inv[(j, i)] = x;
+            }
+        }
         self.factor_lambda();
-        self.jbar.gemm(1.0, &self.minv_jt, &self.lambda, 0.0);
+        for j in 0..m {
+            for k in 0..nv {
+                self.jbar[(k, j)] = (0..m).map(|i| self.minv_jt[(k, i)] * self.lambda[(i, j)]).sum();
+            }
+        }
 
         // μ = Λ (J M⁻¹ (h − g) − J̇ v), p = Λ J M⁻¹ g, with J M⁻¹ b = (M⁻¹ Jᵀ)ᵀ b.
         self.tmp_nv.copy_from(&self.h);
@@ -279,13 +319,14 @@ impl OperationalSpace {
     /// `Λ = (J M⁻¹ Jᵀ + δ I)⁻¹`, `δ = 0` unless a Cholesky pivot is below `singular_threshold · max diag`.
     fn factor_lambda(&mut self) {
         let m = self.rows.len();
-        let scale = (0..m).map(|i| self.lambda_inv[(i, i)]).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+        // (The floor on the scale keeps Λ finite when the task rows of J vanish.)
+        let scale = (0..m).map(|i| self.lambda_inv[(i, i)]).fold(0.0, f64::max).max(f64::EPSILON);
         let floor = self.singular_threshold * scale;
         self.chol.copy_from(&self.lambda_inv);
         let mut ch = Cholesky::new_unchecked(std::mem::take(&mut self.chol));
         let pivot = (0..m).map(|i| ch.l_dirty()[(i, i)].powi(2)).fold(f64::INFINITY, |a, b| if b.is_finite() { a.min(b) } else { 0.0 });
         self.regularization = 0.0;
-        if !(pivot >= floor) {
+        if pivot < floor {
             // Lift the smallest pivot to about the floor: damped least squares in task space.
             self.regularization = floor - pivot.max(0.0);
             let mut buf = ch.unpack_dirty();
@@ -319,6 +360,7 @@ impl OperationalSpace {
         self.force.gemv(1.0, &self.lambda, &self.xdd_ref, 1.0);
         match tau_null {
             Some(t0) => {
+                assert_eq!(t0.len(), self.tau.len(), "tau_null must have nv entries");
                 let t0 = DVectorView::from_slice(t0, self.tau.len());
                 self.tau.copy_from(&t0);
                 self.tmp_m.copy_from(&self.force);
@@ -348,7 +390,7 @@ impl OperationalSpace {
         out[..nv].copy_from_slice(&tau[..nv]);
         for i in 0..self.rows.len() {
             let s: f64 = (0..nv).map(|k| self.jbar[(k, i)] * tau[k]).sum();
-            for k in 0..nv {
+            for &k in &self.support {
                 out[k] -= self.jacobian[(i, k)] * s;
             }
         }
@@ -356,47 +398,390 @@ impl OperationalSpace {
 
     /// Task acceleration `ẍ = J v̇ + J̇ v` of a generalized acceleration `vdot` into `out` (`m`).
     pub fn task_acceleration(&self, vdot: &[f64], out: &mut [f64]) {
-        for i in 0..self.rows.len() {
-            out[i] = self.drift[i] + (0..vdot.len()).map(|k| self.jacobian[(i, k)] * vdot[k]).sum::<f64>();
+        for (i, o) in out[..self.rows.len()].iter_mut().enumerate() {
+            *o = self.drift[i] + self.support.iter().map(|&k| self.jacobian[(i, k)] * vdot[k]).sum::<f64>();
         }
+    }
+
+    /// The velocity coordinates of the frame's joint chain (the nonzero columns of `J`).
+    pub fn support(&self) -> &[usize] {
+        &self.support
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::algorithms::{difference, random_configuration, rnea};
     use crate::contact::Ground;
-    use crate::model::nao::NAO_URDF;
+    use crate::model::nao::{standing_configuration, NAO_URDF};
+    use crate::rng::Rng;
     use crate::sim::{Sim, SimOptions};
+    use std::f64::consts::PI;
 
+    /// The NAO with its torso welded to the world.
     fn fixed_nao() -> Model {
         Model::from_urdf_str(NAO_URDF, false).unwrap()
     }
 
-    fn set(model: &Model, q: &mut [f64], name: &str, x: f64) {
-        q[model.joints[model.joint_id(name).unwrap()].idx_q] = x;
+    /// `(M + A)⁻¹ b` by a dense Cholesky, independent of the sparse factor.
+    fn dense_solve(data: &Data, armature: &[f64], b: &DVector<f64>) -> DVector<f64> {
+        let mut m = data.mass_matrix.clone();
+        for (k, a) in armature.iter().enumerate() {
+            m[(k, k)] += a;
+        }
+        Cholesky::new(m).unwrap().solve(b)
+    }
+
+    fn rand_vec(rng: &mut Rng, n: usize) -> DVector<f64> {
+        DVector::from_fn(n, |_, _| rng.range(-1.0, 1.0))
     }
 
     #[test]
-    fn explore() {
+    fn log3_inverts_the_exponential() {
+        let mut rng = Rng::new(3);
+        for k in 0..200 {
+            let axis = Vec3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
+            let angle = if k < 20 { PI - 1e-9 * k as f64 } else { rng.range(0.0, PI) };
+            let w = axis * angle;
+            let r = *Rotation3::new(w).matrix();
+            assert!((log3(&r) - w).norm() < 1e-7 * (1.0 + angle), "{angle}: {:?} vs {:?}", log3(&r), w);
+        }
+        assert_eq!(log3(&Mat3::identity()), Vec3::zeros());
+    }
+
+    /// Λ (J M⁻¹ Jᵀ) = I, J J̄ = I, J M⁻¹ (I − Jᵀ J̄ᵀ) τ = 0, the law gives ẍ = ẍ_ref, μ(v = 0) = 0 and
+    /// p = Λ J M⁻¹ g, at random configurations, for position, pose and a row subset, with and without a
+    /// drive model.
+    #[test]
+    fn task_space_identities_on_random_configurations() {
         let model = fixed_nao();
         let mut data = Data::new(&model);
-        let f = model.frame_id("l_gripper").unwrap();
-        for (a, b, c, d) in [(0.3, 0.3, -1.0, -1.0), (0.5, 0.2, -1.2, -1.1), (0.2, 0.4, -0.8, -0.9), (0.6, 0.3, -1.4, -1.2)] {
-            let mut q = model.neutral();
-            set(&model, &mut q, "LShoulderPitch", a);
-            set(&model, &mut q, "LShoulderRoll", b);
-            set(&model, &mut q, "LElbowYaw", c);
-            set(&model, &mut q, "LElbowRoll", d);
-            set(&model, &mut q, "LHand", 0.5);
-            let mut osc = OperationalSpace::new(&model, f, &POSITION);
-            osc.armature = vec![0.005; model.nv];
-            osc.update(&model, &mut data, &q, &vec![0.0; model.nv]);
-            let sv = osc.jacobian.clone().svd(false, false).singular_values;
-            let ev = osc.lambda.clone().symmetric_eigenvalues();
-            eprintln!("{a} {b} {c} {d}: p {:?} sv {:?} Λ eig {:?} reg {} g {:?}", osc.placement.trans.as_slice(), sv.as_slice(), ev.as_slice(), osc.regularization, osc.p.as_slice());
+        let nv = model.nv;
+        let mut rng = Rng::new(17);
+        let mut worst = [0.0f64; 6];
+        let mut worst_abs_null = 0.0f64;
+        let cases: [(&str, &[usize], f64, f64); 5] =
+            [("l_gripper", &POSITION, 0.005, 0.05), ("l_gripper", &POSITION, 0.0, 0.0), ("l_gripper", &POSE, 0.005, 0.05), ("r_gripper", &[0, 2, 4], 0.005, 0.0), ("gaze", &ORIENTATION[1..], 0.005, 0.05)];
+        for (name, rows, arm, damp) in cases {
+            let mut osc = OperationalSpace::for_frame(&model, name, rows).unwrap();
+            osc.armature = vec![arm; nv];
+            osc.damping = vec![damp; nv];
+            let m = osc.dim();
+            let mut q = vec![0.0; model.nq];
+            let (mut tried, mut draws) = (0, 0);
+            while tried < 20 {
+                draws += 1;
+                assert!(draws < 200, "{name} {rows:?}: too many near-singular draws");
+                random_configuration(&model, || rng.uniform(), &mut q);
+                let v = rand_vec(&mut rng, nv);
+                osc.update(&model, &mut data, &q, v.as_slice());
+                if osc.regularization > 0.0 {
+                    continue; // near-singular draw: identities hold only up to δ
+                }
+                tried += 1;
+                let eye = DMatrix::<f64>::identity(m, m);
+                let e_lambda = (&osc.lambda * &osc.lambda_inv - &eye).amax();
+                let e_jjbar = (&osc.jacobian * &osc.jbar - &eye).amax();
+                // Null-space torque: no task acceleration (relative to what τ itself would give).
+                let tau = rand_vec(&mut rng, nv);
+                let mut nt = vec![0.0; nv];
+                osc.project_null(tau.as_slice(), &mut nt);
+                let acc_null = (&osc.jacobian * dense_solve(&data, &osc.armature, &DVector::from_column_slice(&nt))).amax();
+                let acc_tau = (&osc.jacobian * dense_solve(&data, &osc.armature, &tau)).amax();
+                // The law: ẍ = J (M + A)⁻¹ (τ − h − D v) + J̇ v = ẍ_ref for any τ_null.
+                let xdd_ref = rand_vec(&mut rng, m) * 3.0;
+                let t = DVector::from_column_slice(osc.torque_for(xdd_ref.as_slice(), Some(tau.as_slice())));
+                let vdot = dense_solve(&data, &osc.armature, &(t - &osc.h));
+                let mut xdd = vec![0.0; m];
+                osc.task_acceleration(vdot.as_slice(), &mut xdd);
+                let e_law = (DVector::from_column_slice(&xdd) - &xdd_ref).amax() / (1.0 + xdd_ref.amax());
+                // At rest: μ = 0, p = Λ J M⁻¹ g with g from RNEA.
+                osc.update(&model, &mut data, &q, &vec![0.0; nv]);
+                rnea(&model, &mut data, &q, &vec![0.0; nv], &vec![0.0; nv]);
+                let g = DVector::from_column_slice(&data.tau);
+                let p = &osc.lambda * (&osc.jacobian * dense_solve(&data, &osc.armature, &g));
+                let e_p = (&osc.p - &p).amax() / (1.0 + p.amax());
+                let e_mu = osc.mu.amax() / (1.0 + p.amax());
+                let e = [e_lambda, e_jjbar, acc_null / acc_tau.max(1.0), e_law, e_p, e_mu];
+                for (w, x) in worst.iter_mut().zip(e) {
+                    *w = w.max(x);
+                }
+                worst_abs_null = worst_abs_null.max(acc_null);
+                // The 6-D hand pose is poorly conditioned (LWristYaw and LHand turn about parallel axes
+                // 12 mm apart), hence 1e-8 on the inverse; the null-space acceleration is held to 1e-10.
+                assert!(e_lambda < 1e-8 && e_jjbar < 1e-8 && acc_null < 1e-10 * acc_tau.max(1.0) && e_law < 1e-8 && e_p < 1e-9 && e_mu < 1e-9, "{name} {rows:?}: {e:?}");
+            }
         }
-        eprintln!("nv {} effort {:?}", model.nv, model.effort_limit);
-        eprintln!("names {:?}", model.joint_names());
+        eprintln!(
+            "worst: Λ·Λ⁻¹−I {:.1e}, J J̄−I {:.1e}, |J M⁻¹ N τ|/max(1,|J M⁻¹ τ|) {:.1e} (absolute {:.1e}, τ ∈ [−1, 1]), law {:.1e}, p {:.1e}, μ(v=0) {:.1e}",
+            worst[0], worst[1], worst[2], worst_abs_null, worst[3], worst[4], worst[5]
+        );
+    }
+
+    #[test]
+    fn singular_task_is_damped() {
+        // The wrist has 5 joints above it: a 6-D pose task there is rank deficient everywhere.
+        let model = fixed_nao();
+        let mut data = Data::new(&model);
+        let mut osc = OperationalSpace::for_frame(&model, "l_wrist", &POSE).unwrap();
+        osc.armature = vec![0.005; model.nv];
+        let q = standing_configuration(&model);
+        osc.update(&model, &mut data, &q, &vec![0.1; model.nv]);
+        let d = osc.regularization;
+        assert!(d > 0.0 && osc.lambda.iter().all(|x| x.is_finite()) && osc.mu.iter().all(|x| x.is_finite()));
+        // Damped: Λ = (J M⁻¹ Jᵀ + δ I)⁻¹, so J J̄ = I − δ Λ.
+        let m = osc.dim();
+        let e = (&osc.jacobian * &osc.jbar - (DMatrix::identity(m, m) - &osc.lambda * d)).amax();
+        assert!(e < 1e-9, "{e}");
+        eprintln!("l_wrist pose: δ = {d:.2e}, |Λ| = {:.2e}", osc.lambda.amax());
+    }
+
+    /// The NAO's left-arm posture of the tracking tests: elbow bent, hand in front of the shoulder.
+    fn arm_posture(model: &Model) -> Vec<f64> {
+        let mut q = standing_configuration(model);
+        for (name, x) in [("LShoulderPitch", 0.3), ("LShoulderRoll", 0.3), ("LElbowYaw", -1.0), ("LElbowRoll", -1.0), ("LWristYaw", 0.0), ("LHand", 0.5)] {
+            q[model.joints[model.joint_id(name).unwrap()].idx_q] = x;
+        }
+        q
+    }
+
+    /// The welded NAO in the arm posture, ground 10 m below, default drives and joint stops.
+    fn fixed_nao_sim() -> Sim {
+        fixed_nao_sim_with(SimOptions { ground: Ground { normal: Vec3::z(), offset: -10.0 }, ..SimOptions::default() })
+    }
+
+    fn fixed_nao_sim_with(options: SimOptions) -> Sim {
+        let mut sim = Sim::new(fixed_nao(), options).unwrap();
+        let q0 = arm_posture(&sim.model);
+        sim.reset_to(&q0, &vec![0.0; sim.model.nv]).unwrap();
+        sim
+    }
+
+    /// An OSC of `frame` with the simulator's drive model.
+    fn osc_for(sim: &Sim, frame: &str, rows: &[usize]) -> OperationalSpace {
+        let mut osc = OperationalSpace::for_frame(&sim.model, frame, rows).unwrap();
+        for &k in sim.actuated_dofs() {
+            osc.armature[k] = sim.options.actuators.armature;
+            osc.damping[k] = sim.options.actuators.damping;
+        }
+        osc
+    }
+
+    const RADIUS: f64 = 0.05;
+    const FREQ: f64 = 0.5;
+    const SETTLE: f64 = 1.0;
+    const PERIODS: f64 = 2.0;
+
+    struct Run {
+        /// Hand position error after the settle, per step.
+        errors: Vec<Vec3>,
+        max_err: f64,
+        rms_err: f64,
+        /// Largest |τ_k| / effort limit, steps where the drive would clip, steps with a damped Λ.
+        torque_ratio: f64,
+        saturated: usize,
+        regularized: usize,
+        /// RMS posture error of the joints outside the left arm and of the left arm, at start and end.
+        posture_other: (f64, f64),
+        posture_arm: (f64, f64),
+    }
+
+    /// The left hand on a 5 cm circle at 0.5 Hz in the vertical plane x = x₀ through the hand's start,
+    /// `x_d = c − r [0, cos ωt, sin ωt]` (analytic `ẋ_d`, `ẍ_d` fed forward),
+    /// with or without the posture torque in the null space.
+    fn track_circle(with_posture: bool, options: SimOptions) -> Run {
+        let mut sim = fixed_nao_sim_with(options);
+        let model = sim.model.clone();
+        let nv = model.nv;
+        let mut data = Data::new(&model);
+        let mut osc = osc_for(&sim, "l_gripper", &POSITION);
+        let gains = TaskGains::critically_damped(60.0, 0.0);
+        let q0 = sim.q().to_vec();
+        osc.update(&model, &mut data, &q0, &vec![0.0; nv]);
+        let p0 = osc.placement.trans;
+        // Centred one radius outward (+y) of the start, so the hand starts on the circle and stays clear
+        // of LShoulderRoll's inward stop (−0.31 rad).
+        let centre = p0 + Vec3::new(0.0, RADIUS, 0.0);
+        let w = 2.0 * PI * FREQ;
+
+        // Posture: every joint 0.25 rad away from its start (alternating sign, inside the limits);
+        // K = 2 N·m/rad per N·m of effort limit, damping ratio 0.7 on the joint's own inertia.
+        let mut q_posture = q0.clone();
+        let (mut kp, mut kd) = (vec![0.0; nv], vec![0.0; nv]);
+        crate::algorithms::crba(&model, &mut data, &q0);
+        for (i, j) in model.joints.iter().enumerate().skip(1) {
+            let (iq, k) = (j.idx_q, j.idx_v);
+            let (lo, hi) = (model.lower_limit[iq] + 0.1, model.upper_limit[iq] - 0.1);
+            let x = q0[iq] + if i % 2 == 0 { 0.25 } else { -0.25 };
+            q_posture[iq] = if x > hi || x < lo { q0[iq] - (x - q0[iq]) } else { x };
+            kp[k] = 2.0 * model.effort_limit[k];
+            kd[k] = 2.0 * 0.7 * (kp[k] * (data.mass_matrix[(k, k)] + osc.armature[k])).sqrt();
+        }
+        let arm = osc.support().to_vec(); // the left arm's coordinates
+        let in_arm = |k: usize| arm.contains(&k);
+        let posture_rms = |q: &[f64], arm: bool| {
+            let mut dq = vec![0.0; nv];
+            difference(&model, q, &q_posture, &mut dq);
+            let sel: Vec<f64> = (0..nv).filter(|&k| in_arm(k) == arm).map(|k| dq[k]).collect();
+            (sel.iter().map(|x| x * x).sum::<f64>() / sel.len() as f64).sqrt()
+        };
+        let start = (posture_rms(&q0, false), posture_rms(&q0, true));
+
+        let dt = sim.options.dt;
+        let steps = ((SETTLE + PERIODS / FREQ) / dt).round() as usize;
+        let (mut errors, mut torque_ratio, mut saturated, mut regularized) = (Vec::new(), 0.0f64, 0, 0);
+        let (mut q, mut v, mut dq, mut t_null, mut u) = (vec![0.0; model.nq], vec![0.0; nv], vec![0.0; nv], vec![0.0; nv], vec![0.0; sim.nu()]);
+        for step in 0..steps {
+            q.copy_from_slice(sim.q());
+            v.copy_from_slice(sim.v());
+            let t = step as f64 * dt;
+            osc.update(&model, &mut data, &q, &v);
+            let (c, s) = (-(w * t).cos(), -(w * t).sin());
+            let target = TaskTarget::position(centre + Vec3::new(0.0, c, s) * RADIUS, Vec3::new(0.0, -s, c) * (RADIUS * w), Vec3::new(0.0, -c, -s) * (RADIUS * w * w));
+            if t >= SETTLE - 1e-9 {
+                errors.push(target.placement.trans - osc.placement.trans);
+            }
+            regularized += (osc.regularization > 0.0) as usize;
+            let tau = if with_posture {
+                difference(&model, &q, &q_posture, &mut dq);
+                for k in 0..nv {
+                    t_null[k] = kp[k] * dq[k] - kd[k] * v[k];
+                }
+                osc.control(&target, &gains, Some(&t_null))
+            } else {
+                osc.control(&target, &gains, None)
+            };
+            for (i, &k) in sim.actuated_dofs().iter().enumerate() {
+                u[i] = tau[k];
+                torque_ratio = torque_ratio.max(tau[k].abs() / model.effort_limit[k]);
+                saturated += (sim.options.actuators.saturate(&model, k, tau[k], v[k]) != tau[k]) as usize;
+            }
+            sim.step(&u).unwrap();
+        }
+        let norms: Vec<f64> = errors.iter().map(|e| e.norm()).collect();
+        let max_err = norms.iter().cloned().fold(0.0, f64::max);
+        let rms_err = (norms.iter().map(|x| x * x).sum::<f64>() / norms.len() as f64).sqrt();
+        let end = (posture_rms(sim.q(), false), posture_rms(sim.q(), true));
+        Run { errors, max_err, rms_err, torque_ratio, saturated, regularized, posture_other: (start.0, end.0), posture_arm: (start.1, end.1) }
+    }
+
+    #[test]
+    fn left_hand_tracks_a_circle_and_the_null_space_does_not_disturb_it() {
+        let options = fixed_nao_sim().options;
+        let a = track_circle(false, options);
+        let b = track_circle(true, options);
+        let diff = a.errors.iter().zip(&b.errors).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+        for (name, r) in [("no τ_null", &a), ("posture τ_null", &b)] {
+            eprintln!(
+                "{name}: hand error max {:.3} mm rms {:.3} mm; max |τ|/limit {:.2}, clipped {}, damped {}; posture rms other joints {:.3} → {:.3} rad, left arm {:.3} → {:.3} rad",
+                r.max_err * 1e3,
+                r.rms_err * 1e3,
+                r.torque_ratio,
+                r.saturated,
+                r.regularized,
+                r.posture_other.0,
+                r.posture_other.1,
+                r.posture_arm.0,
+                r.posture_arm.1
+            );
+        }
+        eprintln!("max |e_with − e_without| = {:.4} mm", diff * 1e3);
+        for r in [&a, &b] {
+            assert!(r.max_err < 5e-3 && r.saturated == 0 && r.regularized == 0 && r.torque_ratio < 1.0);
+        }
+        assert!(diff < 1e-3);
+        // The posture torque visibly moves the joints (the non-task ones nearly to the posture).
+        assert!(b.posture_other.1 < 0.3 * b.posture_other.0 && b.posture_arm.1 < 0.8 * b.posture_arm.0, "{:?} {:?}", b.posture_other, b.posture_arm);
+
+        // What is left is the plant's Coulomb friction (not in the controller's model) and, without
+        // τ_null, the arm's null space sagging onto LElbowYaw's stop. Without those two the law is exact
+        // up to the time step: the same runs on a frictionless plant without stops.
+        let ideal = SimOptions { joint_stops: false, actuators: crate::sim::ActuatorOptions { coulomb: 0.0, ..options.actuators }, ..options };
+        let a = track_circle(false, ideal);
+        let b = track_circle(true, ideal);
+        let diff = a.errors.iter().zip(&b.errors).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+        eprintln!("frictionless, no stops: hand error max {:.4} / {:.4} mm (without / with τ_null), max |e_with − e_without| = {:.4} mm", a.max_err * 1e3, b.max_err * 1e3, diff * 1e3);
+        assert!(a.max_err < 5e-5 && b.max_err < 5e-5 && diff < 1e-5);
+    }
+
+    /// Orientation rows: the hand turns to a rotated target (log₃ error, world axes) and holds it.
+    /// (Fixed base: `q` and `v` index alike.)
+    #[test]
+    fn hand_orientation_converges() {
+        let mut sim = fixed_nao_sim();
+        let model = sim.model.clone();
+        let mut data = Data::new(&model);
+        let mut osc = osc_for(&sim, "l_gripper", &ORIENTATION);
+        let q0 = sim.q().to_vec();
+        osc.update(&model, &mut data, &q0, &vec![0.0; model.nv]);
+        let turn = *Rotation3::new(Vec3::new(0.15, -0.2, 0.1)).matrix();
+        let target = TaskTarget::at_rest(SE3::new(turn * osc.placement.rot, osc.placement.trans));
+        let gains = TaskGains::critically_damped(0.0, 20.0);
+        let (mut q, mut v, mut t_null) = (vec![0.0; model.nq], vec![0.0; model.nv], vec![0.0; model.nv]);
+        let mut errors = Vec::new();
+        for _ in 0..2000 {
+            q.copy_from_slice(sim.q());
+            v.copy_from_slice(sim.v());
+            osc.update(&model, &mut data, &q, &v);
+            errors.push(log3(&(target.placement.rot * osc.placement.rot.transpose())).norm());
+            // Null space: gravity (Jᵀ p + N g = g) and a weak hold of the start posture.
+            for k in 0..model.nv {
+                t_null[k] = osc.g[k] + 0.5 * (q0[k] - q[k]) - 0.05 * v[k];
+            }
+            let tau: Vec<f64> = osc.control(&target, &gains, Some(&t_null)).to_vec();
+            sim.step(&tau).unwrap();
+        }
+        eprintln!("orientation error {:.3} rad → {:.2e} rad after 0.5 s, {:.2e} after 2 s", errors[0], errors[500], errors[1999]);
+        // The tail is slowed by the drives' regularized Coulomb friction (0.4 N·m·s/rad below 0.05 rad/s).
+        assert!(errors[500] < 0.1 * errors[0] && errors[1999] < 1e-3);
+    }
+
+    /// µs per 1 kHz tick: `update` and `control` (3-D task with a null-space torque) on the NAO.
+    #[test]
+    fn osc_call_cost() {
+        for floating in [false, true] {
+            let model = Model::from_urdf_str(NAO_URDF, floating).unwrap();
+            let nv = model.nv;
+            let mut data = Data::new(&model);
+            let mut osc = OperationalSpace::for_frame(&model, "l_gripper", &POSITION).unwrap();
+            osc.armature = vec![0.005; nv];
+            let mut rng = Rng::new(5);
+            let states: Vec<(Vec<f64>, Vec<f64>)> = (0..64)
+                .map(|_| {
+                    let mut q = vec![0.0; model.nq];
+                    random_configuration(&model, || rng.uniform(), &mut q);
+                    (q, (0..nv).map(|_| rng.range(-1.0, 1.0)).collect())
+                })
+                .collect();
+            let t_null = vec![0.1; nv];
+            let target = TaskTarget::position(Vec3::new(0.15, 0.1, 0.1), Vec3::zeros(), Vec3::zeros());
+            let gains = TaskGains::critically_damped(60.0, 0.0);
+            // Batches of 1000 ticks; the best batch is the figure least disturbed by other load.
+            let (batches, n) = if cfg!(debug_assertions) { (2, 100) } else { (20, 1000) };
+            let (mut best, mut total, mut sink) = ((f64::INFINITY, f64::INFINITY), (0.0, 0.0), 0.0);
+            for b in 0..batches {
+                let (mut tu, mut tc) = (0.0, 0.0);
+                for i in 0..n {
+                    let (q, v) = &states[(b * n + i) % states.len()];
+                    let t0 = std::time::Instant::now();
+                    osc.update(&model, &mut data, q, v);
+                    let t1 = std::time::Instant::now();
+                    sink += osc.control(&target, &gains, Some(&t_null))[nv - 1];
+                    tu += (t1 - t0).as_secs_f64();
+                    tc += t1.elapsed().as_secs_f64();
+                }
+                let (u, c) = (tu / n as f64 * 1e6, tc / n as f64 * 1e6);
+                if u + c < best.0 + best.1 {
+                    best = (u, c);
+                }
+                total = (total.0 + u / batches as f64, total.1 + c / batches as f64);
+            }
+            let (u, c) = best;
+            eprintln!("NAO nv = {nv}: update {u:.2} µs + control {c:.2} µs = {:.2} µs per tick (best batch; mean {:.2} µs) ({sink:.1e})", u + c, total.0 + total.1);
+            if !cfg!(debug_assertions) {
+                assert!(u + c < 200.0, "{} µs", u + c);
+            }
+        }
     }
 }
