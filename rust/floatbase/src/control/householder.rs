@@ -31,24 +31,24 @@ impl Householder {
         self.work.copy_from(a);
         self.v.fill(0.0);
         self.beta.clear();
+        // Column-major storage: column c is the slice [c m, (c + 1) m).
+        let w = self.work.as_mut_slice();
+        let vs = self.v.as_mut_slice();
         for j in 0..k {
-            let norm: f64 = (j..m).map(|i| self.work[(i, j)].powi(2)).sum::<f64>().sqrt();
-            let x0 = self.work[(j, j)];
-            let alpha = if x0 >= 0.0 { -norm } else { norm };
-            for i in j..m {
-                self.v[(i, j)] = self.work[(i, j)];
-            }
-            self.v[(j, j)] -= alpha;
-            let vtv: f64 = (j..m).map(|i| self.v[(i, j)].powi(2)).sum();
+            let col = &w[j * m + j..(j + 1) * m];
+            let norm = col.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let alpha = if col[0] >= 0.0 { -norm } else { norm };
+            let v = &mut vs[j * m + j..(j + 1) * m];
+            v.copy_from_slice(col);
+            v[0] -= alpha;
+            let vtv: f64 = v.iter().map(|x| x * x).sum();
             let beta = if vtv > 0.0 { 2.0 / vtv } else { 0.0 };
             self.beta.push(beta);
             // Columns j.. of the working matrix: A ← (I − β v vᵀ) A.
             for c in j..k {
-                let dot: f64 = (j..m).map(|i| self.v[(i, j)] * self.work[(i, c)]).sum();
-                let f = beta * dot;
-                for i in j..m {
-                    self.work[(i, c)] -= f * self.v[(i, j)];
-                }
+                let wc = &mut w[c * m + j..(c + 1) * m];
+                let f = beta * v.iter().zip(wc.iter()).map(|(a, b)| a * b).sum::<f64>();
+                wc.iter_mut().zip(v.iter()).for_each(|(x, vi)| *x -= f * vi);
             }
         }
         self.r.fill(0.0);
@@ -71,12 +71,11 @@ impl Householder {
 
     #[inline]
     fn reflect(&self, j: usize, x: &mut [f64]) {
-        let v = self.v.column(j);
-        let dot: f64 = (j..self.m).map(|i| v[i] * x[i]).sum();
-        let f = self.beta[j] * dot;
-        for i in j..self.m {
-            x[i] -= f * v[i];
-        }
+        let m = self.m;
+        let v = &self.v.as_slice()[j * m + j..(j + 1) * m];
+        let x = &mut x[j..m];
+        let f = self.beta[j] * v.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>();
+        x.iter_mut().zip(v).for_each(|(xi, vi)| *xi -= f * vi);
     }
 
     /// `x ← Qᵀ x`.
