@@ -3,9 +3,6 @@
 Standing, friction on slopes, conservation of momentum and energy, falls, random torques and pushes, on
 the NAO unless stated. Momentum and energy come from Pinocchio on the same URDF; sole positions from the
 model's kinematics; friction from Coulomb's law on an incline.
-
-Two tests are marked xfail: they state physics the core does not meet yet (see the reasons); each passes
-once the core is fixed, and the marker should then go.
 """
 
 from __future__ import annotations
@@ -20,17 +17,6 @@ import pinocchio as pin
 
 from sim_common import G, PD, box_on_slope, box_urdf, downhill, max_penetration, nao_on_slope
 
-FRICTION_DIRECTION_BUG = (
-    "core: in contact/solver.rs the sliding friction is the 2x2 block solution projected radially onto the "
-    "disc, which is not opposite to the slip when the tangent block of W is anisotropic (box corners): the "
-    "box's friction points ~26 deg off the slip and totals ~0.9 mu N, so it slides ~2 deg early and "
-    "accelerates ~0.44 m/s^2 too fast"
-)
-COM_DRIFT_BUG = (
-    "core: sim/mod.rs integrates q with the velocity before the momentum correction, so the COM does not "
-    "move by dt p+/m and the angular momentum about the COM is not kept (free fall: it changes by ~|L| in "
-    "2 s; energy is off by ~0.15 J, not shrinking with dt)"
-)
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +104,6 @@ def test_box_holds_below_the_friction_angle_and_slides_above(box, mu):
         assert fitted_acceleration(xs, 1e-3) > 0.05  # and accelerating
 
 
-@pytest.mark.xfail(reason=FRICTION_DIRECTION_BUG, strict=False)
 @pytest.mark.parametrize("mu", [0.3, 0.5, 0.8])
 def test_box_slope_threshold_and_sliding_acceleration_follow_coulomb(box, mu):
     """Scan the slope angle: the box switches from holding (< 1 mm in 1 s) to sliding within 2 degrees
@@ -211,7 +196,6 @@ def test_momentum_is_conserved_under_random_joint_torques_without_gravity(nao, p
     assert worst_p < 1e-9 and worst_l < 1e-9, (worst_p, worst_l)
 
 
-@pytest.mark.xfail(reason=COM_DRIFT_BUG, strict=False)
 @pytest.mark.parametrize("gravity", [0.0, G])
 def test_com_moves_with_the_momentum_and_angular_momentum_about_it_is_kept(nao, pin_nao, gravity):
     """In flight the COM follows the discrete ballistic path of its momentum (semi-implicit Euler:
@@ -308,12 +292,11 @@ def free_fall_energy_error(nao, pin_nao, seed=0):
 
 def test_energy_in_free_fall_drifts_by_the_ballistic_euler_error(nao, pin_nao):
     """The floating base: over 10 s of free fall the energy drift is the ballistic Euler term within
-    10 % (seen: 5 % with the current core, 0.01 % with the COM fix of COM_DRIFT_BUG)."""
+    10 % (seen: 0.01 %; 5 % before the COM was kept on the momentum)."""
     de, ballistic, _ = free_fall_energy_error(nao, pin_nao)
     assert de == pytest.approx(ballistic, rel=0.10), (de, ballistic)
 
 
-@pytest.mark.xfail(reason=COM_DRIFT_BUG, strict=False)
 def test_energy_in_free_fall_drifts_only_by_the_ballistic_euler_error(nao, pin_nao):
     """What is left after the ballistic term must be the small internal integration error (< 0.01 J
     in 10 s; seen with the COM fix: 2.6e-4 J at 1 ms, halving with dt)."""

@@ -255,16 +255,9 @@ impl Config {
 
 const MAGIC: &[u8; 8] = b"FBSIMST1";
 
-/// The generator's state. `Rng` keeps it private; its `Debug` form (`Rng { state: N }`) shows it, and
-/// `Rng::new(N)` restores it exactly (the state is the seed advanced); the round trip is checked here,
-/// so a change of that form fails loudly instead of restoring a wrong stream.
+/// The generator's state (`Rng::new` of it restores the stream).
 fn rng_state(r: &Rng) -> PyResult<u64> {
-    let s = format!("{r:?}");
-    s.split(|c: char| !c.is_ascii_digit())
-        .rfind(|t| !t.is_empty())
-        .and_then(|t| t.parse::<u64>().ok())
-        .filter(|&x| Rng::new(x) == *r)
-        .ok_or_else(|| PyRuntimeError::new_err(format!("floatbase internal error: cannot read the generator state from {s}")))
+    Ok(r.state())
 }
 
 struct Writer(Vec<u8>);

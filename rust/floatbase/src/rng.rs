@@ -11,6 +11,10 @@ impl Rng {
     pub fn new(seed: u64) -> Rng {
         Rng { state: seed }
     }
+    /// The generator's whole state (restore it with [`Rng::new`]).
+    pub fn state(&self) -> u64 {
+        self.state
+    }
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;

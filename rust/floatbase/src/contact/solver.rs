@@ -83,9 +83,45 @@ pub fn solve(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings,
                     let limit = mu * new_n;
                     let norm = (x1 * x1 + x2 * x2).sqrt();
                     if norm > limit {
-                        let k = if norm > 0.0 { limit / norm } else { 0.0 };
-                        x1 *= k;
-                        x2 *= k;
+                        if limit <= 0.0 {
+                            x1 = 0.0;
+                            x2 = 0.0;
+                        } else {
+                            // Sliding: the exact block solution on the disc's edge (maximal dissipation),
+                            // u_t = A x + c = -nu x, nu >= 0, |x| = limit: (A + nu I) x = -c.
+                            let (c1, c2) = (r1 - (a * lambda[t1] + bb * lambda[t2]), r2 - (bb * lambda[t1] + d * lambda[t2]));
+                            let solve = |nu: f64| {
+                                let (p, q, s) = (a + nu, bb, d + nu);
+                                let det = p * s - q * q;
+                                (-(s * c1 - q * c2) / det, -(p * c2 - q * c1) / det)
+                            };
+                            // |x(nu)| decreases from |x(0)| = norm > limit; Newton on 1/|x| (nearly linear).
+                            let mut nu = 0.0;
+                            for _ in 0..50 {
+                                let (y1, y2) = solve(nu);
+                                let n2 = (y1 * y1 + y2 * y2).sqrt();
+                                // d|x|/dnu = -xᵀ(A+nu I)⁻¹x / |x|
+                                let (z1, z2) = {
+                                    let (p, q, s) = (a + nu, bb, d + nu);
+                                    let det = p * s - q * q;
+                                    ((s * y1 - q * y2) / det, (p * y2 - q * y1) / det)
+                                };
+                                let dn = -(y1 * z1 + y2 * z2) / n2;
+                                // g(nu) = 1/limit - 1/|x|, g' = dn / |x|^2
+                                let g = 1.0 / limit - 1.0 / n2;
+                                let step = g / (dn / (n2 * n2));
+                                let next = (nu - step).max(0.0);
+                                if (next - nu).abs() <= 1e-14 * (1.0 + nu) {
+                                    nu = next;
+                                    break;
+                                }
+                                nu = next;
+                            }
+                            let (y1, y2) = solve(nu);
+                            let k = limit / (y1 * y1 + y2 * y2).sqrt().max(1e-300);
+                            x1 = y1 * k;
+                            x2 = y2 * k;
+                        }
                     }
                     let (d1, d2) = (x1 - lambda[t1], x2 - lambda[t2]);
                     lambda[t1] = x1;

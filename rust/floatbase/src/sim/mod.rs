@@ -31,7 +31,7 @@ use crate::contact::solver::{self, Block, Settings};
 use crate::contact::{detect, Contact, Ground};
 use crate::model::{Data, JointKind, Model, ModelError};
 use crate::rng::Rng;
-use crate::spatial::{Force, Mat3, Motion, Vec3};
+use crate::spatial::{Force, Mat3, Motion, Vec3, SE3};
 use std::fmt;
 
 /// Simulation settings.
@@ -517,12 +517,24 @@ impl Sim {
             let whole = data.o_ycrb[1];
             let gravity = Force::at_point(model.gravity * whole.mass, &whole.com());
             let target = h_before + (gravity + external) * dt + contact_impulse;
-            let (h_after, total) = world_momentum(model, data, &self.q_next, &self.v_free);
+            let (mut h_after, total) = world_momentum(model, data, &self.q_next, &self.v_free);
+            // The COM where the momentum puts it, `c⁺ = c + dt p⁺ / m` (so the angular momentum about the
+            // COM is kept too): a rigid translation δ of the whole robot, which adds δ × p to the angular
+            // momentum about the origin.
+            let shift = whole.com() + target.lin * (dt / whole.mass) - total.com();
+            let iq = model.joints[1].idx_q;
+            for k in 0..3 {
+                self.q_next[iq + k] += shift[k];
+            }
+            h_after.ang += shift.cross(&h_after.lin);
+            let total = total.transformed(&SE3::from_translation(shift));
+            let mut base_pose = data.o_m_i[1];
+            base_pose.trans += shift;
             let dh = (target - h_after).to_vec6();
             if let Some(ch) = total.matrix().cholesky() {
                 let dv_world = Motion::from_vec6(&ch.solve(&dh));
                 let base = model.joints[1].idx_v;
-                let dv = data.o_m_i[1].act_inv_motion(&dv_world);
+                let dv = base_pose.act_inv_motion(&dv_world);
                 for k in 0..3 {
                     self.v_free[base + k] += dv.lin[k];
                     self.v_free[base + 3 + k] += dv.ang[k];

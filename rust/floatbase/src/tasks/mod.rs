@@ -3,7 +3,9 @@
 pub mod balance_run;
 pub mod balance_task;
 pub mod min_jerk;
+pub mod push_recovery;
 
 pub use balance_run::{run_balance_task, BalanceReport, Sample};
 pub use balance_task::{BalanceTask, BalanceTaskParams, Phase, Side};
 pub use min_jerk::min_jerk;
+pub use push_recovery::{largest_survived_impulse, survives, PushTrial, Stance};
