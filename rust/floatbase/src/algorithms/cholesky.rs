@@ -14,6 +14,7 @@ pub fn decompose(model: &Model, data: &mut Data) {
 /// Factors a matrix with the sparsity of `model`'s mass matrix in place (`Lᵀ D L`, as [`decompose`]).
 pub fn factor(model: &Model, h: &mut nalgebra::DMatrix<f64>) {
     let nv = model.nv;
+    assert_eq!(h.shape(), (nv, nv), "the factored matrix must be nv × nv");
     let h = h.as_mut_slice();
     for k in (0..nv).rev() {
         let anc = &model.dof_ancestors[k];
@@ -22,7 +23,13 @@ pub fn factor(model: &Model, h: &mut nalgebra::DMatrix<f64>) {
             let a = h[i * nv + k] / dk; // H[k, i]
             // H[i, j] -= a H[k, j] for j = i and its ancestors, kept symmetric in the lower triangle.
             for &j in &anc[m..] {
-                h[j * nv + i] -= a * h[j * nv + k];
+                debug_assert!(i < nv && j < nv && k < nv);
+                // SAFETY: `dof_ancestors` holds coordinates < nv (built by `Model::add_joint`) and
+                // `h` is nv × nv, so both indices are < nv².
+                unsafe {
+                    let hkj = *h.get_unchecked(j * nv + k);
+                    *h.get_unchecked_mut(j * nv + i) -= a * hkj;
+                }
             }
             h[i * nv + k] = a;
         }

@@ -37,19 +37,18 @@ impl Default for Settings {
 pub fn solve(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings, lambda: &mut [f64], u: &mut [f64]) -> usize {
     let n = b.len();
     debug_assert!(w.nrows() == n && lambda.len() == n && u.len() == n);
-    // u = W λ + b.
-    for r in 0..n {
-        let mut s = b[r];
-        for c in 0..n {
-            s += w[(r, c)] * lambda[c];
+    // u = W λ + b, column by column (W is column-major and symmetric).
+    u.copy_from_slice(b);
+    let ws = w.as_slice();
+    let column = |c: usize| &ws[c * n..(c + 1) * n];
+    for (c, &l) in lambda.iter().enumerate() {
+        if l != 0.0 {
+            u.iter_mut().zip(column(c)).for_each(|(ur, wc)| *ur += wc * l);
         }
-        u[r] = s;
     }
     let update = |u: &mut [f64], col: usize, d: f64| {
         if d != 0.0 {
-            for (r, ur) in u.iter_mut().enumerate() {
-                *ur += w[(r, col)] * d;
-            }
+            u.iter_mut().zip(column(col)).for_each(|(ur, wc)| *ur += wc * d);
         }
     };
     let mut sweeps = 0;

@@ -14,8 +14,9 @@ pub fn nao() -> Model {
 }
 
 /// NAO's standing posture, by joint name (others at zero): knees bent with hip + knee + ankle pitch = 0
-/// so the soles stay parallel to the trunk, arms hanging slightly forward and out.
-pub const STANDING_POSTURE: [(&str, f64); 14] = [
+/// so the soles stay parallel to the trunk, arms hanging slightly forward and out, hands half open (off
+/// their stops).
+pub const STANDING_POSTURE: [(&str, f64); 16] = [
     ("LHipPitch", -0.25),
     ("LKneePitch", 0.5),
     ("LAnklePitch", -0.25),
@@ -30,6 +31,8 @@ pub const STANDING_POSTURE: [(&str, f64); 14] = [
     ("RShoulderRoll", -0.15),
     ("RElbowYaw", 1.2),
     ("RElbowRoll", 0.5),
+    ("LHand", 0.3),
+    ("RHand", 0.3),
 ];
 
 /// The neutral configuration of `model` with the joints of [`STANDING_POSTURE`] it has set to their angles.

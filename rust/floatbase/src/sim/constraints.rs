@@ -25,6 +25,8 @@ pub struct Rows {
     pub values: Vec<f64>,
     /// `D⁻¹ Z` on the path.
     scaled: Vec<f64>,
+    /// `L` restricted to a path, packed by rows (row m holds its m entries left of the diagonal).
+    l_path: Vec<f64>,
 }
 
 impl Rows {
@@ -64,16 +66,25 @@ impl Rows {
         let h = data.mass_factor.as_slice();
         let n = self.len();
         self.scaled.clear();
+        // L on a path is dense lower triangular: gather it once per run of rows on the same body.
+        let mut gathered = usize::MAX;
         for r in 0..n {
-            let p = &paths[self.joint[r]];
-            let z = &mut self.values[self.start[r]..self.start[r] + p.len()];
-            for m in (0..p.len()).rev() {
+            let j = self.joint[r];
+            let p = &paths[j];
+            let len = p.len();
+            if gathered != j {
+                self.l_path.clear();
+                for (m, &pm) in p.iter().enumerate() {
+                    self.l_path.extend(p[..m].iter().map(|&pn| h[pn * nv + pm])); // L[p[m], p[n]], n < m
+                }
+                gathered = j;
+            }
+            let z = &mut self.values[self.start[r]..self.start[r] + len];
+            for m in (1..len).rev() {
                 let zm = z[m];
                 if zm != 0.0 {
-                    let col = p[m];
-                    for nn in 0..m {
-                        z[nn] -= h[p[nn] * nv + col] * zm; // L[p[m], p[nn]]
-                    }
+                    let row = &self.l_path[m * (m - 1) / 2..m * (m - 1) / 2 + m];
+                    z[..m].iter_mut().zip(row).for_each(|(zn, l)| *zn -= l * zm);
                 }
             }
             for (m, &k) in p.iter().enumerate() {
@@ -83,20 +94,27 @@ impl Rows {
         if w.nrows() != n {
             *w = DMatrix::zeros(n, n);
         }
-        let mut cached = (usize::MAX, usize::MAX, 0);
+        // Rows come in runs on the same body (a contact's three, a foot's corners): one common-ancestor
+        // search per pair of runs.
+        let mut runs: Vec<(usize, usize)> = Vec::new();
         for r in 0..n {
-            let jr = self.joint[r];
-            for c in r..n {
-                let jc = self.joint[c];
-                if (cached.0, cached.1) != (jr, jc) {
-                    cached = (jr, jc, paths[common_ancestor(model, jr, jc)].len());
+            match runs.last_mut() {
+                Some((start, end)) if self.joint[*start] == self.joint[r] => *end = r + 1,
+                _ => runs.push((r, r + 1)),
+            }
+        }
+        for (a, &(ra, ea)) in runs.iter().enumerate() {
+            for &(rb, eb) in &runs[a..] {
+                let len = paths[common_ancestor(model, self.joint[ra], self.joint[rb])].len();
+                for r in ra..ea {
+                    let zr = &self.scaled[self.start[r]..self.start[r] + len];
+                    for c in rb.max(r)..eb {
+                        let zc = &self.values[self.start[c]..self.start[c] + len];
+                        let s: f64 = zr.iter().zip(zc).map(|(a, b)| a * b).sum();
+                        w[(r, c)] = s;
+                        w[(c, r)] = s;
+                    }
                 }
-                let len = cached.2;
-                let zr = &self.scaled[self.start[r]..self.start[r] + len];
-                let zc = &self.values[self.start[c]..self.start[c] + len];
-                let s: f64 = zr.iter().zip(zc).map(|(a, b)| a * b).sum();
-                w[(r, c)] = s;
-                w[(c, r)] = s;
             }
         }
     }
