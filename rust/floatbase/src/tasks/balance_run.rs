@@ -22,6 +22,8 @@ pub struct Sample {
     pub sole_force: [f64; 2],
     pub tau: Vec<f64>,
     pub soles: [Vec3; 2],
+    /// The simulator's configuration (`nq`), for drawing the robot.
+    pub q: Vec<f64>,
 }
 
 /// What a run shows.
@@ -161,7 +163,7 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
             return Ok(report);
         }
         if tick % log_every == 0 {
-            report.samples.push(Sample { time: t + dt, phase, com, com_target: targets.com, com_margin: margin, support: hull, sole_force: force, tau: tau.as_slice().to_vec(), soles: sole_pos });
+            report.samples.push(Sample { time: t + dt, phase, com, com_target: targets.com, com_margin: margin, support: hull, sole_force: force, tau: tau.as_slice().to_vec(), soles: sole_pos, q });
         }
     }
     report.completed = true;
