@@ -22,9 +22,34 @@ import hashlib
 import os
 import tempfile
 
-from ._floatbase import Model, Sim, SimState, SimulationDiverged, __version__, nao_urdf
+from ._floatbase import (
+    BalanceController,
+    BalanceTask,
+    CogIk,
+    Model,
+    OperationalSpace,
+    Sim,
+    SimState,
+    SimulationDiverged,
+    __version__,
+    contact_drift,
+    contact_jacobian,
+    force_law,
+    largest_survived_impulse,
+    nao_urdf,
+    project_consistent,
+    push_survives,
+    qr_law,
+    run_balance_task,
+)
 
-__all__ = ["Model", "Sim", "SimState", "SimulationDiverged", "nao_urdf", "nao_urdf_path", "__version__"]
+__all__ = [
+    "Model", "Sim", "SimState", "SimulationDiverged", "nao_urdf", "nao_urdf_path", "__version__",
+    # controllers and tasks (issue 4)
+    "OperationalSpace", "qr_law", "force_law", "project_consistent", "contact_jacobian", "contact_drift",
+    "CogIk", "BalanceController", "BalanceTask", "run_balance_task", "push_survives",
+    "largest_survived_impulse",
+]
 
 
 def nao_urdf_path() -> str:

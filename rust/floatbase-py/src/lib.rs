@@ -28,6 +28,7 @@ use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
+mod control;
 mod sim;
 
 // ---------------------------------------------------------------------------------------------------------
@@ -768,6 +769,17 @@ impl Model {
         self.guarded(|m, _| configuration::difference(m, q0.slice(), q1.slice(), dst))?;
         Ok(out)
     }
+
+    /// The collision shapes: `[{name, shape, size, joint, placement}]` (see `control.rs`).
+    #[getter]
+    fn geometries<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyList>> {
+        control::geometries(py, self)
+    }
+
+    /// World poses of the collision shapes at `q`, (ngeometries, 4, 4), in `geometries` order.
+    fn geometry_placements<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        control::geometry_placements(py, self, q)
+    }
 }
 
 /// The text of the built-in NAO URDF (the same model as `Model.nao()`).
@@ -783,6 +795,7 @@ fn _floatbase(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::SimState>()?;
     m.add("SimulationDiverged", m.py().get_type::<sim::SimulationDiverged>())?;
     m.add_function(wrap_pyfunction!(nao_urdf, m)?)?;
+    control::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

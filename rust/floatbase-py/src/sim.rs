@@ -917,3 +917,30 @@ impl Sim {
         self.fsr_names.clone()
     }
 }
+
+// ---------------------------------------------------------------------------------------------------------
+// For the controller bindings (control.rs)
+// ---------------------------------------------------------------------------------------------------------
+
+impl Sim {
+    /// The core simulator.
+    pub(crate) fn core_mut(&mut self) -> &mut core::Sim {
+        &mut self.sim
+    }
+}
+
+/// Simulator options from a dict of `Sim(...)` keyword arguments (`dt`, `friction`, `seed` and the rest),
+/// validated as `Sim(...)` does; `None` gives the defaults.
+pub(crate) fn options_from_dict<'py>(kw: Option<&Bound<'py, PyDict>>) -> PyResult<SimOptions> {
+    let Some(kw) = kw else { return Ok(Config::parse(None, None, None, None)?.options) };
+    let rest = kw.copy()?;
+    fn take<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let v = d.get_item(k)?;
+        if v.is_some() {
+            d.del_item(k)?;
+        }
+        Ok(v)
+    }
+    let (dt, friction, seed) = (take(&rest, "dt")?, take(&rest, "friction")?, take(&rest, "seed")?);
+    Ok(Config::parse(dt.as_ref(), friction.as_ref(), seed.as_ref(), Some(&rest))?.options)
+}
