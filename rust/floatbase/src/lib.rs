@@ -6,6 +6,7 @@
 pub mod algorithms;
 pub mod contact;
 pub mod control;
+pub mod envs;
 pub mod model;
 pub mod rng;
 pub mod sim;

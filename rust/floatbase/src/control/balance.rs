@@ -4,7 +4,7 @@
 //! whole desired configuration, base included; the PD on the base error acts through the contacts.
 
 use super::cog_ik::{CogIk, FrameRow, JointRow};
-use super::inverse_dynamics::{distribute_internal_forces, ContactQr, IdSolution};
+use super::inverse_dynamics::{distribute_internal_forces, force_law, ContactQr, IdSolution};
 use super::ContactSet;
 use crate::algorithms::{compute_all_terms, difference};
 use crate::model::{Data, Model};
@@ -45,7 +45,16 @@ pub struct BalanceTargets {
     pub frames: Vec<FrameRow>,
 }
 
-/// COG IK + joint PD + QR inverse dynamics.
+/// Which floating-base inverse dynamics turns `q̈_ref` into torques.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InverseDynamicsLaw {
+    /// The QR law (no contact forces needed).
+    Qr,
+    /// The force-measurement law, fed `BalanceController::measured` (the sole wrenches, as `λ`).
+    ForceMeasurement,
+}
+
+/// COG IK + joint PD + QR (or force-measurement) inverse dynamics.
 #[derive(Clone, Debug)]
 pub struct BalanceController {
     pub model: Model,
@@ -63,6 +72,9 @@ pub struct BalanceController {
     pub sole_centre: Vec3,
     last_active: Vec<bool>,
     qr: ContactQr,
+    pub law: InverseDynamicsLaw,
+    /// Measured wrenches of the active contacts (`6 k`), read by the force-measurement law.
+    pub measured: DVector<f64>,
 }
 
 impl BalanceController {
@@ -83,6 +95,8 @@ impl BalanceController {
             sole_centre: Vec3::new(0.02, 0.0, 0.0),
             last_active: contacts.active.clone(),
             qr: ContactQr::default(),
+            law: InverseDynamicsLaw::Qr,
+            measured: DVector::zeros(0),
             model,
             gains,
             contacts,
@@ -178,6 +192,10 @@ impl BalanceController {
         self.last = self.qr.solve(model, &self.m, &h, &qdd);
         if self.jc.nrows() > 6 {
             self.distribute(q);
+        }
+        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.nrows() {
+            self.last.tau = force_law(&self.model, &self.m, &h, &self.jc, &self.measured, &qdd);
+            self.last.lambda.copy_from(&self.measured);
         }
         // Friction compensation: the drives' viscous and (regularized) Coulomb friction at the measured speed.
         for (i, tau) in self.last.tau.iter_mut().enumerate() {

@@ -200,6 +200,16 @@ impl BalanceTask {
         (Phase::Done, t - self.duration())
     }
 
+    /// How far through its phase time `t` is, in [0, 1].
+    pub fn phase_progress(&self, t: f64) -> f64 {
+        for &(_, start, d) in &self.segments {
+            if t < start + d {
+                return if d > 0.0 { ((t - start) / d).clamp(0.0, 1.0) } else { 1.0 };
+            }
+        }
+        1.0
+    }
+
     /// The COG target over the stance foot.
     pub fn stance_com(&self, side: Side) -> Vec3 {
         let c = self.foot_centres[side.index()];

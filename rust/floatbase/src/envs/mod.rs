@@ -1,0 +1,12 @@
+//! Reinforcement-learning environments over the simulator (as Gymnasium's MuJoCo envs are over MuJoCo):
+//! the NAO balancing under pushes with a policy's action added as a residual to the analytic balance
+//! law. Observation, reward and termination are computed here so a batch of environments steps with no
+//! Python per sub-environment. The simulator and controllers know nothing of this module.
+
+mod config;
+mod nao_env;
+mod vector;
+
+pub use config::{BaseLaw, EnvConfig, PushConfig, Randomization, ResidualMode, ScriptedPush, SensorNoise, TaskKind};
+pub use nao_env::{NaoEnv, RewardTerms, StepOutcome};
+pub use vector::VecEnv;

@@ -1,0 +1,517 @@
+//! One NAO environment: reset, step at the control rate, observation, reward, termination.
+
+use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind};
+use crate::algorithms::{center_of_mass, forward_kinematics, update_frame_placements};
+use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, InverseDynamicsLaw};
+use crate::model::nao::nao;
+use crate::model::{Data, Model};
+use crate::rng::Rng;
+use crate::sim::{Sim, SimError, SimOptions};
+use crate::spatial::{Inertia, Vec3};
+use crate::tasks::balance_run::{convex_hull, polygon_margin};
+use crate::tasks::push_recovery::fallen;
+use crate::tasks::{BalanceTask, BalanceTaskParams, Phase, Side};
+use nalgebra::DVector;
+use std::collections::VecDeque;
+
+/// The terms of one step's reward (their sum is the reward).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RewardTerms {
+    /// +1 per step alive.
+    pub alive: f64,
+    /// COG ground projection inside the support polygon: `0.5 clip(margin / 2 cm, −1, 1)`.
+    pub com_margin: f64,
+    /// Trunk upright: `0.5 cos(tilt)`.
+    pub upright: f64,
+    /// `−0.01 mean((τ / τ_max)²)`.
+    pub effort: f64,
+    /// `−0.1 mean(a²)`.
+    pub residual: f64,
+    /// −10 on a fall.
+    pub fall: f64,
+}
+
+impl RewardTerms {
+    pub fn total(&self) -> f64 {
+        self.alive + self.com_margin + self.upright + self.effort + self.residual + self.fall
+    }
+}
+
+/// A push applied during a step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AppliedPush {
+    pub time: f64,
+    pub body: String,
+    pub impulse: [f64; 3],
+    pub duration: f64,
+}
+
+/// What a step returns besides the observation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepOutcome {
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub terms: RewardTerms,
+    /// The simulation diverged (the episode ends; the observation is the last finite state's).
+    pub diverged: bool,
+    pub pushes: Vec<AppliedPush>,
+    pub phase: &'static str,
+}
+
+const PHASES: [&str; 7] = ["pause", "shift", "lift", "balance", "put_down", "settle", "shift_back"];
+
+/// One NAO balancing environment.
+#[derive(Clone, Debug)]
+pub struct NaoEnv {
+    pub config: EnvConfig,
+    nominal: Model,
+    sim: Sim,
+    ctrl: BalanceController,
+    task: Option<BalanceTask>,
+    rng: Rng,
+    data: Data,
+    steps: usize,
+    next_push: f64,
+    scripted: Option<Vec<ScriptedPush>>,
+    push_joints: Vec<(String, usize)>,
+    delay: VecDeque<Vec<f64>>,
+    latency: usize,
+    strength: f64,
+    com0: Vec3,
+    posture0: Vec<f64>,
+    posture_offset: Vec<f64>,
+    obs: Vec<f32>,
+    last_action: Vec<f32>,
+    phase: Phase,
+    soles: [usize; 2],
+    sole_geoms: [Option<usize>; 2],
+    done: bool,
+}
+
+impl NaoEnv {
+    pub fn new(config: EnvConfig) -> Result<NaoEnv, String> {
+        config.validate()?;
+        if config.base == BaseLaw::None && config.residual == ResidualMode::Cog {
+            return Err("residual='cog' needs an analytic base law (base='qr' or 'force'), not base='none'".into());
+        }
+        let nominal = nao();
+        let options = SimOptions { dt: config.sim_dt, ..SimOptions::default() };
+        let sim = Sim::new(nominal.clone(), options).map_err(|e| e.to_string())?;
+        let mut push_joints = Vec::new();
+        for b in &config.pushes.bodies {
+            let f = nominal.frame_id(b).map_err(|_| format!("unknown push body '{b}'"))?;
+            push_joints.push((b.clone(), nominal.frames[f].parent_joint));
+        }
+        let soles = [nominal.frame_id("l_sole").map_err(|e| e.to_string())?, nominal.frame_id("r_sole").map_err(|e| e.to_string())?];
+        let sole_geoms = ["l_sole", "r_sole"].map(|n| nominal.geometries.iter().position(|g| g.name == n));
+        let q0 = sim.q().to_vec();
+        let ctrl = BalanceController::new(nominal.clone(), ContactSet::nao_feet(&nominal).map_err(|e| e.to_string())?, &q0, BalanceGains::default());
+        let mut env = NaoEnv {
+            data: Data::new(&nominal),
+            posture0: q0.clone(),
+            posture_offset: vec![0.0; nominal.nq],
+            nominal,
+            sim,
+            ctrl,
+            task: None,
+            rng: Rng::new(0),
+            steps: 0,
+            next_push: f64::INFINITY,
+            scripted: None,
+            push_joints,
+            delay: VecDeque::new(),
+            latency: 0,
+            strength: 1.0,
+            com0: Vec3::zeros(),
+            obs: Vec::new(),
+            last_action: Vec::new(),
+            phase: Phase::Pause,
+            soles,
+            sole_geoms,
+            done: false,
+            config,
+        };
+        env.last_action = vec![0.0; env.action_dim()];
+        env.reset(Some(0), None)?;
+        Ok(env)
+    }
+
+    /// Number of actuated joints.
+    pub fn nu(&self) -> usize {
+        self.sim.nu()
+    }
+
+    pub fn action_dim(&self) -> usize {
+        match self.config.residual {
+            ResidualMode::Torque => self.nu(),
+            ResidualMode::Cog => 3 + self.nu(),
+        }
+    }
+
+    /// Control period (s).
+    pub fn dt(&self) -> f64 {
+        self.config.substeps() as f64 * self.config.sim_dt
+    }
+
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The observation layout.
+    pub fn observation_names(&self) -> Vec<String> {
+        let mut n: Vec<String> = Vec::new();
+        for s in ["gyro", "accelerometer", "gravity"] {
+            for a in ["x", "y", "z"] {
+                n.push(format!("{s}_{a}"));
+            }
+        }
+        let joints: Vec<String> = self.sim.actuated_dofs().iter().map(|&k| self.nominal.joints[self.nominal.dof_joint[k]].name.clone()).collect();
+        n.extend(joints.iter().map(|j| format!("q_{j}")));
+        n.extend(joints.iter().map(|j| format!("qd_{j}")));
+        for f in ["LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR", "RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"] {
+            n.push(format!("fsr_{f}"));
+        }
+        n.push("contact_l_sole".into());
+        n.push("contact_r_sole".into());
+        n.extend(PHASES.iter().map(|p| format!("phase_{p}")));
+        n.push("phase_progress".into());
+        for s in ["com", "com_target"] {
+            for a in ["x", "y", "z"] {
+                n.push(format!("{s}_{a}"));
+            }
+        }
+        n.extend((0..self.action_dim()).map(|i| format!("previous_action_{i}")));
+        n
+    }
+
+    pub fn observation(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// Starts an episode: reseeds when `seed` is given (else continues the stream), draws the robot's
+    /// randomization and the push schedule, or takes `pushes` as the whole schedule.
+    pub fn reset(&mut self, seed: Option<u64>, pushes: Option<Vec<ScriptedPush>>) -> Result<&[f32], String> {
+        if let Some(s) = seed {
+            self.rng = Rng::new(s ^ 0x5EED_F10A7BA5E);
+        }
+        if let Some(p) = &pushes {
+            for push in p {
+                if !self.push_joints.iter().any(|(b, _)| *b == push.body) && self.nominal.frame_id(&push.body).is_err() {
+                    return Err(format!("unknown push body '{}'", push.body));
+                }
+                if !(push.time >= 0.0 && push.time.is_finite()) || !(push.duration > 0.0 && push.duration.is_finite()) || !push.impulse.iter().all(|x| x.is_finite()) {
+                    return Err(format!("push at {} s: time must be >= 0, duration > 0 and the impulse finite", push.time));
+                }
+            }
+        }
+        self.scripted = pushes;
+        // Randomize the simulated robot (the controller keeps the nominal one).
+        let r = self.config.randomization.clone();
+        for i in 1..self.nominal.njoints() {
+            let y = self.nominal.inertias[i];
+            if y.mass <= 0.0 {
+                continue;
+            }
+            let scale = 1.0 + r.mass * self.rng.range(-1.0, 1.0);
+            let offset = Vec3::new(self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0)) * r.com_offset;
+            self.sim.model.inertias[i] = Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale);
+        }
+        self.sim.options.friction = self.rng.range(r.friction.0, r.friction.1);
+        self.strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
+        self.latency = if r.latency > 0 { (self.rng.next_u64() % (r.latency as u64 + 1)) as usize } else { 0 };
+        let noise = self.config.noise.clone();
+        self.sim.options.gyro_noise = noise.gyro;
+        self.sim.options.accelerometer_noise = noise.accelerometer;
+        self.sim.options.fsr_noise = noise.fsr;
+        self.sim.seed(self.rng.next_u64());
+        self.sim.reset_standing().map_err(|e| e.to_string())?;
+        let q = self.sim.q().to_vec();
+        self.ctrl = BalanceController::new(self.nominal.clone(), ContactSet::nao_feet(&self.nominal).map_err(|e| e.to_string())?, &q, BalanceGains::default());
+        self.ctrl.law = if self.config.base == BaseLaw::Force { InverseDynamicsLaw::ForceMeasurement } else { InverseDynamicsLaw::Qr };
+        self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
+        self.posture0 = q.clone();
+        self.posture_offset.iter_mut().for_each(|x| *x = 0.0);
+        self.task = match self.config.task {
+            TaskKind::Balance => None,
+            TaskKind::OneLeg => {
+                let params = BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() };
+                Some(BalanceTask::new(&self.nominal, &q, params).map_err(|e| e.to_string())?)
+            }
+        };
+        self.next_push = if self.scripted.is_some() { f64::INFINITY } else { self.rng.range(self.config.pushes.interval.0, self.config.pushes.interval.1) };
+        self.delay.clear();
+        self.steps = 0;
+        self.done = false;
+        self.phase = Phase::Pause;
+        self.last_action.iter_mut().for_each(|x| *x = 0.0);
+        self.observe();
+        Ok(&self.obs)
+    }
+
+    /// Pushes due in `[t, t + dt)`.
+    fn apply_pushes(&mut self, t: f64, dt: f64, out: &mut Vec<AppliedPush>) -> Result<(), String> {
+        let mut due: Vec<AppliedPush> = Vec::new();
+        if let Some(list) = &self.scripted {
+            for p in list.iter().filter(|p| p.time >= t - 1e-12 && p.time < t + dt - 1e-12) {
+                due.push(AppliedPush { time: p.time, body: p.body.clone(), impulse: p.impulse, duration: p.duration });
+            }
+        } else if t + 1e-12 >= self.next_push {
+            let cfg = &self.config.pushes;
+            let magnitude = self.rng.range(cfg.impulse.0, cfg.impulse.1);
+            let angle = self.rng.range(0.0, std::f64::consts::TAU);
+            let body = self.push_joints[(self.rng.next_u64() % self.push_joints.len() as u64) as usize].0.clone();
+            due.push(AppliedPush { time: t, body, impulse: [magnitude * angle.cos(), magnitude * angle.sin(), 0.0], duration: cfg.duration });
+            self.next_push = t + self.rng.range(cfg.interval.0, cfg.interval.1);
+        }
+        for p in due {
+            let f = self.nominal.frame_id(&p.body).map_err(|e| e.to_string())?;
+            let joint = self.nominal.frames[f].parent_joint;
+            self.sim.push(joint, Vec3::new(p.impulse[0], p.impulse[1], p.impulse[2]), p.duration).map_err(|e| e.to_string())?;
+            out.push(p);
+        }
+        Ok(())
+    }
+
+    /// The sole wrenches `[f; n]` (moments about each sole frame) the simulator's contacts exert, for the
+    /// active soles: what a force–torque sensor in each foot would read.
+    fn measured_wrenches(&mut self) -> DVector<f64> {
+        let q = self.sim.q().to_vec();
+        forward_kinematics(&self.nominal, &mut self.data, &q);
+        update_frame_placements(&self.nominal, &mut self.data);
+        let active: Vec<usize> = (0..2).filter(|&k| self.ctrl.contacts.active[k]).collect();
+        let mut w = DVector::zeros(6 * active.len());
+        for (r, &k) in active.iter().enumerate() {
+            let origin = self.data.o_m_f[self.soles[k]].trans;
+            for c in self.sim.contacts().iter().filter(|c| Some(c.contact.geometry) == self.sole_geoms[k]) {
+                let n = (c.contact.point - origin).cross(&c.force);
+                for a in 0..3 {
+                    w[6 * r + a] += c.force[a];
+                    w[6 * r + 3 + a] += n[a];
+                }
+            }
+        }
+        w
+    }
+
+    /// One control step (`substeps` simulator steps) with `action` in [−1, 1] (clipped).
+    pub fn step(&mut self, action: &[f32]) -> Result<StepOutcome, String> {
+        if action.len() != self.action_dim() {
+            return Err(format!("action must have {} entries, got {}", self.action_dim(), action.len()));
+        }
+        if let Some(i) = action.iter().position(|x| !x.is_finite()) {
+            return Err(format!("action[{i}] is not finite"));
+        }
+        if self.done {
+            return Err("the episode has ended: call reset()".into());
+        }
+        let a: Vec<f64> = action.iter().map(|x| (*x as f64).clamp(-1.0, 1.0)).collect();
+        let dt = self.config.sim_dt;
+        let nu = self.nu();
+        let scale = self.config.residual_scale;
+        let limits: Vec<f64> = self.sim.actuated_dofs().iter().map(|&k| self.nominal.effort_limit[k]).collect();
+        let actuated_q: Vec<usize> = self.sim.actuated_dofs().iter().map(|&k| self.nominal.joints[self.nominal.dof_joint[k]].idx_q).collect();
+        let mut out = StepOutcome::default();
+        let mut effort = 0.0;
+        // COG-mode residual on the IK's posture targets, applied as a change of offset.
+        if self.config.residual == ResidualMode::Cog {
+            for (i, &iq) in actuated_q.iter().enumerate() {
+                let offset = scale * 0.2 * a[3 + i];
+                self.ctrl.ik.posture[iq] += offset - self.posture_offset[iq];
+                self.posture_offset[iq] = offset;
+            }
+        }
+        for _ in 0..self.config.substeps() {
+            let t = self.sim.time();
+            self.apply_pushes(t, dt, &mut out.pushes)?;
+            let mut tau = vec![0.0; nu];
+            if self.config.base != BaseLaw::None {
+                let (phase, mut targets, flags) = match &mut self.task {
+                    None => (Phase::Pause, BalanceTargets { com: self.com0, ..Default::default() }, [true, true]),
+                    Some(task) => task.targets(&self.nominal, t, &self.ctrl.ik.q_des),
+                };
+                self.phase = phase;
+                if self.config.residual == ResidualMode::Cog {
+                    for k in 0..3 {
+                        targets.com[k] += scale * 0.02 * a[k];
+                    }
+                }
+                if self.ctrl.contacts.active != flags {
+                    self.ctrl.contacts.active.copy_from_slice(&flags);
+                }
+                if self.config.base == BaseLaw::Force {
+                    self.ctrl.measured = self.measured_wrenches();
+                }
+                let (q, v) = (self.sim.q().to_vec(), self.sim.v().to_vec());
+                tau.copy_from_slice(self.ctrl.compute(&q, &v, &targets, dt).tau.as_slice());
+            }
+            if self.config.residual == ResidualMode::Torque {
+                for i in 0..nu {
+                    tau[i] += scale * limits[i] * a[i];
+                }
+            }
+            for i in 0..nu {
+                tau[i] = (tau[i] * self.strength).clamp(-limits[i], limits[i]);
+                effort += (tau[i] / limits[i]).powi(2) / nu as f64;
+            }
+            self.delay.push_back(tau);
+            let applied = if self.delay.len() > self.latency { self.delay.pop_front().unwrap() } else { vec![0.0; nu] };
+            match self.sim.step(&applied) {
+                Ok(()) => {}
+                Err(SimError::Diverged { .. }) => {
+                    out.diverged = true;
+                    break;
+                }
+                Err(e) => return Err(e.to_string()),
+            }
+        }
+        self.steps += 1;
+        self.last_action.copy_from_slice(action);
+        self.observe();
+        let (margin, cos_tilt) = self.support_and_tilt();
+        let fell = out.diverged || fallen(&self.sim, &self.sim.model, &mut self.data, &self.sole_geoms);
+        out.terms = RewardTerms {
+            alive: 1.0,
+            com_margin: 0.5 * (margin / 0.02).clamp(-1.0, 1.0),
+            upright: 0.5 * cos_tilt,
+            effort: -0.01 * effort / self.config.substeps() as f64,
+            residual: -0.1 * a.iter().map(|x| x * x).sum::<f64>() / a.len() as f64,
+            fall: if fell { -10.0 } else { 0.0 },
+        };
+        out.reward = out.terms.total();
+        out.terminated = fell;
+        out.truncated = !fell && self.steps >= self.config.max_episode_steps;
+        out.phase = PHASES[self.phase.code().min(6) as usize];
+        self.done = out.terminated || out.truncated;
+        Ok(out)
+    }
+
+    /// COG margin to the loaded contact polygon (m; −1 with no support) and the trunk tilt's cosine.
+    fn support_and_tilt(&mut self) -> (f64, f64) {
+        let points: Vec<[f64; 2]> = self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]).collect();
+        let q = self.sim.q().to_vec();
+        let com = center_of_mass(&self.sim.model, &mut self.data, &q);
+        let hull = convex_hull(points);
+        let margin = if hull.len() >= 3 { polygon_margin(&hull, [com.x, com.y]) } else { -1.0 };
+        let (x, y) = (q[3], q[4]);
+        (margin, 1.0 - 2.0 * (x * x + y * y))
+    }
+
+    /// What the robot senses, in the layout of [`NaoEnv::observation_names`].
+    fn observe(&mut self) {
+        let noise = self.config.noise.clone();
+        let imu = self.sim.imu().expect("the NAO has an IMU");
+        let fsr = self.sim.fsr();
+        let q = self.sim.q().to_vec();
+        let v = self.sim.v().to_vec();
+        let obs = &mut self.obs;
+        obs.clear();
+        obs.extend(imu.gyro.iter().map(|x| *x as f32));
+        obs.extend(imu.accelerometer.iter().map(|x| *x as f32));
+        // Gravity direction in the trunk frame (the NAO's inertial unit estimates its angles).
+        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        let g = quat.inverse() * Vec3::new(0.0, 0.0, -1.0);
+        obs.extend(g.iter().map(|x| *x as f32));
+        let dofs = self.sim.actuated_dofs().to_vec();
+        let mut q_meas = q.clone();
+        for &k in &dofs {
+            let iq = self.nominal.joints[self.nominal.dof_joint[k]].idx_q;
+            q_meas[iq] += noise.encoder * self.rng.normal();
+            obs.push(q_meas[iq] as f32);
+        }
+        for &k in &dofs {
+            obs.push((v[k] + noise.encoder_velocity * self.rng.normal()) as f32);
+        }
+        obs.extend(fsr.iter().map(|x| *x as f32));
+        obs.extend(self.ctrl.contacts.active.iter().map(|a| if *a { 1.0 } else { 0.0 }));
+        let code = self.phase.code() as usize;
+        obs.extend((0..PHASES.len()).map(|i| if i == code { 1.0 } else { 0.0 }));
+        let progress = self.task.as_ref().map_or(0.0, |task| task.phase_progress(self.sim.time()));
+        obs.push(progress as f32);
+        // COG and its target relative to the soles' midpoint, from the nominal kinematics at the measured
+        // joints (the base position cancels).
+        let com = center_of_mass(&self.nominal, &mut self.data, &q_meas);
+        update_frame_placements(&self.nominal, &mut self.data);
+        let mid = (self.data.o_m_f[self.soles[0]].trans + self.data.o_m_f[self.soles[1]].trans) * 0.5;
+        obs.extend((com - mid).iter().map(|x| *x as f32));
+        let target = match &self.task {
+            Some(task) => match self.phase.single_support() {
+                Some(s) => task.stance_com(s),
+                None => self.com0,
+            },
+            None => self.com0,
+        };
+        obs.extend((target - mid).iter().map(|x| *x as f32));
+        obs.extend(self.last_action.iter().copied());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::envs::VecEnv;
+
+    fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> Vec<f32> {
+        let mut rng = Rng::new(seed);
+        let mut trace = Vec::new();
+        for _ in 0..steps {
+            let a: Vec<f32> = (0..env.action_dim()).map(|_| rng.range(-1.0, 1.0) as f32).collect();
+            let out = env.step(&a).unwrap();
+            trace.extend_from_slice(env.observation());
+            trace.push(out.reward as f32);
+            if out.terminated || out.truncated {
+                env.reset(None, None).unwrap();
+            }
+        }
+        trace
+    }
+
+    #[test]
+    fn seeded_episodes_repeat_bit_for_bit_and_stay_finite() {
+        for config in [EnvConfig::balance(), EnvConfig::one_leg()] {
+            let mut a = NaoEnv::new(config.clone()).unwrap();
+            let mut b = NaoEnv::new(config).unwrap();
+            a.reset(Some(7), None).unwrap();
+            b.reset(Some(7), None).unwrap();
+            let (ta, tb) = (run(&mut a, 150, 1), run(&mut b, 150, 1));
+            assert!(ta.iter().zip(&tb).all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(ta.iter().all(|x| x.is_finite()));
+            assert_eq!(a.observation().len(), a.observation_names().len());
+        }
+    }
+
+    #[test]
+    fn with_zero_residual_the_env_is_the_analytic_controller_and_stands() {
+        let mut env = NaoEnv::new(EnvConfig { residual_scale: 0.0, ..EnvConfig::balance() }).unwrap();
+        env.reset(Some(3), Some(vec![])).unwrap();
+        let zero = vec![0.0f32; env.action_dim()];
+        for _ in 0..300 {
+            let out = env.step(&zero).unwrap();
+            assert!(!out.terminated, "fell standing still");
+        }
+    }
+
+    #[test]
+    fn the_vector_env_equals_single_envs_seeded_in_sequence() {
+        let config = EnvConfig::balance();
+        let mut vec = VecEnv::new(config.clone(), 3, 2).unwrap();
+        vec.reset(Some(10)).unwrap();
+        let mut singles: Vec<NaoEnv> = (0..3).map(|i| {
+            let mut e = NaoEnv::new(config.clone()).unwrap();
+            e.reset(Some(10 + i), None).unwrap();
+            e
+        }).collect();
+        let dim = singles[0].action_dim();
+        let mut rng = Rng::new(4);
+        let mut obs = Vec::new();
+        for _ in 0..40 {
+            let actions: Vec<f32> = (0..3 * dim).map(|_| rng.range(-1.0, 1.0) as f32).collect();
+            vec.step(&actions).unwrap();
+            vec.observations(&mut obs);
+            for (i, e) in singles.iter_mut().enumerate() {
+                e.step(&actions[i * dim..(i + 1) * dim]).unwrap();
+                assert_eq!(e.observation(), &obs[i * e.observation().len()..(i + 1) * e.observation().len()]);
+            }
+        }
+    }
+}

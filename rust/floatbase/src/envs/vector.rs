@@ -1,0 +1,83 @@
+//! A batch of environments stepped in parallel on a thread pool (as EnvPool does), with Gymnasium's
+//! next-step autoreset: the step after an episode ends resets that sub-environment and returns its
+//! first observation with reward 0.
+
+use super::config::EnvConfig;
+use super::nao_env::{NaoEnv, StepOutcome};
+use rayon::prelude::*;
+
+pub struct VecEnv {
+    pub envs: Vec<NaoEnv>,
+    pool: rayon::ThreadPool,
+    needs_reset: Vec<bool>,
+}
+
+impl VecEnv {
+    /// `n` environments of `config` on `threads` worker threads (0: all cores).
+    pub fn new(config: EnvConfig, n: usize, threads: usize) -> Result<VecEnv, String> {
+        if n == 0 {
+            return Err("num_envs must be at least 1".into());
+        }
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+        let first = NaoEnv::new(config)?;
+        let envs = vec![first; n];
+        Ok(VecEnv { envs, pool, needs_reset: vec![false; n] })
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Resets every sub-environment; sub-environment `i` is seeded `seed + i` when a seed is given.
+    pub fn reset(&mut self, seed: Option<u64>) -> Result<(), String> {
+        let results: Vec<Result<(), String>> = self.pool.install(|| {
+            self.envs.par_iter_mut().enumerate().map(|(i, e)| e.reset(seed.map(|s| s.wrapping_add(i as u64)), None).map(|_| ())).collect()
+        });
+        self.needs_reset.iter_mut().for_each(|x| *x = false);
+        results.into_iter().collect()
+    }
+
+    /// Steps every sub-environment with its row of `actions` (`len × action_dim`, row-major); a
+    /// sub-environment whose episode ended at the previous step is reset instead.
+    pub fn step(&mut self, actions: &[f32]) -> Result<Vec<StepOutcome>, String> {
+        let dim = self.envs[0].action_dim();
+        if actions.len() != dim * self.envs.len() {
+            return Err(format!("actions must have shape ({}, {dim}), got {} numbers", self.envs.len(), actions.len()));
+        }
+        let needs = &mut self.needs_reset;
+        let results: Vec<Result<StepOutcome, String>> = self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(needs.par_iter_mut())
+                .zip(actions.par_chunks(dim))
+                .map(|((env, needs), a)| {
+                    if *needs {
+                        *needs = false;
+                        env.reset(None, None)?;
+                        return Ok(StepOutcome::default());
+                    }
+                    let out = env.step(a)?;
+                    *needs = out.terminated || out.truncated;
+                    Ok(out)
+                })
+                .collect()
+        });
+        results.into_iter().collect()
+    }
+
+    /// The observations, row-major (`len × obs_dim`).
+    pub fn observations(&self, out: &mut Vec<f32>) {
+        out.clear();
+        for e in &self.envs {
+            out.extend_from_slice(e.observation());
+        }
+    }
+}
