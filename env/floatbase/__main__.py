@@ -1,5 +1,8 @@
 """``python -m floatbase``: a short tour of the built-in NAO and a dynamics check.
 
+``python -m floatbase balance [--quick] [--robustness] [--out DIR]`` runs the balance task instead (see
+``floatbase.balance``).
+
 Loads the NAO, prints its size, mass and centre of mass at the neutral pose, then checks the dynamics at
 random states: ``aba(q, v, rnea(q, v, a)) = a``, ``M(q)`` symmetric positive definite,
 ``integrate(q, difference(q, q1)) = q1``, and, when Pinocchio (``pin``) is installed, the largest relative
@@ -31,7 +34,13 @@ def random_state(m: fb.Model, rng: np.random.Generator, seed: int):
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m floatbase", description=__doc__.split("\n\n")[0])
+    argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "balance":
+        from .balance import main as balance_main
+
+        return balance_main(argv[1:])
+    p = argparse.ArgumentParser(prog="python -m floatbase", description=__doc__.split("\n\n")[0],
+                                epilog="Subcommand: 'python -m floatbase balance --help' (the balance task).")
     p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
     p.add_argument("--states", type=int, default=20, help="number of random states checked (default 20)")
     args = p.parse_args(argv)
