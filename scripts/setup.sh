@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Idempotent set-up of a fresh clone, into the current Python (or $PYTHON): installs maturin and the test
+# Idempotent set-up of a fresh clone, into the current Python (or $PYTHON): installs maturin, the runtime
+# dependencies (numpy, matplotlib, pillow: pyproject.toml) and the test
 # dependencies from PyPI, and builds and installs floatbase (the Rust extension in release mode, editable
 # Python sources from env/). Re-running it rebuilds only what changed.
 set -euo pipefail

@@ -62,6 +62,9 @@ class Model:
     ) -> F64: ...
     def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> F64: ...
     def difference(self, q0: ArrayLike, q1: ArrayLike) -> F64: ...
+    @property
+    def geometries(self) -> list[dict]: ...
+    def geometry_placements(self, q: ArrayLike) -> F64: ...
 
 class SimulationDiverged(RuntimeError): ...
 
@@ -154,3 +157,121 @@ class Sim:
     def targets(self) -> F64: ...
     @property
     def fsr_names(self) -> list[str]: ...
+
+# --- controllers and tasks (rust/floatbase-py/src/control.rs) ---
+
+Contacts = Union[str, list[str], tuple[str, ...], None]
+Rows = Union[Literal["position", "orientation", "pose"], list[int]]
+Stance = Literal["double", "single"]
+
+def qr_law(
+    model: Model, q: ArrayLike, v: ArrayLike, qdd_ref: ArrayLike, contacts: Contacts = None, *,
+    armature: float | ArrayLike | None = None,
+) -> dict[str, F64]: ...
+def force_law(
+    model: Model, q: ArrayLike, v: ArrayLike, qdd_ref: ArrayLike, lambda_: ArrayLike, contacts: Contacts = None, *,
+    armature: float | ArrayLike | None = None,
+) -> F64: ...
+def project_consistent(model: Model, q: ArrayLike, v: ArrayLike, qdd: ArrayLike, contacts: Contacts = None) -> F64: ...
+def contact_jacobian(model: Model, q: ArrayLike, contacts: Contacts = None) -> F64: ...
+def contact_drift(model: Model, q: ArrayLike, v: ArrayLike, contacts: Contacts = None) -> F64: ...
+
+class OperationalSpace:
+    def __init__(
+        self, model: Model, frame: FrameRef, rows: Rows | None = "position", *,
+        armature: float | ArrayLike | None = None, damping: float | ArrayLike | None = None,
+        singular_threshold: float | None = None,
+    ) -> None: ...
+    def update(self, q: ArrayLike, v: ArrayLike) -> None: ...
+    def control(
+        self, target_position: ArrayLike | None = None, target_velocity: float | ArrayLike | None = None,
+        target_acceleration: float | ArrayLike | None = None, kp: float | ArrayLike | None = None,
+        kd: float | ArrayLike | None = None, tau_null: ArrayLike | None = None, *,
+        target_rotation: ArrayLike | None = None,
+    ) -> F64: ...
+    def torque_for(self, xdd_ref: ArrayLike, tau_null: ArrayLike | None = None) -> F64: ...
+    def project_null(self, tau: ArrayLike) -> F64: ...
+    def task_acceleration(self, vdot: ArrayLike) -> F64: ...
+    frame: str
+    rows: list[int]
+    dim: int
+    lambda_: F64
+    lambda_inv: F64
+    mu: F64
+    p: F64
+    jbar: F64
+    jacobian: F64
+    drift: F64
+    velocity: F64
+    placement: F64
+    h: F64
+    g: F64
+    force: F64
+    xdd_ref: F64
+    tau: F64
+    regularization: float
+
+class CogIk:
+    def __init__(
+        self, model: Model, q0: ArrayLike, *, com_gain: float = 20.0, posture_gain: float = 2.0,
+        damping: float = 1e-8, accel_filter: float = 0.02,
+    ) -> None: ...
+    def step(
+        self, com: ArrayLike, com_vel: ArrayLike | None = None, contacts: Contacts = None, dt: float = 0.001, *,
+        joints: dict[str, float] | None = None,
+    ) -> F64: ...
+    def reset(self, q: ArrayLike) -> None: ...
+    def com(self) -> F64: ...
+    q_des: F64
+    v_des: F64
+    a_des: F64
+    posture: F64
+    com_gain: float
+    posture_gain: float
+
+class BalanceController:
+    def __init__(
+        self, model: Model, q0: ArrayLike, *, kp: float = 400.0, kd: float = 40.0, com_gain: float = 10.0,
+        posture_gain: float = 2.0, armature: float = 0.005, damping: float = 0.05, coulomb: float = 0.02,
+        coulomb_velocity: float = 0.05,
+    ) -> None: ...
+    def compute(
+        self, q: ArrayLike, v: ArrayLike, com: ArrayLike, com_vel: ArrayLike | None = None,
+        contacts: dict[str, bool] | list[str] | None = None, joints: dict[str, tuple[float, float]] | None = None,
+        dt: float = 0.001, *, frames: dict[str, dict] | None = None,
+    ) -> F64: ...
+    def reset(self, q: ArrayLike) -> None: ...
+    last_lambda: F64
+    last_tau: F64
+    qdd_ref: F64
+    q_des: F64
+    v_des: F64
+    a_des: F64
+    contacts: dict[str, bool]
+    gains: dict[str, float]
+    nu: int
+
+class BalanceTask:
+    def __init__(
+        self, model: Model, q0: ArrayLike, *, start_pause: float = 0.5, shift_time: float = 2.0,
+        lift_time: float = 1.5, balance_time: float = 10.0, down_time: float = 1.5, settle_time: float = 0.3,
+        back_time: float = 2.0, pause: float = 0.5, lift: ArrayLike = (-0.35, 0.7, -0.35),
+        sides: str | list[str] | tuple[str, ...] = ("left", "right"), com_offset: ArrayLike = (0.0, 0.0),
+    ) -> None: ...
+    duration: float
+    params: dict
+    phases: list[tuple[str, float, float]]
+    initial_com: F64
+    def stance_com(self, side: Literal["left", "right"]) -> F64: ...
+    def phase_at(self, t: float) -> tuple[str, float]: ...
+    def targets(self, t: float, q_des: ArrayLike) -> dict: ...
+
+def run_balance_task(sim: Sim, log_every: int | None = 10, *, reset: bool = True, **params_and_gains) -> dict: ...
+def push_survives(
+    stance: Stance, impulse: ArrayLike, duration: float = 0.1, horizon: float = 3.0, *, options: dict | None = None,
+    **gains: float,
+) -> bool: ...
+def largest_survived_impulse(
+    stance: Stance, direction: float, high: float = 4.0, tolerance: float = 0.02, *, options: dict | None = None,
+    **gains: float,
+) -> float: ...
