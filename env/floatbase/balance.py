@@ -361,7 +361,7 @@ def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300,
         ax.tick_params(labelsize=7)
         if a < 2:
             c = base[i]
-            ax.set_xlim(c - 0.2, c + 0.2)
+            ax.set_xlim(c - 0.25, c + 0.25)
             ax.set_ylim(-0.02, 0.6)
             ax.axhline(0.0, color="#6b4f2a", lw=2)
         else:
