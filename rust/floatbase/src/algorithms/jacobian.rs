@@ -92,14 +92,21 @@ pub fn frame_jacobian(model: &Model, data: &mut Data, q: &[f64], frame: usize, r
     data.jacobian = jac;
 }
 
-/// The drift `J̇ q̇` of frame `frame`: its acceleration at `q, v` with `q̈ = 0`, written in `reference`.
-/// Local: the spatial acceleration in the frame; world: the same at the world origin; local-world-aligned:
-/// the classical acceleration `[p̈; ω̇]` of the frame origin, `p̈ = a + ω × v` (the time derivative of
-/// `J_lwa q̇ = [ṗ; ω]`).
-pub fn frame_jacobian_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64], frame: usize, reference: ReferenceFrame) -> Motion {
+/// The Jacobian of frame `frame` into `out` (6 × nv) from the placements and world columns already in
+/// `data` (after [`compute_joint_jacobians`], or any pass that leaves them: `crba`, `com_jacobian`,
+/// `compute_all_terms`), as Pinocchio's `getFrameJacobian`.
+pub fn get_frame_jacobian(model: &Model, data: &mut Data, frame: usize, reference: ReferenceFrame, out: &mut nalgebra::DMatrix<f64>) {
+    let f = &model.frames[frame];
+    let o_m_f = data.o_m_i[f.parent_joint].compose(&f.placement);
+    data.o_m_f[frame] = o_m_f;
+    fill_frame_jacobian(model, data, f.parent_joint, &o_m_f, reference, out);
+}
+
+/// The drift `J̇ q̇` of frame `frame` from the twists and accelerations a
+/// [`forward_kinematics_vel`](super::forward_kinematics_vel) pass at `q̈ = 0` left in `data`.
+pub fn get_frame_drift(model: &Model, data: &mut Data, frame: usize, reference: ReferenceFrame) -> Motion {
     let f = &model.frames[frame];
     let i = f.parent_joint;
-    forward_kinematics_vel_chain(model, data, q, v, i);
     let a_f = f.placement.act_inv_motion(&data.a[i]);
     let o_m_f = data.o_m_i[i].compose(&f.placement);
     data.o_m_f[frame] = o_m_f;
@@ -112,6 +119,15 @@ pub fn frame_jacobian_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64]
             Motion::new(o_m_f.rot * lin, o_m_f.rot * a_f.ang)
         }
     }
+}
+
+/// The drift `J̇ q̇` of frame `frame`: its acceleration at `q, v` with `q̈ = 0`, written in `reference`.
+/// Local: the spatial acceleration in the frame; world: the same at the world origin; local-world-aligned:
+/// the classical acceleration `[p̈; ω̇]` of the frame origin, `p̈ = a + ω × v` (the time derivative of
+/// `J_lwa q̇ = [ṗ; ω]`).
+pub fn frame_jacobian_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64], frame: usize, reference: ReferenceFrame) -> Motion {
+    forward_kinematics_vel_chain(model, data, q, v, model.frames[frame].parent_joint);
+    get_frame_drift(model, data, frame, reference)
 }
 
 #[cfg(test)]

@@ -21,7 +21,7 @@ pub use com::{center_of_mass, com_jacobian};
 pub use configuration::{difference, integrate, random_configuration};
 pub use crba::crba;
 pub use frames::{frame_placement, update_frame_placements};
-pub use jacobian::{compute_joint_jacobians, frame_jacobian, frame_jacobian_drift, ReferenceFrame};
+pub use jacobian::{compute_joint_jacobians, frame_jacobian, frame_jacobian_drift, get_frame_drift, get_frame_jacobian, ReferenceFrame};
 pub use kinematics::{forward_kinematics, forward_kinematics_vel};
 pub use momentum::world_momentum;
 pub use rnea::{nonlinear_effects, rnea};

@@ -114,13 +114,14 @@ impl BalanceController {
     /// between the sole centres (all of it on one sole when the pressure centre is over it), each sole
     /// pressing at its centre, using the internal-force freedom the QR law leaves; the desired split always
     /// sums to the total wrench the motion needs, so it is attainable exactly.
-    fn distribute(&mut self, q: &[f64]) {
+    /// (Reads the sole placements the last kinematics pass at the measured `q` left in `data`.)
+    fn distribute(&mut self) {
         let model = &self.model;
         let active: Vec<usize> = self.contacts.frames.iter().zip(&self.contacts.active).filter(|(_, a)| **a).map(|(f, _)| *f).collect();
         if active.len() != 2 {
             return;
         }
-        let p: Vec<Vec3> = active.iter().map(|&f| crate::algorithms::frame_placement(model, &mut self.data, q, f).trans).collect();
+        let p: Vec<Vec3> = active.iter().map(|&f| self.data.o_m_i[model.frames[f].parent_joint].act_point(&model.frames[f].placement.trans)).collect();
         let l = &self.last.lambda;
         let part = |k: usize| (Vec3::new(l[6 * k], l[6 * k + 1], l[6 * k + 2]), Vec3::new(l[6 * k + 3], l[6 * k + 4], l[6 * k + 5]));
         // Total wrench about the world origin, and its centre of pressure on the plane of the soles.
@@ -185,13 +186,13 @@ impl BalanceController {
             self.m[(k, k)] += self.gains.armature;
         }
         let h = DVector::from_column_slice(&self.data.tau);
-        self.contacts.jacobian(model, &mut self.data, q, &mut self.jc);
+        self.contacts.jacobian_from_data(model, &mut self.data, &mut self.jc);
         self.contacts.drift(model, &mut self.data, q, v, &mut self.drift);
         self.qr.factor(&self.jc);
         self.qr.project(&self.jc, &self.drift, &mut qdd);
         self.last = self.qr.solve(model, &self.m, &h, &qdd);
         if self.jc.nrows() > 6 {
-            self.distribute(q);
+            self.distribute();
         }
         if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.nrows() {
             self.last.tau = force_law(&self.model, &self.m, &h, &self.jc, &self.measured, &qdd);

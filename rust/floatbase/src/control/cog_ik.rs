@@ -85,9 +85,10 @@ impl CogIk {
     }
 
     /// The constraint rows of `contacts` and `joints` at the desired configuration, and their targets.
+    /// (Reads the placements and world columns that `com_jacobian` left in `data` at `q_des`.)
     fn constraints(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow]) -> DVector<f64> {
         let mut feet = DMatrix::zeros(0, 0);
-        contacts.jacobian(model, &mut self.data, &self.q_des, &mut feet);
+        contacts.jacobian_from_data(model, &mut self.data, &mut feet);
         let nf = feet.nrows();
         let k = nf + joints.len() + 6 * frames.len();
         if self.jc.nrows() != k {
@@ -103,8 +104,10 @@ impl CogIk {
         }
         for (i, f) in frames.iter().enumerate() {
             let r = nf + joints.len() + 6 * i;
-            crate::algorithms::frame_jacobian(model, &mut self.data, &self.q_des, f.frame, crate::algorithms::ReferenceFrame::LocalWorldAligned);
-            self.jc.view_mut((r, 0), (6, model.nv)).copy_from(&self.data.jacobian);
+            let mut block = std::mem::take(&mut self.data.jacobian);
+            crate::algorithms::get_frame_jacobian(model, &mut self.data, f.frame, crate::algorithms::ReferenceFrame::LocalWorldAligned, &mut block);
+            self.jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
+            self.data.jacobian = block;
             let pose = self.data.o_m_f[f.frame];
             let lin = f.velocity + (f.position - pose.trans) * f.gain;
             let rot_err = super::osc::log3(&(f.rotation * pose.rot.transpose()));
@@ -120,9 +123,9 @@ impl CogIk {
     /// One IK step of `dt` toward the COG target; returns `v_des`.
     pub fn step(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow], com: &Vec3, com_vel: &Vec3, dt: f64) -> &DVector<f64> {
         let nv = model.nv;
-        let c = self.constraints(model, contacts, joints, frames);
         com_jacobian(model, &mut self.data, &self.q_des);
         let jcog = self.data.com_jacobian.clone();
+        let c = self.constraints(model, contacts, joints, frames);
         let x = self.data.com;
         let jc = &self.jc;
         // J_c⁺ y = J_cᵀ (J_c J_cᵀ)⁻¹ y.

@@ -1,6 +1,6 @@
 //! Contact frames (soles) whose 6 DoF are constrained while active, and their stacked Jacobian and drift.
 
-use crate::algorithms::{frame_jacobian, frame_jacobian_drift, ReferenceFrame};
+use crate::algorithms::{compute_joint_jacobians, forward_kinematics_vel, get_frame_drift, get_frame_jacobian, ReferenceFrame};
 use crate::model::{Data, Model, ModelError};
 use nalgebra::{DMatrix, DVector};
 
@@ -30,28 +30,42 @@ impl ContactSet {
     pub fn rows(&self) -> usize {
         6 * self.active.iter().filter(|a| **a).count()
     }
-    /// `J_c` (`k × nv`, local-world-aligned: `[ṗ; ω]` of each active sole) into `jc`, resized if needed.
+    /// `J_c` (`k × nv`, local-world-aligned: `[ṗ; ω]` of each active sole) at `q` into `jc`.
     pub fn jacobian(&self, model: &Model, data: &mut Data, q: &[f64], jc: &mut DMatrix<f64>) {
+        compute_joint_jacobians(model, data, q);
+        self.jacobian_from_data(model, data, jc);
+    }
+
+    /// `J_c` from the placements and world columns already in `data` (after `compute_all_terms`,
+    /// `crba`, `com_jacobian` or `compute_joint_jacobians` at the configuration wanted).
+    pub fn jacobian_from_data(&self, model: &Model, data: &mut Data, jc: &mut DMatrix<f64>) {
         let k = self.rows();
         if jc.shape() != (k, model.nv) {
             *jc = DMatrix::zeros(k, model.nv);
         }
         let mut r = 0;
         for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
-            frame_jacobian(model, data, q, f, ReferenceFrame::LocalWorldAligned);
-            jc.view_mut((r, 0), (6, model.nv)).copy_from(&data.jacobian);
+            let mut block = std::mem::take(&mut data.jacobian);
+            get_frame_jacobian(model, data, f, ReferenceFrame::LocalWorldAligned, &mut block);
+            jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
+            data.jacobian = block;
             r += 6;
         }
     }
-    /// `J̇_c v` (`k`): the classical accelerations of the active soles at `q̈ = 0`.
+
+    /// `J̇_c v` (`k`): the classical accelerations of the active soles at `q̈ = 0`, one kinematics pass.
     pub fn drift(&self, model: &Model, data: &mut Data, q: &[f64], v: &[f64], out: &mut DVector<f64>) {
         let k = self.rows();
         if out.len() != k {
             *out = DVector::zeros(k);
         }
+        let mut zeros = std::mem::take(&mut data.ddq);
+        zeros.iter_mut().for_each(|x| *x = 0.0);
+        forward_kinematics_vel(model, data, q, v, &zeros);
+        data.ddq = zeros;
         let mut r = 0;
         for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
-            let a = frame_jacobian_drift(model, data, q, v, f, ReferenceFrame::LocalWorldAligned).to_vec6();
+            let a = get_frame_drift(model, data, f, ReferenceFrame::LocalWorldAligned).to_vec6();
             out.rows_mut(r, 6).copy_from(&a);
             r += 6;
         }

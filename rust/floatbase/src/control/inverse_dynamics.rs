@@ -351,7 +351,10 @@ pub fn distribute_internal_forces(model: &Model, jc: &DMatrix<f64>, desired: &DV
         qr.apply_q(&mut e);
         basis.set_column(c, &DVector::from_column_slice(&e));
     }
-    let wb = DMatrix::from_diagonal(weights) * &basis;
+    let mut wb = basis.clone();
+    for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
+        row *= *w;
+    }
     let lhs = basis.transpose() * &wb;
     let rhs = -(wb.transpose() * (&sol.lambda - desired));
     if let Some(ch) = Cholesky::new(lhs) {
