@@ -73,6 +73,41 @@ impl VecEnv {
         results.into_iter().collect()
     }
 
+    /// Resets sub-environment `i` now (seeded when `seed` is given, else continuing its stream; `pushes`
+    /// as in [`NaoEnv::reset`]) and cancels its pending next-step reset.
+    pub fn reset_one(&mut self, i: usize, seed: Option<u64>, pushes: Option<Vec<super::ScriptedPush>>) -> Result<(), String> {
+        let n = self.envs.len();
+        let env = self.envs.get_mut(i).ok_or_else(|| format!("sub-environment index {i} out of range for {n} environments"))?;
+        env.reset(seed, pushes)?;
+        self.needs_reset[i] = false;
+        Ok(())
+    }
+
+    /// Resets now, in parallel, the sub-environments whose episode ended at the last step (instead of at
+    /// their next step: same-step autoreset, as Stable-Baselines3 expects); returns their indices.
+    pub fn reset_done(&mut self) -> Result<Vec<usize>, String> {
+        let done: Vec<usize> = (0..self.envs.len()).filter(|&i| self.needs_reset[i]).collect();
+        let needs = &mut self.needs_reset;
+        let results: Vec<Result<(), String>> = self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(needs.par_iter_mut())
+                .filter(|(_, needs)| **needs)
+                .map(|(env, needs)| {
+                    *needs = false;
+                    env.reset(None, None).map(|_| ())
+                })
+                .collect()
+        });
+        results.into_iter().collect::<Result<(), String>>()?;
+        Ok(done)
+    }
+
+    /// Which sub-environments reset at their next step (their episode ended at the last one).
+    pub fn pending_resets(&self) -> &[bool] {
+        &self.needs_reset
+    }
+
     /// The observations, row-major (`len × obs_dim`).
     pub fn observations(&self, out: &mut Vec<f32>) {
         out.clear();
