@@ -29,6 +29,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
 mod control;
+mod envs;
 mod sim;
 
 // ---------------------------------------------------------------------------------------------------------
@@ -796,6 +797,7 @@ fn _floatbase(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationDiverged", m.py().get_type::<sim::SimulationDiverged>())?;
     m.add_function(wrap_pyfunction!(nao_urdf, m)?)?;
     control::register(m)?;
+    envs::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,960 @@
+//! The environments' bindings (issue 5), in the style of `Model` and `Sim`: every argument is validated
+//! before the core sees it (a `ValueError` naming it), every core call runs under `catch_unwind`, numpy
+//! in and out.
+//!
+//! - `NaoEnvCore(config)`: one NAO environment (`floatbase::envs::NaoEnv`); `step` releases the GIL.
+//! - `VecEnvCore(config, num_envs, num_threads)`: a batch stepped on a thread pool with next-step
+//!   autoreset (`floatbase::envs::VecEnv`); `reset`, `step` and `reset_done` release the GIL.
+//!
+//! `config` is a dict whose keys are the Python environments' keyword arguments (`CONFIG_KEYS`); unknown
+//! keys are a `ValueError`. Observations are float32 and clipped to the bounds of the observation space
+//! (`observation_low`, `observation_high`: physical ranges the robot reaches only in a violent fall);
+//! actions are clipped to [−1, 1] (the core does the same), so the `previous_action` entries stay in
+//! the space too.
+
+use super::{num, panic_message, shape_str, vector};
+use floatbase::algorithms::center_of_mass;
+use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode, ScriptedPush, StepOutcome, TaskKind, VecEnv};
+use floatbase::Data;
+use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NaoEnvCore>()?;
+    m.add_class::<VecEnvCore>()?;
+    m.add("ENV_CONFIG_KEYS", CONFIG_KEYS.to_vec())?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Argument helpers
+// ---------------------------------------------------------------------------------------------------------
+
+fn err<T>(msg: impl Into<String>) -> PyResult<T> {
+    Err(PyValueError::new_err(msg.into()))
+}
+
+fn internal(p: Box<dyn std::any::Any + Send>) -> PyErr {
+    PyRuntimeError::new_err(format!("floatbase internal error (please report): {}", panic_message(p)))
+}
+
+/// A core call under `catch_unwind`: a panic becomes a `RuntimeError`, the core's `Err` a `ValueError`.
+fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(t)) => Ok(t),
+        Ok(Err(e)) => Err(PyValueError::new_err(e)),
+        Err(p) => Err(internal(p)),
+    }
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
+/// A real number (int or float, not bool), finite.
+fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<PyBool>() {
+        return err(format!("{name} must be a number, got a bool"));
+    }
+    let x: f64 = obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be a number, got {}", type_name(obj))))?;
+    if !x.is_finite() {
+        return err(format!("{name} must be finite, got {x}"));
+    }
+    Ok(x)
+}
+
+fn at_least(obj: &Bound<'_, PyAny>, name: &str, min: f64) -> PyResult<f64> {
+    let x = real(obj, name)?;
+    if x < min {
+        return err(format!("{name} must be >= {}, got {}", num(min), num(x)));
+    }
+    Ok(x)
+}
+
+fn positive(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let x = real(obj, name)?;
+    if x <= 0.0 {
+        return err(format!("{name} must be > 0, got {}", num(x)));
+    }
+    Ok(x)
+}
+
+fn integer(obj: &Bound<'_, PyAny>, name: &str, lo: i128, hi: i128) -> PyResult<i128> {
+    if obj.is_instance_of::<PyBool>() {
+        return err(format!("{name} must be an integer, got a bool"));
+    }
+    let n: i128 = obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be an integer, got {}", type_name(obj))))?;
+    if n < lo || n > hi {
+        return err(format!("{name} must be an integer in [{lo}, {hi}], got {n}"));
+    }
+    Ok(n)
+}
+
+fn string(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    obj.cast::<PyString>()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a string, got {}", type_name(obj))))?
+        .to_str()
+        .map(|s| s.to_owned())
+}
+
+/// A choice among `options` (case-sensitive).
+fn choice(obj: &Bound<'_, PyAny>, name: &str, options: &[&str]) -> PyResult<String> {
+    let s = string(obj, name)?;
+    if !options.contains(&s.as_str()) {
+        let list = options.iter().map(|o| format!("'{o}'")).collect::<Vec<_>>().join(", ");
+        return err(format!("{name} must be one of {list}, got '{s}'"));
+    }
+    Ok(s)
+}
+
+/// A range `(low, high)` with `min <= low <= high <= max`, or one number `x` for `(x, x)`.
+fn range(obj: &Bound<'_, PyAny>, name: &str, min: f64, max: f64) -> PyResult<(f64, f64)> {
+    let (lo, hi) = if obj.is_instance_of::<PyString>() {
+        return err(format!("{name} must be a range (low, high), got a str"));
+    } else if let Ok(x) = real(obj, name) {
+        (x, x)
+    } else {
+        let items: Vec<Bound<'_, PyAny>> = obj
+            .try_iter()
+            .map_err(|_| PyValueError::new_err(format!("{name} must be a range (low, high), got {}", type_name(obj))))?
+            .collect::<PyResult<_>>()?;
+        if items.len() != 2 {
+            return err(format!("{name} must be a range (low, high) of two numbers, got {} entries", items.len()));
+        }
+        (real(&items[0], &format!("{name}[0]"))?, real(&items[1], &format!("{name}[1]"))?)
+    };
+    if !(lo >= min && hi <= max && lo <= hi) {
+        return err(format!("{name} must be a range (low, high) with {} <= low <= high <= {}, got ({}, {})", num(min), num(max), num(lo), num(hi)));
+    }
+    Ok((lo, hi))
+}
+
+/// Names from a str (one) or an iterable of str, at least one.
+fn strings(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<String>> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(vec![s.to_str()?.to_owned()]);
+    }
+    let it = obj.try_iter().map_err(|_| PyValueError::new_err(format!("{name} must be a list of body names, got {}", type_name(obj))))?;
+    let mut out = Vec::new();
+    for x in it {
+        out.push(string(&x?, &format!("each entry of {name}"))?);
+    }
+    if out.is_empty() {
+        return err(format!("{name} must name at least one body"));
+    }
+    Ok(out)
+}
+
+fn seed_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    match obj {
+        None => Ok(None),
+        Some(o) if o.is_none() => Ok(None),
+        Some(o) => Ok(Some(integer(o, "seed", 0, u64::MAX as i128)? as u64)),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Configuration
+// ---------------------------------------------------------------------------------------------------------
+
+/// The keys of a configuration dict (the Python environments' keyword arguments besides `render_mode`).
+pub(crate) const CONFIG_KEYS: [&str; 21] = [
+    "task",
+    "base",
+    "residual",
+    "residual_scale",
+    "push_impulse",
+    "push_interval",
+    "push_duration",
+    "push_bodies",
+    "mass_randomization",
+    "com_randomization",
+    "friction",
+    "motor_strength",
+    "latency",
+    "gyro_noise",
+    "accelerometer_noise",
+    "encoder_noise",
+    "encoder_velocity_noise",
+    "fsr_noise",
+    "control_hz",
+    "sim_dt",
+    "max_episode_steps",
+];
+
+fn task_name(t: TaskKind) -> &'static str {
+    match t {
+        TaskKind::Balance => "balance",
+        TaskKind::OneLeg => "one_leg",
+    }
+}
+
+fn base_name(b: BaseLaw) -> &'static str {
+    match b {
+        BaseLaw::Qr => "qr",
+        BaseLaw::Force => "force",
+        BaseLaw::None => "none",
+    }
+}
+
+fn residual_name(r: ResidualMode) -> &'static str {
+    match r {
+        ResidualMode::Torque => "torque",
+        ResidualMode::Cog => "cog",
+    }
+}
+
+/// An `EnvConfig` from a dict of keyword arguments (a `None` value keeps the default). The defaults are
+/// `EnvConfig::balance()` or `EnvConfig::one_leg()` by `task`, and `residual_scale` is 1 when `base` is
+/// `"none"` (the action is then the whole torque, as a fraction of the effort limits).
+fn parse_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
+    let empty = PyDict::new(py);
+    let dict = match config {
+        None => &empty,
+        Some(c) if c.is_none() => &empty,
+        Some(c) => c.cast::<PyDict>().map_err(|_| PyValueError::new_err(format!("config must be a dict of keyword arguments, got {}", type_name(c))))?,
+    };
+    let mut items: Vec<(String, Bound<'_, PyAny>)> = Vec::new();
+    for (k, v) in dict.iter() {
+        let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("config keys must be strings, got {}", type_name(&k))))?.to_str()?.to_owned();
+        if !CONFIG_KEYS.contains(&key.as_str()) {
+            return err(format!("unknown keyword argument '{key}' (expected one of: {}, render_mode)", CONFIG_KEYS.join(", ")));
+        }
+        if !v.is_none() {
+            items.push((key, v));
+        }
+    }
+    let get = |name: &str| items.iter().find(|(k, _)| k == name).map(|(_, v)| v);
+    let mut c = match get("task") {
+        None => EnvConfig::balance(),
+        Some(v) => match choice(v, "task", &["balance", "one_leg"])?.as_str() {
+            "balance" => EnvConfig::balance(),
+            _ => EnvConfig::one_leg(),
+        },
+    };
+    let mut scale_given = false;
+    for (key, v) in &items {
+        match key.as_str() {
+            "task" => {}
+            "base" => {
+                c.base = match choice(v, "base", &["qr", "force", "none"])?.as_str() {
+                    "qr" => BaseLaw::Qr,
+                    "force" => BaseLaw::Force,
+                    _ => BaseLaw::None,
+                }
+            }
+            "residual" => {
+                c.residual = match choice(v, "residual", &["torque", "cog"])?.as_str() {
+                    "torque" => ResidualMode::Torque,
+                    _ => ResidualMode::Cog,
+                }
+            }
+            "residual_scale" => {
+                c.residual_scale = at_least(v, "residual_scale", 0.0)?;
+                scale_given = true;
+            }
+            "push_impulse" => c.pushes.impulse = range(v, "push_impulse", 0.0, 1e3)?,
+            "push_interval" => c.pushes.interval = range(v, "push_interval", 1e-3, 1e6)?,
+            "push_duration" => {
+                let d = positive(v, "push_duration")?;
+                if d > 10.0 {
+                    return err(format!("push_duration must be at most 10 s, got {}", num(d)));
+                }
+                c.pushes.duration = d;
+            }
+            "push_bodies" => c.pushes.bodies = strings(v, "push_bodies")?,
+            "mass_randomization" => {
+                let m = at_least(v, "mass_randomization", 0.0)?;
+                if m >= 1.0 {
+                    return err(format!("mass_randomization must be in [0, 1) (each link's mass is scaled by a factor in [1 - m, 1 + m]), got {}", num(m)));
+                }
+                c.randomization.mass = m;
+            }
+            "com_randomization" => {
+                let x = at_least(v, "com_randomization", 0.0)?;
+                if x > 0.1 {
+                    return err(format!("com_randomization must be at most 0.1 m, got {}", num(x)));
+                }
+                c.randomization.com_offset = x;
+            }
+            "friction" => c.randomization.friction = range(v, "friction", 0.0, 10.0)?,
+            "motor_strength" => c.randomization.motor_strength = range(v, "motor_strength", 0.0, 10.0)?,
+            "latency" => c.randomization.latency = integer(v, "latency", 0, 1000)? as usize,
+            "gyro_noise" => c.noise.gyro = at_least(v, "gyro_noise", 0.0)?,
+            "accelerometer_noise" => c.noise.accelerometer = at_least(v, "accelerometer_noise", 0.0)?,
+            "encoder_noise" => c.noise.encoder = at_least(v, "encoder_noise", 0.0)?,
+            "encoder_velocity_noise" => c.noise.encoder_velocity = at_least(v, "encoder_velocity_noise", 0.0)?,
+            "fsr_noise" => c.noise.fsr = at_least(v, "fsr_noise", 0.0)?,
+            "control_hz" => c.control_hz = positive(v, "control_hz")?,
+            "sim_dt" => {
+                let dt = positive(v, "sim_dt")?;
+                if dt > 0.01 {
+                    return err(format!("sim_dt must be at most 0.01 s, got {}", num(dt)));
+                }
+                c.sim_dt = dt;
+            }
+            "max_episode_steps" => c.max_episode_steps = integer(v, "max_episode_steps", 1, 1_000_000_000)? as usize,
+            _ => unreachable!(),
+        }
+    }
+    if c.base == BaseLaw::None && !scale_given {
+        c.residual_scale = 1.0;
+    }
+    c.validate().map_err(PyValueError::new_err)?;
+    Ok(c)
+}
+
+/// The full configuration as a dict of keyword arguments (what `parse_config` reads back).
+fn config_dict<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("task", task_name(c.task))?;
+    d.set_item("base", base_name(c.base))?;
+    d.set_item("residual", residual_name(c.residual))?;
+    d.set_item("residual_scale", c.residual_scale)?;
+    d.set_item("push_impulse", c.pushes.impulse)?;
+    d.set_item("push_interval", c.pushes.interval)?;
+    d.set_item("push_duration", c.pushes.duration)?;
+    d.set_item("push_bodies", PyTuple::new(py, &c.pushes.bodies)?)?;
+    d.set_item("mass_randomization", c.randomization.mass)?;
+    d.set_item("com_randomization", c.randomization.com_offset)?;
+    d.set_item("friction", c.randomization.friction)?;
+    d.set_item("motor_strength", c.randomization.motor_strength)?;
+    d.set_item("latency", c.randomization.latency)?;
+    d.set_item("gyro_noise", c.noise.gyro)?;
+    d.set_item("accelerometer_noise", c.noise.accelerometer)?;
+    d.set_item("encoder_noise", c.noise.encoder)?;
+    d.set_item("encoder_velocity_noise", c.noise.encoder_velocity)?;
+    d.set_item("fsr_noise", c.noise.fsr)?;
+    d.set_item("control_hz", c.control_hz)?;
+    d.set_item("sim_dt", c.sim_dt)?;
+    d.set_item("max_episode_steps", c.max_episode_steps)?;
+    Ok(d)
+}
+
+/// The scripted pushes of `reset(pushes=...)`: a list of dicts `{time, body, impulse, duration}`
+/// (`duration` defaults to the configured push duration), validated against the model's frames.
+fn parse_pushes(obj: Option<&Bound<'_, PyAny>>, env: &NaoEnv) -> PyResult<Option<Vec<ScriptedPush>>> {
+    let obj = match obj {
+        None => return Ok(None),
+        Some(o) if o.is_none() => return Ok(None),
+        Some(o) => o,
+    };
+    if obj.is_instance_of::<PyDict>() || obj.is_instance_of::<PyString>() {
+        return err(format!("pushes must be a list of dicts {{time, body, impulse, duration}}, got a {}", type_name(obj)));
+    }
+    let it = obj.try_iter().map_err(|_| PyValueError::new_err(format!("pushes must be a list of dicts {{time, body, impulse, duration}}, got {}", type_name(obj))))?;
+    let model = &env.sim().model;
+    let mut out = Vec::new();
+    for (i, p) in it.enumerate() {
+        let p = p?;
+        let d = p.cast::<PyDict>().map_err(|_| PyValueError::new_err(format!("pushes[{i}] must be a dict {{time, body, impulse, duration}}, got {}", type_name(&p))))?;
+        let mut push = ScriptedPush { time: f64::NAN, body: String::new(), impulse: [f64::NAN; 3], duration: env.config.pushes.duration };
+        let (mut has_time, mut has_body, mut has_impulse) = (false, false, false);
+        for (k, v) in d.iter() {
+            let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("pushes[{i}]: keys must be strings")))?.to_str()?.to_owned();
+            match key.as_str() {
+                "time" => {
+                    push.time = at_least(&v, &format!("pushes[{i}]['time']"), 0.0)?;
+                    has_time = true;
+                }
+                "body" => {
+                    push.body = string(&v, &format!("pushes[{i}]['body']"))?;
+                    if model.frame_id(&push.body).is_err() {
+                        return err(format!("pushes[{i}]: unknown push body '{}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')", push.body));
+                    }
+                    has_body = true;
+                }
+                "impulse" => {
+                    let j = vector(&v, &format!("pushes[{i}]['impulse']"), 3)?;
+                    push.impulse.copy_from_slice(j.slice());
+                    if push.impulse.iter().any(|x| x.abs() > 1e3) {
+                        return err(format!("pushes[{i}]['impulse'] must be at most 1000 N·s per axis"));
+                    }
+                    has_impulse = true;
+                }
+                "duration" => {
+                    let dur = positive(&v, &format!("pushes[{i}]['duration']"))?;
+                    if dur > 10.0 {
+                        return err(format!("pushes[{i}]['duration'] must be at most 10 s, got {}", num(dur)));
+                    }
+                    push.duration = dur;
+                }
+                _ => return err(format!("pushes[{i}]: unknown key '{key}' (expected time, body, impulse, duration)")),
+            }
+        }
+        for (has, what) in [(has_time, "time"), (has_body, "body"), (has_impulse, "impulse")] {
+            if !has {
+                return err(format!("pushes[{i}] is missing '{what}'"));
+            }
+        }
+        out.push(push);
+    }
+    Ok(Some(out))
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Observation bounds, actions, outputs
+// ---------------------------------------------------------------------------------------------------------
+
+/// Bounds of each observation entry (float32), by name: sensor ranges wide enough for anything short of a
+/// violent fall (the observation is clipped to them).
+fn observation_bounds(env: &NaoEnv) -> (Vec<f32>, Vec<f32>) {
+    let model = &env.sim().model;
+    let names = env.observation_names();
+    let mut lo = Vec::with_capacity(names.len());
+    let mut hi = Vec::with_capacity(names.len());
+    for n in &names {
+        let (a, b) = if n.starts_with("gyro_") {
+            (-GYRO_MAX, GYRO_MAX)
+        } else if n.starts_with("accelerometer_") {
+            (-ACCELEROMETER_MAX, ACCELEROMETER_MAX)
+        } else if n.starts_with("gravity_") || n.starts_with("previous_action_") {
+            (-1.0, 1.0)
+        } else if let Some(j) = n.strip_prefix("q_") {
+            match model.joints.iter().find(|jt| jt.name == j) {
+                Some(jt) => {
+                    let (l, u) = (model.lower_limit[jt.idx_q], model.upper_limit[jt.idx_q]);
+                    if l.is_finite() && u.is_finite() {
+                        (l - JOINT_MARGIN, u + JOINT_MARGIN)
+                    } else {
+                        (-std::f64::consts::TAU, std::f64::consts::TAU)
+                    }
+                }
+                None => (-std::f64::consts::TAU, std::f64::consts::TAU),
+            }
+        } else if n.starts_with("qd_") {
+            (-JOINT_VELOCITY_MAX, JOINT_VELOCITY_MAX)
+        } else if n.starts_with("fsr_") {
+            (0.0, FSR_MAX)
+        } else if n.starts_with("contact_") || n.starts_with("phase_") {
+            (0.0, 1.0)
+        } else if n.starts_with("com_") {
+            (-1.0, 1.0)
+        } else {
+            (-1e3, 1e3)
+        };
+        lo.push(a as f32);
+        hi.push(b as f32);
+    }
+    (lo, hi)
+}
+
+/// rad/s: the NAO's gyrometers saturate near 8.7 rad/s (500 °/s); a tumbling fall stays well under this.
+const GYRO_MAX: f64 = 50.0;
+/// m/s²: an impact with the ground (a velocity change within one 1 ms step) can exceed this; clipped.
+const ACCELEROMETER_MAX: f64 = 500.0;
+/// rad beyond the joint limits (joint stops are compliant within a step, plus encoder noise).
+const JOINT_MARGIN: f64 = 0.1;
+/// rad/s (the NAO's joint speed limits are 4–10 rad/s).
+const JOINT_VELOCITY_MAX: f64 = 50.0;
+/// N per force sensor (the NAO weighs 54 N).
+const FSR_MAX: f64 = 500.0;
+
+fn clip_into(dst: &mut [f32], src: &[f32], lo: &[f32], hi: &[f32]) {
+    for (k, (d, s)) in dst.iter_mut().zip(src).enumerate() {
+        *d = s.clamp(lo[k], hi[k]);
+    }
+}
+
+static NP_ASCONTIGUOUS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static NP_ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static NP_FLOAT64: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+
+/// An action (or a batch) as float32 clipped to [−1, 1]: a real-valued array (float or integer dtype)
+/// of exactly `shape`, finite. Errors name `name` and the problem.
+fn actions_arg(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f32>> {
+    let py = obj.py();
+    let want = shape_str(shape);
+    let arr = match obj.cast::<PyUntypedArray>() {
+        Ok(a) => a.clone(),
+        Err(_) => {
+            let asarray = NP_ASARRAY.import(py, "numpy", "asarray")?;
+            let a = asarray.call1((obj,)).map_err(|e| PyValueError::new_err(format!("{name} must be an array of shape {want}: {e}")))?;
+            a.cast_into::<PyUntypedArray>().map_err(|_| PyValueError::new_err(format!("{name} must be an array of shape {want}")))?
+        }
+    };
+    let dt = arr.dtype();
+    let kind = dt.kind();
+    if !matches!(kind, b'f' | b'i' | b'u') {
+        return err(format!("{name} must be an array of real numbers (a float dtype, float32 preferred), got dtype {dt}"));
+    }
+    if arr.shape() != shape {
+        return err(format!("{name} must have shape {want}, got {}", shape_str(arr.shape())));
+    }
+    let contiguous = NP_ASCONTIGUOUS.import(py, "numpy", "ascontiguousarray")?;
+    let f64_ = NP_FLOAT64.import(py, "numpy", "float64")?;
+    let a = contiguous.call1((&arr, f64_))?;
+    let a = a.cast_into::<PyArrayDyn<f64>>().map_err(|_| PyValueError::new_err(format!("{name}: could not read it as float64")))?;
+    let ro = a.readonly();
+    let s = ro.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: could not read it as float64")))?;
+    if let Some(k) = s.iter().position(|x| !x.is_finite()) {
+        let at = if shape.len() == 2 { format!("[{}, {}]", k / shape[1], k % shape[1]) } else { format!("[{k}]") };
+        return err(format!("{name} contains NaN or inf (at {name}{at} = {})", s[k]));
+    }
+    Ok(s.iter().map(|x| x.clamp(-1.0, 1.0) as f32).collect())
+}
+
+/// The info dict of one step: every reward term (`reward_<term>`), the pushes applied during the step
+/// (`pushes`: dicts `{time, body, impulse, duration}`), the task `phase`, `diverged` and the simulated
+/// `time` at the step's end.
+fn info_dict<'py>(py: Python<'py>, out: &StepOutcome, time: f64) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let t = &out.terms;
+    d.set_item("reward_alive", t.alive)?;
+    d.set_item("reward_com_margin", t.com_margin)?;
+    d.set_item("reward_upright", t.upright)?;
+    d.set_item("reward_effort", t.effort)?;
+    d.set_item("reward_residual", t.residual)?;
+    d.set_item("reward_fall", t.fall)?;
+    let pushes = PyList::empty(py);
+    for p in &out.pushes {
+        let e = PyDict::new(py);
+        e.set_item("time", p.time)?;
+        e.set_item("body", &p.body)?;
+        e.set_item("impulse", PyArray1::from_slice(py, &p.impulse))?;
+        e.set_item("duration", p.duration)?;
+        pushes.append(e)?;
+    }
+    d.set_item("pushes", pushes)?;
+    d.set_item("phase", out.phase)?;
+    d.set_item("diverged", out.diverged)?;
+    d.set_item("time", time)?;
+    Ok(d)
+}
+
+/// What a renderer needs of one environment: `{q (nq,), com (3,), contacts (k, 3) loaded contact points,
+/// time}`, from the simulated (randomized) robot.
+fn render_state<'py>(py: Python<'py>, env: &NaoEnv, data: &mut Data) -> PyResult<Bound<'py, PyDict>> {
+    let sim = env.sim();
+    let d = PyDict::new(py);
+    d.set_item("q", PyArray1::from_slice(py, sim.q()))?;
+    let com = guarded(|| Ok(center_of_mass(&sim.model, data, sim.q())))?;
+    d.set_item("com", PyArray1::from_slice(py, com.as_slice()))?;
+    let pts: Vec<f64> = sim
+        .contacts()
+        .iter()
+        .filter(|c| c.force.dot(&c.normal) > 1e-3)
+        .flat_map(|c| [c.contact.point.x, c.contact.point.y, c.contact.point.z])
+        .collect();
+    let k = pts.len() / 3;
+    d.set_item("contacts", PyArray1::from_vec(py, pts).reshape([k, 3])?)?;
+    d.set_item("time", sim.time())?;
+    Ok(d)
+}
+
+fn matrix_f32<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    PyArray1::from_slice(py, data).reshape([rows, cols])
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// NaoEnvCore
+// ---------------------------------------------------------------------------------------------------------
+
+/// One NAO environment (the core of `floatbase.envs.NaoEnv`): `NaoEnvCore(config)` with `config` a dict
+/// of the environment's keyword arguments (`ENV_CONFIG_KEYS`; unknown keys are a `ValueError`).
+///
+/// `reset(seed=None, pushes=None)` returns the first observation (float32); `step(action)` returns
+/// `(observation, reward, terminated, truncated, info)` with the GIL released while it runs.
+/// `copy.deepcopy` clones the whole state (the next steps are identical); pickling rebuilds from the
+/// configuration (a fresh environment, reset with seed 0).
+#[pyclass(module = "floatbase._floatbase", name = "NaoEnvCore")]
+pub struct NaoEnvCore {
+    env: NaoEnv,
+    low: Vec<f32>,
+    high: Vec<f32>,
+    done: bool,
+    data: Data,
+}
+
+impl NaoEnvCore {
+    fn build(config: EnvConfig) -> PyResult<NaoEnvCore> {
+        let env = guarded(|| NaoEnv::new(config))?;
+        let (low, high) = observation_bounds(&env);
+        let data = Data::new(&env.sim().model);
+        Ok(NaoEnvCore { env, low, high, done: false, data })
+    }
+
+    fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        let mut o = vec![0.0f32; self.low.len()];
+        clip_into(&mut o, self.env.observation(), &self.low, &self.high);
+        PyArray1::from_vec(py, o)
+    }
+}
+
+#[pymethods]
+impl NaoEnvCore {
+    #[new]
+    #[pyo3(signature = (config = None))]
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<NaoEnvCore> {
+        NaoEnvCore::build(parse_config(py, config)?)
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let cfg = config_dict(py, &slf.borrow().env.config)?;
+        PyTuple::new(py, [slf.get_type().into_any(), PyTuple::new(py, [cfg])?.into_any()])
+    }
+
+    fn __copy__(&self) -> NaoEnvCore {
+        self.__deepcopy__(None)
+    }
+
+    #[pyo3(signature = (_memo = None))]
+    fn __deepcopy__(&self, _memo: Option<&Bound<'_, PyAny>>) -> NaoEnvCore {
+        NaoEnvCore { env: self.env.clone(), low: self.low.clone(), high: self.high.clone(), done: self.done, data: self.data.clone() }
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.env.config;
+        format!(
+            "NaoEnvCore(task='{}', base='{}', residual='{}', residual_scale={}, control_hz={}, action_dim={}, observation_dim={})",
+            task_name(c.task),
+            base_name(c.base),
+            residual_name(c.residual),
+            num(c.residual_scale),
+            num(c.control_hz),
+            self.env.action_dim(),
+            self.low.len()
+        )
+    }
+
+    /// Starts an episode and returns its first observation: reseeded when `seed` is given (else the
+    /// random stream continues); `pushes` (a list of `{time, body, impulse, duration}`) replaces the
+    /// episode's random pushes. Nothing changes when an argument is invalid.
+    #[pyo3(signature = (seed = None, pushes = None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let seed = seed_arg(seed)?;
+        let pushes = parse_pushes(pushes, &self.env)?;
+        let env = &mut self.env;
+        guarded(|| env.reset(seed, pushes).map(|_| ()))?;
+        self.done = false;
+        Ok(self.obs(py))
+    }
+
+    /// One control step with `action` (shape `(action_dim,)`, real, finite; clipped to [−1, 1]):
+    /// `(observation, reward, terminated, truncated, info)`. The GIL is released during the step.
+    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let a = actions_arg(action, "action", &[self.env.action_dim()])?;
+        if self.done {
+            return Err(PyRuntimeError::new_err("the episode has ended (terminated or truncated): call reset() before step()"));
+        }
+        let env = &mut self.env;
+        let out = py.detach(|| catch_unwind(AssertUnwindSafe(|| env.step(&a)))).map_err(internal)?.map_err(PyValueError::new_err)?;
+        self.done = out.terminated || out.truncated;
+        let info = info_dict(py, &out, self.env.sim().time())?;
+        PyTuple::new(py, [self.obs(py).into_any(), out.reward.into_pyobject(py)?.into_any(), PyBool::new(py, out.terminated).to_owned().into_any(), PyBool::new(py, out.truncated).to_owned().into_any(), info.into_any()])
+    }
+
+    /// The current observation (float32, clipped to the bounds).
+    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        self.obs(py)
+    }
+
+    /// `{q, com, contacts, time}` of the simulated robot (for drawing it).
+    fn render_state<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        render_state(py, &self.env, &mut self.data)
+    }
+
+    #[getter]
+    fn observation_names(&self) -> Vec<String> {
+        self.env.observation_names()
+    }
+
+    #[getter]
+    fn observation_low<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.low)
+    }
+
+    #[getter]
+    fn observation_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.high)
+    }
+
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
+    }
+
+    #[getter]
+    fn observation_dim(&self) -> usize {
+        self.low.len()
+    }
+
+    /// Control period (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.env.dt()
+    }
+
+    /// Simulator steps per control step.
+    #[getter]
+    fn substeps(&self) -> usize {
+        self.env.config.substeps()
+    }
+
+    /// The full configuration (every key of `ENV_CONFIG_KEYS`).
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        config_dict(py, &self.env.config)
+    }
+
+    #[getter]
+    fn actuated_joint_names(&self) -> Vec<String> {
+        let m = &self.env.sim().model;
+        self.env.sim().actuated_dofs().iter().map(|&k| m.joints[m.dof_joint[k]].name.clone()).collect()
+    }
+
+    /// True after a step that terminated or truncated, until the next reset.
+    #[getter]
+    fn done(&self) -> bool {
+        self.done
+    }
+
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.env.sim().q())
+    }
+
+    #[getter]
+    fn v<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.env.sim().v())
+    }
+
+    /// Simulated time of the episode (s).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.env.sim().time()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// VecEnvCore
+// ---------------------------------------------------------------------------------------------------------
+
+/// `num_envs` NAO environments stepped in parallel on `num_threads` threads (`None` or 0: all cores),
+/// with next-step autoreset (the step after an episode ends resets that environment and returns its
+/// first observation, reward 0, not terminated, not truncated, and an empty info dict).
+///
+/// `reset(seed=None, pushes=None)` seeds environment `i` with `seed + i`; `step(actions)` takes `(N,
+/// action_dim)` and returns `(observations (N, obs_dim) float32, rewards (N,) float64, terminated (N,),
+/// truncated (N,), infos)` with `infos` a list of per-environment dicts. `reset_done()` resets at once the
+/// environments whose episode just ended (same-step autoreset, for Stable-Baselines3). The GIL is
+/// released during `reset`, `step` and `reset_done`.
+#[pyclass(module = "floatbase._floatbase", name = "VecEnvCore")]
+pub struct VecEnvCore {
+    vec: VecEnv,
+    low: Vec<f32>,
+    high: Vec<f32>,
+    buffer: Vec<f32>,
+    data: Data,
+    threads_asked: usize,
+}
+
+impl VecEnvCore {
+    fn observations_out<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let d = self.low.len();
+        let n = self.vec.len();
+        let mut out = vec![0.0f32; n * d];
+        self.vec.observations(&mut self.buffer);
+        for i in 0..n {
+            clip_into(&mut out[i * d..(i + 1) * d], &self.buffer[i * d..(i + 1) * d], &self.low, &self.high);
+        }
+        matrix_f32(py, &out, n, d)
+    }
+
+    fn index(&self, i: i64) -> PyResult<usize> {
+        let n = self.vec.len() as i64;
+        if i < -n || i >= n {
+            return Err(PyIndexError::new_err(format!("environment index {i} out of range for {n} environments")));
+        }
+        Ok(if i < 0 { (i + n) as usize } else { i as usize })
+    }
+}
+
+#[pymethods]
+impl VecEnvCore {
+    #[new]
+    #[pyo3(signature = (config = None, num_envs = None, num_threads = None))]
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, num_envs: Option<&Bound<'_, PyAny>>, num_threads: Option<&Bound<'_, PyAny>>) -> PyResult<VecEnvCore> {
+        let cfg = parse_config(py, config)?;
+        let n = match num_envs {
+            Some(o) if !o.is_none() => integer(o, "num_envs", 1, 65536)? as usize,
+            _ => 1,
+        };
+        let threads = match num_threads {
+            Some(o) if !o.is_none() => integer(o, "num_threads", 0, 1024)? as usize,
+            _ => 0,
+        };
+        let vec = py.detach(|| catch_unwind(AssertUnwindSafe(|| VecEnv::new(cfg, n, threads)))).map_err(internal)?.map_err(PyValueError::new_err)?;
+        let (low, high) = observation_bounds(&vec.envs[0]);
+        let data = Data::new(&vec.envs[0].sim().model);
+        Ok(VecEnvCore { vec, low, high, buffer: Vec::new(), data, threads_asked: threads })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.borrow();
+        let cfg = config_dict(py, &me.vec.envs[0].config)?;
+        let args = PyTuple::new(py, [cfg.into_any(), me.vec.len().into_pyobject(py)?.into_any(), me.threads_asked.into_pyobject(py)?.into_any()])?;
+        PyTuple::new(py, [slf.get_type().into_any(), args.into_any()])
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.vec.envs[0].config;
+        format!(
+            "VecEnvCore(task='{}', base='{}', residual='{}', num_envs={}, num_threads={})",
+            task_name(c.task),
+            base_name(c.base),
+            residual_name(c.residual),
+            self.vec.len(),
+            self.vec.threads()
+        )
+    }
+
+    fn __len__(&self) -> usize {
+        self.vec.len()
+    }
+
+    /// Resets every environment (environment `i` seeded `seed + i` when `seed` is given) and returns the
+    /// observations `(N, obs_dim)`; `pushes` replaces the random pushes of every environment's episode.
+    #[pyo3(signature = (seed = None, pushes = None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<&Bound<'py, PyAny>>, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = seed_arg(seed)?;
+        let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
+        let vec = &mut self.vec;
+        py.detach(|| {
+            catch_unwind(AssertUnwindSafe(|| match pushes {
+                None => vec.reset(seed),
+                Some(p) => (0..vec.len()).try_for_each(|i| vec.reset_one(i, seed.map(|s| s.wrapping_add(i as u64)), Some(p.clone()))),
+            }))
+        })
+        .map_err(internal)?
+        .map_err(PyValueError::new_err)?;
+        self.observations_out(py)
+    }
+
+    /// Resets environment `i` now (seeded when `seed` is given; `pushes` as in `reset`) and cancels its
+    /// pending autoreset; returns its observation.
+    #[pyo3(signature = (i, seed = None, pushes = None))]
+    fn reset_one<'py>(&mut self, py: Python<'py>, i: i64, seed: Option<&Bound<'py, PyAny>>, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let i = self.index(i)?;
+        let seed = seed_arg(seed)?;
+        let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
+        let vec = &mut self.vec;
+        guarded(|| vec.reset_one(i, seed, pushes))?;
+        let mut o = vec![0.0f32; self.low.len()];
+        clip_into(&mut o, self.vec.envs[i].observation(), &self.low, &self.high);
+        Ok(PyArray1::from_vec(py, o))
+    }
+
+    /// Resets now the environments whose episode ended at the last step (instead of at their next step)
+    /// and returns their indices (int64 array).
+    fn reset_done<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let vec = &mut self.vec;
+        let done = py.detach(|| catch_unwind(AssertUnwindSafe(|| vec.reset_done()))).map_err(internal)?.map_err(PyValueError::new_err)?;
+        Ok(PyArray1::from_vec(py, done.into_iter().map(|i| i as i64).collect()))
+    }
+
+    /// One step of every environment with its row of `actions` (`(N, action_dim)`, real, finite, clipped to
+    /// [−1, 1]); an environment whose episode ended at the previous step is reset instead (its info is
+    /// empty). Returns `(observations, rewards, terminated, truncated, infos)`.
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+        let n = self.vec.len();
+        let a = actions_arg(actions, "actions", &[n, self.vec.envs[0].action_dim()])?;
+        let resetting: Vec<bool> = self.vec.pending_resets().to_vec();
+        let vec = &mut self.vec;
+        let outs = py.detach(|| catch_unwind(AssertUnwindSafe(|| vec.step(&a)))).map_err(internal)?.map_err(PyValueError::new_err)?;
+        let obs = self.observations_out(py)?;
+        let rewards: Vec<f64> = outs.iter().map(|o| o.reward).collect();
+        let terminated: Vec<bool> = outs.iter().map(|o| o.terminated).collect();
+        let truncated: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
+        let infos = PyList::empty(py);
+        for (i, o) in outs.iter().enumerate() {
+            if resetting[i] {
+                infos.append(PyDict::new(py))?;
+            } else {
+                infos.append(info_dict(py, o, self.vec.envs[i].sim().time())?)?;
+            }
+        }
+        PyTuple::new(
+            py,
+            [
+                obs.into_any(),
+                PyArray1::from_vec(py, rewards).into_any(),
+                PyArray1::from_vec(py, terminated).into_any(),
+                PyArray1::from_vec(py, truncated).into_any(),
+                infos.into_any(),
+            ],
+        )
+    }
+
+    /// The current observations `(N, obs_dim)`.
+    fn observations<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        self.observations_out(py)
+    }
+
+    /// Which environments reset at their next step (bool `(N,)`).
+    fn pending_resets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, self.vec.pending_resets())
+    }
+
+    /// `{q, com, contacts, time}` of environment `i`'s simulated robot (for drawing it).
+    fn render_state<'py>(&mut self, py: Python<'py>, i: i64) -> PyResult<Bound<'py, PyDict>> {
+        let i = self.index(i)?;
+        render_state(py, &self.vec.envs[i], &mut self.data)
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.vec.len()
+    }
+
+    #[getter]
+    fn num_threads(&self) -> usize {
+        self.vec.threads()
+    }
+
+    #[getter]
+    fn observation_names(&self) -> Vec<String> {
+        self.vec.envs[0].observation_names()
+    }
+
+    #[getter]
+    fn observation_low<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.low)
+    }
+
+    #[getter]
+    fn observation_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.high)
+    }
+
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.vec.envs[0].action_dim()
+    }
+
+    #[getter]
+    fn observation_dim(&self) -> usize {
+        self.low.len()
+    }
+
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.vec.envs[0].dt()
+    }
+
+    #[getter]
+    fn substeps(&self) -> usize {
+        self.vec.envs[0].config.substeps()
+    }
+
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        config_dict(py, &self.vec.envs[0].config)
+    }
+}
