@@ -1,5 +1,4 @@
 use super::{Vec3, Vec6};
-use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
 /// A spatial force (wrench) `[f; n]`, `n` the moment about the origin of the frame it is expressed in.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -32,45 +31,4 @@ impl Force {
     }
 }
 
-impl Add for Force {
-    type Output = Force;
-    #[inline]
-    fn add(self, o: Force) -> Force {
-        Force { lin: self.lin + o.lin, ang: self.ang + o.ang }
-    }
-}
-impl Sub for Force {
-    type Output = Force;
-    #[inline]
-    fn sub(self, o: Force) -> Force {
-        Force { lin: self.lin - o.lin, ang: self.ang - o.ang }
-    }
-}
-impl AddAssign for Force {
-    #[inline]
-    fn add_assign(&mut self, o: Force) {
-        self.lin += o.lin;
-        self.ang += o.ang;
-    }
-}
-impl SubAssign for Force {
-    #[inline]
-    fn sub_assign(&mut self, o: Force) {
-        self.lin -= o.lin;
-        self.ang -= o.ang;
-    }
-}
-impl Neg for Force {
-    type Output = Force;
-    #[inline]
-    fn neg(self) -> Force {
-        Force { lin: -self.lin, ang: -self.ang }
-    }
-}
-impl Mul<f64> for Force {
-    type Output = Force;
-    #[inline]
-    fn mul(self, s: f64) -> Force {
-        Force { lin: self.lin * s, ang: self.ang * s }
-    }
-}
+super::impl_six_vector_ops!(Force);

@@ -4,6 +4,55 @@
 //! Conventions are Pinocchio's: 6-D vectors are ordered `[linear; angular]`, a motion is expressed at the
 //! origin of the frame it is written in, and `SE3 { rot, trans }` is the pose of a frame in its parent.
 
+/// The vector-space operators of a 6-D type with `lin` and `ang` parts (motions and forces alike).
+macro_rules! impl_six_vector_ops {
+    ($t:ty) => {
+        impl std::ops::Add for $t {
+            type Output = $t;
+            #[inline]
+            fn add(self, o: $t) -> $t {
+                Self { lin: self.lin + o.lin, ang: self.ang + o.ang }
+            }
+        }
+        impl std::ops::Sub for $t {
+            type Output = $t;
+            #[inline]
+            fn sub(self, o: $t) -> $t {
+                Self { lin: self.lin - o.lin, ang: self.ang - o.ang }
+            }
+        }
+        impl std::ops::AddAssign for $t {
+            #[inline]
+            fn add_assign(&mut self, o: $t) {
+                self.lin += o.lin;
+                self.ang += o.ang;
+            }
+        }
+        impl std::ops::SubAssign for $t {
+            #[inline]
+            fn sub_assign(&mut self, o: $t) {
+                self.lin -= o.lin;
+                self.ang -= o.ang;
+            }
+        }
+        impl std::ops::Neg for $t {
+            type Output = $t;
+            #[inline]
+            fn neg(self) -> $t {
+                Self { lin: -self.lin, ang: -self.ang }
+            }
+        }
+        impl std::ops::Mul<f64> for $t {
+            type Output = $t;
+            #[inline]
+            fn mul(self, s: f64) -> $t {
+                Self { lin: self.lin * s, ang: self.ang * s }
+            }
+        }
+    };
+}
+pub(crate) use impl_six_vector_ops;
+
 mod force;
 mod inertia;
 mod motion;

@@ -1,5 +1,4 @@
 use super::{Force, Vec3, Vec6};
-use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
 /// A spatial motion vector (twist or spatial acceleration) `[v; ω]`, `v` the velocity of the point at the
 /// origin of the frame it is expressed in.
@@ -52,45 +51,4 @@ impl Motion {
     }
 }
 
-impl Add for Motion {
-    type Output = Motion;
-    #[inline]
-    fn add(self, o: Motion) -> Motion {
-        Motion { lin: self.lin + o.lin, ang: self.ang + o.ang }
-    }
-}
-impl Sub for Motion {
-    type Output = Motion;
-    #[inline]
-    fn sub(self, o: Motion) -> Motion {
-        Motion { lin: self.lin - o.lin, ang: self.ang - o.ang }
-    }
-}
-impl AddAssign for Motion {
-    #[inline]
-    fn add_assign(&mut self, o: Motion) {
-        self.lin += o.lin;
-        self.ang += o.ang;
-    }
-}
-impl SubAssign for Motion {
-    #[inline]
-    fn sub_assign(&mut self, o: Motion) {
-        self.lin -= o.lin;
-        self.ang -= o.ang;
-    }
-}
-impl Neg for Motion {
-    type Output = Motion;
-    #[inline]
-    fn neg(self) -> Motion {
-        Motion { lin: -self.lin, ang: -self.ang }
-    }
-}
-impl Mul<f64> for Motion {
-    type Output = Motion;
-    #[inline]
-    fn mul(self, s: f64) -> Motion {
-        Motion { lin: self.lin * s, ang: self.ang * s }
-    }
-}
+super::impl_six_vector_ops!(Motion);
