@@ -68,3 +68,17 @@ def nao_urdf_path() -> str:
             f.write(text)
         os.replace(tmp, path)
     return path
+
+
+# Gymnasium environments (issue 5): `floatbase/NaoBalance-v0` and `floatbase/NaoOneLeg-v0` are registered
+# on import when gymnasium is installed (`floatbase.envs`).
+def _register_envs() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("gymnasium") is not None:
+        from .envs import register_envs
+
+        register_envs()
+
+
+_register_envs()

@@ -1,0 +1,48 @@
+"""Gymnasium environments of the NAO (issue 5), registered when ``floatbase`` is imported:
+
+- ``floatbase/NaoBalance-v0``: standing on both feet while random pushes hit the torso;
+- ``floatbase/NaoOneLeg-v0``: the balance task's sequence (COG shift, lift, one-foot balance), with
+  smaller random pushes.
+
+>>> import gymnasium as gym, floatbase
+>>> env = gym.make("floatbase/NaoBalance-v0", residual="cog")
+>>> venv = gym.make_vec("floatbase/NaoBalance-v0", num_envs=8, vectorization_mode="vector_entry_point")
+
+:class:`NaoEnv` is the single environment, :class:`NaoVectorEnv` the native vector environment (Rust,
+thread pool) and ``SB3VecEnv`` (imported on first use: it needs ``stable-baselines3``) an adapter of it
+to Stable-Baselines3.
+"""
+
+from __future__ import annotations
+
+from .nao import NaoEnv
+from .vector import NaoVectorEnv
+
+ENV_IDS = ("floatbase/NaoBalance-v0", "floatbase/NaoOneLeg-v0")
+
+__all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "register_envs"]
+
+
+def register_envs() -> None:
+    """Registers the environments with Gymnasium (idempotent)."""
+    import gymnasium as gym
+
+    for env_id, task in zip(ENV_IDS, ("balance", "one_leg")):
+        if env_id in gym.registry:
+            continue
+        # No `max_episode_steps` here: the core truncates episodes itself (`max_episode_steps` keyword),
+        # so Gymnasium adds no TimeLimit (which would count the same limit twice).
+        gym.register(
+            id=env_id,
+            entry_point="floatbase.envs.nao:NaoEnv",
+            vector_entry_point="floatbase.envs.vector:NaoVectorEnv",
+            kwargs={"task": task},
+        )
+
+
+def __getattr__(name):
+    if name == "SB3VecEnv":
+        from .sb3 import SB3VecEnv
+
+        return SB3VecEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

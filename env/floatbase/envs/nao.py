@@ -1,0 +1,233 @@
+"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v0`` and ``floatbase/NaoOneLeg-v0``.
+
+The policy acts at ``control_hz`` (100 Hz); under it the analytic balance controller (``base="qr"`` or
+``"force"``) and the simulator run at ``1 / sim_dt`` (1 kHz), and the action is a *residual* added to what
+the analytic law commands (``residual="torque"``: joint torques, ``residual_scale`` x the effort limits at
+``|a| = 1``; ``residual="cog"``: the COG reference, ``residual_scale`` x 2 cm, and the COG IK's joint
+targets, ``residual_scale`` x 0.2 rad). With ``residual_scale=0`` the environment *is* the analytic
+controller; with ``base="none"`` the action is the whole torque (pure RL).
+
+Observation, reward and termination are computed in Rust (``floatbase.envs.NaoEnvCore``), so the native
+vector environment (``floatbase.envs.NaoVectorEnv``) steps with no Python per sub-environment.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .._floatbase import ENV_CONFIG_KEYS as _KEYS
+from .._floatbase import NaoEnvCore
+
+ENV_CONFIG_KEYS = tuple(_KEYS)
+
+RENDER_KEYS = ("render_mode", "render_width", "render_height")
+RESET_OPTION_KEYS = ("pushes",)
+
+
+def check_kwargs(kwargs: dict[str, Any]) -> None:
+    """Rejects unknown keyword arguments with a ``ValueError`` naming them."""
+    unknown = sorted(k for k in kwargs if k not in ENV_CONFIG_KEYS and k not in RENDER_KEYS)
+    if unknown:
+        raise ValueError(
+            f"unknown keyword argument{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))} "
+            f"(expected: {', '.join(ENV_CONFIG_KEYS + RENDER_KEYS)})"
+        )
+
+
+def check_render(render_mode, width, height, modes) -> None:
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
+    for name, v in (("render_width", width), ("render_height", height)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 16 <= v <= 4096:
+            raise ValueError(f"{name} must be an integer in [16, 4096], got {v!r}")
+
+
+def reset_pushes(options: Any) -> list | None:
+    """The scripted pushes of ``reset(options=...)`` (validated further by the core)."""
+    if options is None:
+        return None
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict (keys: {', '.join(RESET_OPTION_KEYS)}), got {type(options).__name__}")
+    unknown = sorted(str(k) for k in options if k not in RESET_OPTION_KEYS)
+    if unknown:
+        raise ValueError(f"unknown reset option{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))} "
+                         f"(expected: {', '.join(RESET_OPTION_KEYS)})")
+    return options.get("pushes")
+
+
+def render_fps(control_hz: float) -> int | float:
+    return int(round(control_hz)) if abs(control_hz - round(control_hz)) < 1e-9 else control_hz
+
+
+class PushTracker:
+    """Pushes to draw: each push of a step's ``info["pushes"]`` is shown while it acts (and 0.2 s more)."""
+
+    def __init__(self):
+        self.active: list[dict] = []
+
+    def clear(self):
+        self.active = []
+
+    def add(self, pushes):
+        self.active.extend(pushes)
+
+    def visible(self, model, q, time):
+        self.active = [p for p in self.active if time <= p["time"] + p["duration"] + 0.2]
+        out = []
+        for p in self.active:
+            try:
+                pose = model.frame_placement(q, p["body"])
+            except ValueError:
+                continue
+            out.append((pose[:3, 3], np.asarray(p["impulse"], float)))
+        return out
+
+
+class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
+    """The NAO balancing under pushes, the policy's action a residual on the analytic balance controller.
+
+    ``NaoEnv(task="balance" | "one_leg", render_mode=None, **kwargs)``; the keyword arguments (all
+    optional, each validated with a ``ValueError``; unknown ones are rejected):
+
+    - ``base="qr" | "force" | "none"``, ``residual="torque" | "cog"``, ``residual_scale`` (0.1; 1 with
+      ``base="none"``);
+    - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
+      ``push_duration`` s, ``push_bodies=("torso",)``;
+    - domain randomization of the simulated robot (the controller keeps the nominal model):
+      ``mass_randomization`` (each link's mass x [1 - m, 1 + m]), ``com_randomization`` (m per axis),
+      ``friction=(lo, hi)``, ``motor_strength=(lo, hi)``, ``latency`` (simulator steps, uniform in
+      [0, latency]);
+    - sensor noise (standard deviations): ``gyro_noise``, ``accelerometer_noise``, ``encoder_noise``,
+      ``encoder_velocity_noise``, ``fsr_noise``;
+    - ``control_hz`` (100), ``sim_dt`` (0.001), ``max_episode_steps`` (1000; 1200 for one_leg: the
+      episode is truncated by the core after that many steps);
+    - ``render_mode=None | "rgb_array"``, ``render_width=480``, ``render_height=360``.
+
+    A range may be given as one number ``x`` for ``(x, x)``. Ranges and defaults are those of
+    ``floatbase::envs::EnvConfig`` (``env.unwrapped.config`` holds them all).
+
+    The observation (float32, ``observation_names``): gyro (3), accelerometer (3), gravity direction in
+    the trunk frame (3), joint encoders (nu) and rates (nu), the eight FSRs, the two sole contact flags of
+    the controller, the task phase one-hot (7) and its progress, the COM and its target relative to the
+    soles' midpoint (3 + 3), and the previous action. It is clipped to the bounds of
+    ``observation_space`` (physical ranges reached only in a violent fall).
+
+    ``info`` of a step: every reward term (``reward_alive``, ``reward_com_margin``, ``reward_upright``,
+    ``reward_effort``, ``reward_residual``, ``reward_fall``; their sum is the reward), ``pushes`` applied
+    during the step (``{time, body, impulse, duration}``), the task ``phase``, ``diverged`` and the
+    simulated ``time``.
+
+    ``reset(seed=..., options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [jx, jy, jz],
+    "duration": 0.1}]})`` replaces the episode's random pushes. Actions of the wrong shape or dtype, NaN
+    or inf raise ``ValueError`` (the environment is unchanged); values outside [-1, 1] are clipped.
+
+    ``copy.deepcopy(env)`` is an exact copy (simulator, controller, random streams, episode: both
+    continue identically). ``pickle`` stores the keyword arguments only: the unpickled environment is a
+    fresh one (call ``reset``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+
+    def __init__(self, task: str = "balance", render_mode: str | None = None, *, render_width: int = 480,
+                 render_height: int = 360, **kwargs: Any):
+        check_kwargs(kwargs)
+        check_render(render_mode, render_width, render_height, self.metadata["render_modes"])
+        self._init_args = {"task": task, "render_mode": render_mode, "render_width": render_width,
+                           "render_height": render_height, **kwargs}
+        self._core = NaoEnvCore({**kwargs, "task": task})
+        self.config: dict[str, Any] = self._core.config
+        self.render_mode = render_mode
+        self.render_width, self.render_height = int(render_width), int(render_height)
+        self.metadata = {**type(self).metadata, "render_fps": render_fps(self.config["control_hz"])}
+        self.action_space = spaces.Box(-1.0, 1.0, (self._core.action_dim,), np.float32)
+        self.observation_space = spaces.Box(self._core.observation_low, self._core.observation_high, dtype=np.float32)
+        self._observation_names = tuple(self._core.observation_names)
+        self._seeded = False
+        self._renderer = None
+        self._pushes = PushTracker()
+        self._phase = "pause"
+        self._closed = False
+
+    # -- Gymnasium API ------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        pushes = reset_pushes(options)
+        if seed is not None:
+            obs = self._core.reset(seed=seed, pushes=pushes)
+            super().reset(seed=seed)
+        else:
+            super().reset()
+            # The first episode of an unseeded environment draws its seed from Gymnasium's entropy-seeded
+            # generator; later ones continue the core's random stream.
+            core_seed = None if self._seeded else int(self.np_random.integers(0, 2**63))
+            obs = self._core.reset(seed=core_seed, pushes=pushes)
+        self._seeded = True
+        self._pushes.clear()
+        self._phase = "pause"
+        return obs, {}
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self._core.step(action)
+        if self.render_mode is not None:
+            self._phase = info["phase"]
+            if info["pushes"]:
+                self._pushes.add(info["pushes"])
+        return obs, reward, terminated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() was called without a render_mode: pass render_mode='rgb_array' to the environment."
+            )
+            return None
+        if self._renderer is None:
+            from .render import NaoRenderer
+
+            self._renderer = NaoRenderer(self.render_width, self.render_height)
+        state = self._core.render_state()
+        pushes = self._pushes.visible(self._renderer.model, state["q"], state["time"])
+        return self._renderer.render(state, pushes, text=f"t = {state['time']:.2f} s   {self._phase}")
+
+    def close(self):
+        self._renderer = None
+        self._closed = True
+
+    # -- extras -------------------------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        """The control period (s)."""
+        return self._core.dt
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        return self._observation_names
+
+    @property
+    def core(self) -> NaoEnvCore:
+        """The Rust environment (``floatbase._floatbase.NaoEnvCore``)."""
+        return self._core
+
+    @property
+    def sim_time(self) -> float:
+        return self._core.time
+
+    # -- copying ------------------------------------------------------------------------------------------
+    def __getstate__(self):
+        return {"init_args": self._init_args}
+
+    def __setstate__(self, state):
+        self.__init__(**state["init_args"])
+
+    def __deepcopy__(self, memo):
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for k, v in self.__dict__.items():
+            new.__dict__[k] = None if k == "_renderer" else copy.deepcopy(v, memo)
+        return new
+
+    def __repr__(self):
+        return f"NaoEnv({self._core!r})"
