@@ -1,0 +1,441 @@
+"""The Gymnasium environments (issue 5): registration, spaces, Gymnasium's and SB3's checkers with no
+warning, determinism (runs and processes), info, scripted pushes, copies, bad input, the analytic
+controller under ``residual_scale=0``, rendering and RecordVideo."""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import pickle
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import floatbase as fb
+from floatbase.envs import ENV_IDS, NaoEnv
+
+MODES = [(env_id, residual) for env_id in ENV_IDS for residual in ("torque", "cog")]
+
+#: Nothing random in the simulated robot or its sensors: the env with residual_scale=0 is the analytic
+#: controller on the nominal NAO.
+EXACT = dict(residual_scale=0.0, mass_randomization=0.0, com_randomization=0.0, friction=0.8,
+             motor_strength=1.0, latency=0, gyro_noise=0.0, accelerometer_noise=0.0, encoder_noise=0.0,
+             encoder_velocity_noise=0.0, fsr_noise=0.0)
+
+
+def actions(env, n, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-1, 1, (n, *env.action_space.shape)).astype(np.float32)
+
+
+def rollout(env, seed, n, action_seed=0, options=None):
+    """Observations and rewards of n steps (resetting after an episode ends), as one float64 array."""
+    obs, _ = env.reset(seed=seed, options=options)
+    out = [obs.astype(np.float64)]
+    for a in actions(env, n, action_seed):
+        obs, r, term, trunc, _ = env.step(a)
+        out += [obs.astype(np.float64), np.array([r, term, trunc], float)]
+        if term or trunc:
+            obs, _ = env.reset()
+            out.append(obs.astype(np.float64))
+    return np.concatenate(out)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Registration, spaces, checkers
+# ---------------------------------------------------------------------------------------------------------
+
+def test_registered_on_import_with_both_entry_points():
+    for env_id in ENV_IDS:
+        spec = gym.spec(env_id)
+        assert spec.entry_point == "floatbase.envs.nao:NaoEnv"
+        assert spec.vector_entry_point == "floatbase.envs.vector:NaoVectorEnv"
+        assert spec.max_episode_steps is None  # the core truncates: no TimeLimit on top
+
+
+@pytest.mark.parametrize("env_id,residual", MODES)
+def test_spaces_dt_names(env_id, residual):
+    env = gym.make(env_id, residual=residual)
+    u = env.unwrapped
+    nu = 26
+    assert env.action_space == gym.spaces.Box(-1, 1, (nu + (3 if residual == "cog" else 0),), np.float32)
+    assert env.observation_space.dtype == np.float32
+    assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
+    assert u.dt == pytest.approx(0.01)
+    names = u.observation_names
+    assert len(names) == env.observation_space.shape[0] == len(set(names))
+    assert names[:9] == tuple(f"{s}_{a}" for s in ("gyro", "accelerometer", "gravity") for a in "xyz")
+    assert f"previous_action_{env.action_space.shape[0] - 1}" == names[-1]
+    assert env.unwrapped.metadata["render_fps"] == 100
+    obs, info = env.reset(seed=1)
+    assert obs.dtype == np.float32 and obs in env.observation_space and info == {}
+    env.close()
+
+
+def _no_warnings(fn, *args, **kwargs):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fn(*args, **kwargs)
+    messages = [f"{w.category.__name__}: {w.message}" for w in caught]
+    assert not messages, messages
+
+
+@pytest.mark.parametrize("env_id,residual", MODES)
+def test_gymnasium_check_env_passes_with_no_warning(env_id, residual):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id, residual=residual)
+    _no_warnings(check_env, env.unwrapped)  # includes the rgb_array render and the double close checks
+    env.close()
+
+
+@pytest.mark.parametrize("env_id,residual", MODES)
+def test_sb3_check_env_passes_with_no_warning(env_id, residual):
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make(env_id, residual=residual)
+    _no_warnings(check_env, env.unwrapped, warn=True)
+    env.close()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Determinism
+# ---------------------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("env_id,residual", MODES)
+def test_seeded_episodes_are_bit_identical_across_runs(env_id, residual):
+    a = rollout(gym.make(env_id, residual=residual, max_episode_steps=40), seed=5, n=60)
+    b = rollout(gym.make(env_id, residual=residual, max_episode_steps=40), seed=5, n=60)
+    c = rollout(gym.make(env_id, residual=residual, max_episode_steps=40), seed=6, n=60)
+    assert a.tobytes() == b.tobytes()
+    assert a.tobytes() != c.tobytes()
+    assert np.all(np.isfinite(a))
+
+
+DIGEST = """
+import hashlib, numpy as np, gymnasium as gym, floatbase
+h = hashlib.sha256()
+for env_id in floatbase.envs.ENV_IDS:
+    for residual in ("torque", "cog"):
+        env = gym.make(env_id, residual=residual, max_episode_steps=25)
+        obs, _ = env.reset(seed=11)
+        h.update(obs.tobytes())
+        rng = np.random.default_rng(3)
+        for _ in range(40):
+            obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            h.update(obs.tobytes()); h.update(np.float64(r).tobytes())
+            if term or trunc:
+                obs, _ = env.reset(); h.update(obs.tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_seeded_episodes_are_bit_identical_across_processes():
+    digests = {subprocess.run([sys.executable, "-c", DIGEST], capture_output=True, text=True, check=True,
+                              timeout=300).stdout.strip() for _ in range(2)}
+    local = {}
+    exec(compile(DIGEST.replace("print(h.hexdigest())", "digest = h.hexdigest()"), "digest", "exec"), local)
+    assert len(digests) == 1 and digests == {local["digest"]}
+
+
+def test_unseeded_first_reset_is_random_and_later_resets_continue_the_stream():
+    a, b = NaoEnv(), NaoEnv()
+    assert not np.array_equal(a.reset()[0], b.reset()[0])  # entropy-seeded (the noise differs)
+    a.reset(seed=3)
+    b.reset(seed=3)
+    assert np.array_equal(a.reset()[0], b.reset()[0])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Info, scripted pushes, time limit
+# ---------------------------------------------------------------------------------------------------------
+
+TERMS = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort", "reward_residual", "reward_fall")
+
+
+def test_info_has_every_reward_term_the_pushes_the_phase_and_diverged():
+    env = gym.make("floatbase/NaoBalance-v0")
+    push = {"time": 0.053, "body": "torso", "impulse": [0.4, -0.2, 0.0], "duration": 0.05}
+    env.reset(seed=0, options={"pushes": [push]})
+    seen = []
+    for k in range(10):
+        obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        assert set(TERMS) <= set(info) and {"pushes", "phase", "diverged", "time"} <= set(info)
+        assert r == pytest.approx(sum(info[t] for t in TERMS), abs=1e-12)
+        assert info["phase"] == "pause" and info["diverged"] is False
+        assert info["time"] == pytest.approx(0.01 * (k + 1))
+        seen += [(k, p) for p in info["pushes"]]
+    assert len(seen) == 1
+    k, p = seen[0]
+    assert k == 5 and p["body"] == "torso" and p["time"] == pytest.approx(0.053)
+    assert np.allclose(p["impulse"], push["impulse"]) and p["duration"] == pytest.approx(0.05)
+
+
+def test_random_pushes_are_reported_and_scripted_ones_replace_them():
+    env = NaoEnv(push_interval=(0.2, 0.3), push_impulse=0.5, push_bodies=("torso", "Head"))
+    env.reset(seed=1)
+    pushes = []
+    for _ in range(100):
+        pushes += env.step(np.zeros(env.action_space.shape, np.float32))[4]["pushes"]
+    assert 3 <= len(pushes) <= 5
+    assert {p["body"] for p in pushes} <= {"torso", "Head"}
+    assert all(np.linalg.norm(p["impulse"]) == pytest.approx(0.5) and p["impulse"][2] == 0 for p in pushes)
+    env.reset(seed=1, options={"pushes": []})  # no push at all this episode
+    assert not any(env.step(np.zeros(env.action_space.shape, np.float32))[4]["pushes"] for _ in range(100))
+
+
+def test_the_core_truncates_at_max_episode_steps_once():
+    assert gym.make("floatbase/NaoBalance-v0").unwrapped.config["max_episode_steps"] == 1000
+    assert gym.make("floatbase/NaoOneLeg-v0").unwrapped.config["max_episode_steps"] == 1200
+    # gym.make's own max_episode_steps is Gymnasium's TimeLimit, over the core's limit: it shortens.
+    env = gym.make("floatbase/NaoBalance-v0", max_episode_steps=5)
+    env.reset(seed=0)
+    assert [env.step(np.zeros(26, np.float32))[3] for _ in range(5)] == [False] * 4 + [True]
+    env = NaoEnv(max_episode_steps=7)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(26, np.float32))[2:4] for _ in range(7)]
+    assert flags == [(False, False)] * 6 + [(False, True)]
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.zeros(26, np.float32))
+    env.reset()
+    assert env.step(np.zeros(26, np.float32))[3] is False
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Copies and close
+# ---------------------------------------------------------------------------------------------------------
+
+def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
+    env = gym.make("floatbase/NaoOneLeg-v0", residual="cog", push_interval=(0.1, 0.2)).unwrapped
+    env.reset(seed=4)
+    for a in actions(env, 15):
+        env.step(a)
+    twin = copy.deepcopy(env)
+    assert twin.core is not env.core and twin.config == env.config
+    for a in actions(env, 30, 1):
+        x, y = env.step(a), twin.step(a)
+        assert x[0].tobytes() == y[0].tobytes() and x[1] == y[1]
+        assert x[4]["pushes"] == [] or np.array_equal(x[4]["pushes"][0]["impulse"], y[4]["pushes"][0]["impulse"])
+    thawed = pickle.loads(pickle.dumps(env))
+    assert type(thawed) is NaoEnv and thawed.config == env.config
+    assert thawed.observation_space == env.observation_space and thawed.action_space == env.action_space
+    assert rollout(thawed, 9, 20).tobytes() == rollout(env, 9, 20).tobytes()
+    core = pickle.loads(pickle.dumps(env.core))
+    assert core.config == env.core.config
+
+
+def test_close_twice_and_render_without_a_mode():
+    env = gym.make("floatbase/NaoBalance-v0")
+    env.reset(seed=0)
+    env.close()
+    env.close()
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.unwrapped.render() is None
+    venv = gym.make_vec("floatbase/NaoBalance-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    venv.close()
+    venv.close()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Bad input
+# ---------------------------------------------------------------------------------------------------------
+
+BAD_ACTIONS = [
+    (np.zeros(25, np.float32), r"action must have shape \(26,\), got \(25,\)"),
+    (np.zeros((1, 26), np.float32), r"action must have shape \(26,\), got \(1, 26\)"),
+    (np.float32(0.0), r"action must have shape \(26,\), got \(\)"),
+    ([0.0] * 27, r"action must have shape \(26,\), got \(27,\)"),
+    (np.zeros(26, np.complex64), r"action must be an array of real numbers .*complex64"),
+    (np.array(["a"] * 26), r"action must be an array of real numbers .*<U1"),
+    (np.zeros(26, bool), r"action must be an array of real numbers .*bool"),
+    (np.array([None] * 26), r"action must be an array of real numbers .*object"),
+    (np.r_[np.zeros(3), np.nan, np.zeros(22)].astype(np.float32), r"action contains NaN or inf \(at action\[3\]"),
+    (np.r_[np.zeros(25), np.inf], r"action contains NaN or inf \(at action\[25\]"),
+    ("no", r"action must be"),
+]
+
+
+def test_bad_actions_raise_value_error_and_leave_the_env_unchanged():
+    env, ref = NaoEnv(), NaoEnv()
+    env.reset(seed=2)
+    ref.reset(seed=2)
+    a = actions(env, 3)
+    env.step(a[0]), ref.step(a[0])
+    for bad, message in BAD_ACTIONS:
+        with pytest.raises(ValueError, match=message):
+            env.step(bad)
+    assert env.step(a[1])[0].tobytes() == ref.step(a[1])[0].tobytes()
+    # Integer and float64 actions are fine; values beyond [-1, 1] are clipped.
+    assert env.step(np.zeros(26, np.int64))[0].dtype == np.float32
+    x = env.step(np.full(26, 5.0))[0]
+    assert x in env.observation_space and np.all(x[-26:] == 1.0)
+
+
+BAD_KWARGS = [
+    (dict(foo=1), "unknown keyword argument 'foo'"),
+    (dict(base="pd"), "base must be one of 'qr', 'force', 'none', got 'pd'"),
+    (dict(residual="joint"), "residual must be one of 'torque', 'cog'"),
+    (dict(base="none", residual="cog"), "residual='cog' needs an analytic base law"),
+    (dict(residual_scale=-0.1), "residual_scale must be >= 0"),
+    (dict(residual_scale="big"), "residual_scale must be a number, got str"),
+    (dict(push_impulse=(2.0, 1.0)), r"push_impulse must be a range \(low, high\)"),
+    (dict(push_impulse=(1.0, 2.0, 3.0)), "push_impulse must be a range .* got 3 entries"),
+    (dict(push_interval=(0.0, 1.0)), "push_interval must be a range"),
+    (dict(push_duration=0.0), "push_duration must be > 0"),
+    (dict(push_bodies=("torso", "tail")), "unknown push body 'tail'"),
+    (dict(push_bodies=()), "push_bodies must name at least one body"),
+    (dict(mass_randomization=1.0), r"mass_randomization must be in \[0, 1\)"),
+    (dict(com_randomization=-1e-3), "com_randomization must be >= 0"),
+    (dict(friction=(-0.1, 1.0)), "friction must be a range"),
+    (dict(motor_strength="strong"), "motor_strength must be a range"),
+    (dict(latency=-1), "latency must be an integer in"),
+    (dict(latency=1.5), "latency must be an integer, got float"),
+    (dict(gyro_noise=-1.0), "gyro_noise must be >= 0"),
+    (dict(accelerometer_noise=float("nan")), "accelerometer_noise must be finite"),
+    (dict(encoder_noise=-1), "encoder_noise must be >= 0"),
+    (dict(encoder_velocity_noise=None, fsr_noise=-2), "fsr_noise must be >= 0"),
+    (dict(control_hz=300), r"control_hz \(300\) must divide the simulation rate"),
+    (dict(control_hz=0), "control_hz must be > 0"),
+    (dict(sim_dt=0.0), "sim_dt must be > 0"),
+    (dict(max_episode_steps=0), "max_episode_steps must be an integer in"),
+    (dict(task="walk"), "task must be one of 'balance', 'one_leg'"),
+    (dict(render_mode="ansi"), "render_mode must be None or one of"),
+    (dict(render_mode="rgb_array", render_width=3), "render_width must be an integer in"),
+]
+
+
+@pytest.mark.parametrize("kwargs,message", BAD_KWARGS)
+def test_bad_kwargs_raise_value_error_naming_them(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        NaoEnv(**kwargs)
+    if "max_episode_steps" not in kwargs:  # gym.make takes that name for its own TimeLimit wrapper
+        with pytest.raises(ValueError, match=message):
+            gym.make("floatbase/NaoBalance-v0", **kwargs)
+    with pytest.raises(ValueError, match=message):
+        gym.make_vec("floatbase/NaoOneLeg-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+
+
+BAD_OPTIONS = [
+    ({"push": []}, "unknown reset option 'push'"),
+    ({"pushes": [], "seed": 1}, "unknown reset option 'seed'"),
+    ([("pushes", [])], "options must be a dict"),
+    ({"pushes": {"time": 1.0}}, "pushes must be a list of dicts"),
+    ({"pushes": [{"time": 1.0, "body": "tail", "impulse": [1, 0, 0]}]}, r"pushes\[0\]: unknown push body 'tail'"),
+    ({"pushes": [{"time": 1.0, "body": "torso", "impulse": [1, 0, 0], "force": 3}]}, r"pushes\[0\]: unknown key 'force'"),
+    ({"pushes": [{"time": 1.0, "body": "torso"}]}, r"pushes\[0\] is missing 'impulse'"),
+    ({"pushes": [{"time": -1.0, "body": "torso", "impulse": [1, 0, 0]}]}, r"pushes\[0\]\['time'\] must be >= 0"),
+    ({"pushes": [{"time": 1.0, "body": "torso", "impulse": [1, 0]}]}, r"pushes\[0\]\['impulse'\] must have shape \(3,\)"),
+    ({"pushes": [{"time": 1.0, "body": "torso", "impulse": [1, np.nan, 0]}]}, r"pushes\[0\]\['impulse'\] contains NaN"),
+    ({"pushes": [{"time": 1.0, "body": "torso", "impulse": [1, 0, 0], "duration": 0}]}, r"pushes\[0\]\['duration'\] must be > 0"),
+]
+
+
+@pytest.mark.parametrize("options,message", BAD_OPTIONS)
+def test_bad_reset_options_raise_value_error_and_leave_the_env_unchanged(options, message):
+    env, ref = NaoEnv(), NaoEnv()
+    env.reset(seed=2)
+    ref.reset(seed=2)
+    a = actions(env, 2)
+    env.step(a[0]), ref.step(a[0])
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=5, options=options)
+    assert env.step(a[1])[0].tobytes() == ref.step(a[1])[0].tobytes()
+    venv = gym.make_vec("floatbase/NaoBalance-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(ValueError, match=message):
+        venv.reset(seed=5, options=options)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# residual_scale = 0 is the analytic controller
+# ---------------------------------------------------------------------------------------------------------
+
+def test_zero_residual_reproduces_the_balance_controller_and_simulator_run_directly():
+    """Same trajectory (hence the same torques) as fb.Sim + fb.BalanceController driven by hand, through a
+    1.5 N·s push in double support, whatever the actions."""
+    push = [1.5, 0.0, 0.0]
+    env = NaoEnv(**EXACT)
+    env.reset(seed=0, options={"pushes": [{"time": 1.0, "body": "torso", "impulse": push, "duration": 0.1}]})
+    model = fb.Model.nao()
+    sim = fb.Sim(model, dt=0.001)
+    sim.reset()
+    ctrl = fb.BalanceController(model, sim.q)
+    com0 = model.com(sim.q)
+    assert np.array_equal(env.core.q, sim.q)
+    worst = 0.0
+    for a in actions(env, 300, 7):
+        _, _, term, trunc, info = env.step(a)
+        for _ in range(10):
+            if sim.steps == 1000:
+                sim.push("torso", push, 0.1)
+            sim.step(ctrl.compute(sim.q, sim.v, com0, contacts={"l_sole": True, "r_sole": True}, dt=0.001))
+        assert not term and not trunc
+        worst = max(worst, np.abs(env.core.q - sim.q).max(), 1e-3 * np.abs(env.core.v - sim.v).max())
+    # The randomization's rebuild of the link inertias (scale 1, offset 0) rounds in the last bit.
+    assert worst < 1e-10
+
+
+@pytest.mark.parametrize("impulse,survives", [(1.5, True), (3.5, False)])
+def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, survives):
+    assert fb.push_survives("double", impulse=(impulse, 0, 0)) is survives
+    env = gym.make("floatbase/NaoBalance-v0", **EXACT)
+    env.reset(seed=0, options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [impulse, 0, 0], "duration": 0.1}]})
+    fell = False
+    for _ in range(410):
+        _, _, term, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        if term:
+            fell = True
+            assert info["reward_fall"] == -10.0
+            break
+    assert fell is not survives
+
+
+def test_zero_residual_one_leg_survives_a_push_on_one_foot():
+    assert fb.push_survives("single", impulse=(1.0, 0, 0))
+    env = gym.make("floatbase/NaoOneLeg-v0", **EXACT)
+    env.reset(seed=0, options={"pushes": [{"time": 6.0, "body": "torso", "impulse": [1.0, 0, 0], "duration": 0.1}]})
+    phases = []
+    for _ in range(900):
+        _, _, term, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        assert not term, f"fell at {info['time']} s in {info['phase']}"
+        phases.append(info["phase"])
+    assert phases[0] == "pause" and "shift" in phases and "lift" in phases and phases[-1] == "balance"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Rendering
+# ---------------------------------------------------------------------------------------------------------
+
+def test_rgb_array_frames_follow_the_robot():
+    env = gym.make("floatbase/NaoBalance-v0", render_mode="rgb_array", render_width=160, render_height=120)
+    env.reset(seed=0, options={"pushes": [{"time": 0.02, "body": "torso", "impulse": [0, 1.5, 0]}]})
+    first = env.render()
+    assert first.shape == (120, 160, 3) and first.dtype == np.uint8 and first.std() > 10
+    frames = [env.step(np.zeros(26, np.float32)) and env.render() for _ in range(5)]
+    red = lambda f: np.sum((f[..., 0] > 180) & (f[..., 1] < 80) & (f[..., 2] < 80))  # the push rod, COM dot
+    assert red(frames[2]) > red(first)
+    assert not np.array_equal(frames[-1], first)
+
+
+def test_record_video_writes_a_video(tmp_path):
+    pytest.importorskip("moviepy")
+    env = gym.make("floatbase/NaoBalance-v0", render_mode="rgb_array", render_width=160, render_height=120,
+                   max_episode_steps=20)
+    env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        done = term or trunc
+    env.close()
+    videos = list((tmp_path / "videos").glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 1000
+    import imageio.v2 as imageio
+
+    with imageio.get_reader(str(videos[0]), "ffmpeg") as reader:
+        assert reader.get_meta_data()["fps"] == pytest.approx(100)
+        frames = [f for f in reader]
+    assert len(frames) == 21 and frames[0].shape == (120, 160, 3)

@@ -1,0 +1,187 @@
+"""The native vector environment (issue 5): Gymnasium's VectorEnv API with next-step autoreset, equality
+with single environments seeded seed + i, 10^5 random steps across the environments, thread counts, and
+the Stable-Baselines3 adapter (same-step autoreset, terminal observations, PPO and SAC smoke runs)."""
+
+from __future__ import annotations
+
+import time
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from floatbase.envs import ENV_IDS, NaoEnv, NaoVectorEnv
+
+MODES = [(env_id, residual) for env_id in ENV_IDS for residual in ("torque", "cog")]
+
+
+def make_vec(env_id="floatbase/NaoBalance-v0", n=3, **kwargs):
+    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+
+
+def test_make_vec_returns_the_native_vector_env():
+    venv = make_vec(n=4, num_threads=2)
+    assert isinstance(venv, NaoVectorEnv) and isinstance(venv, gym.vector.VectorEnv)
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    assert venv.num_envs == 4 and venv.num_threads == 2
+    single = NaoEnv()
+    assert venv.single_action_space == single.action_space
+    assert venv.single_observation_space == single.observation_space
+    assert venv.action_space.shape == (4, 26) and venv.observation_space.shape == (4, 111)
+    assert venv.dt == pytest.approx(0.01) and venv.observation_names == single.observation_names
+    obs, info = venv.reset(seed=0)
+    assert obs.shape == (4, 111) and obs.dtype == np.float32 and obs in venv.observation_space and info == {}
+    obs, rew, term, trunc, info = venv.step(venv.action_space.sample())
+    assert rew.dtype == np.float64 and rew.shape == (4,) and term.dtype == bool and trunc.dtype == bool
+    assert info["reward_alive"].shape == (4,) and info["_reward_alive"].all() and info["phase"][0] == "pause"
+    assert make_vec(n=2).num_threads >= 1  # None: all cores
+    with pytest.raises(ValueError, match="actions must have shape \\(4, 26\\), got \\(26,\\)"):
+        venv.step(np.zeros(26, np.float32))
+    with pytest.raises(ValueError, match=r"actions contains NaN or inf \(at actions\[1, 2\]"):
+        a = np.zeros((4, 26), np.float32)
+        a[1, 2] = np.nan
+        venv.step(a)
+    with pytest.raises(ValueError, match="num_envs must be a positive integer"):
+        NaoVectorEnv(num_envs=0)
+    venv.step(venv.action_space.sample())  # still usable
+
+
+@pytest.mark.parametrize("env_id,residual", MODES)
+def test_the_vector_env_equals_single_envs_seeded_seed_plus_i(env_id, residual):
+    """Observations, rewards, flags and infos step by step, through the end of episodes (short ones, and
+    pushes every 0.1–0.3 s) and Gymnasium's next-step autoreset."""
+    n, seed = 3, 40
+    kw = dict(residual=residual, max_episode_steps=12, push_interval=(0.1, 0.3))
+    venv = make_vec(env_id, n, num_threads=2, **kw)
+    envs = [gym.make(env_id, **kw) for _ in range(n)]
+    vobs, _ = venv.reset(seed=seed)
+    for i, e in enumerate(envs):
+        assert e.reset(seed=seed + i)[0].tobytes() == vobs[i].tobytes()
+    rng = np.random.default_rng(1)
+    pending = [False] * n
+    ends = 0
+    for _ in range(40):
+        a = rng.uniform(-1.2, 1.2, venv.action_space.shape).astype(np.float32)
+        vobs, vrew, vterm, vtrunc, vinfo = venv.step(a)
+        for i, e in enumerate(envs):
+            if pending[i]:  # next-step autoreset: this step resets env i
+                obs, _ = e.reset()
+                r, term, trunc, info = 0.0, False, False, {}
+                assert not vinfo.get("_reward_alive", np.zeros(n, bool))[i]
+            else:
+                obs, r, term, trunc, info = e.step(a[i])
+                for k, v in info.items():
+                    assert vinfo["_" + k][i]
+                    if k == "pushes":
+                        assert len(vinfo[k][i]) == len(v) and all(np.array_equal(p["impulse"], q["impulse"]) for p, q in zip(v, vinfo[k][i]))
+                    else:
+                        assert vinfo[k][i] == v, k
+            assert obs.tobytes() == vobs[i].tobytes()
+            assert (r, term, trunc) == (vrew[i], vterm[i], vtrunc[i])
+            pending[i] = term or trunc
+            ends += pending[i]
+    assert ends >= 6
+
+
+def test_seed_lists_and_scripted_pushes_in_the_vector_env():
+    venv = make_vec(n=2)
+    obs, _ = venv.reset(seed=[7, 3])
+    assert obs[0].tobytes() == NaoEnv().reset(seed=7)[0].tobytes()
+    assert obs[1].tobytes() == NaoEnv().reset(seed=3)[0].tobytes()
+    push = {"time": 0.0, "body": "Head", "impulse": [0.0, 0.3, 0.0], "duration": 0.02}
+    venv.reset(seed=0, options={"pushes": [push]})
+    _, _, _, _, info = venv.step(np.zeros((2, 26), np.float32))
+    assert [len(p) for p in info["pushes"]] == [1, 1] and info["pushes"][1][0]["body"] == "Head"
+
+
+def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
+    """10^5 steps of uniform random actions over both ids and residual modes (8 environments each on the
+    2 cores), plus a pure-RL batch that falls often: no NaN, no panic, observations in their space."""
+    total, t0 = 0, time.perf_counter()
+    ends = 0
+    rng = np.random.default_rng(0)
+    for k, (env_id, residual) in enumerate(MODES + [("floatbase/NaoBalance-v0", "torque")]):
+        extra = dict(base="none") if k == len(MODES) else {}
+        steps = 1000 if extra else 25_000 // 8
+        venv = make_vec(env_id, 8, residual=residual, num_threads=2, **extra)
+        space = venv.single_observation_space
+        obs, _ = venv.reset(seed=100 + k)
+        for _ in range(steps):
+            obs, rew, term, trunc, info = venv.step(rng.uniform(-1, 1, venv.action_space.shape).astype(np.float32))
+            assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
+            assert np.all((obs >= space.low) & (obs <= space.high))
+            ends += int(np.sum(term | trunc))
+            if "diverged" in info:
+                assert not np.any(info["diverged"])
+        total += steps * 8
+        venv.close()
+    elapsed = time.perf_counter() - t0
+    print(f"\n{total} random steps in {elapsed:.1f} s ({total / elapsed:.0f} steps/s), {ends} episode ends")
+    assert total >= 100_000 + 8000 and ends > 0
+
+
+def test_more_threads_give_the_same_trajectories():
+    def run(threads):
+        venv = make_vec(n=4, num_threads=threads, residual="cog")
+        out = [venv.reset(seed=5)[0]]
+        rng = np.random.default_rng(2)
+        for _ in range(20):
+            out.append(venv.step(rng.uniform(-1, 1, venv.action_space.shape).astype(np.float32))[0])
+        return np.stack(out)
+
+    assert run(1).tobytes() == run(2).tobytes() == run(3).tobytes()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Stable-Baselines3
+# ---------------------------------------------------------------------------------------------------------
+
+def test_sb3_adapter_autoresets_in_the_same_step_with_terminal_observations():
+    from floatbase.envs import SB3VecEnv
+
+    n, seed, length = 2, 9, 6
+    sb3 = SB3VecEnv("floatbase/NaoBalance-v0", num_envs=n, max_episode_steps=length)
+    native = make_vec(n=n, max_episode_steps=length)
+    sb3.seed(seed)
+    obs = sb3.reset()
+    nobs, _ = native.reset(seed=seed)
+    assert obs.tobytes() == nobs.tobytes()
+    rng = np.random.default_rng(0)
+    for step in range(1, 3 * length + 1):
+        a = rng.uniform(-1, 1, (n, 26)).astype(np.float32)
+        obs, rew, done, infos = sb3.step(a)
+        nobs, nrew, nterm, ntrunc, _ = native.step(a)
+        assert rew.dtype == np.float32 and np.allclose(rew, nrew)
+        assert np.array_equal(done, nterm | ntrunc) and done.all() == (step % length == 0)
+        if done.any():
+            for i in range(n):
+                assert infos[i]["terminal_observation"].tobytes() == nobs[i].tobytes()
+                assert infos[i]["TimeLimit.truncated"] is True
+            nobs, nrew, _, _, ninfo = native.step(a)  # the native env's reset step
+            assert ninfo == {} and np.all(nrew == 0)
+        else:
+            assert "terminal_observation" not in infos[0] and infos[0]["TimeLimit.truncated"] is False
+        assert obs.tobytes() == nobs.tobytes()
+    assert sb3.get_attr("dt") == [pytest.approx(0.01)] * n and sb3.env_is_wrapped(gym.Wrapper) == [False] * n
+    sb3.close()
+    sb3.close()
+
+
+def test_sb3_ppo_and_sac_train_on_the_adapter():
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from floatbase.envs import SB3VecEnv
+
+    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v0", num_envs=4, num_threads=2, max_episode_steps=50,
+                                residual="cog"))
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=1024)
+    assert model.num_timesteps >= 1024 and len(model.ep_info_buffer) >= 4
+    assert all(ep["l"] <= 50 for ep in model.ep_info_buffer)
+    act, _ = model.predict(venv.reset(), deterministic=True)
+    assert act.shape == (4, 29)
+    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v0", num_envs=2, max_episode_steps=40), learning_starts=64,
+              batch_size=64, buffer_size=2000, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu")
+    sac.learn(total_timesteps=256)
+    assert sac.num_timesteps >= 256
