@@ -185,3 +185,17 @@ def test_sb3_ppo_and_sac_train_on_the_adapter():
               batch_size=64, buffer_size=2000, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu")
     sac.learn(total_timesteps=256)
     assert sac.num_timesteps >= 256
+
+
+def test_bench_env_quick(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "bench_env.json"
+    r = subprocess.run([sys.executable, "-m", "floatbase.bench_env", "--quick", "--json", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "ratio floatbase env" in r.stdout and "speed-up of the second thread" in r.stdout
+    rows = json.loads(out.read_text())["results"]
+    assert rows["floatbase_env"]["rtf"] > 0 and rows["vector_speedup_2_over_1"] > 0

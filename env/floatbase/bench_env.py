@@ -1,0 +1,177 @@
+"""``python -m floatbase.bench_env``: environment speed, floatbase's NAO env against MuJoCo, in one process.
+
+Measured, each as simulated seconds per wall second (the real-time factor, RTF), best of several
+interleaved repeats, stepping from a Python loop as a training script does:
+
+* ``floatbase/NaoBalance-v0``: ``env.step(zeros)`` at 100 Hz, each step 10 simulator ticks at 1 kHz with
+  the analytic whole-body controller (COG IK, joint PD, the QR law: ``base="qr"``) computed at every
+  tick, plus observation and reward; no scripted push (the robot stands). Also ``base="none"`` (no
+  controller: the environment and simulator alone) for reference;
+* MuJoCo's NAO (``../shared/tools/mjnao/mjnao.py``: the same NAO, box soles, a position servo per joint,
+  1 ms): ``mj_step(m, d, nstep=10)`` per call (as a Gymnasium MuJoCo env steps its ``frame_skip``) and
+  one ``mj_step`` per call;
+* Gymnasium's ``Humanoid-v5`` (MuJoCo, 3 ms steps, frame skip 5): ``env.step(zeros)``, reset on a fall;
+* the native vector env, 8 sub-environments of ``NaoBalance-v0``, on 1 and on 2 threads: environment
+  steps per second and the speed-up of the second thread.
+
+Printed: the figures and the ratios (floatbase env RTF / MuJoCo's). ``--quick`` is a smoke run,
+``--json PATH`` saves the figures. MuJoCo's runs are skipped, with a message, when the peer or
+``mujoco`` is missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+import floatbase as fb
+from floatbase.bench_sim import load_mjnao
+
+
+def time_env(env, steps: int) -> float:
+    env.reset(seed=0, options={"pushes": []})
+    zero = np.zeros(env.action_space.shape, np.float32)
+    step = env.step
+    t = time.perf_counter()
+    for _ in range(steps):
+        _, _, term, trunc, _ = step(zero)
+        if term or trunc:
+            env.reset(options={"pushes": []})
+    return time.perf_counter() - t
+
+
+def time_mujoco(mujoco, m, d, calls: int, nstep: int) -> float:
+    mujoco.mj_resetData(m, d)
+    mujoco.mj_forward(m, d)
+    step = mujoco.mj_step
+    t = time.perf_counter()
+    if nstep == 1:
+        for _ in range(calls):
+            step(m, d)
+    else:
+        for _ in range(calls):
+            step(m, d, nstep)
+            d.qpos.copy(), d.qvel.copy()  # what an env reads back each step
+    return time.perf_counter() - t
+
+
+def time_gym(env, steps: int) -> float:
+    env.reset(seed=0)
+    zero = np.zeros(env.action_space.shape, env.action_space.dtype)
+    t = time.perf_counter()
+    for _ in range(steps):
+        _, _, term, trunc, _ = env.step(zero)
+        if term or trunc:
+            env.reset()
+    return time.perf_counter() - t
+
+
+def time_vector(venv, steps: int) -> float:
+    venv.reset(seed=0, options={"pushes": []})
+    zero = np.zeros(venv.action_space.shape, np.float32)
+    t = time.perf_counter()
+    for _ in range(steps):
+        venv.step(zero)
+    return time.perf_counter() - t
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m floatbase.bench_env", description=__doc__.split("\n\n")[0])
+    p.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per repeat (default 5)")
+    p.add_argument("--repeat", type=int, default=3, help="repeats; the best is kept (default 3)")
+    p.add_argument("--envs", type=int, default=8, help="sub-environments of the vector env (default 8)")
+    p.add_argument("--quick", action="store_true", help="a short run (a smoke test)")
+    p.add_argument("--json", metavar="PATH", help="also write the results as JSON to PATH")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.seconds, args.repeat, args.envs = 0.3, 1, 2
+    import gymnasium as gym
+
+    env = gym.make("floatbase/NaoBalance-v0").unwrapped
+    bare = gym.make("floatbase/NaoBalance-v0", base="none").unwrapped
+    control_dt = env.dt
+    steps = max(1, round(args.seconds / control_dt))
+    ticks = env.core.substeps
+
+    mj, why = load_mjnao()
+    if mj is not None:
+        import mujoco
+
+        mm = mj.build(env.config["sim_dt"])
+        md = mujoco.MjData(mm)
+    else:
+        print(why, file=sys.stderr)
+    try:
+        humanoid = gym.make("Humanoid-v5").unwrapped
+    except Exception as e:  # gymnasium[mujoco] missing
+        print(f"Humanoid-v5 unavailable ({e}); skipping it", file=sys.stderr)
+        humanoid = None
+    hsteps = max(1, round(args.seconds / humanoid.dt)) if humanoid is not None else 0
+
+    vec = {k: gym.make_vec("floatbase/NaoBalance-v0", num_envs=args.envs, vectorization_mode="vector_entry_point",
+                           num_threads=k) for k in (1, 2)}
+    vsteps = max(1, steps // max(1, args.envs // 2))
+
+    time_env(env, min(steps, 50))  # warm up
+    wall = {}
+
+    def keep(key, w):
+        wall[key] = min(wall.get(key, np.inf), w)
+
+    for _ in range(args.repeat):  # interleaved, so that all see the same machine load
+        keep("floatbase_env", time_env(env, steps))
+        keep("floatbase_env_no_controller", time_env(bare, steps))
+        if mj is not None:
+            keep("mujoco_nao_nstep", time_mujoco(mujoco, mm, md, steps, ticks))
+            keep("mujoco_nao_step", time_mujoco(mujoco, mm, md, steps * ticks, 1))
+        if humanoid is not None:
+            keep("humanoid_v5", time_gym(humanoid, hsteps))
+        for k, v in vec.items():
+            keep(f"vector_{k}_threads", time_vector(v, vsteps))
+
+    sim_s = steps * control_dt
+    rows: dict[str, dict] = {}
+    print(f"floatbase {fb.__version__}: environment speed, best of {args.repeat}, {sim_s:g} simulated s per repeat")
+    print(f"{'':<58s} {'RTF':>8s} {'us/tick':>9s}")
+    labels = {
+        "floatbase_env": "floatbase NaoBalance-v0 env.step, base='qr' (controller)",
+        "floatbase_env_no_controller": "floatbase env.step, base='none' (zero torque: falls, resets)",
+        "mujoco_nao_nstep": f"MuJoCo NAO (mjnao), mj_step(nstep={ticks}) per call",
+        "mujoco_nao_step": "MuJoCo NAO (mjnao), one mj_step per call",
+    }
+    for key, label in labels.items():
+        if key in wall:
+            rtf = sim_s / wall[key]
+            rows[key] = {"rtf": rtf, "us_per_tick": wall[key] / (steps * ticks) * 1e6}
+            print(f"{label:<58s} {rtf:8.1f} {rows[key]['us_per_tick']:9.2f}")
+    if "humanoid_v5" in wall:
+        rtf = hsteps * humanoid.dt / wall["humanoid_v5"]
+        rows["humanoid_v5"] = {"rtf": rtf, "us_per_env_step": wall["humanoid_v5"] / hsteps * 1e6}
+        print(f"{'Gymnasium Humanoid-v5 env.step (MuJoCo, 3 ms x 5)':<58s} {rtf:8.1f}")
+    for key in ("mujoco_nao_nstep", "humanoid_v5"):
+        if key in rows:
+            r = rows["floatbase_env"]["rtf"] / rows[key]["rtf"]
+            rows[f"ratio_floatbase_env_over_{key}"] = r
+            print(f"ratio floatbase env (controller on) / {key}: {r:.2f} (goal >= 1.5 against MuJoCo's NAO)")
+    print(f"vector env, {args.envs} x NaoBalance-v0 (controller on), {vsteps} steps:")
+    for k in (1, 2):
+        sps = vsteps * args.envs / wall[f"vector_{k}_threads"]
+        rows[f"vector_{k}_threads"] = {"env_steps_per_s": sps, "rtf": sps * control_dt}
+        print(f"  {k} thread{'s' if k > 1 else ' '}: {sps:8.0f} env steps/s (aggregate RTF {sps * control_dt:6.1f})")
+    scale = rows["vector_2_threads"]["env_steps_per_s"] / rows["vector_1_threads"]["env_steps_per_s"]
+    rows["vector_speedup_2_over_1"] = scale
+    print(f"  speed-up of the second thread: {scale:.2f} (goal >= 1.8)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"floatbase": fb.__version__, "seconds": sim_s, "envs": args.envs, "results": rows}, f, indent=2)
+    for v in vec.values():
+        v.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
