@@ -363,14 +363,16 @@ class NaoRenderer:
         frame = (np.clip(img, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
         # Overlays drawn over everything: the support polygon's outline and the COM's ground projection.
         contacts = np.asarray(state.get("contacts", np.zeros((0, 3))), float).reshape(-1, 3)
-        hull = convex_hull(contacts) if len(contacts) >= 3 else np.zeros((0, 2))
-        if len(hull) >= 3:
+        hull = convex_hull(contacts) if len(contacts) else np.zeros((0, 2))  # a polygon, an edge or a point
+        if len(hull):
             pts = np.column_stack([hull, np.zeros(len(hull))])
             u, v, z = self._project(eye, pts)
-            for i in range(len(hull)):
+            for i in range(len(hull) if len(hull) > 2 else len(hull) - 1):
                 j = (i + 1) % len(hull)
                 if z[i] > 0 and z[j] > 0:
                     _line(frame, u[i], v[i], u[j], v[j], (40, 150, 50), 2)
+            if len(hull) == 1 and z[0] > 0:
+                _disc(frame, float(u[0]), float(v[0]), 2.5, (40, 150, 50))
         u, v, z = self._project(eye, np.array([com[0], com[1], 0.0]))
         if z > 0:
             _disc(frame, float(u), float(v), max(2.5, 0.012 * self.focal / float(z)), (_COM * 255).astype(np.uint8))
