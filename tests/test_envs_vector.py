@@ -199,3 +199,37 @@ def test_bench_env_quick(tmp_path):
     assert "ratio floatbase env" in r.stdout and "speed-up of the second thread" in r.stdout
     rows = json.loads(out.read_text())["results"]
     assert rows["floatbase_env"]["rtf"] > 0 and rows["vector_speedup_2_over_1"] > 0
+
+
+def test_steps_release_the_gil():
+    """A Python thread keeps counting during a long native step (it could not if the GIL were held)."""
+    import threading
+
+    from floatbase._floatbase import NaoEnvCore, VecEnvCore
+
+    count, stop = [0], threading.Event()
+
+    def counter():
+        while not stop.is_set():
+            count[0] += 1
+
+    single = NaoEnvCore({"control_hz": 1})  # one step: 1000 simulator ticks with the controller
+    vec = VecEnvCore({"control_hz": 10}, 24, 1)  # one step: 24 x 100 ticks on one thread
+    single.reset(seed=0)
+    vec.reset(seed=0)
+    th = threading.Thread(target=counter, daemon=True)
+    th.start()
+    try:
+        fractions = []
+        for call in (lambda: single.step(np.zeros(26, np.float32)), lambda: vec.step(np.zeros((24, 26), np.float32))):
+            c0, t0 = count[0], time.perf_counter()
+            time.sleep(0.05)  # the counting rate with the GIL free
+            idle = (count[0] - c0) / (time.perf_counter() - t0)
+            c0, t0 = count[0], time.perf_counter()
+            call()
+            busy = (count[0] - c0) / (time.perf_counter() - t0)
+            fractions.append(busy / idle)
+    finally:
+        stop.set()
+        th.join()
+    assert min(fractions) > 0.2, fractions  # about 1 on an idle machine, < 0.1 for a call holding the GIL
