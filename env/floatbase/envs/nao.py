@@ -217,10 +217,16 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
 
     # -- copying ------------------------------------------------------------------------------------------
     def __getstate__(self):
-        return {"init_args": self._init_args}
+        return {"init_args": self._init_args, "spec": self.spec}
 
     def __setstate__(self, state):
         self.__init__(**state["init_args"])
+        self.spec = state.get("spec")
+
+    def __copy__(self):
+        new = type(self).__new__(type(self))
+        new.__dict__.update(self.__dict__)  # shares the core: a shallow copy
+        return new
 
     def __deepcopy__(self, memo):
         new = type(self).__new__(type(self))
