@@ -252,10 +252,10 @@ fn matrix_out<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64
         let out = PyArray2::<f64>::new(py, [r, c], false);
         let dst = std::slice::from_raw_parts_mut(out.data(), r * c);
         let src = m.as_slice();
-        for j in 0..c {
-            let col = &src[j * r..(j + 1) * r];
-            for (i, x) in col.iter().enumerate() {
-                *dst.get_unchecked_mut(i * c + j) = *x;
+        // Contiguous writes, row by row.
+        for (i, row) in dst.chunks_exact_mut(c).enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = *src.get_unchecked(j * r + i);
             }
         }
         out
