@@ -11,8 +11,9 @@ interleaved repeats, stepping from a Python loop as a training script does:
   1 ms): ``mj_step(m, d, nstep=10)`` per call (as a Gymnasium MuJoCo env steps its ``frame_skip``) and
   one ``mj_step`` per call;
 * Gymnasium's ``Humanoid-v5`` (MuJoCo, 3 ms steps, frame skip 5): ``env.step(zeros)``, reset on a fall;
-* the native vector env, 8 sub-environments of ``NaoBalance-v0``, on 1 and on 2 threads: environment
-  steps per second and the speed-up of the second thread.
+* the native vector env, 8 sub-environments of ``NaoBalance-v0``, on 1 and on 2 threads, in alternating
+  bursts of 10 steps: environment steps per second (medians) and the speed-up of the second thread (the
+  median ratio of paired bursts, robust to the load of a shared machine).
 
 Printed: the figures and the ratios (floatbase env RTF / MuJoCo's). ``--quick`` is a smoke run,
 ``--json PATH`` saves the figures. MuJoCo's runs are skipped, with a message, when the peer or
@@ -70,13 +71,20 @@ def time_gym(env, steps: int) -> float:
     return time.perf_counter() - t
 
 
-def time_vector(venv, steps: int) -> float:
-    venv.reset(seed=0, options={"pushes": []})
-    zero = np.zeros(venv.action_space.shape, np.float32)
-    t = time.perf_counter()
-    for _ in range(steps):
-        venv.step(zero)
-    return time.perf_counter() - t
+def vector_rates(vec: dict, bursts: int, steps: int) -> dict:
+    """Env steps per second of each vector env over `bursts` short bursts of `steps` steps, alternating
+    between the envs (so that a change of machine load or clock hits both alike)."""
+    zero = {k: np.zeros(v.action_space.shape, np.float32) for k, v in vec.items()}
+    for v in vec.values():
+        v.reset(seed=0, options={"pushes": []})
+    rates = {k: [] for k in vec}
+    for _ in range(bursts):
+        for k, v in vec.items():
+            t = time.perf_counter()
+            for _ in range(steps):
+                v.step(zero[k])
+            rates[k].append(steps * v.num_envs / (time.perf_counter() - t))
+    return {k: np.array(r) for k, r in rates.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
 
     vec = {k: gym.make_vec("floatbase/NaoBalance-v0", num_envs=args.envs, vectorization_mode="vector_entry_point",
                            num_threads=k) for k in (1, 2)}
-    vsteps = max(1, steps // max(1, args.envs // 2))
+    bursts = 3 if args.quick else 40
 
     time_env(env, min(steps, 50))  # warm up
     wall = {}
@@ -130,8 +138,6 @@ def main(argv: list[str] | None = None) -> int:
             keep("mujoco_nao_step", time_mujoco(mujoco, mm, md, steps * ticks, 1))
         if humanoid is not None:
             keep("humanoid_v5", time_gym(humanoid, hsteps))
-        for k, v in vec.items():
-            keep(f"vector_{k}_threads", time_vector(v, vsteps))
 
     sim_s = steps * control_dt
     rows: dict[str, dict] = {}
@@ -157,14 +163,17 @@ def main(argv: list[str] | None = None) -> int:
             r = rows["floatbase_env"]["rtf"] / rows[key]["rtf"]
             rows[f"ratio_floatbase_env_over_{key}"] = r
             print(f"ratio floatbase env (controller on) / {key}: {r:.2f} (goal >= 1.5 against MuJoCo's NAO)")
-    print(f"vector env, {args.envs} x NaoBalance-v0 (controller on), {vsteps} steps:")
+    rates = vector_rates(vec, bursts, 10)
+    print(f"vector env, {args.envs} x NaoBalance-v0 (controller on), {bursts} alternating bursts of 10 steps:")
     for k in (1, 2):
-        sps = vsteps * args.envs / wall[f"vector_{k}_threads"]
-        rows[f"vector_{k}_threads"] = {"env_steps_per_s": sps, "rtf": sps * control_dt}
-        print(f"  {k} thread{'s' if k > 1 else ' '}: {sps:8.0f} env steps/s (aggregate RTF {sps * control_dt:6.1f})")
-    scale = rows["vector_2_threads"]["env_steps_per_s"] / rows["vector_1_threads"]["env_steps_per_s"]
+        sps = float(np.median(rates[k]))
+        rows[f"vector_{k}_threads"] = {"env_steps_per_s": sps, "rtf": sps * control_dt,
+                                       "p90_env_steps_per_s": float(np.percentile(rates[k], 90))}
+        print(f"  {k} thread{'s' if k > 1 else ' '}: {sps:8.0f} env steps/s median (aggregate RTF {sps * control_dt:6.1f}),"
+              f" {rows[f'vector_{k}_threads']['p90_env_steps_per_s']:.0f} at the 90th percentile")
+    scale = float(np.median(rates[2] / rates[1]))
     rows["vector_speedup_2_over_1"] = scale
-    print(f"  speed-up of the second thread: {scale:.2f} (goal >= 1.8)")
+    print(f"  speed-up of the second thread (median of the paired bursts): {scale:.2f} (goal >= 1.8)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"floatbase": fb.__version__, "seconds": sim_s, "envs": args.envs, "results": rows}, f, indent=2)
