@@ -192,9 +192,6 @@ impl NaoEnv {
     /// Starts an episode: reseeds when `seed` is given (else continues the stream), draws the robot's
     /// randomization and the push schedule, or takes `pushes` as the whole schedule.
     pub fn reset(&mut self, seed: Option<u64>, pushes: Option<Vec<ScriptedPush>>) -> Result<&[f32], String> {
-        if let Some(s) = seed {
-            self.rng = Rng::new(s ^ 0x5EED_F10A7BA5E);
-        }
         if let Some(p) = &pushes {
             for push in p {
                 if !self.push_joints.iter().any(|(b, _)| *b == push.body) && self.nominal.frame_id(&push.body).is_err() {
@@ -204,6 +201,10 @@ impl NaoEnv {
                     return Err(format!("push at {} s: time must be >= 0, duration > 0 and the impulse finite", push.time));
                 }
             }
+        }
+        // Validated first, so a rejected reset changes nothing.
+        if let Some(s) = seed {
+            self.rng = Rng::new(s ^ 0x5EED_F10A7BA5E);
         }
         self.scripted = pushes;
         // Randomize the simulated robot (the controller keeps the nominal one).
@@ -366,7 +367,9 @@ impl NaoEnv {
             }
         }
         self.steps += 1;
-        self.last_action.copy_from_slice(action);
+        for (l, x) in self.last_action.iter_mut().zip(&a) {
+            *l = *x as f32; // the action as applied (clipped)
+        }
         self.observe();
         let (margin, cos_tilt) = self.support_and_tilt();
         let fell = out.diverged || fallen(&self.sim, &self.sim.model, &mut self.data, &self.sole_geoms);
