@@ -12,8 +12,9 @@
 //! - `Model.geometries` / `Model.geometry_placements(q)` (through `lib.rs`): the collision shapes and
 //!   their world poses, for drawing the robot.
 
+use crate::args::{err, internal, positive, real, string, type_name};
 use super::sim::{options_from_dict, Sim};
-use super::{homogeneous_out, matrix_out, num, panic_message, vector, write_homogeneous, Model};
+use super::{homogeneous_out, matrix_out, num, vector, write_homogeneous, Model};
 use floatbase::algorithms::{compute_all_terms, forward_kinematics};
 use floatbase::control::osc::{OperationalSpace as CoreOsc, TaskGains, TaskTarget};
 use floatbase::control::{self as ctl, BalanceGains, BalanceTargets, ContactSet, FrameRow, JointRow};
@@ -23,7 +24,7 @@ use floatbase::spatial::{Mat3, Vec3, Vec6, SE3};
 use floatbase::tasks::{self as tasks, BalanceTaskParams, Phase, PushTrial, Side, Stance};
 use nalgebra::{DMatrix, DVector};
 use numpy::{PyArray1, PyArray3, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
@@ -50,13 +51,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 // Argument helpers
 // ---------------------------------------------------------------------------------------------------------
 
-fn err<T>(msg: impl Into<String>) -> PyResult<T> {
-    Err(PyValueError::new_err(msg.into()))
-}
 
-fn internal(p: Box<dyn std::any::Any + Send>) -> PyErr {
-    PyRuntimeError::new_err(format!("floatbase internal error (please report): {}", panic_message(p)))
-}
 
 /// Runs a core call, turning a panic into a `RuntimeError`.
 fn guard<T>(f: impl FnOnce() -> T) -> PyResult<T> {
@@ -68,21 +63,7 @@ fn present<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
     o.filter(|x| !x.is_none())
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
-    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
-}
 
-/// A real number (int or float, not bool), finite.
-fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    if obj.is_instance_of::<PyBool>() {
-        return err(format!("{name} must be a number, got a bool"));
-    }
-    let x: f64 = obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be a number, got {}", type_name(obj))))?;
-    if !x.is_finite() {
-        return err(format!("{name} must be finite, got {x}"));
-    }
-    Ok(x)
-}
 
 fn non_negative(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     let x = real(obj, name)?;
@@ -92,13 +73,6 @@ fn non_negative(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     Ok(x)
 }
 
-fn positive(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x <= 0.0 {
-        return err(format!("{name} must be > 0, got {}", num(x)));
-    }
-    Ok(x)
-}
 
 fn is_number(obj: &Bound<'_, PyAny>) -> bool {
     !obj.is_instance_of::<PyBool>() && (obj.is_instance_of::<pyo3::types::PyFloat>() || obj.is_instance_of::<pyo3::types::PyInt>())
@@ -170,12 +144,6 @@ fn boolean(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
     obj.extract::<bool>().map_err(|_| PyValueError::new_err(format!("{name} must be True or False, got {}", type_name(obj))))
 }
 
-fn string(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
-    obj.cast::<PyString>()
-        .map_err(|_| PyValueError::new_err(format!("{name} must be a string, got {}", type_name(obj))))?
-        .to_str()
-        .map(|s| s.to_owned())
-}
 
 /// Strings from a str (one) or an iterable of str.
 fn strings(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<String>> {

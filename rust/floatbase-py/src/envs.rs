@@ -12,7 +12,8 @@
 //! actions are clipped to [−1, 1] (the core does the same), so the `previous_action` entries stay in
 //! the space too.
 
-use super::{num, panic_message, shape_str, vector};
+use crate::args::{err, internal, positive, real, string, type_name};
+use super::{num, shape_str, vector};
 use floatbase::algorithms::center_of_mass;
 use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode, ScriptedPush, StepOutcome, TaskKind, VecEnv};
 use floatbase::Data;
@@ -34,13 +35,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 // Argument helpers
 // ---------------------------------------------------------------------------------------------------------
 
-fn err<T>(msg: impl Into<String>) -> PyResult<T> {
-    Err(PyValueError::new_err(msg.into()))
-}
 
-fn internal(p: Box<dyn std::any::Any + Send>) -> PyErr {
-    PyRuntimeError::new_err(format!("floatbase internal error (please report): {}", panic_message(p)))
-}
 
 /// A core call under `catch_unwind`: a panic becomes a `RuntimeError`, the core's `Err` a `ValueError`.
 fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
@@ -51,21 +46,7 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
     }
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
-    obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
-}
 
-/// A real number (int or float, not bool), finite.
-fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    if obj.is_instance_of::<PyBool>() {
-        return err(format!("{name} must be a number, got a bool"));
-    }
-    let x: f64 = obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be a number, got {}", type_name(obj))))?;
-    if !x.is_finite() {
-        return err(format!("{name} must be finite, got {x}"));
-    }
-    Ok(x)
-}
 
 fn at_least(obj: &Bound<'_, PyAny>, name: &str, min: f64) -> PyResult<f64> {
     let x = real(obj, name)?;
@@ -75,13 +56,6 @@ fn at_least(obj: &Bound<'_, PyAny>, name: &str, min: f64) -> PyResult<f64> {
     Ok(x)
 }
 
-fn positive(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x <= 0.0 {
-        return err(format!("{name} must be > 0, got {}", num(x)));
-    }
-    Ok(x)
-}
 
 fn integer(obj: &Bound<'_, PyAny>, name: &str, lo: i128, hi: i128) -> PyResult<i128> {
     if obj.is_instance_of::<PyBool>() {
@@ -94,12 +68,6 @@ fn integer(obj: &Bound<'_, PyAny>, name: &str, lo: i128, hi: i128) -> PyResult<i
     Ok(n)
 }
 
-fn string(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
-    obj.cast::<PyString>()
-        .map_err(|_| PyValueError::new_err(format!("{name} must be a string, got {}", type_name(obj))))?
-        .to_str()
-        .map(|s| s.to_owned())
-}
 
 /// A choice among `options` (case-sensitive).
 fn choice(obj: &Bound<'_, PyAny>, name: &str, options: &[&str]) -> PyResult<String> {

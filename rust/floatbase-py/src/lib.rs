@@ -28,6 +28,7 @@ use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
+mod args;
 mod control;
 mod envs;
 mod sim;
