@@ -1,0 +1,164 @@
+"""Training (issue 6): configs, the residual's zero start, a CI-sized PPO run, export and load_policy, and
+the comparison's push protocol."""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import floatbase  # noqa: F401
+
+pytest.importorskip("stable_baselines3")
+TRAINING = Path(__file__).resolve().parents[1] / "training"
+sys.path.insert(0, str(TRAINING))
+
+import compare  # noqa: E402
+import train  # noqa: E402
+from policies import AnalyticPolicy, load_policy  # noqa: E402
+
+CONFIGS = sorted(p for p in (TRAINING / "configs").glob("*_*.toml"))
+
+
+def small(name="balance_torque_ppo", **over):
+    """A shipped config cut down to CI size: 4 envs, short episodes, frequent updates and evaluations."""
+    cfg = train.load_config(TRAINING / "configs" / f"{name}.toml")
+    cfg = train.merge(cfg, {"num_envs": 4, "total_timesteps": 4096, "checkpoint_every": 2048,
+                            "env_kwargs": {"max_episode_steps": 200},
+                            "eval": {"every": 2048, "episodes": 2}})
+    if cfg["algorithm"] == "PPO":
+        cfg["hyperparameters"].update(n_steps=256, batch_size=256, n_epochs=2)
+    return train.merge(cfg, over)
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=[p.stem for p in CONFIGS])
+def test_every_config_loads_and_makes_its_env(path):
+    cfg = train.load_config(path)
+    train.check_config(cfg)
+    assert cfg["name"] == path.stem
+    assert cfg["algorithm"] in ("PPO", "SAC") and cfg["algorithm"].lower() == path.stem.rsplit("_", 1)[1]
+    env = gym.make(cfg["env_id"], **cfg["env_kwargs"])
+    assert env.unwrapped.config["base"] == ("none" if "_pure_" in path.stem else "qr")
+    residual = cfg["policy"]["zero_init_last_layer"]
+    assert residual == ("_pure_" not in path.stem)
+
+
+def test_shipped_names_have_configs():
+    for name in train.SHIPPED:
+        assert (TRAINING / "configs" / f"{name}.toml").is_file()
+
+
+def test_bad_configs_are_rejected(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('extends = "x.toml"\n')
+    with pytest.raises(ValueError, match="does not exist"):
+        train.load_config(bad)
+    bad.write_text("algorithm = \n")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        train.load_config(bad)
+    bad.write_text('algorithm = "PPO"\nlearning_rte = 1\n')
+    with pytest.raises(ValueError, match="unknown key"):
+        train.load_config(bad)
+    loop = tmp_path / "loop.toml"
+    loop.write_text('extends = "loop.toml"\n')
+    with pytest.raises(ValueError, match="extends itself"):
+        train.load_config(loop)
+    with pytest.raises(ValueError, match="algorithm must be one of"):
+        train.check_config({"name": "x", "env_id": "floatbase/NaoBalance-v0", "algorithm": "DQN",
+                            "total_timesteps": 1, "num_envs": 1})
+    with pytest.raises(ValueError, match="num_envs must be a positive integer"):
+        train.check_config({"name": "x", "env_id": "floatbase/NaoBalance-v0", "algorithm": "PPO",
+                            "total_timesteps": 1, "num_envs": 0})
+
+
+@pytest.mark.parametrize("name", ["balance_cog_ppo", "one_leg_torque_sac"])
+def test_an_untrained_residual_policy_is_the_analytic_controller(name):
+    """Zero last layer: the deterministic residual is exactly 0, so the env follows the analytic law
+    bit for bit (same observations and rewards as residual_scale=0)."""
+    cfg = small(name)
+    model, venv, eval_env = train.build(cfg)
+    env = gym.make(cfg["env_id"], **cfg["env_kwargs"])
+    ref = gym.make(cfg["env_id"], **{**cfg["env_kwargs"], "residual_scale": 0.0})
+    obs, _ = env.reset(seed=3)
+    obs_ref, _ = ref.reset(seed=3)
+    for _ in range(60):
+        a, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+        assert not np.any(a)
+        obs, r, term, trunc, _ = env.step(a)
+        obs_ref, r_ref, *_ = ref.step(np.zeros_like(a))
+        assert np.array_equal(obs, obs_ref) and r == r_ref
+    venv.close()
+    eval_env.close()
+
+
+def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
+    cfg = small()
+    out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")
+    meta = json.loads((out / "policy.json").read_text())
+    assert meta["env_id"] == "floatbase/NaoBalance-v0" and meta["algorithm"] == "PPO"
+    assert meta["total_timesteps"] >= 4096 and meta["evaluations"][-1]["timesteps"] == meta["total_timesteps"]
+    assert (out / "model.zip").stat().st_size < 3e6
+    assert list((tmp_path / "run" / "checkpoints").glob("*.zip")), "periodic checkpoints"
+    assert list((tmp_path / "run" / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"
+
+    policy = load_policy(out)
+    assert policy.env_id == cfg["env_id"] and policy.env_kwargs == cfg["env_kwargs"]
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    # act() normalises with the exported statistics: the same action as the model on VecNormalize's obs.
+    norm = json.loads((out / "normalization.json").read_text())
+    manual = np.clip((obs - np.array(norm["mean"])) / np.sqrt(np.array(norm["var"]) + norm["epsilon"]),
+                     -norm["clip_obs"], norm["clip_obs"]).astype(np.float32)
+    expect, _ = policy.model.predict(manual, deterministic=True)
+    a = policy.act(obs)
+    assert a.shape == env.action_space.shape and a.dtype == np.float32 and np.array_equal(a, expect)
+    assert policy.act(np.stack([obs, obs])).shape == (2,) + env.action_space.shape
+    with pytest.raises(ValueError, match="obs must have shape"):
+        policy.act(obs[:-1])
+    with pytest.raises(ValueError, match="NaN"):
+        policy.act(np.full_like(obs, np.nan))
+
+    # A few thousand steps leave the residual small: the policy still stands through a 1 N·s push.
+    proto = compare.Protocol([1.0], [0.5], directions=4, repeats=1, watch=1.0)
+    survived, returns, effort = compare.run_protocol(policy, policy.env_id, proto, num_threads=1)
+    assert survived.all() and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
+
+
+def test_load_policy_rejects_what_is_not_a_policy(tmp_path):
+    with pytest.raises(ValueError, match="model.zip is missing|policy.json is missing"):
+        load_policy(tmp_path)
+    (tmp_path / "policy.json").write_text("{")
+    (tmp_path / "normalization.json").write_text("{}")
+    (tmp_path / "model.zip").write_bytes(b"")
+    with pytest.raises(ValueError, match="malformed JSON"):
+        load_policy(tmp_path)
+
+
+def test_protocol_is_seeded_by_direction_time_and_repeat_only():
+    proto = compare.protocols()["double"]
+    eps = proto.episodes()
+    assert len(eps) == len(proto.impulses) * 8 * len(proto.push_times) * proto.repeats
+    same_cell = [e for e in eps if e["direction"] == 3 and e["time"] == proto.push_times[1] and e["repeat"] == 1]
+    assert len({e["seed"] for e in same_cell}) == 1 and len(same_cell) == len(proto.impulses)
+    assert len({e["seed"] for e in eps}) == 8 * len(proto.push_times) * proto.repeats
+    for e in eps:
+        assert np.isclose(np.hypot(*e["push"]["impulse"][:2]), e["impulse"]) and e["push"]["impulse"][2] == 0
+
+
+def test_impulse_at_half():
+    j = [1.0, 2.0, 3.0, 4.0]
+    assert compare.impulse_at_half(j, [1, 1, 0.5, 0]) == pytest.approx(3.0)  # 50 % at 3 N·s exactly
+    assert compare.impulse_at_half(j, [1, 0.75, 0.25, 0]) == pytest.approx(2.5)
+    assert compare.impulse_at_half(j, [1, 1, 1, 1]) == 4.0
+    assert compare.impulse_at_half(j, [0, 0, 0, 0]) == 0.0
+
+
+def test_the_analytic_policy_is_residual_scale_zero():
+    p = AnalyticPolicy("floatbase/NaoBalance-v0", {"residual": "cog"}, action_dim=29)
+    assert p.env_kwargs == {"residual": "cog", "residual_scale": 0.0}
+    assert p.act(np.zeros((3, 114))).shape == (3, 29) and not p.act(np.zeros(114)).any()

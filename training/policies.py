@@ -1,0 +1,106 @@
+"""Trained policies, loaded for use: ``load_policy(directory)``.
+
+    from training.policies import load_policy          # or, from training/: from policies import load_policy
+    policy = load_policy("training/checkpoints/balance_torque_ppo")
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+
+A directory is what ``training/train.py`` exports: ``model.zip`` (Stable-Baselines3), ``normalization.json``
+(the ``VecNormalize`` observation statistics at the end of training) and ``policy.json`` (env id, keyword
+arguments, algorithm, budget). ``act`` normalises the observation itself and returns the deterministic
+action (the mean), for one observation or a batch of them.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ALGORITHMS = ("PPO", "SAC")
+
+
+class Policy:
+    """A trained policy: ``act(obs)``, ``env_id``, ``env_kwargs``, ``name``, ``algorithm``, ``info``."""
+
+    def __init__(self, directory: str | Path):
+        directory = Path(directory)
+        meta_path, norm_path, model_path = (directory / f for f in ("policy.json", "normalization.json", "model.zip"))
+        for p in (meta_path, norm_path, model_path):
+            if not p.is_file():
+                raise ValueError(f"{str(directory)!r} is not a policy directory: {p.name} is missing")
+        try:
+            meta = json.loads(meta_path.read_text())
+            norm = json.loads(norm_path.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{str(directory)!r}: malformed JSON ({e})") from None
+        for key in ("env_id", "env_kwargs", "algorithm"):
+            if key not in meta:
+                raise ValueError(f"{str(meta_path)!r} has no {key!r}")
+        if meta["algorithm"] not in ALGORITHMS:
+            raise ValueError(f"{str(meta_path)!r}: unknown algorithm {meta['algorithm']!r} (expected one of {ALGORITHMS})")
+        import stable_baselines3
+
+        self.directory = directory
+        self.info: dict[str, Any] = meta
+        self.name: str = meta.get("name", directory.name)
+        self.env_id: str = meta["env_id"]
+        self.env_kwargs: dict[str, Any] = dict(meta["env_kwargs"])
+        self.algorithm: str = meta["algorithm"]
+        self.model = getattr(stable_baselines3, self.algorithm).load(model_path, device="cpu")
+        self._mean = np.asarray(norm["mean"], np.float64)
+        self._std = np.sqrt(np.asarray(norm["var"], np.float64) + float(norm["epsilon"]))
+        self._clip = float(norm["clip_obs"])
+        self._normalize = bool(norm["normalize_obs"])
+        self.observation_dim = int(np.prod(self.model.observation_space.shape))
+        self.action_dim = int(np.prod(self.model.action_space.shape))
+        if self._mean.shape != (self.observation_dim,):
+            raise ValueError(f"{str(norm_path)!r}: {self._mean.shape[0]} statistics for a {self.observation_dim}-d observation")
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if not self._normalize:
+            return obs.astype(np.float32)
+        return np.clip((obs - self._mean) / self._std, -self._clip, self._clip).astype(np.float32)
+
+    def act(self, obs) -> np.ndarray:
+        """The action (float32, in [-1, 1]) for one observation ``(d,)`` or a batch ``(n, d)``."""
+        obs = np.asarray(obs, dtype=np.float64)
+        if obs.shape[-1:] != (self.observation_dim,) or obs.ndim not in (1, 2):
+            raise ValueError(f"obs must have shape ({self.observation_dim},) or (n, {self.observation_dim}), got {obs.shape}")
+        if not np.isfinite(obs).all():
+            raise ValueError("obs contains NaN or inf")
+        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        return np.asarray(action, np.float32)
+
+    def __repr__(self) -> str:
+        return f"Policy({self.name!r}: {self.algorithm} on {self.env_id} {self.env_kwargs})"
+
+
+class AnalyticPolicy:
+    """The analytic controller alone, as a policy: the residual is zero (``residual_scale=0``)."""
+
+    algorithm = "analytic"
+
+    def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, action_dim: int | None = None):
+        self.name = "analytic"
+        self.env_id = env_id
+        self.env_kwargs = {**(env_kwargs or {}), "residual_scale": 0.0}
+        self.action_dim = action_dim
+        self.info: dict[str, Any] = {}
+
+    def act(self, obs) -> np.ndarray:
+        obs = np.asarray(obs)
+        if self.action_dim is None:
+            raise ValueError("AnalyticPolicy needs action_dim to act")
+        return np.zeros(obs.shape[:-1] + (self.action_dim,), np.float32)
+
+    def __repr__(self) -> str:
+        return f"AnalyticPolicy({self.env_id} {self.env_kwargs})"
+
+
+def load_policy(directory: str | Path) -> Policy:
+    """Loads the policy that ``training/train.py`` exported to ``directory`` (ValueError if it is not one)."""
+    return Policy(directory)

@@ -1,0 +1,311 @@
+"""Trains a policy on a floatbase environment with Stable-Baselines3 (PPO or SAC), from a config file.
+
+    python training/train.py training/configs/balance_torque_ppo.toml            # one run
+    python training/train.py training/configs/balance_torque_ppo.toml --timesteps 20000 --out /tmp/x
+    python training/train.py --shipped                                            # every shipped policy
+
+A config (TOML, `training/configs/`) names the environment id and its keyword arguments, the algorithm,
+its hyperparameters, the policy network, `VecNormalize`, the seed and the evaluation schedule; it may
+`extends` another config file, whose values it overrides. A run trains on the native vector environment
+(`floatbase.envs.SB3VecEnv`: Rust threads, GIL released) and writes to `training/runs/<name>/`:
+TensorBoard logs (`tb/`), periodic checkpoints (`checkpoints/`), the evaluations (`evaluations.json`)
+and the final policy, exported to the directory of `--out` (default `training/checkpoints/<name>/`) as
+`model.zip`, `normalization.json` (the observation statistics) and `policy.json` (env id, keyword
+arguments, algorithm, budget, wall time, evaluations), which `training/policies.py` loads.
+
+A residual policy starts as the analytic controller: the layer that outputs the action mean is
+initialised to zero (residual policy learning: Silver et al. 2018; Johannink et al. 2019).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+CONFIGS = HERE / "configs"
+RUNS = HERE / "runs"
+CHECKPOINTS = HERE / "checkpoints"
+
+# The policies compare.py compares and the repository ships (training/checkpoints/<name>/).
+SHIPPED = (
+    "balance_torque_ppo", "one_leg_torque_ppo", "balance_cog_ppo",
+    "one_leg_cog_ppo", "balance_pure_ppo", "one_leg_pure_ppo",
+)
+
+ALGORITHMS = ("PPO", "SAC")
+TOP_KEYS = {"extends", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed", "num_envs", "num_threads",
+            "torch_threads", "checkpoint_every", "normalize", "policy", "hyperparameters", "eval", "name"}
+
+
+def merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else copy.deepcopy(v)
+    return out
+
+
+def load_config(path: str | Path, _seen: tuple = ()) -> dict[str, Any]:
+    """Reads a config, following `extends`; checks its keys and values (ValueError naming the problem)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"config {str(path)!r} does not exist")
+    if path.resolve() in _seen:
+        raise ValueError(f"config {str(path)!r} extends itself")
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"config {str(path)!r} is not valid TOML: {e}") from None
+    unknown = sorted(set(raw) - TOP_KEYS)
+    if unknown:
+        raise ValueError(f"config {str(path)!r}: unknown key(s) {unknown} (expected: {sorted(TOP_KEYS)})")
+    if "extends" in raw:
+        base = load_config(path.parent / raw.pop("extends"), _seen + (path.resolve(),))
+        base.pop("name", None)
+        raw = merge(base, raw)
+    raw.setdefault("name", path.stem)
+    return raw
+
+
+def check_config(cfg: dict[str, Any]) -> None:
+    for key in ("env_id", "algorithm", "total_timesteps", "num_envs"):
+        if key not in cfg:
+            raise ValueError(f"config {cfg.get('name')!r}: missing {key!r}")
+    if cfg["algorithm"] not in ALGORITHMS:
+        raise ValueError(f"config {cfg['name']!r}: algorithm must be one of {ALGORITHMS}, got {cfg['algorithm']!r}")
+    for key in ("total_timesteps", "num_envs"):
+        v = cfg[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise ValueError(f"config {cfg['name']!r}: {key} must be a positive integer, got {v!r}")
+
+
+def make_venv(cfg: dict[str, Any], num_envs: int, num_threads: int | None):
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    import floatbase  # noqa: F401  (registers the environments)
+    from floatbase.envs import SB3VecEnv
+
+    return VecMonitor(SB3VecEnv(cfg["env_id"], num_envs=num_envs, num_threads=num_threads, **cfg.get("env_kwargs", {})))
+
+
+def zero_last_layer(model) -> None:
+    """The action-mean layer set to zero: the residual starts at 0, the policy at the analytic law."""
+    import torch
+
+    layer = model.policy.action_net if cfg_algorithm(model) == "PPO" else model.policy.actor.mu
+    with torch.no_grad():
+        layer.weight.zero_()
+        layer.bias.zero_()
+
+
+def cfg_algorithm(model) -> str:
+    return type(model).__name__
+
+
+class Evaluations:
+    """SB3 EvalCallback hook: records each evaluation (return, length, survival) and prints a line."""
+
+    def __init__(self, max_steps: int, out: Path, start: float):
+        self.rows: list[dict[str, float]] = []
+        self.max_steps, self.out, self.start = max_steps, out, start
+
+    def __call__(self, callback) -> bool:
+        returns = np.asarray(callback.evaluations_results[-1], float)
+        lengths = np.asarray(callback.evaluations_length[-1], float)
+        row = {"timesteps": int(callback.num_timesteps), "wall_time": time.time() - self.start,
+               "mean_return": float(returns.mean()), "std_return": float(returns.std()),
+               "mean_length": float(lengths.mean()), "survival": float((lengths >= self.max_steps).mean())}
+        self.rows.append(row)
+        self.out.write_text(json.dumps(self.rows, indent=1))
+        print(f"[eval] {row['timesteps']:>9d} steps  return {row['mean_return']:8.1f} +- {row['std_return']:6.1f}  "
+              f"length {row['mean_length']:6.0f}  survived {row['survival']:.0%}  ({row['wall_time']:.0f} s)", flush=True)
+        return True
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{os.cpu_count()} cores, {cpu}, {platform.system()}"
+
+
+def build(cfg: dict[str, Any], run_dir: Path | None = None):
+    """The model (zero-initialised residual if asked), its VecNormalize'd vector env and the eval env."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    check_config(cfg)
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
+    set_random_seed(int(cfg["seed"]))
+    norm = cfg.get("normalize", {})
+    venv = make_venv(cfg, cfg["num_envs"], cfg.get("num_threads"))
+    venv.seed(int(cfg["seed"]))
+    venv = VecNormalize(venv, norm_obs=norm.get("obs", True), norm_reward=norm.get("reward", True),
+                        clip_obs=norm.get("clip_obs", 10.0), gamma=norm.get("gamma", 0.99))
+    ev = cfg.get("eval", {})
+    eval_env = VecNormalize(make_venv(cfg, min(int(ev.get("episodes", 8)), 8), 1), training=False, norm_reward=False,
+                            norm_obs=norm.get("obs", True), clip_obs=norm.get("clip_obs", 10.0))
+    eval_env.seed(int(ev.get("seed", 10_000)))
+    pol = cfg.get("policy", {})
+    policy_kwargs = {"net_arch": list(pol.get("net_arch", [128, 128]))}
+    if "log_std_init" in pol and cfg["algorithm"] == "PPO":  # SAC's log std is a network output
+        policy_kwargs["log_std_init"] = float(pol["log_std_init"])
+    algo = {"PPO": PPO, "SAC": SAC}[cfg["algorithm"]]
+    model = algo("MlpPolicy", venv, seed=int(cfg["seed"]), device="cpu", verbose=0, policy_kwargs=policy_kwargs,
+                 tensorboard_log=str(run_dir / "tb") if run_dir is not None else None,
+                 **dict(cfg.get("hyperparameters", {})))
+    if pol.get("zero_init_last_layer", False):
+        zero_last_layer(model)
+    return model, venv, eval_env
+
+
+def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = None, seed: int | None = None,
+          progress: bool = True, run_dir: Path | None = None) -> Path:
+    """Trains one config; returns the directory of the exported policy."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    cfg = copy.deepcopy(cfg)
+    if timesteps is not None:
+        cfg["total_timesteps"] = int(timesteps)
+    if seed is not None:
+        cfg["seed"] = int(seed)
+    check_config(cfg)
+    name = cfg["name"]
+    out = Path(out) if out is not None else CHECKPOINTS / name
+    run_dir = Path(run_dir) if run_dir is not None else RUNS / name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    model, venv, eval_env = build(cfg, run_dir)
+    max_steps = int(venv.get_attr("config")[0]["max_episode_steps"])
+    ev = cfg.get("eval", {})
+    start = time.time()
+    log = Evaluations(max_steps, run_dir / "evaluations.json", start)
+    every = max(int(ev.get("every", 100_000)) // cfg["num_envs"], 1)
+    ckpt = max(int(cfg.get("checkpoint_every", 250_000)) // cfg["num_envs"], 1)
+    evaluation = EvalCallback(eval_env, n_eval_episodes=int(ev.get("episodes", 8)), eval_freq=every,
+                              deterministic=True, verbose=0, callback_after_eval=_Hook(log), log_path=str(run_dir))
+    callbacks = CallbackList([
+        evaluation, CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)])
+    print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
+          f"{cfg['total_timesteps']} steps, {cfg['num_envs']} envs, seed {cfg['seed']}", flush=True)
+    model.learn(cfg["total_timesteps"], callback=callbacks, progress_bar=progress, tb_log_name="run")
+    wall = time.time() - start
+    if not log.rows or log.rows[-1]["timesteps"] != model.num_timesteps:
+        # A last evaluation at the end of the budget, so the learning curve ends where training did.
+        evaluation.eval_freq = 1
+        evaluation.on_step()
+    export(model, venv, cfg, out, wall, log.rows)
+    print(f"[train] {name}: done in {wall:.0f} s, policy in {out}", flush=True)
+    venv.close()
+    eval_env.close()
+    return out
+
+
+def _Hook(log: Evaluations):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Hook(BaseCallback):
+        def _on_step(self) -> bool:
+            return log(self.parent)
+
+    return Hook()
+
+
+def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict]) -> None:
+    """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads)."""
+    out.mkdir(parents=True, exist_ok=True)
+    model.save(out / "model.zip", exclude=["replay_buffer"])
+    rms = venv.obs_rms
+    (out / "normalization.json").write_text(json.dumps({
+        "normalize_obs": bool(venv.norm_obs), "clip_obs": float(venv.clip_obs), "epsilon": float(venv.epsilon),
+        "mean": rms.mean.tolist(), "var": rms.var.tolist()}))
+    (out / "policy.json").write_text(json.dumps({
+        "name": cfg["name"], "env_id": cfg["env_id"], "env_kwargs": cfg.get("env_kwargs", {}),
+        "algorithm": cfg["algorithm"], "total_timesteps": int(model.num_timesteps), "seed": cfg["seed"],
+        "wall_time_s": round(wall, 1), "machine": machine(), "config": cfg, "evaluations": evaluations,
+        "versions": versions()}, indent=1))
+
+
+def versions() -> dict[str, str]:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    import floatbase
+
+    return {"floatbase": floatbase.__version__, "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__, "gymnasium": gymnasium.__version__, "python": platform.python_version()}
+
+
+def train_shipped(names=SHIPPED, jobs: int = 2, timesteps: int | None = None) -> float:
+    """Trains the shipped policies from scratch, `jobs` at a time (each its own process); returns wall s."""
+    start = time.time()
+    pending = list(names)
+    running: list[tuple[str, subprocess.Popen]] = []
+    (RUNS).mkdir(parents=True, exist_ok=True)
+    failed = []
+    while pending or running:
+        while pending and len(running) < jobs:
+            name = pending.pop(0)
+            cmd = [sys.executable, str(Path(__file__)), str(CONFIGS / f"{name}.toml"), "--no-progress"]
+            if timesteps is not None:
+                cmd += ["--timesteps", str(timesteps)]
+            log = open(RUNS / f"{name}.log", "w")
+            print(f"[shipped] start {name} (log: {RUNS / f'{name}.log'})", flush=True)
+            running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+        time.sleep(2.0)
+        for name, p in list(running):
+            if p.poll() is not None:
+                running.remove((name, p))
+                print(f"[shipped] {name} {'done' if p.returncode == 0 else f'FAILED ({p.returncode})'} "
+                      f"after {time.time() - start:.0f} s", flush=True)
+                if p.returncode != 0:
+                    failed.append(name)
+    if failed:
+        raise SystemExit(f"training failed: {failed} (see {RUNS}/<name>.log)")
+    return time.time() - start
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("config", nargs="?", help="a config file (training/configs/*.toml)")
+    p.add_argument("--shipped", action="store_true", help=f"train every shipped policy: {', '.join(SHIPPED)}")
+    p.add_argument("--jobs", type=int, default=2, help="runs at a time with --shipped (default 2)")
+    p.add_argument("--timesteps", type=int, help="override total_timesteps")
+    p.add_argument("--seed", type=int, help="override the seed")
+    p.add_argument("--out", help="where to export the policy (default training/checkpoints/<name>/)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    a = p.parse_args(argv)
+    if a.shipped == (a.config is not None):
+        p.error("give one config file, or --shipped")
+    if a.shipped:
+        wall = train_shipped(jobs=a.jobs, timesteps=a.timesteps)
+        print(f"[shipped] all trained in {wall / 60:.1f} min", flush=True)
+        return
+    try:
+        cfg = load_config(a.config)
+        check_config(cfg)
+    except ValueError as e:
+        p.error(str(e))
+    train(cfg, out=a.out, timesteps=a.timesteps, seed=a.seed, progress=not a.no_progress)
+
+
+if __name__ == "__main__":
+    main()
