@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job on its built-in defaults: set-up, then `python -m floatbase` (a tour of the built-in NAO
-# with a dynamics check). Extra arguments go to `python -m floatbase`.
+# The main job on its built-in defaults: set-up, then the comparison of the analytic balance law, the
+# residual policies and pure RL on the seeded push protocol, with the shipped checkpoints
+# (training/compare.py; writes training/results/). Extra arguments go to compare.py: --retrain trains
+# every shipped policy from scratch first, --quick runs a coarse protocol.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup.sh
-exec "${PYTHON:-python3}" -m floatbase "$@"
+exec "${PYTHON:-python3}" training/compare.py "$@"

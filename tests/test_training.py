@@ -102,6 +102,7 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     meta = json.loads((out / "policy.json").read_text())
     assert meta["env_id"] == "floatbase/NaoBalance-v0" and meta["algorithm"] == "PPO"
     assert meta["total_timesteps"] >= 4096 and meta["evaluations"][-1]["timesteps"] == meta["total_timesteps"]
+    assert meta["training_curve"] and meta["training_curve"][-1]["timesteps"] <= meta["total_timesteps"]
     assert (out / "model.zip").stat().st_size < 3e6
     assert list((tmp_path / "run" / "checkpoints").glob("*.zip")), "periodic checkpoints"
     assert list((tmp_path / "run" / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"

@@ -275,6 +275,8 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
 
 
 def plot_learning_curves(checkpoints: Path, path: Path) -> None:
+    """Per stance: the training episodes' mean return and length (last 100 episodes, after each rollout),
+    and the periodic deterministic evaluations (dots), from each checkpoint's policy.json."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -283,24 +285,29 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex="col")
     for col, stance in enumerate(STANCES):
         prefix = STANCES[stance][1]
-        for c in ("residual_torque", "residual_cog", "pure_rl"):
+        for k, c in enumerate(("residual_torque", "residual_cog", "pure_rl")):
             meta = checkpoints / CHECKPOINT[c].format(prefix) / "policy.json"
             if not meta.is_file():
                 continue
-            ev = json.loads(meta.read_text()).get("evaluations", [])
-            if not ev:
-                continue
-            t = [e["timesteps"] / 1e6 for e in ev]
-            axes[0, col].plot(t, [e["mean_return"] for e in ev], marker=".", label=LABELS[c])
-            axes[1, col].plot(t, [100 * e["survival"] for e in ev], marker=".", label=LABELS[c])
-        axes[0, col].set_title(f"{STANCES[stance][2]}: evaluation during training (random pushes)")
+            info = json.loads(meta.read_text())
+            color = f"C{k + 1}"
+            curve = info.get("training_curve", [])
+            if curve:
+                t = np.array([e["timesteps"] for e in curve]) / 1e6
+                axes[0, col].plot(t, [e["mean_return"] for e in curve], color=color, lw=1.2, label=f"{LABELS[c]} (training)")
+                axes[1, col].plot(t, [e["mean_length"] / 100.0 for e in curve], color=color, lw=1.2, label=LABELS[c])
+            ev = info.get("evaluations", [])
+            if ev:
+                axes[0, col].plot([e["timesteps"] / 1e6 for e in ev], [e["mean_return"] for e in ev], "o", ms=3,
+                                  color=color, alpha=0.6, label=f"{LABELS[c]} (evaluation)")
+        axes[0, col].set_title(f"{STANCES[stance][2]}: training under random pushes")
         axes[0, col].set_ylabel("mean episode return")
-        axes[1, col].set_ylabel("episodes survived (%)")
+        axes[1, col].set_ylabel("mean episode length (s)")
         axes[1, col].set_xlabel("environment steps (millions)")
         for ax in axes[:, col]:
             ax.grid(alpha=0.3)
             if ax.get_legend_handles_labels()[0]:
-                ax.legend(fontsize=8)
+                ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -211,7 +211,8 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
         # A last evaluation at the end of the budget, so the learning curve ends where training did.
         evaluation.eval_freq = 1
         evaluation.on_step()
-    export(model, venv, cfg, out, wall, log.rows)
+    model.logger.close() if hasattr(model.logger, "close") else None  # flush TensorBoard
+    export(model, venv, cfg, out, wall, log.rows, run_dir)
     print(f"[train] {name}: done in {wall:.0f} s, policy in {out}", flush=True)
     venv.close()
     eval_env.close()
@@ -228,7 +229,25 @@ def _Hook(log: Evaluations):
     return Hook()
 
 
-def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict]) -> None:
+def training_curve(run_dir: Path) -> list[dict[str, float]]:
+    """The mean return and length of the last 100 training episodes after each rollout (TensorBoard)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    runs = sorted((Path(run_dir) / "tb").glob("run_*"), key=lambda p: p.stat().st_mtime)
+    if not runs:
+        return []
+    acc = EventAccumulator(str(runs[-1]), size_guidance={"scalars": 0})
+    acc.Reload()
+    tags = acc.Tags()["scalars"]
+    if "rollout/ep_rew_mean" not in tags:
+        return []
+    lengths = {e.step: e.value for e in acc.Scalars("rollout/ep_len_mean")} if "rollout/ep_len_mean" in tags else {}
+    return [{"timesteps": int(e.step), "mean_return": round(float(e.value), 3),
+             "mean_length": round(float(lengths.get(e.step, float("nan"))), 2)} for e in acc.Scalars("rollout/ep_rew_mean")]
+
+
+def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict],
+           run_dir: Path | None = None) -> None:
     """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads)."""
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip", exclude=["replay_buffer"])
@@ -240,6 +259,7 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         "name": cfg["name"], "env_id": cfg["env_id"], "env_kwargs": cfg.get("env_kwargs", {}),
         "algorithm": cfg["algorithm"], "total_timesteps": int(model.num_timesteps), "seed": cfg["seed"],
         "wall_time_s": round(wall, 1), "machine": machine(), "config": cfg, "evaluations": evaluations,
+        "training_curve": training_curve(run_dir) if run_dir is not None else [],
         "versions": versions()}, indent=1))
 
 
