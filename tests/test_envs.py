@@ -405,6 +405,45 @@ def test_zero_residual_one_leg_survives_a_push_on_one_foot():
     assert phases[0] == "pause" and "shift" in phases and "lift" in phases and phases[-1] == "balance"
 
 
+def test_one_leg_ends_when_the_lifted_foot_comes_down():
+    """On one foot, putting the lifted (right) foot down is the task failing, not a recovery: the episode
+    terminates while the robot is still upright. Straighten the right leg with the residual at 4.5 s."""
+    env = gym.make("floatbase/NaoOneLeg-v0", **{**EXACT, "residual_scale": 1.0})
+    names = env.unwrapped.observation_names
+    first = names.index("q_HeadYaw")
+    down = np.zeros(env.action_space.shape, np.float32)
+    down[names.index("q_RKneePitch") - first] = -1.0
+    down[names.index("q_RHipPitch") - first] = 1.0
+    env.reset(seed=0, options={"pushes": []})
+    for step in range(700):
+        action = down if step >= 450 else np.zeros_like(down)
+        obs, reward, term, trunc, info = env.step(action)
+        if term:
+            break
+    assert term and info["phase"] == "balance" and info["time"] > 4.5, (step, info["phase"])
+    gravity = obs[names.index("gravity_z")] if "gravity_z" in names else -1.0
+    assert gravity < -np.cos(0.3), "terminated upright (not a fall)"
+    assert info["reward_fall"] == -10.0
+
+
+def test_pure_rl_one_leg_observes_the_task_phase():
+    """With no analytic law the task's clock still sets the phase in the observation."""
+    env = gym.make("floatbase/NaoOneLeg-v0", base="none")
+    names = env.unwrapped.observation_names
+    first, nu = names.index("q_HeadYaw"), env.action_space.shape[0]
+    obs, _ = env.reset(seed=0)
+    q0 = obs[first:first + nu].copy()
+    phases = []
+    for _ in range(80):  # 0.8 s, holding the joints with a PD on the encoders (full torque at 0.05 rad)
+        q, dq = obs[first:first + nu], obs[first + nu:first + 2 * nu]
+        obs, _, term, _, info = env.step(np.clip(20.0 * (q0 - q) - 0.5 * dq, -1, 1).astype(np.float32))
+        phases.append(info["phase"])
+        if term:
+            break
+    assert phases[0] == "pause" and phases[-1] == "shift", phases[::10]
+    assert obs[names.index("phase_shift")] == 1.0 and obs[names.index("phase_pause")] == 0.0
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Rendering
 # ---------------------------------------------------------------------------------------------------------

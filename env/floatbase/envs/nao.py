@@ -117,6 +117,9 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
     soles' midpoint (3 + 3), and the previous action. It is clipped to the bounds of
     ``observation_space`` (physical ranges reached only in a violent fall).
 
+    ``terminated``: a fall (trunk too low or tilted, a body other than the soles touching the ground) or, in
+    the one-leg task's balance phase, the lifted sole bearing load.
+
     ``info`` of a step: every reward term (``reward_alive``, ``reward_com_margin``, ``reward_upright``,
     ``reward_effort``, ``reward_residual``, ``reward_fall``; their sum is the reward), ``pushes`` applied
     during the step (``{time, body, impulse, duration}``), the task ``phase``, ``diverged`` and the

@@ -326,7 +326,12 @@ impl NaoEnv {
             let t = self.sim.time();
             self.apply_pushes(t, dt, &mut out.pushes)?;
             let mut tau = vec![0.0; nu];
-            if self.config.base != BaseLaw::None {
+            if self.config.base == BaseLaw::None {
+                // Pure RL: no controller, but the task's clock still sets the phase it is asked for.
+                if let Some(task) = &self.task {
+                    self.phase = task.phase_at(t).0;
+                }
+            } else {
                 let (phase, mut targets, flags) = match &mut self.task {
                     None => (Phase::Pause, BalanceTargets { com: self.com0, ..Default::default() }, [true, true]),
                     Some(task) => task.targets(&self.nominal, t, &self.ctrl.ik.q_des),
@@ -372,7 +377,7 @@ impl NaoEnv {
         }
         self.observe();
         let (margin, cos_tilt) = self.support_and_tilt();
-        let fell = out.diverged || fallen(&self.sim, &self.sim.model, &mut self.data, &self.sole_geoms);
+        let fell = out.diverged || fallen(&self.sim, &self.sim.model, &mut self.data, &self.sole_geoms) || self.swing_foot_down();
         out.terms = RewardTerms {
             alive: 1.0,
             com_margin: 0.5 * (margin / 0.02).clamp(-1.0, 1.0),
@@ -387,6 +392,14 @@ impl NaoEnv {
         out.phase = PHASES[self.phase.code().min(6) as usize];
         self.done = out.terminated || out.truncated;
         Ok(out)
+    }
+
+    /// On one foot (the balance phase of the one-leg task), the lifted sole bearing load: the task failed
+    /// (the robot saved itself with a step, or never lifted the foot).
+    fn swing_foot_down(&self) -> bool {
+        let Phase::Balance(stance) = self.phase else { return false };
+        let swing = self.sole_geoms[stance.other().index()];
+        self.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && c.force.dot(&c.normal) > 1e-3)
     }
 
     /// COG margin to the loaded contact polygon (m; −1 with no support) and the trunk tilt's cosine.
