@@ -130,6 +130,20 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert survived.all() and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
 
+def test_sac_trains_and_exports_a_loadable_policy(tmp_path):
+    cfg = small("one_leg_cog_sac", total_timesteps=800)
+    cfg["hyperparameters"].update(learning_starts=200, buffer_size=2000, batch_size=64)
+    cfg["eval"].update(every=400)
+    out = train.train(cfg, out=tmp_path / "sac", progress=False, run_dir=tmp_path / "run")
+    policy = load_policy(out)
+    assert policy.algorithm == "SAC" and policy.env_kwargs["residual"] == "cog"
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs, _ = env.reset(seed=1)
+    a = policy.act(obs)
+    assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1)
+    assert "replay_buffer" not in __import__("zipfile").ZipFile(out / "model.zip").namelist()
+
+
 def test_load_policy_rejects_what_is_not_a_policy(tmp_path):
     with pytest.raises(ValueError, match="model.zip is missing|policy.json is missing"):
         load_policy(tmp_path)
