@@ -177,3 +177,18 @@ def test_the_analytic_policy_is_residual_scale_zero():
     p = AnalyticPolicy("floatbase/NaoBalance-v0", {"residual": "cog"}, action_dim=29)
     assert p.env_kwargs == {"residual": "cog", "residual_scale": 0.0}
     assert p.act(np.zeros((3, 114))).shape == (3, 29) and not p.act(np.zeros(114)).any()
+
+
+@pytest.mark.parametrize("name", train.SHIPPED)
+def test_shipped_checkpoints_load_and_match_their_configs(name):
+    directory = TRAINING / "checkpoints" / name
+    policy = load_policy(directory)
+    cfg = train.load_config(TRAINING / "configs" / f"{name}.toml")
+    assert policy.info["config"] == cfg, "the checkpoint was trained with its config as it is now"
+    assert policy.env_id == cfg["env_id"] and policy.env_kwargs == cfg["env_kwargs"]
+    assert policy.info["total_timesteps"] >= cfg["total_timesteps"]
+    assert sum(f.stat().st_size for f in directory.iterdir()) < 3e6
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    a = policy.act(obs)
+    assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1) and np.isfinite(a).all()
