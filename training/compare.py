@@ -165,20 +165,18 @@ def impulse_at_half(impulses, rates) -> float:
 
 
 def controllers(stance: str, checkpoints: Path) -> dict[str, Any]:
+    """The analytic law (on the env of the torque residual, residual_scale 0) and the shipped policies."""
     env_id, prefix, _ = STANCES[stance]
-    out: dict[str, Any] = {}
-    for c in CONTROLLERS:
-        if c == "analytic":
-            ref = checkpoints / CHECKPOINT["residual_torque"].format(prefix)
-            kwargs = load_policy(ref).env_kwargs if ref.is_dir() else {"base": "qr", "residual": "torque"}
-            out[c] = AnalyticPolicy(env_id, {k: v for k, v in kwargs.items() if k in ("base", "residual")})
-            continue
+    policies: dict[str, Any] = {}
+    for c in CONTROLLERS[1:]:
         d = checkpoints / CHECKPOINT[c].format(prefix)
-        if not d.is_dir():
+        if d.is_dir():
+            policies[c] = load_policy(d)
+        else:
             print(f"[compare] no checkpoint {d}: {c} left out", flush=True)
-            continue
-        out[c] = load_policy(d)
-    return out
+    kwargs = policies["residual_torque"].env_kwargs if "residual_torque" in policies else {"base": "qr", "residual": "torque"}
+    analytic = AnalyticPolicy(env_id, {k: v for k, v in kwargs.items() if k in ("base", "residual")})
+    return {"analytic": analytic, **policies}
 
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = None,

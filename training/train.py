@@ -103,14 +103,10 @@ def zero_last_layer(model) -> None:
     """The action-mean layer set to zero: the residual starts at 0, the policy at the analytic law."""
     import torch
 
-    layer = model.policy.action_net if cfg_algorithm(model) == "PPO" else model.policy.actor.mu
+    layer = model.policy.action_net if type(model).__name__ == "PPO" else model.policy.actor.mu
     with torch.no_grad():
         layer.weight.zero_()
         layer.bias.zero_()
-
-
-def cfg_algorithm(model) -> str:
-    return type(model).__name__
 
 
 class Evaluations:

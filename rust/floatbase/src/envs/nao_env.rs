@@ -79,12 +79,14 @@ pub struct NaoEnv {
     latency: usize,
     strength: f64,
     com0: Vec3,
-    posture0: Vec<f64>,
     posture_offset: Vec<f64>,
     obs: Vec<f32>,
     last_action: Vec<f32>,
     phase: Phase,
     soles: [usize; 2],
+    /// Effort limits and configuration indices of the actuated joints, in `Sim::actuated_dofs` order.
+    effort_limits: Vec<f64>,
+    actuated_q: Vec<usize>,
     sole_geoms: [Option<usize>; 2],
     done: bool,
 }
@@ -106,10 +108,11 @@ impl NaoEnv {
         let soles = [nominal.frame_id("l_sole").map_err(|e| e.to_string())?, nominal.frame_id("r_sole").map_err(|e| e.to_string())?];
         let sole_geoms = ["l_sole", "r_sole"].map(|n| nominal.geometries.iter().position(|g| g.name == n));
         let q0 = sim.q().to_vec();
+        let effort_limits = sim.actuated_dofs().iter().map(|&k| nominal.effort_limit[k]).collect();
+        let actuated_q = sim.actuated_dofs().iter().map(|&k| nominal.joints[nominal.dof_joint[k]].idx_q).collect();
         let ctrl = BalanceController::new(nominal.clone(), ContactSet::nao_feet(&nominal).map_err(|e| e.to_string())?, &q0, BalanceGains::default());
         let mut env = NaoEnv {
             data: Data::new(&nominal),
-            posture0: q0.clone(),
             posture_offset: vec![0.0; nominal.nq],
             nominal,
             sim,
@@ -128,6 +131,8 @@ impl NaoEnv {
             last_action: Vec::new(),
             phase: Phase::Pause,
             soles,
+            effort_limits,
+            actuated_q,
             sole_geoms,
             done: false,
             config,
@@ -231,7 +236,6 @@ impl NaoEnv {
         self.ctrl = BalanceController::new(self.nominal.clone(), ContactSet::nao_feet(&self.nominal).map_err(|e| e.to_string())?, &q, BalanceGains::default());
         self.ctrl.law = if self.config.base == BaseLaw::Force { InverseDynamicsLaw::ForceMeasurement } else { InverseDynamicsLaw::Qr };
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
-        self.posture0 = q.clone();
         self.posture_offset.iter_mut().for_each(|x| *x = 0.0);
         self.task = match self.config.task {
             TaskKind::Balance => None,
@@ -310,13 +314,11 @@ impl NaoEnv {
         let dt = self.config.sim_dt;
         let nu = self.nu();
         let scale = self.config.residual_scale;
-        let limits: Vec<f64> = self.sim.actuated_dofs().iter().map(|&k| self.nominal.effort_limit[k]).collect();
-        let actuated_q: Vec<usize> = self.sim.actuated_dofs().iter().map(|&k| self.nominal.joints[self.nominal.dof_joint[k]].idx_q).collect();
         let mut out = StepOutcome::default();
         let mut effort = 0.0;
         // COG-mode residual on the IK's posture targets, applied as a change of offset.
         if self.config.residual == ResidualMode::Cog {
-            for (i, &iq) in actuated_q.iter().enumerate() {
+            for (i, &iq) in self.actuated_q.iter().enumerate() {
                 let offset = scale * 0.2 * a[3 + i];
                 self.ctrl.ik.posture[iq] += offset - self.posture_offset[iq];
                 self.posture_offset[iq] = offset;
@@ -348,9 +350,9 @@ impl NaoEnv {
                 if self.config.base == BaseLaw::Force {
                     self.ctrl.measured = self.measured_wrenches();
                 }
-                let (q, v) = (self.sim.q().to_vec(), self.sim.v().to_vec());
-                tau.copy_from_slice(self.ctrl.compute(&q, &v, &targets, dt).tau.as_slice());
+                tau.copy_from_slice(self.ctrl.compute(self.sim.q(), self.sim.v(), &targets, dt).tau.as_slice());
             }
+            let limits = &self.effort_limits;
             if self.config.residual == ResidualMode::Torque {
                 for i in 0..nu {
                     tau[i] += scale * limits[i] * a[i];
