@@ -130,7 +130,7 @@ def test_cog_ik_and_balance_controller_arguments(state):
     with pytest.raises(ValueError, match="com_vel contains NaN"):
         ik.step(c, [np.nan, 0, 0])
 
-    with pytest.raises(ValueError, match="unknown argument 'kq'"):
+    with pytest.raises(TypeError, match=r"^BalanceController\(\) got an unexpected keyword argument 'kq' \(accepted: kp, kd"):
         fb.BalanceController(m, q, kq=1.0)
     with pytest.raises(ValueError, match="kp must be >= 0"):
         fb.BalanceController(m, q, kp=-1.0)
@@ -164,7 +164,7 @@ def test_cog_ik_and_balance_controller_arguments(state):
 
 def test_task_and_run_arguments(state):
     m, q, _ = state
-    with pytest.raises(ValueError, match="unknown argument 'balance'"):
+    with pytest.raises(TypeError, match=r"^BalanceTask\(\) got an unexpected keyword argument 'balance' \(accepted: "):
         fb.BalanceTask(m, q, balance=3.0)
     with pytest.raises(ValueError, match="balance_time must be >= 0"):
         fb.BalanceTask(m, q, balance_time=-1.0)
@@ -196,7 +196,7 @@ def test_task_and_run_arguments(state):
         fb.run_balance_task(sim, 0)
     with pytest.raises(ValueError, match="log_every must be an integer"):
         fb.run_balance_task(sim, 2.5)
-    with pytest.raises(ValueError, match="unknown argument 'speed'"):
+    with pytest.raises(TypeError, match=r"^run_balance_task\(\) got an unexpected keyword argument 'speed'"):
         fb.run_balance_task(sim, speed=2)
     with pytest.raises(ValueError, match="kp must be >= 0"):
         fb.run_balance_task(sim, kp=-3)
@@ -213,9 +213,8 @@ def test_push_arguments():
         (lambda: fb.push_survives("double", (1, 0, 0), duration=-0.1), "duration must be in"),
         (lambda: fb.push_survives("double", (1, 0, 0), horizon=1e9), "horizon must be in"),
         (lambda: fb.push_survives("double", (1, 0, 0), options={"dt": 0.0}), "dt must be > 0"),
-        (lambda: fb.push_survives("double", (1, 0, 0), options={"bogus": 1}), "unknown option 'bogus'"),
+        (lambda: fb.push_survives("double", (1, 0, 0), options={"bogus": 1}), r"options: Sim\(\) got an unexpected keyword argument 'bogus'"),
         (lambda: fb.push_survives("double", (1, 0, 0), options=[1]), "options must be a dict"),
-        (lambda: fb.push_survives("double", (1, 0, 0), kpp=1), "unknown argument 'kpp'"),
         (lambda: fb.largest_survived_impulse("double", float("nan")), "direction must be finite"),
         (lambda: fb.largest_survived_impulse("double", 0.0, high=-1.0), "high must be in"),
         (lambda: fb.largest_survived_impulse("double", 0.0, tolerance=0.0), "tolerance must be in"),

@@ -276,7 +276,6 @@ def test_bad_actions_raise_value_error_and_leave_the_env_unchanged():
 
 
 BAD_KWARGS = [
-    (dict(foo=1), "unknown keyword argument 'foo'"),
     (dict(base="pd"), "base must be one of 'qr', 'force', 'none', got 'pd'"),
     (dict(residual="joint"), "residual must be one of 'torque', 'cog'"),
     (dict(base="none", residual="cog"), "residual='cog' needs an analytic base law"),

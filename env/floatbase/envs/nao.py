@@ -29,14 +29,13 @@ RENDER_KEYS = ("render_mode", "render_width", "render_height")
 RESET_OPTION_KEYS = ("pushes",)
 
 
-def check_kwargs(kwargs: dict[str, Any]) -> None:
-    """Rejects unknown keyword arguments with a ``ValueError`` naming them."""
-    unknown = sorted(k for k in kwargs if k not in ENV_CONFIG_KEYS and k not in RENDER_KEYS)
-    if unknown:
-        raise ValueError(
-            f"unknown keyword argument{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))} "
-            f"(expected: {', '.join(ENV_CONFIG_KEYS + RENDER_KEYS)})"
-        )
+def check_kwargs(kwargs: dict[str, Any], callable_name: str = "NaoEnv") -> None:
+    """Rejects an unknown keyword argument with the ``TypeError`` Python's own callables raise
+    (``f() got an unexpected keyword argument 'x'``; clients probing an optional keyword rely on it)."""
+    for k in kwargs:
+        if k not in ENV_CONFIG_KEYS and k not in RENDER_KEYS:
+            raise TypeError(f"{callable_name}() got an unexpected keyword argument {k!r} "
+                            f"(accepted: {', '.join(ENV_CONFIG_KEYS + RENDER_KEYS)})")
 
 
 def check_render(render_mode, width, height, modes) -> None:
@@ -92,7 +91,7 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
     """The NAO balancing under pushes, the policy's action a residual on the analytic balance controller.
 
     ``NaoEnv(task="balance" | "one_leg", render_mode=None, **kwargs)``; the keyword arguments (all
-    optional, each validated with a ``ValueError``; unknown ones are rejected):
+    optional; a bad value is a ``ValueError`` naming it, an unknown keyword a ``TypeError``):
 
     - ``base="qr" | "force" | "none"``, ``residual="torque" | "cog"``, ``residual_scale`` (0.1; 1 with
       ``base="none"``);

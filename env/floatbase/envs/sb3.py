@@ -38,7 +38,8 @@ class SB3VecEnv(_SB3VecEnv):
                  num_threads: int | None = None, **kwargs: Any):
         if isinstance(env, NaoVectorEnv):
             if kwargs:
-                raise ValueError("keyword arguments are only accepted with an environment id, not an existing NaoVectorEnv")
+                raise TypeError(f"SB3VecEnv() got an unexpected keyword argument {next(iter(kwargs))!r} (environment "
+                                "keyword arguments are accepted with an environment id, not with an existing NaoVectorEnv)")
             venv = env
         elif isinstance(env, str):
             venv = gym.make_vec(env, num_envs=num_envs, vectorization_mode="vector_entry_point",

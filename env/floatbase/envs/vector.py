@@ -39,7 +39,7 @@ class NaoVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, task: str = "balance", *, num_threads: int | None = None,
                  render_mode: str | None = None, render_width: int = 480, render_height: int = 360,
                  **kwargs: Any):
-        check_kwargs(kwargs)
+        check_kwargs(kwargs, "NaoVectorEnv")
         check_render(render_mode, render_width, render_height, self.metadata["render_modes"])
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")

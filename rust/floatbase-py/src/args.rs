@@ -1,6 +1,7 @@
-//! Argument checks shared by the bindings: each failure is a `ValueError` that names the argument.
+//! Argument checks shared by the bindings: each failure is a `ValueError` that names the argument, but for
+//! an unknown keyword argument, which is a `TypeError` as Python's own callables raise.
 
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyString};
 
@@ -8,6 +9,12 @@ use crate::{num, panic_message};
 
 pub(crate) fn err<T>(msg: impl Into<String>) -> PyResult<T> {
     Err(PyValueError::new_err(msg.into()))
+}
+
+/// The `TypeError` of an unknown keyword argument, worded as Python's own (`f() got an unexpected keyword
+/// argument 'x'`: clients that probe an optional keyword match that text), with the accepted ones listed.
+pub(crate) fn unexpected_keyword(callable: &str, key: &str, accepted: &[&str]) -> PyErr {
+    PyTypeError::new_err(format!("{callable}() got an unexpected keyword argument '{key}' (accepted: {})", accepted.join(", ")))
 }
 
 pub(crate) fn internal(p: Box<dyn std::any::Any + Send>) -> PyErr {

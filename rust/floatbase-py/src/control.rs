@@ -12,7 +12,7 @@
 //! - `Model.geometries` / `Model.geometry_placements(q)` (through `lib.rs`): the collision shapes and
 //!   their world poses, for drawing the robot.
 
-use crate::args::{err, internal, positive, real, string, type_name};
+use crate::args::{err, internal, positive, real, string, type_name, unexpected_keyword};
 use super::sim::{options_from_dict, Sim};
 use super::{homogeneous_out, matrix_out, num, vector, write_homogeneous, Model};
 use floatbase::algorithms::{compute_all_terms, forward_kinematics};
@@ -915,13 +915,9 @@ fn set_param(p: &mut BalanceTaskParams, key: &str, v: &Bound<'_, PyAny>) -> PyRe
     Ok(true)
 }
 
-fn unknown_keyword(key: &str, allowed: &[&[&str]]) -> PyErr {
-    let all: Vec<&str> = allowed.iter().flat_map(|a| a.iter().copied()).collect();
-    PyValueError::new_err(format!("unknown argument '{key}'; the options are {}", all.join(", ")))
-}
-
-/// Task parameters and/or controller gains from keyword arguments.
-fn parse_kwargs(kw: Option<&Bound<'_, PyDict>>, params: bool, gains: bool) -> PyResult<(BalanceTaskParams, BalanceGains)> {
+/// Task parameters and/or controller gains from the keyword arguments of `callable` (an unknown one is a
+/// `TypeError`, a bad value a `ValueError` naming it).
+fn parse_kwargs(callable: &str, kw: Option<&Bound<'_, PyDict>>, params: bool, gains: bool) -> PyResult<(BalanceTaskParams, BalanceGains)> {
     let mut p = BalanceTaskParams::default();
     let mut g = BalanceGains::default();
     if let Some(kw) = kw {
@@ -929,14 +925,14 @@ fn parse_kwargs(kw: Option<&Bound<'_, PyDict>>, params: bool, gains: bool) -> Py
             let key = string(&k, "argument names")?;
             let done = (params && set_param(&mut p, &key, &v)?) || (gains && set_gain(&mut g, &key, &v)?);
             if !done {
-                let mut allowed: Vec<&[&str]> = Vec::new();
+                let mut accepted: Vec<&str> = Vec::new();
                 if params {
-                    allowed.push(&PARAM_NAMES);
+                    accepted.extend(PARAM_NAMES);
                 }
                 if gains {
-                    allowed.push(&GAIN_NAMES);
+                    accepted.extend(GAIN_NAMES);
                 }
-                return Err(unknown_keyword(&key, &allowed));
+                return Err(unexpected_keyword(callable, &key, &accepted));
             }
         }
     }
@@ -1034,7 +1030,7 @@ impl BalanceController {
     #[pyo3(signature = (model, q0, **gains))]
     fn new(model: PyRef<'_, Model>, q0: &Bound<'_, PyAny>, gains: Option<&Bound<'_, PyDict>>) -> PyResult<BalanceController> {
         let q0 = model.config(q0, "q0")?;
-        let (_, g) = parse_kwargs(gains, false, true)?;
+        let (_, g) = parse_kwargs("BalanceController", gains, false, true)?;
         if !model.model.has_floating_base() {
             return err("the balance controller needs a floating-base model");
         }
@@ -1238,7 +1234,7 @@ impl BalanceTask {
     #[pyo3(signature = (model, q0, **params))]
     fn new(model: PyRef<'_, Model>, q0: &Bound<'_, PyAny>, params: Option<&Bound<'_, PyDict>>) -> PyResult<BalanceTask> {
         let q0 = model.config(q0, "q0")?;
-        let (p, _) = parse_kwargs(params, true, false)?;
+        let (p, _) = parse_kwargs("BalanceTask", params, true, false)?;
         let m = Model::build(model.model.clone(), model.source.clone());
         check_nao_task(&m)?;
         let core = &m.model;
@@ -1348,7 +1344,7 @@ fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every
         return err(format!("log_every must be >= 1, got {every}"));
     }
     let every = every as usize;
-    let (params, gains) = parse_kwargs(kwargs, true, true)?;
+    let (params, gains) = parse_kwargs("run_balance_task", kwargs, true, true)?;
     {
         let core = sim.core_mut();
         let model = &core.model;
@@ -1423,7 +1419,7 @@ fn stance_arg(obj: &Bound<'_, PyAny>) -> PyResult<Stance> {
     }
 }
 
-fn push_setup(options: Option<&Bound<'_, PyAny>>, gains: Option<&Bound<'_, PyDict>>) -> PyResult<(SimOptions, BalanceGains)> {
+fn push_setup(callable: &str, options: Option<&Bound<'_, PyAny>>, gains: Option<&Bound<'_, PyDict>>) -> PyResult<(SimOptions, BalanceGains)> {
     let o = match options.filter(|o| !o.is_none()) {
         None => options_from_dict(None)?,
         Some(o) => {
@@ -1431,7 +1427,7 @@ fn push_setup(options: Option<&Bound<'_, PyAny>>, gains: Option<&Bound<'_, PyDic
             options_from_dict(Some(d)).map_err(|e| PyValueError::new_err(format!("options: {}", e.value(o.py()))))?
         }
     };
-    let (_, g) = parse_kwargs(gains, false, true)?;
+    let (_, g) = parse_kwargs(callable, gains, false, true)?;
     Ok((o, g))
 }
 
@@ -1459,7 +1455,7 @@ fn push_survives(
     if !(horizon.is_finite() && (0.0..=60.0).contains(&horizon)) {
         return err(format!("horizon must be in [0, 60] s, got {}", num(horizon)));
     }
-    let (o, g) = push_setup(options, gains)?;
+    let (o, g) = push_setup("push_survives", options, gains)?;
     let trial = PushTrial { stance, impulse: j, duration, horizon };
     py.detach(|| guard(|| tasks::survives(&o, g, &trial)))?.map_err(|e| PyValueError::new_err(e.to_string()))
 }
@@ -1491,7 +1487,7 @@ fn largest_survived_impulse(
     if high / tolerance > 1e6 {
         return err("tolerance is too small for high (more than 20 bisection steps)");
     }
-    let (o, g) = push_setup(options, gains)?;
+    let (o, g) = push_setup("largest_survived_impulse", options, gains)?;
     py.detach(|| guard(|| tasks::largest_survived_impulse(&o, g, stance, direction, high, tolerance)))?.map_err(|e| PyValueError::new_err(e.to_string()))
 }
 

@@ -12,7 +12,7 @@
 //! actions are clipped to [−1, 1] (the core does the same), so the `previous_action` entries stay in
 //! the space too.
 
-use crate::args::{err, internal, positive, real, string, type_name};
+use crate::args::{err, internal, positive, real, string, type_name, unexpected_keyword};
 use super::{num, shape_str, vector};
 use floatbase::algorithms::center_of_mass;
 use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode, ScriptedPush, StepOutcome, TaskKind, VecEnv};
@@ -190,7 +190,8 @@ fn parse_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<E
     for (k, v) in dict.iter() {
         let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("config keys must be strings, got {}", type_name(&k))))?.to_str()?.to_owned();
         if !CONFIG_KEYS.contains(&key.as_str()) {
-            return err(format!("unknown keyword argument '{key}' (expected one of: {}, render_mode)", CONFIG_KEYS.join(", ")));
+            let accepted: Vec<&str> = CONFIG_KEYS.iter().copied().chain(["render_mode", "render_width", "render_height"]).collect();
+            return Err(unexpected_keyword("NaoEnv", &key, &accepted));
         }
         if !v.is_none() {
             items.push((key, v));

@@ -5,6 +5,7 @@
 //! A step that diverges raises `floatbase.SimulationDiverged` (a `RuntimeError`); the simulator keeps
 //! its last finite state. `step(tau, n)` with `n > 1` releases the GIL for the whole batch.
 
+use crate::args::unexpected_keyword;
 use super::{num, panic_message, unit_blocks, vector, Model, UnitBlock, UNIT_TOL};
 use floatbase::contact::{Contact, Ground};
 use floatbase::rng::Rng;
@@ -204,10 +205,8 @@ impl Config {
                     }
                     "solver_tolerance" => o.solver.tolerance = non_negative(&v, "solver_tolerance")?,
                     other => {
-                        return Err(PyValueError::new_err(format!(
-                            "unknown option '{other}'; the options are dt, friction, seed, {}",
-                            OPTION_NAMES.join(", ")
-                        )))
+                        let accepted: Vec<&str> = ["dt", "friction", "seed"].into_iter().chain(OPTION_NAMES).collect();
+                        return Err(unexpected_keyword("Sim", other, &accepted));
                     }
                 }
             }
