@@ -6,4 +6,5 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup.sh
-exec "${PYTHON:-python3}" training/compare.py "$@"
+source scripts/python.sh   # PY: the interpreter set-up installed into
+exec "$PY" training/compare.py "$@"

@@ -1,17 +1,34 @@
 #!/usr/bin/env bash
-# Idempotent set-up of a fresh clone, into the current Python (or $PYTHON): installs maturin, the runtime
-# dependencies (numpy, matplotlib, pillow: pyproject.toml) and the test
-# dependencies from PyPI, and builds and installs floatbase (the Rust extension in release mode, editable
-# Python sources from env/). Re-running it rebuilds only what changed.
+# Idempotent set-up of a clone: chooses the interpreter (scripts/python.sh: the active virtual
+# environment, else PYTHON if it is a venv's, else the clone's own .venv/, created here), installs maturin,
+# the runtime dependencies (numpy, matplotlib, pillow, gymnasium: pyproject.toml) and the test and training
+# dependencies from PyPI into it, and builds and installs floatbase (the Rust extension in release mode,
+# editable Python sources from env/). Re-running it installs nothing new and rebuilds only what changed
+# (cargo's incremental build). Works on a distribution's own, externally managed Python (PEP 668).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-PY="${PYTHON:-python3}"
+source scripts/python.sh
 
 command -v cargo >/dev/null || { echo "setup: cargo (Rust) is required" >&2; exit 1; }
-"$PY" -c 'import sys; assert sys.version_info >= (3, 11), sys.version' \
-  || { echo "setup: Python >= 3.11 is required ($PY)" >&2; exit 1; }
+"$FB_BASE_PY" -c 'import sys; assert sys.version_info >= (3, 11), sys.version' \
+  || { echo "setup: Python >= 3.11 is required ($FB_BASE_PY)" >&2; exit 1; }
 
-"$PY" -m pip install --disable-pip-version-check -q "maturin>=1.9,<2"
+if [[ "$PY" == "$FB_VENV/bin/python" ]] && ! "$PY" -c 'import sys; assert sys.version_info >= (3, 11)' 2>/dev/null; then
+  echo "setup: creating the virtual environment $FB_VENV from $("$FB_BASE_PY" -c 'import sys; print(sys.executable)')" >&2
+  rm -rf "$FB_VENV"
+  "$FB_BASE_PY" -m venv "$FB_VENV" || {
+    echo "setup: '$FB_BASE_PY -m venv' failed; on Debian/Ubuntu install the venv module first:" \
+         "sudo apt-get install python3-venv (or activate a virtual environment of your own and re-run)" >&2
+    exit 1; }
+  "$PY" -m pip install --disable-pip-version-check -q --upgrade pip
+fi
+echo "setup: using $PY, $FB_PY_KIND" >&2
+if [[ "$PY" == "$FB_VENV/bin/python" ]]; then
+  echo "setup: to use floatbase afterwards: source ${FB_VENV#"$PWD/"}/bin/activate" >&2
+fi
+
+PIP=("$PY" -m pip install --disable-pip-version-check -q)
+"${PIP[@]}" "maturin>=1.9,<2"
 echo "setup: building floatbase (cargo, release; the first build takes a few minutes)..." >&2
-"$PY" -m pip install --disable-pip-version-check -q --no-build-isolation -e ".[test]"
+"${PIP[@]}" --no-build-isolation -e ".[test]"
 "$PY" -c 'import floatbase; print(f"setup: floatbase {floatbase.__version__} ready", flush=True)' >&2

@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup.sh
+source scripts/python.sh   # PY: the interpreter set-up installed into
 echo "== cargo test" >&2
 cargo test --workspace --exclude floatbase-py
 echo "== pytest" >&2
-"${PYTHON:-python3}" -m pytest tests -q
+"$PY" -m pytest tests -q
