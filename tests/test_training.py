@@ -192,3 +192,20 @@ def test_shipped_checkpoints_load_and_match_their_configs(name):
     obs, _ = env.reset(seed=0)
     a = policy.act(obs)
     assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1) and np.isfinite(a).all()
+
+
+def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_aside(tmp_path):
+    """Reproducing the results leaves the tracked files byte for byte as they were: every run-dependent
+    figure (wall times, the machine) goes to the untracked run.json."""
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=1, stances=("double",))
+    tracked = ("comparison.json", "comparison.md", "survival.png", "learning_curves.png")
+    for name in tracked:
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+    text = (outs[0] / "comparison.json").read_text()
+    assert "wall" not in text and "machine" not in text
+    run = json.loads((outs[0] / "run.json").read_text())
+    assert run["wall_s"] > 0 and set(run["eval_wall_s"]["double"]) == set(json.loads(text)["results"]["double"])
+    ignored = (TRAINING.parent / ".gitignore").read_text().split()
+    assert "/training/results/run.json" in ignored

@@ -16,12 +16,17 @@ robots and sensor noise (common random numbers).
 Writes to `--out` (default `training/results/`): `comparison.json` (every number), `comparison.md` (the
 table: success rate per impulse, the impulse survived 50 % of the time, mean return, torque effort),
 `survival.png` (survival against impulse) and `learning_curves.png` (from the checkpoints' evaluations).
+These depend on the checkpoints and the protocol only, so rerunning on the shipped checkpoints leaves
+them as they are (and `git status` clean). What depends on the run (wall times, the machine, versions)
+goes to `run.json` beside them, which git ignores.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
 import sys
 import time
 from dataclasses import dataclass, field
@@ -184,6 +189,7 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
+    run: dict[str, Any] = {"eval_wall_s": {}}  # what this run took: written beside, untracked
     start = time.time()
     for stance in stances:
         proto = protos[stance]
@@ -200,28 +206,32 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             rates = success_by_impulse(res, proto)
             row = {"success_rate": rates.tolist(), "impulse_50": impulse_at_half(proto.impulses, rates),
                    "mean_return": float(returns.mean()), "torque_effort": float(effort.mean()),
-                   "survived_overall": float(survived.mean()), "episodes": int(len(survived)),
-                   "eval_wall_s": round(time.time() - t0, 1)}
+                   "survived_overall": float(survived.mean()), "episodes": int(len(survived))}
+            wall = round(time.time() - t0, 1)
+            run["eval_wall_s"].setdefault(stance, {})[name] = wall
             report["results"][stance][name] = row
             if name != "analytic":
                 report["policies"][policy.name] = {k: policy.info.get(k) for k in
                                                    ("env_id", "env_kwargs", "algorithm", "total_timesteps",
-                                                    "wall_time_s", "machine", "seed")}
+                                                    "seed")}
             print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} 50 % impulse {row['impulse_50']:5.2f} N·s  "
                   f"survived {row['survived_overall']:5.1%}  return {row['mean_return']:7.1f}  "
-                  f"effort {row['torque_effort']:.4f}  ({row['eval_wall_s']:.0f} s)", flush=True)
+                  f"effort {row['torque_effort']:.4f}  ({wall:.0f} s)", flush=True)
         base = report["results"][stance].get("analytic")
         for name, row in report["results"][stance].items():
             row["impulse_50_gain"] = (row["impulse_50"] / base["impulse_50"] - 1.0) if base and base["impulse_50"] > 0 else None
-    report["wall_s"] = round(time.time() - start, 1)
-    (out / "comparison.json").write_text(json.dumps(report, indent=1))
+    run["wall_s"] = round(time.time() - start, 1)
+    run["machine"] = {"platform": platform.platform(), "processor": platform.processor(), "cpus": os.cpu_count(),
+                      "python": platform.python_version(), "threads": num_threads}
+    (out / "comparison.json").write_text(json.dumps(report, indent=1) + "\n")
+    (out / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     table = markdown(report)
     (out / "comparison.md").write_text(table)
     plot_survival(report, out / "survival.png")
     plot_learning_curves(checkpoints, out / "learning_curves.png")
     print(table)
     print(f"[compare] wrote {out / 'comparison.md'}, comparison.json, survival.png, learning_curves.png "
-          f"({report['wall_s']:.0f} s)")
+          f"({run['wall_s']:.0f} s; its wall times in run.json)")
     return report
 
 
@@ -268,7 +278,7 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, title="controller (50 % impulse)", title_fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
     plt.close(fig)
 
 
@@ -307,7 +317,7 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
             if ax.get_legend_handles_labels()[0]:
                 ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
     plt.close(fig)
 
 
