@@ -1,0 +1,70 @@
+"""The front page and the reference pages stay true: every link and figure they name exists, the
+headline table is the one `training/compare.py` wrote, and the ten-line tour runs."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", ROOT / "training" / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def test_the_reference_pages_exist_one_per_layer():
+    names = {p.name for p in (ROOT / "docs").glob("*.md")}
+    assert {"dynamics.md", "simulator.md", "control.md", "environments.md", "training.md", "benchmarks.md"} <= names
+    front = (ROOT / "README.md").read_text()
+    for n in names:
+        assert f"(docs/{n})" in front, f"the front page links docs/{n}"
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_relative_link_and_figure_exists(page):
+    text = page.read_text()
+    targets = re.findall(r"\]\(([^)\s]+)\)", text)
+    assert targets or page.name == "README.md" and page.parent.name == "training"
+    for t in targets:
+        if re.match(r"[a-z]+://", t) or t.startswith("#"):
+            continue
+        path = (page.parent / t.split("#")[0]).resolve()
+        assert path.exists(), f"{page.name} links {t}, which does not exist"
+
+
+def test_the_headline_table_is_the_comparisons():
+    results = json.loads((ROOT / "training" / "results" / "comparison.json").read_text())["results"]
+    front = (ROOT / "README.md").read_text()
+    order = ["analytic", "residual_torque", "residual_cog", "pure_rl"]
+    for stance, label in (("double", "double support"), ("single", "one foot")):
+        row = next(line for line in front.splitlines() if line.startswith(f"| {label} ("))
+        cells = [c.strip() for c in row.strip("|").split("|")][1:]
+        assert len(cells) == len(order)
+        for cell, name in zip(cells, order):
+            r = results[stance][name]
+            assert cell.split()[0] == f"{r['impulse_50']:.2f}", (stance, name, cell)
+            if name != "analytic" and "(" in cell:
+                gain = round(100 * r["impulse_50_gain"])
+                assert f"({gain:+d} %)".replace("-", "−") == cell[cell.index("("):], (stance, name, cell)
+
+
+def test_the_tour_runs():
+    front = (ROOT / "README.md").read_text()
+    tour = front.split("## A ten-line tour", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+    assert len([line for line in tour.splitlines() if line.strip()]) <= 10
+    scope: dict = {}
+    exec(compile(tour, "README tour", "exec"), scope)
+    assert scope["obs"] in scope["env"].observation_space
+    assert scope["report"]["completed"] and scope["report"]["min_com_margin"] > 0
+    assert scope["M"].shape == (32, 32) and np.allclose(scope["M"], scope["M"].T)
+    scope["env"].close(), scope["venv"].close()
+
+
+def test_the_two_commands_are_the_scripts():
+    front = (ROOT / "README.md").read_text()
+    block = front.split("## The two commands", 1)[1].split("```sh", 1)[1].split("```", 1)[0]
+    commands = [line.split("#")[0].strip() for line in block.splitlines() if line.strip()]
+    assert commands == ["bash scripts/main.sh", "bash scripts/test.sh"]
+    assert "bash scripts/test.sh" in (ROOT / ".ci" / "run").read_text()
