@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Idempotent set-up of a clone: chooses the interpreter (scripts/python.sh: the active virtual
 # environment, else PYTHON if it is a venv's, else the clone's own .venv/, created here), installs maturin,
-# the runtime dependencies (numpy, matplotlib, pillow, gymnasium: pyproject.toml) and the test and training
-# dependencies from PyPI into it, and builds and installs floatbase (the Rust extension in release mode,
+# the runtime dependencies (numpy, matplotlib, pillow, gymnasium: pyproject.toml), the test and training
+# dependencies and Ray Tune (the sweep extra) from PyPI into it, and builds and installs floatbase (the Rust extension in release mode,
 # editable Python sources from env/). Re-running it installs nothing new and rebuilds only what changed
 # (cargo's incremental build). Works on a distribution's own, externally managed Python (PEP 668).
 set -euo pipefail
@@ -30,5 +30,5 @@ fi
 PIP=("$PY" -m pip install --disable-pip-version-check -q)
 "${PIP[@]}" "maturin>=1.9,<2"
 echo "setup: building floatbase (cargo, release; the first build takes a few minutes)..." >&2
-"${PIP[@]}" --no-build-isolation -e ".[test]"
+"${PIP[@]}" --no-build-isolation -e ".[test,sweep]"
 "$PY" -c 'import floatbase; print(f"setup: floatbase {floatbase.__version__} ready", flush=True)' >&2

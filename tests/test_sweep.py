@@ -1,0 +1,58 @@
+"""training/sweep.py: configs x seeds as Ray Tune trials, end to end on a tiny local sweep, resumable."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("ray")
+pytest.importorskip("stable_baselines3")
+TRAINING = Path(__file__).resolve().parents[1] / "training"
+sys.path.insert(0, str(TRAINING))
+
+import sweep  # noqa: E402
+from policies import load_policy  # noqa: E402
+
+
+def test_seed_lists():
+    assert sweep.parse_seeds("0-4") == [0, 1, 2, 3, 4]
+    assert sweep.parse_seeds("0-2,9") == [0, 1, 2, 9]
+    for bad in ("", "a", "3-1", "1,1", "-2"):
+        with pytest.raises(ValueError, match="seeds"):
+            sweep.parse_seeds(bad)
+
+
+def test_a_tiny_local_sweep_end_to_end_and_resumed(tmp_path):
+    out, runs = tmp_path / "checkpoints", tmp_path / "runs"
+    trials = sweep.sweep(["balance_torque_ppo"], [0, 1], out=out, timesteps=4096, cpus=2, runs_dir=runs)
+    assert [(t["seed"], t["finished"], t["ran"]) for t in trials] == [(0, False, True), (1, False, True)]
+    weights = []
+    for seed in (0, 1):
+        d = out / "balance_torque_ppo" / f"seed{seed}"
+        policy = load_policy(d)  # where load_policy finds it
+        info = json.loads((d / "policy.json").read_text())
+        assert info["seed"] == seed and info["total_timesteps"] >= 4096 and info["evaluations"]
+        assert (runs / "balance_torque_ppo" / f"seed{seed}" / "tb").is_dir()
+        weights.append((d / "model.zip").read_bytes())
+        assert policy.env_id == "floatbase/NaoBalance-v0"
+    assert weights[0] != weights[1]  # two seeds, two policies
+    stamps = {p: p.stat().st_mtime_ns for p in out.rglob("policy.json")}
+    # Resumed: nothing left to run, nothing rewritten; a larger budget would run them again.
+    again = sweep.sweep(["balance_torque_ppo"], [0, 1], out=out, timesteps=4096, runs_dir=runs)
+    assert all(t["finished"] and not t["ran"] for t in again)
+    assert stamps == {p: p.stat().st_mtime_ns for p in out.rglob("policy.json")}
+    assert not any(t["finished"] for t in sweep.plan(["balance_torque_ppo"], [0, 1], out, timesteps=10**6))
+
+
+def test_the_command_line_rejects_bad_arguments(capsys):
+    with pytest.raises(SystemExit):
+        sweep.main([])
+    with pytest.raises(SystemExit):
+        sweep.main(["balance_torque_ppo", "--seeds", "x"])
+    assert "seeds must be" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        sweep.main(["no_such_config", "--seeds", "0"])
+    assert "does not exist" in capsys.readouterr().err
