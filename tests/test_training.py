@@ -125,7 +125,7 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
         policy.act(np.full_like(obs, np.nan))
 
     # A few thousand steps leave the residual small: the policy still stands through a 1 N·s push.
-    proto = compare.Protocol([1.0], [0.5], directions=4, repeats=1, watch=1.0)
+    proto = compare.Protocol([1.0], (0.5, 0.5), cells=4, watch=1.0)
     survived, returns, effort = compare.run_protocol(policy, policy.env_id, proto, num_threads=1)
     assert survived.all() and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
@@ -154,15 +154,50 @@ def test_load_policy_rejects_what_is_not_a_policy(tmp_path):
         load_policy(tmp_path)
 
 
-def test_protocol_is_seeded_by_direction_time_and_repeat_only():
-    proto = compare.protocols()["double"]
-    eps = proto.episodes()
-    assert len(eps) == len(proto.impulses) * 8 * len(proto.push_times) * proto.repeats
-    same_cell = [e for e in eps if e["direction"] == 3 and e["time"] == proto.push_times[1] and e["repeat"] == 1]
-    assert len({e["seed"] for e in same_cell}) == 1 and len(same_cell) == len(proto.impulses)
-    assert len({e["seed"] for e in eps}) == 8 * len(proto.push_times) * proto.repeats
-    for e in eps:
-        assert np.isclose(np.hypot(*e["push"]["impulse"][:2]), e["impulse"]) and e["push"]["impulse"][2] == 0
+def test_protocol_cells_meet_every_impulse_and_no_push_with_one_seed_each():
+    for proto in compare.protocols().values():
+        eps = proto.episodes()
+        assert len(eps) == proto.cells * (len(proto.impulses) + 1) == proto.describe()["episodes_per_policy"]
+        cells = {}
+        for e in eps:
+            cells.setdefault(e["cell"], []).append(e)
+        assert len(cells) == proto.cells
+        for c, group in cells.items():
+            # One robot (seed), direction and push time per cell; no push first, then every impulse.
+            assert len({(e["seed"], e["direction"], e["time"]) for e in group}) == 1
+            assert [e["impulse"] for e in group] == [0.0, *proto.impulses] and group[0]["push"] is None
+            for e in group[1:]:
+                assert np.isclose(np.hypot(*e["push"]["impulse"][:2]), e["impulse"]) and e["push"]["impulse"][2] == 0
+                assert e["deadline"] == pytest.approx(e["time"] + proto.duration + proto.watch)
+        draws = proto.cell_draws()
+        assert len({d["seed"] for d in draws}) == proto.cells
+        # Push times spread over the window (not a few fixed instants), directions over the circle (stratified).
+        times = np.array([d["time"] for d in draws])
+        lo, hi = proto.window
+        assert lo <= times.min() < lo + 0.25 * (hi - lo) and hi - 0.25 * (hi - lo) < times.max() <= hi
+        assert len(set(times)) > proto.cells // 2
+        angles = np.array([d["direction"] for d in draws])
+        assert np.all(np.floor(angles / (2 * np.pi / proto.cells)) == np.arange(proto.cells))
+        assert proto.cell_draws() == draws  # seeded
+
+
+def test_interval_estimates_cover_known_values():
+    import stats
+
+    # IQM of 1..8 is the mean of the middle half (3, 4, 5, 6) = 4.5; the interval contains it.
+    r = stats.iqm(np.arange(1.0, 9.0), seed=0)
+    assert r["iqm"] == pytest.approx(4.5) and r["low"] < 4.5 < r["high"] and r["runs"] == 8
+    assert stats.iqm([2.0], seed=0) == {"iqm": 2.0, "low": 2.0, "high": 2.0, "runs": 1}
+    g = stats.ratio_iqm([1.2, 1.3, 1.4, 1.3, 1.25], 1.0, seed=0)
+    assert 0.2 <= g["low"] < g["gain"] < g["high"] <= 0.4
+    p = stats.probability_of_improvement([3.0, 4.0, 5.0], [1.0], seed=0)
+    assert p["p"] == 1.0 and p["low"] == 1.0
+    assert stats.probability_of_improvement([1.0, 1.0], [1.0], seed=0)["p"] == 0.5
+    units = np.zeros((200, 2))
+    units[:100, 0] = 1.0
+    rates = stats.rate_intervals(units, seed=0)
+    assert rates["rate"] == [0.5, 0.0] and rates["low"][0] < 0.5 < rates["high"][0] and rates["high"][1] == 0.0
+    assert stats.iqm(np.arange(8.0), seed=3) == stats.iqm(np.arange(8.0), seed=3)  # deterministic
 
 
 def test_impulse_at_half():

@@ -1,4 +1,5 @@
-"""The analytic controller against the residual policies and pure RL, on a fixed, seeded push protocol.
+"""The analytic controller against the residual policies and pure RL, on a seeded push protocol, with
+interval estimates over training seeds and over the protocol's episodes.
 
     python training/compare.py              # the shipped checkpoints (training/checkpoints/), a few minutes
     python training/compare.py --retrain    # first train every shipped policy from scratch (train.py --shipped)
@@ -6,19 +7,27 @@
 
 For each stance (double support: `floatbase/NaoBalance-v0`; one foot: `floatbase/NaoOneLeg-v0`, pushes
 during the one-foot balance) and each controller (the analytic QR balance law alone; the residual
-policies, torque and COG mode; the pure-RL policy trained with the same number of steps), every episode
-gets one horizontal torso impulse through the env's scripted-push option (`reset(options={"pushes":
-...})`): each magnitude of the protocol x 8 directions x the push times x the repeats. An episode
-survives if it is not terminated before `push time + watch` s. The seed of an episode depends on its
-direction, push time and repeat only, so every controller and every magnitude meets the same randomized
-robots and sensor noise (common random numbers).
+policies, torque and COG mode; the pure-RL policy trained with the same number of steps), the protocol
+draws `cells`: each a randomised robot (the env's domain randomisation and sensor noise, by its seed), a
+push direction (stratified over the circle: cell c's direction is uniform in [c, c + 1) x 2 pi / cells)
+and a push time uniform in the stance's window. Every cell meets every impulse of the protocol (one
+horizontal torso push of 0.1 s through the env's scripted-push option), and once no push at all. An
+episode survives if it is not terminated before `push time + duration + watch` (no push: the window's
+end + duration + watch). Every controller and every seed of a learned one meets the same cells (common
+random numbers).
+
+Reported per stance and controller: the episodes lost with no push (robustness to model error, apart
+from push recovery); the success rate per impulse with 95 % bootstrap intervals; the 50 % impulse (where
+the success rate first falls below 50 %) per training seed, its interquartile mean over seeds with a
+95 % stratified-bootstrap interval (`rliable`; Agarwal et al. 2021), and, for every controller, a
+95 % interval over the protocol's cells; the gain over the analytic law and the probability of
+improvement over it, with intervals; mean return and torque effort.
 
 Writes to `--out` (default `training/results/`): `comparison.json` (every number), `comparison.md` (the
-table: success rate per impulse, the impulse survived 50 % of the time, mean return, torque effort),
-`survival.png` (survival against impulse) and `learning_curves.png` (from the checkpoints' evaluations).
-These depend on the checkpoints and the protocol only, so rerunning on the shipped checkpoints leaves
-them as they are (and `git status` clean). What depends on the run (wall times, the machine, versions)
-goes to `run.json` beside them, which git ignores.
+tables), `survival.png` (survival against impulse, with bands) and `learning_curves.png` (the
+checkpoints' training curves, mean and range over seeds). These depend on the checkpoints and the
+protocol only, so rerunning on the shipped checkpoints leaves them as they are (and `git status` clean).
+What depends on the run (wall times, the machine) goes to `run.json` beside them, which git ignores.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ import os
 import platform
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +47,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from policies import AnalyticPolicy, load_policy  # noqa: E402
+import stats  # noqa: E402
+from policies import AnalyticPolicy, load_seeds, seed_directories  # noqa: E402
 
 STANCES = {
     # stance: (env id, checkpoint prefix, label)
@@ -53,55 +63,63 @@ LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (t
 
 @dataclass
 class Protocol:
-    """The push protocol of one stance: magnitudes (N·s) x directions x push times (s) x repeats."""
+    """The push protocol of one stance: `cells` random draws (robot, direction, push time in `window`),
+    each meeting every impulse (N·s) and one no-push episode."""
 
     impulses: list[float]
-    push_times: list[float]
-    directions: int = 8
-    repeats: int = 2
+    window: tuple[float, float]
+    cells: int = 32
     duration: float = 0.1
     watch: float = 1.5
-    seed: int = 20_261_214
+    seed: int = 20_261_215
+
+    def __post_init__(self):
+        lo, hi = self.window
+        if not (0.0 <= lo <= hi) or self.cells < 1 or not self.impulses or min(self.impulses) <= 0:
+            raise ValueError(f"bad protocol: window {self.window}, cells {self.cells}, impulses {self.impulses}")
+
+    def cell_draws(self) -> list[dict[str, Any]]:
+        out = []
+        for c in range(self.cells):
+            rng = np.random.default_rng([self.seed, c])
+            direction = 2 * np.pi * (c + rng.uniform()) / self.cells
+            t = float(rng.uniform(*self.window))
+            out.append({"cell": c, "seed": int(self.seed + c), "direction": float(direction), "time": round(t, 3)})
+        return out
 
     def episodes(self) -> list[dict[str, Any]]:
+        """Per cell: the no-push episode (impulse 0) first, then one episode per impulse."""
         out = []
-        for r in range(self.repeats):
-            for ti, t in enumerate(self.push_times):
-                for d in range(self.directions):
-                    angle = 2 * np.pi * d / self.directions
-                    seed = self.seed + 1000 * r + 100 * ti + d
-                    for j in self.impulses:
-                        out.append({"impulse": j, "direction": d, "time": t, "repeat": r, "seed": seed,
-                                    "push": {"time": t, "body": "torso", "duration": self.duration,
-                                             "impulse": [j * np.cos(angle), j * np.sin(angle), 0.0]}})
+        for d in self.cell_draws():
+            out.append({**d, "impulse": 0.0, "push": None, "deadline": self.window[1] + self.duration + self.watch})
+            for j in self.impulses:
+                push = {"time": d["time"], "body": "torso", "duration": self.duration,
+                        "impulse": [float(j * np.cos(d["direction"])), float(j * np.sin(d["direction"])), 0.0]}
+                out.append({**d, "impulse": float(j), "push": push, "deadline": d["time"] + self.duration + self.watch})
         return out
 
     def max_episode_steps(self, control_hz: float) -> int:
-        return int(round((max(self.push_times) + self.duration + self.watch) * control_hz))
+        return int(np.ceil((self.window[1] + self.duration + self.watch) * control_hz))
+
+    def describe(self) -> dict[str, Any]:
+        return {"impulses": self.impulses, "window": list(self.window), "cells": self.cells,
+                "duration": self.duration, "watch": self.watch, "seed": self.seed,
+                "episodes_per_policy": self.cells * (len(self.impulses) + 1)}
 
 
 def protocols(quick: bool = False) -> dict[str, Protocol]:
+    # Double support: pushes 1-3 s into standing. One foot: the single support starts at 4 s (0.5 s
+    # pause, 2 s COG shift, 1.5 s lift); pushes 0.5-3 s into it.
     if quick:
-        return {"double": Protocol([1.0, 2.5, 4.0], [1.0], directions=4, repeats=1),
-                "single": Protocol([0.5, 1.5, 2.5], [5.0], directions=4, repeats=1)}
-    # Double support: 1 s and 2 s into standing. One foot: the single support starts at 4 s
-    # (0.5 s pause, 2 s COG shift, 1.5 s lift); pushes 1 s and 2 s into it.
-    return {"double": Protocol([round(0.5 * k, 2) for k in range(1, 11)], [1.0, 2.0]),
-            "single": Protocol([round(0.25 * k, 2) for k in range(1, 13)], [5.0, 6.0])}
-
-
-@dataclass
-class Result:
-    controller: str
-    stance: str
-    survived: np.ndarray  # per episode
-    returns: np.ndarray
-    effort: np.ndarray  # mean (tau / limit)^2 over joints and simulator steps
-    episodes: list[dict] = field(repr=False, default_factory=list)
+        return {"double": Protocol([1.0, 2.5, 4.0], (1.0, 3.0), cells=4),
+                "single": Protocol([0.5, 1.5, 2.5], (4.5, 7.0), cells=4)}
+    return {"double": Protocol([round(0.5 * k, 2) for k in range(1, 11)], (1.0, 3.0)),
+            "single": Protocol([round(0.25 * k, 2) for k in range(1, 13)], (4.5, 7.0))}
 
 
 def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | None, batch: int = 64) -> tuple:
-    """Runs every episode of `protocol` with `policy`; returns (survived, returns, effort) per episode."""
+    """Runs every episode of `protocol` with `policy` on the native vector env (Rust threads); returns
+    (survived, returns, effort) per episode, in `protocol.episodes()` order."""
     import gymnasium as gym
 
     import floatbase  # noqa: F401
@@ -126,34 +144,30 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     for start in range(0, n, venv.num_envs):
         chunk = episodes[start:start + venv.num_envs]
         m = len(chunk)
-        obs = np.stack([core.reset_one(i, seed=e["seed"], pushes=[e["push"]]) for i, e in enumerate(chunk)] +
+        obs = np.stack([core.reset_one(i, seed=e["seed"], pushes=[e["push"]] if e["push"] else [])
+                        for i, e in enumerate(chunk)] +
                        [core.reset_one(i, seed=0, pushes=[]) for i in range(m, venv.num_envs)])
+        deadline = np.array([int(round(e["deadline"] * hz)) for e in chunk] + [0] * (venv.num_envs - m))
         live = np.zeros(venv.num_envs, bool)
         live[:m] = True
-        ret = np.zeros(venv.num_envs)
-        eff = np.zeros(venv.num_envs)
-        steps = np.zeros(venv.num_envs)
+        ret, eff, steps = np.zeros(venv.num_envs), np.zeros(venv.num_envs), np.zeros(venv.num_envs, int)
         alive_end = np.zeros(venv.num_envs, bool)
         while live.any():
-            actions = policy.act(obs)
-            obs, rewards, terminated, truncated, infos = core.step(actions)
+            obs, rewards, terminated, truncated, infos = core.step(policy.act(obs))
             for i in np.flatnonzero(live):
                 ret[i] += rewards[i]
                 eff[i] += -infos[i]["reward_effort"] / 0.01
                 steps[i] += 1
-                if terminated[i] or truncated[i]:
+                if terminated[i]:
                     live[i] = False
-                    alive_end[i] = bool(truncated[i] and not terminated[i])
+                elif steps[i] >= deadline[i] or truncated[i]:
+                    live[i] = False
+                    alive_end[i] = True
         survived[start:start + m] = alive_end[:m]
         returns[start:start + m] = ret[:m]
         effort[start:start + m] = (eff / np.maximum(steps, 1))[:m]
     venv.close()
     return survived, returns, effort
-
-
-def success_by_impulse(res: Result, protocol: Protocol) -> np.ndarray:
-    j = np.array([e["impulse"] for e in res.episodes])
-    return np.array([res.survived[j == x].mean() for x in protocol.impulses])
 
 
 def impulse_at_half(impulses, rates) -> float:
@@ -169,19 +183,54 @@ def impulse_at_half(impulses, rates) -> float:
     return float(impulses[-1])
 
 
-def controllers(stance: str, checkpoints: Path) -> dict[str, Any]:
-    """The analytic law (on the env of the torque residual, residual_scale 0) and the shipped policies."""
+def outcome_matrix(values: np.ndarray, protocol: Protocol) -> tuple[np.ndarray, np.ndarray]:
+    """Per-episode values as (cells,) with no push and (cells x impulses) with a push."""
+    v = np.asarray(values).reshape(protocol.cells, len(protocol.impulses) + 1)
+    return v[:, 0], v[:, 1:]
+
+
+def analyse(runs: list[dict[str, np.ndarray]], protocol: Protocol, seed: int) -> dict[str, Any]:
+    """The figures of one controller from its runs (one per training seed; the analytic law: one)."""
+    no_push = np.stack([outcome_matrix(r["survived"], protocol)[0] for r in runs])  # seeds x cells
+    pushed = np.stack([outcome_matrix(r["survived"], protocol)[1] for r in runs])  # seeds x cells x impulses
+    units = pushed.reshape(-1, len(protocol.impulses))  # (seed, cell) units
+    rates = stats.rate_intervals(units, seed=seed)
+    per_seed = [impulse_at_half(protocol.impulses, p.mean(axis=0)) for p in pushed]
+    # The protocol's own sampling error of the 50 % impulse: cells resampled, all seeds pooled per cell.
+    by_cell = pushed.transpose(1, 0, 2).reshape(protocol.cells, -1)
+    episodes_ci = stats.bootstrap_statistic(
+        by_cell, lambda u: impulse_at_half(protocol.impulses, u.reshape(len(u), len(runs), -1).mean(axis=(0, 1))),
+        seed=seed)
+    no_push_ci = stats.bootstrap_statistic(no_push.reshape(-1, 1), lambda u: float(u.mean()), seed=seed)
+    returns = np.concatenate([r["returns"] for r in runs])
+    effort = np.concatenate([r["effort"] for r in runs])
+    return {
+        "seeds": len(runs),
+        "no_push_survival": no_push_ci,
+        "no_push_lost": int((~no_push.astype(bool)).sum()),
+        "success_rate": rates,
+        "impulse_50_per_seed": per_seed,
+        "impulse_50": stats.iqm(per_seed, seed=seed),
+        "impulse_50_episodes": episodes_ci,
+        "mean_return": float(returns.mean()),
+        "torque_effort": float(effort.mean()),
+    }
+
+
+def controllers(stance: str, checkpoints: Path) -> dict[str, list[Any]]:
+    """The analytic law (on the env of the torque residual, residual_scale 0) and every seed of each
+    shipped setting (`<checkpoints>/<setting>/` or its `seed<k>/` directories)."""
     env_id, prefix, _ = STANCES[stance]
-    policies: dict[str, Any] = {}
+    policies: dict[str, list[Any]] = {}
     for c in CONTROLLERS[1:]:
         d = checkpoints / CHECKPOINT[c].format(prefix)
-        if d.is_dir():
-            policies[c] = load_policy(d)
+        if seed_directories(d):
+            policies[c] = load_seeds(d)
         else:
-            print(f"[compare] no checkpoint {d}: {c} left out", flush=True)
-    kwargs = policies["residual_torque"].env_kwargs if "residual_torque" in policies else {"base": "qr", "residual": "torque"}
+            print(f"[compare] no checkpoint in {d}: {c} left out", flush=True)
+    kwargs = policies["residual_torque"][0].env_kwargs if "residual_torque" in policies else {"base": "qr", "residual": "torque"}
     analytic = AnalyticPolicy(env_id, {k: v for k, v in kwargs.items() if k in ("base", "residual")})
-    return {"analytic": analytic, **policies}
+    return {"analytic": [analytic], **policies}
 
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = None,
@@ -191,35 +240,45 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
     run: dict[str, Any] = {"eval_wall_s": {}}  # what this run took: written beside, untracked
     start = time.time()
-    for stance in stances:
+    for si, stance in enumerate(stances):
         proto = protos[stance]
         env_id = STANCES[stance][0]
-        report["protocol"][stance] = {"env_id": env_id, "impulses": proto.impulses, "push_times": proto.push_times,
-                                      "directions": proto.directions, "repeats": proto.repeats,
-                                      "duration": proto.duration, "watch": proto.watch, "seed": proto.seed,
-                                      "episodes_per_controller": len(proto.episodes())}
+        report["protocol"][stance] = {"env_id": env_id, **proto.describe()}
         report["results"][stance] = {}
-        for name, policy in controllers(stance, checkpoints).items():
+        raw: dict[str, list[dict[str, np.ndarray]]] = {}
+        for ci, (name, seeds) in enumerate(controllers(stance, checkpoints).items()):
             t0 = time.time()
-            survived, returns, effort = run_protocol(policy, env_id, proto, num_threads)
-            res = Result(name, stance, survived, returns, effort, proto.episodes())
-            rates = success_by_impulse(res, proto)
-            row = {"success_rate": rates.tolist(), "impulse_50": impulse_at_half(proto.impulses, rates),
-                   "mean_return": float(returns.mean()), "torque_effort": float(effort.mean()),
-                   "survived_overall": float(survived.mean()), "episodes": int(len(survived))}
+            raw[name] = []
+            for policy in seeds:
+                survived, returns, effort = run_protocol(policy, env_id, proto, num_threads)
+                raw[name].append({"survived": survived, "returns": returns, "effort": effort})
+            row = analyse(raw[name], proto, seed=1000 * si + ci)
             wall = round(time.time() - t0, 1)
             run["eval_wall_s"].setdefault(stance, {})[name] = wall
             report["results"][stance][name] = row
             if name != "analytic":
-                report["policies"][policy.name] = {k: policy.info.get(k) for k in
-                                                   ("env_id", "env_kwargs", "algorithm", "total_timesteps",
-                                                    "seed")}
-            print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} 50 % impulse {row['impulse_50']:5.2f} N·s  "
-                  f"survived {row['survived_overall']:5.1%}  return {row['mean_return']:7.1f}  "
-                  f"effort {row['torque_effort']:.4f}  ({wall:.0f} s)", flush=True)
+                report["policies"][f"{stance}/{name}"] = [
+                    {k: p.info.get(k) for k in ("name", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed")}
+                    for p in seeds]
+            i50 = row["impulse_50"]
+            print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} 50 % impulse {i50['iqm']:5.2f} N·s "
+                  f"[{i50['low']:.2f}, {i50['high']:.2f}] over {row['seeds']} seed(s)  lost with no push "
+                  f"{row['no_push_lost']}  ({wall:.0f} s)", flush=True)
         base = report["results"][stance].get("analytic")
-        for name, row in report["results"][stance].items():
-            row["impulse_50_gain"] = (row["impulse_50"] / base["impulse_50"] - 1.0) if base and base["impulse_50"] > 0 else None
+        for ci, (name, row) in enumerate(report["results"][stance].items()):
+            if name == "analytic" or base is None:
+                continue
+            ref = base["impulse_50"]["iqm"]
+            row["gain"] = stats.ratio_iqm(row["impulse_50_per_seed"], ref, seed=2000 + 10 * si + ci)
+            row["probability_of_improvement"] = stats.probability_of_improvement(
+                row["impulse_50_per_seed"], base["impulse_50_per_seed"], seed=3000 + 10 * si + ci)
+            # Robots the law keeps with no push and at the smallest impulse, lost by this controller.
+            law_ok = outcome_matrix(raw["analytic"][0]["survived"], proto)
+            lost = 0
+            for r in raw[name]:
+                mine = outcome_matrix(r["survived"], proto)
+                lost += int((law_ok[0] & ~mine[0]).sum() + (law_ok[1][:, 0] & ~mine[1][:, 0]).sum())
+            row["loses_where_the_law_survives"] = lost
     run["wall_s"] = round(time.time() - start, 1)
     run["machine"] = {"platform": platform.platform(), "processor": platform.processor(), "cpus": os.cpu_count(),
                       "python": platform.python_version(), "threads": num_threads}
@@ -235,25 +294,43 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     return report
 
 
+def _ci(x: dict[str, float], key: str, fmt: str = "{:.2f}", scale: float = 1.0) -> str:
+    return (f"{fmt.format(scale * x[key])} [{fmt.format(scale * x['low'])}, {fmt.format(scale * x['high'])}]")
+
+
 def markdown(report: dict[str, Any]) -> str:
     lines = []
     for stance, rows in report["results"].items():
         proto = report["protocol"][stance]
         imp = proto["impulses"]
-        lines.append(f"**{STANCES[stance][2]}** (`{proto['env_id']}`; {proto['episodes_per_controller']} episodes per "
-                     f"controller: {len(imp)} impulses x {proto['directions']} directions x pushes at "
-                     f"{', '.join(f'{t:g}' for t in proto['push_times'])} s x {proto['repeats']} repeats)\n")
-        lines.append("| controller | " + " | ".join(f"{j:g}" for j in imp) +
-                     " | 50 % impulse (N·s) | vs analytic | mean return | torque effort |")
-        lines.append("|---" * (len(imp) + 5) + "|")
+        w = proto["window"]
+        lines.append(f"**{STANCES[stance][2]}** (`{proto['env_id']}`; {proto['cells']} cells (randomised robot, "
+                     f"direction over the circle, push time uniform in {w[0]:g}–{w[1]:g} s) x ({len(imp)} impulses + "
+                     f"no push) = {proto['episodes_per_policy']} episodes per policy seed)\n")
+        lines.append("| controller | seeds | survived with no push (%) | 50 % impulse (N·s), IQM over seeds [95 % CI] "
+                     "| same, CI over the protocol's cells | vs analytic [95 % CI] | P(better than analytic) "
+                     "| loses where the law survives | mean return | torque effort |")
+        lines.append("|---" * 10 + "|")
         for name, r in rows.items():
-            gain = r.get("impulse_50_gain")
-            lines.append(f"| {LABELS[name]} | " + " | ".join(f"{100 * s:.0f}" for s in r["success_rate"]) +
-                         f" | {r['impulse_50']:.2f} | {'' if gain is None or name == 'analytic' else f'{100 * gain:+.0f} %'}"
-                         f" | {r['mean_return']:.1f} | {r['torque_effort']:.4f} |")
+            gain = r.get("gain")
+            poi = r.get("probability_of_improvement")
+            lines.append(
+                f"| {LABELS[name]} | {r['seeds']} | {_ci(r['no_push_survival'], 'value', '{:.0f}', 100)} | "
+                f"{_ci(r['impulse_50'], 'iqm')} | {_ci(r['impulse_50_episodes'], 'value')} | "
+                f"{'' if gain is None else _ci(gain, 'gain', '{:+.0f} %', 100).replace(' %', '') + ' %'} | "
+                f"{'' if poi is None else _ci(poi, 'p')} | {r.get('loses_where_the_law_survives', '')} | "
+                f"{r['mean_return']:.1f} | {r['torque_effort']:.4f} |")
         lines.append("")
-    lines.append("Success rate (%) per torso impulse (N·s, 0.1 s push); torque effort: mean (τ/τ_max)² over "
-                 "joints and 1 kHz steps.")
+        lines.append("| success (%) at impulse (N·s) | " + " | ".join(f"{j:g}" for j in imp) + " |")
+        lines.append("|---" * (len(imp) + 1) + "|")
+        for name, r in rows.items():
+            sr = r["success_rate"]
+            lines.append(f"| {LABELS[name]} | " + " | ".join(
+                f"{100 * p:.0f} ({100 * lo:.0f}–{100 * hi:.0f})" for p, lo, hi in zip(sr["rate"], sr["low"], sr["high"])) + " |")
+        lines.append("")
+    lines.append("Success rate (%) per torso impulse (N·s, 0.1 s push) with its 95 % bootstrap interval over the "
+                 "(seed, cell) units; torque effort: mean (τ/τ_max)² over joints and 1 kHz steps; intervals over "
+                 "seeds are degenerate with one seed.")
     return "\n".join(lines) + "\n"
 
 
@@ -267,24 +344,40 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
     fig, axes = plt.subplots(1, len(stances), figsize=(5.5 * len(stances), 4), squeeze=False)
     for ax, stance in zip(axes[0], stances):
         imp = report["protocol"][stance]["impulses"]
-        for name, r in report["results"][stance].items():
-            ax.plot(imp, 100 * np.asarray(r["success_rate"]), marker="o", ms=4,
-                    label=f"{LABELS[name]} ({r['impulse_50']:.2f} N·s)")
+        for k, (name, r) in enumerate(report["results"][stance].items()):
+            sr = r["success_rate"]
+            color = f"C{k}"
+            ax.plot(imp, 100 * np.asarray(sr["rate"]), marker="o", ms=4, color=color,
+                    label=f"{LABELS[name]} ({r['impulse_50']['iqm']:.2f} N·s, {r['seeds']} seed{'s' * (r['seeds'] > 1)})")
+            ax.fill_between(imp, 100 * np.asarray(sr["low"]), 100 * np.asarray(sr["high"]), color=color, alpha=0.15, lw=0)
         ax.axhline(50, color="0.7", lw=0.8, ls="--")
         ax.set_title(f"NAO, {STANCES[stance][2]}")
         ax.set_xlabel("torso impulse (N·s, 0.1 s)")
-        ax.set_ylabel("episodes survived (%)")
+        ax.set_ylabel("episodes survived (%), 95 % CI band")
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, title="controller (50 % impulse)", title_fontsize=8)
+        ax.legend(fontsize=7, title="controller (50 % impulse, IQM)", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
     plt.close(fig)
 
 
+def _curves_over_seeds(infos: list[dict], key: str, field: str):
+    """Per-seed curves on a common grid of timesteps: (grid, mean, low, high); low/high: the range."""
+    curves = [(np.array([e["timesteps"] for e in i.get(key, [])], float), np.array([e[field] for e in i.get(key, [])], float))
+              for i in infos]
+    curves = [c for c in curves if len(c[0])]
+    if not curves:
+        return None
+    end = min(c[0][-1] for c in curves)
+    grid = np.linspace(max(c[0][0] for c in curves), end, 100) if len(curves) > 1 else curves[0][0]
+    ys = np.stack([np.interp(grid, t, y) for t, y in curves])
+    return grid, ys.mean(axis=0), ys.min(axis=0), ys.max(axis=0)
+
+
 def plot_learning_curves(checkpoints: Path, path: Path) -> None:
     """Per stance: the training episodes' mean return and length (last 100 episodes, after each rollout),
-    and the periodic deterministic evaluations (dots), from each checkpoint's policy.json."""
+    mean over seeds with their range as a band, and the periodic deterministic evaluations (dots)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -294,22 +387,26 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
     for col, stance in enumerate(STANCES):
         prefix = STANCES[stance][1]
         for k, c in enumerate(("residual_torque", "residual_cog", "pure_rl")):
-            meta = checkpoints / CHECKPOINT[c].format(prefix) / "policy.json"
-            if not meta.is_file():
+            dirs = seed_directories(checkpoints / CHECKPOINT[c].format(prefix))
+            if not dirs:
                 continue
-            info = json.loads(meta.read_text())
+            infos = [json.loads((d / "policy.json").read_text()) for d in dirs]
             color = f"C{k + 1}"
-            curve = info.get("training_curve", [])
-            if curve:
-                t = np.array([e["timesteps"] for e in curve]) / 1e6
-                axes[0, col].plot(t, [e["mean_return"] for e in curve], color=color, lw=1.2, label=f"{LABELS[c]} (training)")
-                axes[1, col].plot(t, [e["mean_length"] / 100.0 for e in curve], color=color, lw=1.2, label=LABELS[c])
-            ev = info.get("evaluations", [])
-            if ev:
-                axes[0, col].plot([e["timesteps"] / 1e6 for e in ev], [e["mean_return"] for e in ev], "o", ms=3,
-                                  color=color, alpha=0.6, label=f"{LABELS[c]} (evaluation)")
+            n = f"{len(infos)} seed{'s' * (len(infos) > 1)}"
+            for row, field, scale in ((0, "mean_return", 1.0), (1, "mean_length", 0.01)):
+                cur = _curves_over_seeds(infos, "training_curve", field)
+                if cur is not None:
+                    t, mean, lo, hi = cur
+                    axes[row, col].plot(t / 1e6, scale * mean, color=color, lw=1.2, label=f"{LABELS[c]} ({n})")
+                    if len(infos) > 1:
+                        axes[row, col].fill_between(t / 1e6, scale * lo, scale * hi, color=color, alpha=0.15, lw=0)
+            for info in infos:
+                ev = info.get("evaluations", [])
+                if ev:
+                    axes[0, col].plot([e["timesteps"] / 1e6 for e in ev], [e["mean_return"] for e in ev], "o", ms=3,
+                                      color=color, alpha=0.5)
         axes[0, col].set_title(f"{STANCES[stance][2]}: training under random pushes")
-        axes[0, col].set_ylabel("mean episode return")
+        axes[0, col].set_ylabel("mean episode return (dots: evaluations)")
         axes[1, col].set_ylabel("mean episode length (s)")
         axes[1, col].set_xlabel("environment steps (millions)")
         for ax in axes[:, col]:
@@ -326,7 +423,7 @@ def main(argv=None) -> None:
     p.add_argument("--checkpoints", default=str(HERE / "checkpoints"), help="policy directories (default training/checkpoints)")
     p.add_argument("--out", default=str(HERE / "results"), help="where to write the table, JSON and plots")
     p.add_argument("--retrain", action="store_true", help="train every shipped policy from scratch first (about 1 h)")
-    p.add_argument("--quick", action="store_true", help="a coarse protocol (3 impulses x 4 directions x 1 time)")
+    p.add_argument("--quick", action="store_true", help="a coarse protocol (3 impulses x 4 cells)")
     p.add_argument("--stance", choices=tuple(STANCES), action="append", help="only this stance (repeatable)")
     p.add_argument("--threads", type=int, default=None, help="Rust threads of the vector env (default: all cores)")
     a = p.parse_args(argv)

@@ -104,3 +104,21 @@ class AnalyticPolicy:
 def load_policy(directory: str | Path) -> Policy:
     """Loads the policy that ``training/train.py`` exported to ``directory`` (ValueError if it is not one)."""
     return Policy(directory)
+
+
+def seed_directories(directory: str | Path) -> list[Path]:
+    """The policy directories of one setting: ``directory`` itself if it holds a policy, else its
+    ``seed<k>/`` subdirectories (what ``training/sweep.py`` writes), in seed order."""
+    directory = Path(directory)
+    if (directory / "model.zip").is_file():
+        return [directory]
+    seeds = [d for d in directory.glob("seed*") if d.is_dir() and d.name[4:].isdigit() and (d / "model.zip").is_file()]
+    return sorted(seeds, key=lambda d: int(d.name[4:]))
+
+
+def load_seeds(directory: str | Path) -> list[Policy]:
+    """Every seed's policy of one setting (``seed_directories``); ValueError if there is none."""
+    dirs = seed_directories(directory)
+    if not dirs:
+        raise ValueError(f"{str(directory)!r} holds no policy (neither model.zip nor seed<k>/model.zip)")
+    return [Policy(d) for d in dirs]
