@@ -9,6 +9,7 @@ import pickle
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -146,19 +147,34 @@ def test_sim_pickles_and_deepcopies_into_an_identical_future(nao):
 
 
 def test_threads_step_simulators_in_parallel_with_identical_results(nao):
-    """step(tau, n) releases the GIL: two simulators in two threads give the sequential results."""
+    """step(tau, n) releases the GIL: two simulators in two threads overlap (a short step started during a
+    long one finishes first, which it could not if the long one held the GIL) and give the sequential
+    results."""
     sims = [fb.Sim(nao) for _ in range(2)]
     for s in sims:
         s.reset()
     tau = np.full(sims[0].nu, 0.1)
-    threads = [threading.Thread(target=s.step, args=(tau, 2000)) for s in sims]
+    steps = (20_000, 200)
+    finished, started_long = [], threading.Event()
+
+    def run(k):
+        if k == 0:
+            started_long.set()
+        else:
+            started_long.wait()
+            time.sleep(0.01)  # well inside the long step (about 0.3 s)
+        sims[k].step(tau, n=steps[k])
+        finished.append(k)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    ref = fb.Sim(nao)
-    ref.reset()
-    ref.step(tau, n=2000)
-    for s in sims:
+    assert finished == [1, 0], "the short step waited for the long one: the GIL was held"
+    for s, n in zip(sims, steps):
+        ref = fb.Sim(nao)
+        ref.reset()
+        ref.step(tau, n=n)
         np.testing.assert_array_equal(s.q, ref.q)
 
