@@ -114,7 +114,56 @@ def test_a_model_without_the_nao_sensors(nao):
         "</collision></link></robot>")
     sim = fb.Sim(box)
     assert sim.nu == 0 and sim.fsr_names == [] and sim.fsr().shape == (0,)
-    with pytest.raises(ValueError, match="no torso IMU"):
+    with pytest.raises(ValueError, match="declares no IMU"):
         sim.imu()
     sim.step()
     assert np.isfinite(sim.q).all()
+
+
+def test_sensors_are_declared_with_the_model_not_known_by_the_simulator(nao):
+    """The simulator reads what a model declares (MuJoCo-style): the NAO loaded from its URDF has no
+    sensors and stands in its neutral pose until they are declared; declared, it is the built-in NAO."""
+    bare = fb.Model.from_urdf(fb.nao_urdf_path())
+    assert bare.sensors == {"imu": None, "force_pads": [], "standing": None}
+    sim = fb.Sim(bare)
+    sim.reset()
+    assert sim.fsr_names == [] and np.array_equal(sim.q[7:], bare.neutral()[7:])
+    with pytest.raises(ValueError, match="IMU"):
+        sim.imu()
+    bare.declare_nao_sensors()
+    s = bare.sensors
+    assert s["imu"]["gyro_frame"] == "ImuTorsoGyrometer_frame" and [p["geometry"] for p in s["force_pads"]] == ["l_sole", "r_sole"]
+    # Declared, and after a pickle round trip, the URDF NAO simulates exactly as the built-in one.
+    import pickle
+
+    for m in (bare, pickle.loads(pickle.dumps(bare))):
+        a, b = fb.Sim(m), fb.Sim(nao)
+        for x in (a, b):
+            x.reset()
+            x.step(np.full(x.nu, 0.05), n=50)
+        assert a.fsr_names == b.fsr_names
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.fsr(), b.fsr())
+        np.testing.assert_array_equal(a.imu()["accelerometer"], b.imu()["accelerometer"])
+
+
+def test_any_model_can_declare_force_pads_and_an_imu():
+    box = fb.Model.from_urdf_string(
+        '<robot name="b"><link name="b"><inertial><mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" '
+        'iyy="0.01" iyz="0" izz="0.01"/></inertial><collision name="base"><geometry><box size="0.2 0.1 0.05"/>'
+        "</geometry></collision></link></robot>")
+    frames = [f for f in box.frame_names if f != "universe"]
+    with pytest.raises(ValueError, match="4 frames"):
+        box.declare_force_pads("base", frames[:1])
+    with pytest.raises(ValueError, match="no collision shape named 'nope'"):
+        box.declare_force_pads("nope", frames[:1] * 4)
+    geometry = box.geometries[0]["name"]
+    box.declare_force_pads(geometry, [frames[0]] * 4, name="pad")
+    box.declare_imu(frames[0], frames[0])
+    sim = fb.Sim(box)
+    sim.reset()
+    sim.step(n=300)  # settles on the ground
+    f = sim.fsr()
+    assert len(sim.fsr_names) == 4
+    assert f.sum() == pytest.approx(2 * G, rel=1e-3)  # the pads carry the weight
+    assert sim.imu()["accelerometer"] == pytest.approx([0, 0, G], abs=1e-3)

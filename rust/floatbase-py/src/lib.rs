@@ -298,7 +298,17 @@ fn homogeneous_out<'py>(py: Python<'py>, m: &SE3) -> Bound<'py, PyArray2<f64>> {
 #[derive(Clone, Debug)]
 enum Source {
     Nao,
-    Urdf { xml: String, floating_base: bool },
+    /// A URDF and the declarations made on it since (replayed when unpickled).
+    Urdf { xml: String, floating_base: bool, declared: Vec<Declared> },
+}
+
+/// A declaration made from Python on a URDF model (`declare_imu`, `declare_force_pads`, ...).
+#[derive(Clone, Debug)]
+enum Declared {
+    Imu(String, String, String),
+    ForcePads(String, String, [String; 4]),
+    Standing(Vec<f64>),
+    Nao,
 }
 
 /// A robot model with its scratch data: Pinocchio's `Model` and `Data` in one object.
@@ -316,6 +326,15 @@ struct Model {
 }
 
 impl Model {
+    fn record(&mut self, d: Declared) {
+        match &mut self.source {
+            Source::Urdf { declared, .. } => declared.push(d),
+            // The built-in NAO rebuilds as Model.nao(): keep what was declared on it by turning it into its
+            // URDF with the NAO's declarations and this one.
+            Source::Nao => self.source = Source::Urdf { xml: nao::NAO_URDF.to_string(), floating_base: true, declared: vec![Declared::Nao, d] },
+        }
+    }
+
     fn build(model: floatbase::Model, source: Source) -> Model {
         let data = Data::new(&model);
         let mut frame_index = HashMap::with_capacity(model.frames.len());
@@ -436,7 +455,7 @@ impl Model {
                 ))
             })?
             .map_err(|e| model_error(e, Some(&shown)))?;
-        Ok(Model::build(model, Source::Urdf { xml, floating_base }))
+        Ok(Model::build(model, Source::Urdf { xml, floating_base, declared: Vec::new() }))
     }
 
     /// Parses URDF text; `floating_base=True` puts a free flyer at the root.
@@ -449,18 +468,26 @@ impl Model {
                 PyRuntimeError::new_err(format!("floatbase internal error: {}", panic_message(p)))
             })?
             .map_err(|e| model_error(e, None))?;
-        Ok(Model::build(model, Source::Urdf { xml, floating_base }))
+        Ok(Model::build(model, Source::Urdf { xml, floating_base, declared: Vec::new() }))
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let cls = py.get_type::<Model>();
         match &self.source {
             Source::Nao => (cls.getattr("nao")?, PyTuple::empty(py)).into_pyobject(py),
-            Source::Urdf { xml, floating_base } => (
-                cls.getattr("from_urdf_string")?,
-                (xml.as_str(), *floating_base),
-            )
-                .into_pyobject(py),
+            Source::Urdf { xml, floating_base, declared } => {
+                let items = pyo3::types::PyList::empty(py);
+                for d in declared {
+                    let t = match d {
+                        Declared::Imu(n, g, a) => ("imu", n.as_str(), g.as_str(), a.as_str()).into_pyobject(py)?.into_any(),
+                        Declared::ForcePads(n, g, f) => ("force_pads", n.as_str(), g.as_str(), f.to_vec()).into_pyobject(py)?.into_any(),
+                        Declared::Standing(q) => ("standing", q.clone()).into_pyobject(py)?.into_any(),
+                        Declared::Nao => ("nao",).into_pyobject(py)?.into_any(),
+                    };
+                    items.append(t)?;
+                }
+                (cls.getattr("_rebuild")?, (xml.as_str(), *floating_base, items)).into_pyobject(py)
+            }
         }
     }
 
@@ -770,6 +797,93 @@ impl Model {
         let dst = unsafe { out.as_slice_mut()? };
         self.guarded(|m, _| configuration::difference(m, q0.slice(), q1.slice(), dst))?;
         Ok(out)
+    }
+
+    /// Unpickles a URDF model and replays its declarations.
+    #[staticmethod]
+    fn _rebuild(py: Python<'_>, xml: String, floating_base: bool, declared: &Bound<'_, pyo3::types::PyList>) -> PyResult<Model> {
+        let mut m = Model::from_urdf_string(py, xml, floating_base)?;
+        for d in declared.iter() {
+            let kind: String = d.get_item(0)?.extract()?;
+            match kind.as_str() {
+                "imu" => m.declare_imu(d.get_item(2)?.extract()?, d.get_item(3)?.extract()?, d.get_item(1)?.extract()?)?,
+                "force_pads" => m.declare_force_pads(d.get_item(2)?.extract()?, d.get_item(3)?.extract()?, d.get_item(1)?.extract()?)?,
+                "standing" => {
+                    let q: Vec<f64> = d.get_item(1)?.extract()?;
+                    m.declare_standing(&numpy::PyArray1::from_vec(py, q).into_any())?
+                }
+                _ => m.declare_nao_sensors()?,
+            }
+        }
+        Ok(m)
+    }
+
+    /// Declares the model's inertial unit at two of its frames (what `Sim.imu()` reads); replaces any.
+    #[pyo3(signature = (gyro_frame, accelerometer_frame, name = "imu".to_string()))]
+    fn declare_imu(&mut self, gyro_frame: String, accelerometer_frame: String, name: String) -> PyResult<()> {
+        self.model.declare_imu(&name, &gyro_frame, &accelerometer_frame).map_err(|e| model_error(e, None))?;
+        self.record(Declared::Imu(name, gyro_frame, accelerometer_frame));
+        Ok(())
+    }
+
+    /// Declares four force-sensitive pads (frames FL, FR, RL, RR) under the collision shape `geometry`
+    /// (what `Sim.fsr()` reads, pads in declaration order).
+    #[pyo3(signature = (geometry, frames, name = None))]
+    fn declare_force_pads(&mut self, geometry: String, frames: Vec<String>, name: Option<String>) -> PyResult<()> {
+        let f: [String; 4] = frames.try_into().map_err(|f: Vec<String>| PyValueError::new_err(format!("frames must name 4 frames (FL, FR, RL, RR), got {}", f.len())))?;
+        let name = name.unwrap_or_else(|| geometry.clone());
+        self.model.declare_force_pads(&name, &geometry, [&f[0], &f[1], &f[2], &f[3]]).map_err(|e| model_error(e, None))?;
+        self.record(Declared::ForcePads(name, geometry, f));
+        Ok(())
+    }
+
+    /// Declares the configuration `Sim.reset()` lowers onto the ground (default: the neutral one).
+    fn declare_standing(&mut self, q: &Bound<'_, PyAny>) -> PyResult<()> {
+        let q = self.config(q, "q")?.slice().to_vec();
+        self.model.declare_standing(&q).map_err(|e| model_error(e, None))?;
+        self.record(Declared::Standing(q));
+        Ok(())
+    }
+
+    /// Declares the NAO's IMU, foot force sensors and standing posture on a model loaded from a NAO URDF
+    /// (`Model.nao()` has them already).
+    fn declare_nao_sensors(&mut self) -> PyResult<()> {
+        nao::declare_nao_sensors(&mut self.model).map_err(|e| model_error(e, None))?;
+        self.record(Declared::Nao);
+        Ok(())
+    }
+
+    /// What the model declares: `{"imu": {name, gyro_frame, accelerometer_frame} or None, "force_pads":
+    /// [{name, geometry, frames}], "standing": (nq,) or None}`, by name.
+    #[getter]
+    fn sensors<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let m = &self.model;
+        let d = pyo3::types::PyDict::new(py);
+        let imu = match &m.declarations.imu {
+            None => py.None().into_bound(py),
+            Some(i) => {
+                let x = pyo3::types::PyDict::new(py);
+                x.set_item("name", &i.name)?;
+                x.set_item("gyro_frame", &m.frames[i.gyro_frame].name)?;
+                x.set_item("accelerometer_frame", &m.frames[i.accelerometer_frame].name)?;
+                x.into_any()
+            }
+        };
+        d.set_item("imu", imu)?;
+        let pads = pyo3::types::PyList::empty(py);
+        for p in &m.declarations.force_pads {
+            let x = pyo3::types::PyDict::new(py);
+            x.set_item("name", &p.name)?;
+            x.set_item("geometry", &m.geometries[p.geometry].name)?;
+            x.set_item("frames", p.frames.iter().map(|&f| m.frames[f].name.clone()).collect::<Vec<_>>())?;
+            pads.append(x)?;
+        }
+        d.set_item("force_pads", pads)?;
+        match &m.declarations.standing {
+            None => d.set_item("standing", py.None())?,
+            Some(q) => d.set_item("standing", numpy::PyArray1::from_slice(py, q))?,
+        }
+        Ok(d)
     }
 
     /// The collision shapes: `[{name, shape, size, joint, placement}]` (see `control.rs`).

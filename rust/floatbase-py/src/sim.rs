@@ -9,7 +9,7 @@ use crate::args::unexpected_keyword;
 use super::{num, panic_message, unit_blocks, vector, Model, UnitBlock, UNIT_TOL};
 use floatbase::contact::{Contact, Ground};
 use floatbase::rng::Rng;
-use floatbase::sim::sensors::{Foot, ImuState};
+use floatbase::sim::sensors::ImuState;
 use floatbase::sim::{self as core, ContactForce, Push, SimError, SimOptions};
 use floatbase::spatial::Vec3;
 use floatbase::model::FrameKind;
@@ -515,11 +515,11 @@ impl Sim {
                     .unwrap_or_else(|| mm.joints[j].name.clone())
             })
             .collect();
-        let fsr_names = Foot::find_all(mm)
+        let fsr_names = mm.declarations.force_pads
             .iter()
-            .flat_map(|f| f.fsr_frames.iter().map(|&i| mm.frames[i].name.trim_end_matches("_frame").to_string()))
+            .flat_map(|f| f.frames.iter().map(|&i| mm.frames[i].name.trim_end_matches("_frame").to_string()))
             .collect();
-        let has_imu = mm.frame_id("ImuTorsoGyrometer_frame").is_ok() && mm.frame_id("ImuTorsoAccelerometer_frame").is_ok();
+        let has_imu = mm.declarations.imu.is_some();
         let units = unit_blocks(mm);
         Ok(Sim { sim, model, config, units, act_q, body_names, fsr_names, has_imu })
     }
@@ -810,16 +810,16 @@ impl Sim {
         Ok(PyArray1::from_vec(py, out))
     }
 
-    /// The torso IMU: a dict with `gyro` (3,) rad/s and `accelerometer` (3,) m/s² (specific force: at
+    /// The model's declared IMU (the NAO's torso IMU): a dict with `gyro` (3,) rad/s and `accelerometer` (3,) m/s² (specific force: at
     /// rest it reads +g upwards), each in its sensor frame, plus `gyro_noise`/`accelerometer_noise`.
     fn imu<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         if !self.has_imu {
             return Err(PyValueError::new_err(
-                "the model has no torso IMU (frames ImuTorsoGyrometer_frame and ImuTorsoAccelerometer_frame)",
+                "the model declares no IMU (Model.declare_imu, or Model.declare_nao_sensors for a NAO URDF)",
             ));
         }
         let sim = &mut self.sim;
-        let r = guarded(|| Ok(sim.imu()))?.ok_or_else(|| PyValueError::new_err("the model has no torso IMU"))?;
+        let r = guarded(|| Ok(sim.imu()))?.ok_or_else(|| PyValueError::new_err("the model declares no IMU"))?;
         let d = PyDict::new(py);
         d.set_item("gyro", Self::vec3_out(py, &r.gyro))?;
         d.set_item("accelerometer", Self::vec3_out(py, &r.accelerometer))?;

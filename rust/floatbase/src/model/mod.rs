@@ -6,12 +6,14 @@ mod frame;
 mod geometry;
 mod joint;
 pub mod nao;
+mod sensors;
 pub mod urdf;
 
 pub use data::Data;
 pub use frame::{Frame, FrameKind};
 pub use geometry::{Geometry, Shape};
 pub use joint::{Axis, Joint, JointKind};
+pub use sensors::{Declarations, ForcePads, ImuSensor};
 
 use crate::spatial::{Inertia, Vec3, SE3};
 use std::fmt;
@@ -83,6 +85,8 @@ pub struct Model {
     /// The strict ancestors of each coordinate, nearest first (`λ(k), λ(λ(k)), …`).
     pub dof_ancestors: Vec<Vec<usize>>,
     pub gravity: Vec3,
+    /// Sensors and the standing configuration the model declares (none for a bare URDF).
+    pub declarations: Declarations,
 }
 
 impl Model {
@@ -114,6 +118,7 @@ impl Model {
             dof_parent: Vec::new(),
             dof_ancestors: Vec::new(),
             gravity: Vec3::new(0.0, 0.0, -9.81),
+            declarations: Declarations::default(),
         }
     }
 

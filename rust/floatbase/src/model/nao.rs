@@ -8,9 +8,26 @@ use super::Model;
 /// The URDF text of the built-in NAO.
 pub const NAO_URDF: &str = include_str!("../../models/nao_h25v50.urdf");
 
-/// The NAO H25 V5 with a floating base: `nq = 33`, `nv = 32`, 5.305402 kg.
+/// The NAO H25 V5 with a floating base: `nq = 33`, `nv = 32`, 5.305402 kg, with its sensors declared
+/// (`declare_nao_sensors`).
 pub fn nao() -> Model {
-    parse_urdf(NAO_URDF, true).expect("the built-in NAO model is a valid URDF")
+    let mut m = parse_urdf(NAO_URDF, true).expect("the built-in NAO model is a valid URDF");
+    declare_nao_sensors(&mut m).expect("the built-in NAO has its sensor frames");
+    m
+}
+
+/// Declares the NAO's sensors and standing posture on a model of the NAO (the built-in one, or one loaded
+/// from a NAO URDF with the same frame and shape names): the torso IMU (`ImuTorsoGyrometer_frame`,
+/// `ImuTorsoAccelerometer_frame`), the four force-sensitive resistors under each sole (shapes `l_sole`,
+/// `r_sole`, frames `{L,R}Fsr{FL,FR,RL,RR}_frame`, left foot first) and [`standing_configuration`].
+pub fn declare_nao_sensors(m: &mut Model) -> Result<(), super::ModelError> {
+    m.declare_imu("torso", "ImuTorsoGyrometer_frame", "ImuTorsoAccelerometer_frame")?;
+    for (sole, side) in [("l_sole", "L"), ("r_sole", "R")] {
+        let frames = ["FL", "FR", "RL", "RR"].map(|c| format!("{side}Fsr{c}_frame"));
+        m.declare_force_pads(&format!("{side}Fsr"), sole, [&frames[0], &frames[1], &frames[2], &frames[3]])?;
+    }
+    let q = standing_configuration(m);
+    m.declare_standing(&q)
 }
 
 /// NAO's standing posture, by joint name (others at zero): knees bent with hip + knee + ankle pitch = 0

@@ -192,11 +192,9 @@ impl Sim {
         model.gravity = options.gravity;
         let data = Data::new(&model);
         let actuated: Vec<usize> = model.joints.iter().filter(|j| !matches!(j.kind, JointKind::FreeFlyer | JointKind::Universe)).flat_map(|j| j.idx_v..j.idx_v + j.nv()).collect();
-        let imu_frames = match (model.frame_id("ImuTorsoGyrometer_frame"), model.frame_id("ImuTorsoAccelerometer_frame")) {
-            (Ok(g), Ok(a)) => Some((g, a)),
-            _ => None,
-        };
-        let feet = sensors::Foot::find_all(&model);
+        // The sensors the model declares (the simulator knows no robot by name).
+        let imu_frames = model.declarations.imu.as_ref().map(|i| (i.gyro_frame, i.accelerometer_frame));
+        let feet = model.declarations.force_pads.iter().map(|p| sensors::Foot { sole_geometry: p.geometry, fsr_frames: p.frames }).collect();
         let paths = constraints::joint_paths(&model);
         let (nq, nv) = (model.nq, model.nv);
         let state = SimState {
@@ -274,7 +272,7 @@ impl Sim {
         Ok(())
     }
 
-    /// The torso IMU's readings now (`None` for a model without the NAO's IMU frames).
+    /// The declared IMU's readings now (`None` for a model that declares none).
     pub fn imu(&mut self) -> Option<sensors::ImuReading> {
         let frames = self.imu_frames?;
         let mut r = sensors::imu_reading(&self.model, &mut self.data, &self.state.q, &self.state.v, frames, &self.state.imu, &self.options.gravity);
@@ -287,8 +285,9 @@ impl Sim {
         Some(r)
     }
 
-    /// The foot force sensors (N), four per foot in the order FL, FR, RL, RR, left foot first, from the
-    /// contact forces of the last step (empty for a model without the NAO's feet).
+    /// The declared force pads (N), four per sole in the order FL, FR, RL, RR, the soles in the order
+    /// declared (the NAO: left foot first), from the contact forces of the last step (empty for a model
+    /// that declares none).
     pub fn fsr(&mut self) -> Vec<f64> {
         crate::algorithms::forward_kinematics(&self.model, &mut self.data, &self.state.q);
         crate::algorithms::update_frame_placements(&self.model, &mut self.data);
@@ -362,10 +361,10 @@ impl Sim {
         q
     }
 
-    /// Standing at rest: the NAO's standing posture (the neutral one for other models) with the lowest
-    /// points on the ground.
+    /// Standing at rest: the model's declared standing configuration (the neutral one if it declares
+    /// none) with the lowest points on the ground.
     pub fn reset_standing(&mut self) -> Result<(), SimError> {
-        let q0 = crate::model::nao::standing_configuration(&self.model);
+        let q0 = self.model.standing();
         let q = self.on_ground(&q0);
         let v = vec![0.0; self.model.nv];
         self.reset_to(&q, &v)

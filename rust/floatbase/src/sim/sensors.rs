@@ -1,4 +1,5 @@
-//! Simulated sensors: the torso IMU (gyrometer, accelerometer) and the foot force-sensitive resistors.
+//! Simulated sensors, as the model declares them (`Model::declarations`): an IMU (gyrometer,
+//! accelerometer) and force-sensitive pads under a sole.
 
 use super::ContactForce;
 use crate::algorithms::compute_joint_jacobians;
@@ -74,8 +75,8 @@ pub fn imu_reading(model: &Model, data: &mut Data, q: &[f64], v: &[f64], frames:
     ImuReading { gyro: r_gyro.transpose() * w, accelerometer: r_acc.transpose() * (a - gravity) }
 }
 
-/// A foot with a sole shape and four force-sensitive resistors (front-left, front-right, rear-left,
-/// rear-right).
+/// A sole shape with four force-sensitive pads (front-left, front-right, rear-left, rear-right), from a
+/// model's `ForcePads` declaration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Foot {
     pub sole_geometry: usize,
@@ -83,19 +84,6 @@ pub struct Foot {
 }
 
 impl Foot {
-    /// The NAO's feet, found by name: shapes `l_sole`, `r_sole` and frames `{L,R}Fsr{FL,FR,RL,RR}_frame`.
-    pub fn find_all(model: &Model) -> Vec<Foot> {
-        let mut feet = Vec::new();
-        for (sole, side) in [("l_sole", "L"), ("r_sole", "R")] {
-            let g = model.geometries.iter().position(|g| g.name == sole);
-            let frames: Vec<Option<usize>> = ["FL", "FR", "RL", "RR"].iter().map(|c| model.frame_id(&format!("{side}Fsr{c}_frame")).ok()).collect();
-            if let (Some(g), Some(a), Some(b), Some(c), Some(d)) = (g, frames[0], frames[1], frames[2], frames[3]) {
-                feet.push(Foot { sole_geometry: g, fsr_frames: [a, b, c, d] });
-            }
-        }
-        feet
-    }
-
     /// The four sensor forces (N): the sole's normal force spread over the sensors with the least-squares
     /// distribution that has the same total and centre of pressure (`f = Aᵀ (A Aᵀ)⁻¹ [F, 0, 0]`), clipped
     /// at zero (a sensor only pushes) and rescaled to the total.
