@@ -11,6 +11,7 @@ pub mod model;
 pub mod rng;
 pub mod sim;
 pub mod spatial;
+pub mod spec;
 pub mod tasks;
 
 pub use model::{Data, Model, ModelError};

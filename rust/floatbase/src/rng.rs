@@ -2,7 +2,7 @@
 //! Box–Muller normals. Written here because trajectories must be bit-identical for a seed across
 //! platforms and releases, which `rand`'s generators do not promise.
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Rng {
     state: u64,
 }

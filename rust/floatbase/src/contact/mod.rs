@@ -43,7 +43,7 @@ impl Ground {
 }
 
 /// One contact point between shape `geometry` and the ground.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Contact {
     pub geometry: usize,
     /// Which point of the shape (corner, end), so warm starts follow the same point from step to step.

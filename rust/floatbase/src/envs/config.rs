@@ -1,4 +1,9 @@
-//! Settings of the NAO environments, each validated with an error that names it.
+//! Settings of the NAO environments, each validated with an error that names it, and their keyword spec
+//! ([`EnvKwargs`]: the Python environments' keyword arguments, with the defaults and bounds of
+//! [`EnvConfig::from_kwargs`]).
+
+use crate::spec::{self, de_helpers as de, SpecError};
+use serde::{Deserialize, Serialize};
 
 /// What the robot is asked to do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +33,27 @@ pub enum ResidualMode {
     /// Added to the COG reference (`residual_scale` × 2 cm) and the IK posture targets (`residual_scale` ×
     /// 0.2 rad) at |a| = 1.
     Cog,
+}
+
+impl TaskKind {
+    pub const NAMES: [&'static str; 2] = ["balance", "one_leg"];
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
+impl BaseLaw {
+    pub const NAMES: [&'static str; 3] = ["qr", "force", "none"];
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
+impl ResidualMode {
+    pub const NAMES: [&'static str; 2] = ["torque", "cog"];
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
 }
 
 /// Random pushes during an episode.
@@ -143,24 +169,260 @@ impl EnvConfig {
                 Err(format!("{name} must be a range (low, high) with {min} <= low <= high, got ({a}, {b})"))
             }
         };
-        range("push impulse", self.pushes.impulse, 0.0)?;
-        range("push interval", self.pushes.interval, 1e-3)?;
-        positive("push duration", self.pushes.duration)?;
+        range("push_impulse", self.pushes.impulse, 0.0)?;
+        range("push_interval", self.pushes.interval, 1e-3)?;
+        positive("push_duration", self.pushes.duration)?;
         range("friction", self.randomization.friction, 0.0)?;
         range("motor_strength", self.randomization.motor_strength, 0.0)?;
         let r = &self.randomization;
         if !(r.mass >= 0.0 && r.mass < 1.0) {
-            return Err(format!("mass randomization must be in [0, 1), got {}", r.mass));
+            return Err(format!("mass_randomization must be in [0, 1), got {}", r.mass));
         }
         if !(r.com_offset >= 0.0 && r.com_offset.is_finite()) {
-            return Err(format!("com_offset randomization must be >= 0, got {}", r.com_offset));
+            return Err(format!("com_randomization must be >= 0, got {}", r.com_offset));
         }
         let n = &self.noise;
-        for (name, x) in [("gyro", n.gyro), ("accelerometer", n.accelerometer), ("encoder", n.encoder), ("encoder_velocity", n.encoder_velocity), ("fsr", n.fsr)] {
+        for (name, x) in [("gyro_noise", n.gyro), ("accelerometer_noise", n.accelerometer), ("encoder_noise", n.encoder), ("encoder_velocity_noise", n.encoder_velocity), ("fsr_noise", n.fsr)] {
             if !(x >= 0.0 && x.is_finite()) {
-                return Err(format!("{name} noise must be a finite number >= 0, got {x}"));
+                return Err(format!("{name} must be a finite number >= 0, got {x}"));
             }
         }
         Ok(())
+    }
+}
+
+/// The keyword arguments of the NAO environments (besides `render_mode`, `render_width` and
+/// `render_height`, which only Python's renderer reads), each `None` for its default. Ranges are `(low,
+/// high)` or one number `x` for `(x, x)`; `push_bodies` one name or several.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvKwargs {
+    /// `"balance"` (the default) or `"one_leg"`: which of [`EnvConfig::balance`] and [`EnvConfig::one_leg`]
+    /// the other defaults are from.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
+    pub task: Option<String>,
+    /// `"qr"`, `"force"` or `"none"`.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
+    pub base: Option<String>,
+    /// `"torque"` or `"cog"`.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
+    pub residual: Option<String>,
+    /// >= 0; by default 1 with `base="none"` (the action is then the whole torque, as a fraction of the
+    /// effort limits), else the task's (0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub residual_scale: Option<f64>,
+    /// N·s, within [0, 1000].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::range")]
+    pub push_impulse: Option<(f64, f64)>,
+    /// s, within [0.001, 1e6].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::range")]
+    pub push_interval: Option<(f64, f64)>,
+    /// s, in (0, 10].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub push_duration: Option<f64>,
+    /// At least one link or frame name.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
+    pub push_bodies: Option<Vec<String>>,
+    /// In [0, 1).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub mass_randomization: Option<f64>,
+    /// m, in [0, 0.1].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub com_randomization: Option<f64>,
+    /// Within [0, 10].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::range")]
+    pub friction: Option<(f64, f64)>,
+    /// Within [0, 10].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::range")]
+    pub motor_strength: Option<(f64, f64)>,
+    /// Simulator steps, in [0, 1000].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::int")]
+    pub latency: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub gyro_noise: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub accelerometer_noise: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub encoder_noise: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub encoder_velocity_noise: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub fsr_noise: Option<f64>,
+    /// Hz, > 0, dividing 1 / `sim_dt`.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub control_hz: Option<f64>,
+    /// s, in (0, 0.01].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub sim_dt: Option<f64>,
+    /// In [1, 1e9].
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::int")]
+    pub max_episode_steps: Option<i64>,
+}
+
+impl EnvKwargs {
+    /// The keyword names, in order.
+    pub fn names() -> &'static [&'static str] {
+        spec::field_names::<EnvKwargs>()
+    }
+}
+
+impl EnvConfig {
+    /// The configuration of keyword arguments: the defaults of `task` for those not given, every value
+    /// checked (an error naming the keyword), then [`EnvConfig::validate`].
+    pub fn from_kwargs(k: &EnvKwargs) -> Result<EnvConfig, SpecError> {
+        let mut c = match k.task.as_deref() {
+            None => EnvConfig::balance(),
+            Some(t) => [EnvConfig::balance, EnvConfig::one_leg][spec::choice("task", t, &TaskKind::NAMES)?](),
+        };
+        if let Some(b) = &k.base {
+            c.base = [BaseLaw::Qr, BaseLaw::Force, BaseLaw::None][spec::choice("base", b, &BaseLaw::NAMES)?];
+        }
+        if let Some(r) = &k.residual {
+            c.residual = [ResidualMode::Torque, ResidualMode::Cog][spec::choice("residual", r, &ResidualMode::NAMES)?];
+        }
+        c.residual_scale = match k.residual_scale {
+            Some(x) => spec::at_least("residual_scale", x, 0.0)?,
+            None if c.base == BaseLaw::None => 1.0,
+            None => c.residual_scale,
+        };
+        if let Some(r) = k.push_impulse {
+            c.pushes.impulse = spec::range("push_impulse", r, 0.0, 1e3)?;
+        }
+        if let Some(r) = k.push_interval {
+            c.pushes.interval = spec::range("push_interval", r, 1e-3, 1e6)?;
+        }
+        if let Some(d) = k.push_duration {
+            c.pushes.duration = spec::at_most("push_duration", spec::positive("push_duration", d)?, 10.0, " s")?;
+        }
+        if let Some(b) = &k.push_bodies {
+            if b.is_empty() {
+                return Err(SpecError::new("push_bodies", "push_bodies must name at least one body"));
+            }
+            c.pushes.bodies = b.clone();
+        }
+        if let Some(m) = k.mass_randomization {
+            if spec::at_least("mass_randomization", m, 0.0)? >= 1.0 {
+                return Err(SpecError::new(
+                    "mass_randomization",
+                    format!("mass_randomization must be in [0, 1) (each link's mass is scaled by a factor in [1 - m, 1 + m]), got {}", spec::num(m)),
+                ));
+            }
+            c.randomization.mass = m;
+        }
+        if let Some(x) = k.com_randomization {
+            c.randomization.com_offset = spec::at_most("com_randomization", spec::at_least("com_randomization", x, 0.0)?, 0.1, " m")?;
+        }
+        if let Some(r) = k.friction {
+            c.randomization.friction = spec::range("friction", r, 0.0, 10.0)?;
+        }
+        if let Some(r) = k.motor_strength {
+            c.randomization.motor_strength = spec::range("motor_strength", r, 0.0, 10.0)?;
+        }
+        if let Some(n) = k.latency {
+            c.randomization.latency = spec::integer("latency", n, 0, 1000)? as usize;
+        }
+        let n = &mut c.noise;
+        for (name, given, field) in [
+            ("gyro_noise", k.gyro_noise, &mut n.gyro),
+            ("accelerometer_noise", k.accelerometer_noise, &mut n.accelerometer),
+            ("encoder_noise", k.encoder_noise, &mut n.encoder),
+            ("encoder_velocity_noise", k.encoder_velocity_noise, &mut n.encoder_velocity),
+            ("fsr_noise", k.fsr_noise, &mut n.fsr),
+        ] {
+            if let Some(x) = given {
+                *field = spec::at_least(name, x, 0.0)?;
+            }
+        }
+        if let Some(x) = k.control_hz {
+            c.control_hz = spec::positive("control_hz", x)?;
+        }
+        if let Some(x) = k.sim_dt {
+            c.sim_dt = spec::at_most("sim_dt", spec::positive("sim_dt", x)?, 0.01, " s")?;
+        }
+        if let Some(n) = k.max_episode_steps {
+            c.max_episode_steps = spec::integer("max_episode_steps", n, 1, 1_000_000_000)? as usize;
+        }
+        c.validate().map_err(|m| SpecError::new(&m.split(' ').next().unwrap_or("").to_string(), m))?;
+        Ok(c)
+    }
+
+    /// Every keyword argument, which [`EnvConfig::from_kwargs`] reads back as this configuration.
+    pub fn to_kwargs(&self) -> EnvKwargs {
+        let (p, r, n) = (&self.pushes, &self.randomization, &self.noise);
+        EnvKwargs {
+            task: Some(self.task.name().into()),
+            base: Some(self.base.name().into()),
+            residual: Some(self.residual.name().into()),
+            residual_scale: Some(self.residual_scale),
+            push_impulse: Some(p.impulse),
+            push_interval: Some(p.interval),
+            push_duration: Some(p.duration),
+            push_bodies: Some(p.bodies.clone()),
+            mass_randomization: Some(r.mass),
+            com_randomization: Some(r.com_offset),
+            friction: Some(r.friction),
+            motor_strength: Some(r.motor_strength),
+            latency: Some(r.latency as i64),
+            gyro_noise: Some(n.gyro),
+            accelerometer_noise: Some(n.accelerometer),
+            encoder_noise: Some(n.encoder),
+            encoder_velocity_noise: Some(n.encoder_velocity),
+            fsr_noise: Some(n.fsr),
+            control_hz: Some(self.control_hz),
+            sim_dt: Some(self.sim_dt),
+            max_episode_steps: Some(self.max_episode_steps as i64),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base_none_defaults_residual_scale_to_one() {
+        let k = EnvKwargs { base: Some("none".into()), ..EnvKwargs::default() };
+        assert_eq!(EnvConfig::from_kwargs(&k).unwrap().residual_scale, 1.0);
+        let k = EnvKwargs { base: Some("none".into()), residual_scale: Some(0.5), ..EnvKwargs::default() };
+        assert_eq!(EnvConfig::from_kwargs(&k).unwrap().residual_scale, 0.5);
+        assert_eq!(EnvConfig::from_kwargs(&EnvKwargs::default()).unwrap().residual_scale, 0.1);
+    }
+
+    #[test]
+    fn defaults_are_the_task_presets_and_kwargs_round_trip() {
+        assert_eq!(EnvConfig::from_kwargs(&EnvKwargs::default()).unwrap(), EnvConfig::balance());
+        let one = EnvConfig::from_kwargs(&EnvKwargs { task: Some("one_leg".into()), ..EnvKwargs::default() }).unwrap();
+        assert_eq!(one, EnvConfig::one_leg());
+        let mut c = EnvConfig::one_leg();
+        c.base = BaseLaw::Force;
+        c.pushes.impulse = (1.0, 1.0);
+        c.randomization.latency = 0;
+        assert_eq!(EnvConfig::from_kwargs(&c.to_kwargs()).unwrap(), c);
+    }
+
+    #[test]
+    fn bad_values_name_their_keyword() {
+        let bad = [
+            (EnvKwargs { base: Some("pd".into()), ..Default::default() }, "base must be one of 'qr', 'force', 'none', got 'pd'"),
+            (EnvKwargs { residual_scale: Some(-0.1), ..Default::default() }, "residual_scale must be >= 0"),
+            (EnvKwargs { push_impulse: Some((2.0, 1.0)), ..Default::default() }, "push_impulse must be a range (low, high)"),
+            (EnvKwargs { latency: Some(-1), ..Default::default() }, "latency must be an integer in [0, 1000]"),
+            (EnvKwargs { sim_dt: Some(0.1), ..Default::default() }, "sim_dt must be at most 0.01 s"),
+            (EnvKwargs { control_hz: Some(300.0), ..Default::default() }, "control_hz (300) must divide"),
+            (EnvKwargs { push_bodies: Some(vec![]), ..Default::default() }, "push_bodies must name at least one body"),
+        ];
+        for (k, msg) in bad {
+            let e = EnvConfig::from_kwargs(&k).unwrap_err();
+            assert!(e.message.starts_with(msg), "{} vs {msg}", e.message);
+            assert!(msg.starts_with(&e.keyword), "{}", e.keyword);
+        }
+    }
+
+    #[test]
+    fn the_keyword_names_are_the_fields() {
+        let names = EnvKwargs::names();
+        assert_eq!(names.len(), 21);
+        assert_eq!(names[0], "task");
+        assert_eq!(names[20], "max_episode_steps");
     }
 }

@@ -22,8 +22,10 @@
 pub mod actuators;
 mod constraints;
 pub mod sensors;
+mod spec;
 
 pub use actuators::ActuatorOptions;
+pub use spec::SimKwargs;
 
 use crate::algorithms::momentum::momentum_from_composites;
 use crate::algorithms::{cholesky, compute_all_terms, integrate, world_momentum};
@@ -105,7 +107,7 @@ impl From<ModelError> for SimError {
 }
 
 /// A force applied to a body through its centre of mass for a number of steps.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Push {
     pub joint: usize,
     /// World force (N).
@@ -114,7 +116,7 @@ pub struct Push {
 }
 
 /// A contact of the last step and the force the ground exerted there.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactForce {
     pub contact: Contact,
     pub normal: Vec3,
@@ -123,7 +125,7 @@ pub struct ContactForce {
 }
 
 /// Everything that determines the future: restoring it replays bit for bit.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SimState {
     pub q: Vec<f64>,
     pub v: Vec<f64>,

@@ -6,7 +6,7 @@ use crate::model::{Data, Model};
 use crate::spatial::{Mat3, Vec3};
 
 /// What the accelerometer needs from the past: its point's world velocity and acceleration.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImuState {
     pub point_velocity: Vec3,
     pub acceleration: Vec3,

@@ -2,10 +2,12 @@
 
 pub mod balance_run;
 pub mod balance_task;
+mod kwargs;
 pub mod min_jerk;
 pub mod push_recovery;
 
 pub use balance_run::{run_balance_task, BalanceReport, Sample};
 pub use balance_task::{BalanceTask, BalanceTaskParams, Phase, Side};
+pub use kwargs::{BalanceGainsKwargs, BalanceTaskKwargs};
 pub use min_jerk::min_jerk;
 pub use push_recovery::{largest_survived_impulse, survives, PushTrial, Stance};
