@@ -25,17 +25,7 @@ from .._floatbase import NaoEnvCore
 
 ENV_CONFIG_KEYS = tuple(_KEYS)
 
-RENDER_KEYS = ("render_mode", "render_width", "render_height")
 RESET_OPTION_KEYS = ("pushes",)
-
-
-def check_kwargs(kwargs: dict[str, Any], callable_name: str = "NaoEnv") -> None:
-    """Rejects an unknown keyword argument with the ``TypeError`` Python's own callables raise
-    (``f() got an unexpected keyword argument 'x'``; clients probing an optional keyword rely on it)."""
-    for k in kwargs:
-        if k not in ENV_CONFIG_KEYS and k not in RENDER_KEYS:
-            raise TypeError(f"{callable_name}() got an unexpected keyword argument {k!r} "
-                            f"(accepted: {', '.join(ENV_CONFIG_KEYS + RENDER_KEYS)})")
 
 
 def check_render(render_mode, width, height, modes) -> None:
@@ -137,11 +127,12 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def __init__(self, task: str = "balance", render_mode: str | None = None, *, render_width: int = 480,
                  render_height: int = 360, **kwargs: Any):
-        check_kwargs(kwargs)
+        # The core owns the keywords' spec: an unknown one is its TypeError (worded as Python's), a bad value
+        # its ValueError naming the keyword.
+        self._core = NaoEnvCore({**kwargs, "task": task})
         check_render(render_mode, render_width, render_height, self.metadata["render_modes"])
         self._init_args = {"task": task, "render_mode": render_mode, "render_width": render_width,
                            "render_height": render_height, **kwargs}
-        self._core = NaoEnvCore({**kwargs, "task": task})
         self.config: dict[str, Any] = self._core.config
         self.render_mode = render_mode
         self.render_width, self.render_height = int(render_width), int(render_height)

@@ -19,7 +19,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .._floatbase import VecEnvCore
-from .nao import PushTracker, check_kwargs, check_render, render_fps, reset_pushes
+from .nao import PushTracker, check_render, render_fps, reset_pushes
 
 _FLOAT_INFO = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort", "reward_residual",
                "reward_fall", "time")
@@ -39,7 +39,6 @@ class NaoVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, task: str = "balance", *, num_threads: int | None = None,
                  render_mode: str | None = None, render_width: int = 480, render_height: int = 360,
                  **kwargs: Any):
-        check_kwargs(kwargs, "NaoVectorEnv")
         check_render(render_mode, render_width, render_height, self.metadata["render_modes"])
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")

@@ -1,9 +1,14 @@
 //! Argument checks shared by the bindings: each failure is a `ValueError` that names the argument, but for
-//! an unknown keyword argument, which is a `TypeError` as Python's own callables raise.
+//! an unknown keyword argument, which is a `TypeError` as Python's own callables raise. Keyword options
+//! (the env's, `Sim`'s, the controller's gains, the task's parameters) are the core's specs: `kwargs`
+//! converts a dict to the core's kwargs struct and `kwargs_dict` back; the core checks the values.
 
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyString};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use floatbase::spec::{field_names, SpecError};
+use pythonize::{pythonize, Depythonizer};
+use serde::{de::DeserializeOwned, Serialize};
 
 use crate::{num, panic_message};
 
@@ -29,6 +34,45 @@ pub(crate) fn positive(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     Ok(x)
 }
 
+pub(crate) fn at_least(obj: &Bound<'_, PyAny>, name: &str, min: f64) -> PyResult<f64> {
+    let x = real(obj, name)?;
+    if x < min {
+        return err(format!("{name} must be >= {}, got {}", num(min), num(x)));
+    }
+    Ok(x)
+}
+
+pub(crate) fn non_negative(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    at_least(obj, name, 0.0)
+}
+
+/// An integer (not a bool, not a float).
+pub(crate) fn integer(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<i128> {
+    if obj.is_instance_of::<PyBool>() {
+        return err(format!("{name} must be an integer, got a bool"));
+    }
+    obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be an integer, got {}", type_name(obj))))
+}
+
+/// An integer in `[lo, hi]`.
+pub(crate) fn integer_in(obj: &Bound<'_, PyAny>, name: &str, lo: i128, hi: i128) -> PyResult<i128> {
+    let n = integer(obj, name)?;
+    if n < lo || n > hi {
+        return err(format!("{name} must be an integer in [{lo}, {hi}], got {n}"));
+    }
+    Ok(n)
+}
+
+/// A seed of the simulator's noise, in [0, 2**64).
+pub(crate) fn seed(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
+    let s = integer(obj, "seed")?;
+    u64::try_from(s).map_err(|_| PyValueError::new_err(format!("seed must be an integer in [0, 2**64), got {s}")))
+}
+
+pub(crate) fn boolean(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    obj.extract::<bool>().map_err(|_| PyValueError::new_err(format!("{name} must be True or False, got {}", type_name(obj))))
+}
+
 /// A real number (int or float, not bool), finite.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if obj.is_instance_of::<PyBool>() {
@@ -50,4 +94,43 @@ pub(crate) fn string(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
 
 pub(crate) fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
+pub(crate) fn spec_error(e: SpecError) -> PyErr {
+    PyValueError::new_err(e.message)
+}
+
+/// numpy arrays and scalars as Python lists and numbers (what serde reads), lists and tuples entry by entry.
+fn plain<'py>(v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v.try_iter()?.map(|x| plain(&x?)).collect::<PyResult<Vec<_>>>()?;
+        return Ok(PyList::new(v.py(), items)?.into_any());
+    }
+    let native = v.is_none() || v.is_instance_of::<PyBool>() || v.is_instance_of::<PyInt>() || v.is_instance_of::<PyFloat>() || v.is_instance_of::<PyString>() || v.is_instance_of::<PyDict>();
+    if !native && v.hasattr("tolist")? {
+        return v.call_method0("tolist");
+    }
+    Ok(v.clone())
+}
+
+/// A dict of keyword arguments (a `None` value: the default) as the core's kwargs struct `T`: an unknown
+/// keyword is Python's `TypeError` for `callable` (listing `T`'s keywords, then `also`), a value of the wrong
+/// kind a `ValueError` naming it. The core's `from_kwargs` checks the values.
+pub(crate) fn kwargs<T: DeserializeOwned>(py: Python<'_>, callable: &str, kw: Option<&Bound<'_, PyDict>>, also: &[&str]) -> PyResult<T> {
+    let names = field_names::<T>();
+    let clean = PyDict::new(py);
+    for (k, v) in kw.into_iter().flat_map(|d| d.iter()) {
+        let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("keyword names must be strings, got {}", type_name(&k))))?.to_str()?.to_owned();
+        if !names.contains(&key.as_str()) {
+            return Err(unexpected_keyword(callable, &key, &[names, also].concat()));
+        }
+        clean.set_item(&k, plain(&v)?)?;
+    }
+    let obj = clean.into_any();
+    serde_path_to_error::deserialize(&mut Depythonizer::from_object(&obj)).map_err(|e| spec_error(SpecError::at(&e.path().to_string(), &e.inner().to_string())))
+}
+
+/// A kwargs struct of the core as a dict.
+pub(crate) fn kwargs_dict<'py, T: Serialize>(py: Python<'py>, k: &T) -> PyResult<Bound<'py, PyDict>> {
+    Ok(pythonize(py, k)?.cast_into::<PyDict>()?)
 }

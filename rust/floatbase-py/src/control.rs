@@ -12,7 +12,7 @@
 //! - `Model.geometries` / `Model.geometry_placements(q)` (through `lib.rs`): the collision shapes and
 //!   their world poses, for drawing the robot.
 
-use crate::args::{err, internal, positive, real, string, type_name, unexpected_keyword};
+use crate::args::{boolean, err, internal, kwargs, kwargs_dict, non_negative, real, spec_error, string, type_name, unexpected_keyword};
 use super::sim::{options_from_dict, Sim};
 use super::{homogeneous_out, matrix_out, num, vector, write_homogeneous, Model};
 use floatbase::algorithms::{compute_all_terms, forward_kinematics};
@@ -21,13 +21,13 @@ use floatbase::control::{self as ctl, BalanceGains, BalanceTargets, ContactSet, 
 use floatbase::model::{JointKind, Shape};
 use floatbase::sim::SimOptions;
 use floatbase::spatial::{Mat3, Vec3, Vec6, SE3};
-use floatbase::tasks::{self as tasks, BalanceTaskParams, Phase, PushTrial, Side, Stance};
+use floatbase::tasks::{self as tasks, BalanceGainsKwargs, BalanceTaskKwargs, BalanceTaskParams, Phase, PushTrial, Side, Stance};
 use nalgebra::{DMatrix, DVector};
 use numpy::{PyArray1, PyArray3, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyList, PyString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Registers this module's classes and functions (called once from `lib.rs`).
@@ -63,15 +63,6 @@ fn present<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, P
     o.filter(|x| !x.is_none())
 }
 
-
-
-fn non_negative(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x < 0.0 {
-        return err(format!("{name} must be >= 0, got {}", num(x)));
-    }
-    Ok(x)
-}
 
 
 fn is_number(obj: &Bound<'_, PyAny>) -> bool {
@@ -139,11 +130,6 @@ fn rotation(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Mat3> {
     }
     Ok(r)
 }
-
-fn boolean(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
-    obj.extract::<bool>().map_err(|_| PyValueError::new_err(format!("{name} must be True or False, got {}", type_name(obj))))
-}
-
 
 /// Strings from a str (one) or an iterable of str.
 fn strings(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<String>> {
@@ -830,142 +816,36 @@ impl CogIk {
 // The balance controller
 // ---------------------------------------------------------------------------------------------------------
 
-const GAIN_NAMES: [&str; 8] = ["kp", "kd", "com_gain", "posture_gain", "armature", "damping", "coulomb", "coulomb_velocity"];
-const PARAM_NAMES: [&str; 11] = ["start_pause", "shift_time", "lift_time", "balance_time", "down_time", "settle_time", "back_time", "pause", "lift", "sides", "com_offset"];
-
-/// Sets one gain; false if `key` is not a gain.
-fn set_gain(g: &mut BalanceGains, key: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
-    match key {
-        "kp" => g.kp = non_negative(v, "kp")?,
-        "kd" => g.kd = non_negative(v, "kd")?,
-        "com_gain" => g.com_gain = non_negative(v, "com_gain")?,
-        "posture_gain" => g.posture_gain = non_negative(v, "posture_gain")?,
-        "armature" => g.armature = non_negative(v, "armature")?,
-        "damping" => g.damping = non_negative(v, "damping")?,
-        "coulomb" => g.coulomb = non_negative(v, "coulomb")?,
-        "coulomb_velocity" => g.coulomb_velocity = positive(v, "coulomb_velocity")?,
-        _ => return Ok(false),
-    }
-    Ok(true)
-}
-
 fn side_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Side> {
-    let s = string(obj, name)?;
-    match s.to_ascii_lowercase().as_str() {
-        "left" | "l" => Ok(Side::Left),
-        "right" | "r" => Ok(Side::Right),
-        _ => err(format!("{name} must be 'left' or 'right', got '{s}'")),
-    }
+    Side::parse(&string(obj, name)?, name).map_err(spec_error)
 }
 
-/// A duration parameter: finite, in [0, 3600] s.
-fn duration_param(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = non_negative(v, name)?;
-    if x > 3600.0 {
-        return err(format!("{name} must be at most 3600 s, got {}", num(x)));
-    }
-    Ok(x)
-}
-
-/// Sets one task parameter; false if `key` is not one.
-fn set_param(p: &mut BalanceTaskParams, key: &str, v: &Bound<'_, PyAny>) -> PyResult<bool> {
-    match key {
-        "start_pause" => p.start_pause = duration_param(v, key)?,
-        "shift_time" => p.shift_time = duration_param(v, key)?,
-        "lift_time" => p.lift_time = duration_param(v, key)?,
-        "balance_time" => p.balance_time = duration_param(v, key)?,
-        "down_time" => p.down_time = duration_param(v, key)?,
-        "settle_time" => p.settle_time = duration_param(v, key)?,
-        "back_time" => p.back_time = duration_param(v, key)?,
-        "pause" => p.pause = duration_param(v, key)?,
-        "lift" => {
-            let l = vector(v, "lift", 3)?;
-            let s = l.slice();
-            if s.iter().any(|x| x.abs() > std::f64::consts::PI) {
-                return err("lift: the hip, knee and ankle pitch changes must be within [-pi, pi] rad");
-            }
-            p.lift = [s[0], s[1], s[2]];
-        }
-        "sides" => {
-            let sides: Vec<Side> = if v.cast::<PyString>().is_ok() {
-                vec![side_arg(v, "sides")?]
-            } else {
-                let it = v.try_iter().map_err(|_| PyValueError::new_err(format!("sides must be a list of 'left'/'right', got {}", type_name(v))))?;
-                let mut out = Vec::new();
-                for x in it {
-                    out.push(side_arg(&x?, "each entry of sides")?);
-                }
-                out
-            };
-            if sides.is_empty() || sides.len() > 16 {
-                return err(format!("sides must list 1 to 16 stance sides, got {}", sides.len()));
-            }
-            p.sides = sides;
-        }
-        "com_offset" => {
-            let o = vector(v, "com_offset", 2)?;
-            let s = o.slice();
-            if s.iter().any(|x| x.abs() > 0.2) {
-                return err("com_offset must be within 0.2 m of the stance foot's centre");
-            }
-            p.com_offset = [s[0], s[1]];
-        }
-        _ => return Ok(false),
-    }
-    Ok(true)
-}
-
-/// Task parameters and/or controller gains from the keyword arguments of `callable` (an unknown one is a
-/// `TypeError`, a bad value a `ValueError` naming it).
-fn parse_kwargs(callable: &str, kw: Option<&Bound<'_, PyDict>>, params: bool, gains: bool) -> PyResult<(BalanceTaskParams, BalanceGains)> {
-    let mut p = BalanceTaskParams::default();
-    let mut g = BalanceGains::default();
-    if let Some(kw) = kw {
-        for (k, v) in kw.iter() {
-            let key = string(&k, "argument names")?;
-            let done = (params && set_param(&mut p, &key, &v)?) || (gains && set_gain(&mut g, &key, &v)?);
-            if !done {
-                let mut accepted: Vec<&str> = Vec::new();
-                if params {
-                    accepted.extend(PARAM_NAMES);
-                }
-                if gains {
-                    accepted.extend(GAIN_NAMES);
-                }
-                return Err(unexpected_keyword(callable, &key, &accepted));
-            }
+/// Task parameters and/or controller gains from the keyword arguments of `callable` (the core's
+/// `BalanceTaskKwargs` and `BalanceGainsKwargs`): an unknown one is a `TypeError`, a bad value a
+/// `ValueError` naming it.
+fn parse_kwargs(py: Python<'_>, callable: &str, kw: Option<&Bound<'_, PyDict>>, params: bool, gains: bool) -> PyResult<(BalanceTaskParams, BalanceGains)> {
+    let pn: &[&str] = if params { BalanceTaskKwargs::names() } else { &[] };
+    let gn: &[&str] = if gains { BalanceGainsKwargs::names() } else { &[] };
+    let (pd, gd) = (PyDict::new(py), PyDict::new(py));
+    for (k, v) in kw.into_iter().flat_map(|d| d.iter()) {
+        let key = string(&k, "argument names")?;
+        match (pn.contains(&key.as_str()), gn.contains(&key.as_str())) {
+            (true, _) => pd.set_item(k, v)?,
+            (_, true) => gd.set_item(k, v)?,
+            _ => return Err(unexpected_keyword(callable, &key, &[pn, gn].concat())),
         }
     }
+    let p = BalanceTaskParams::from_kwargs(&kwargs(py, callable, Some(&pd), &[])?).map_err(spec_error)?;
+    let g = BalanceGains::from_kwargs(&kwargs(py, callable, Some(&gd), &[])?).map_err(spec_error)?;
     Ok((p, g))
 }
 
 fn gains_dict<'py>(py: Python<'py>, g: &BalanceGains) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("kp", g.kp)?;
-    d.set_item("kd", g.kd)?;
-    d.set_item("com_gain", g.com_gain)?;
-    d.set_item("posture_gain", g.posture_gain)?;
-    d.set_item("armature", g.armature)?;
-    d.set_item("damping", g.damping)?;
-    d.set_item("coulomb", g.coulomb)?;
-    d.set_item("coulomb_velocity", g.coulomb_velocity)?;
-    Ok(d)
+    kwargs_dict(py, &g.to_kwargs())
 }
 
 fn params_dict<'py>(py: Python<'py>, p: &BalanceTaskParams) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("start_pause", p.start_pause)?;
-    d.set_item("shift_time", p.shift_time)?;
-    d.set_item("lift_time", p.lift_time)?;
-    d.set_item("balance_time", p.balance_time)?;
-    d.set_item("down_time", p.down_time)?;
-    d.set_item("settle_time", p.settle_time)?;
-    d.set_item("back_time", p.back_time)?;
-    d.set_item("pause", p.pause)?;
-    d.set_item("lift", (p.lift[0], p.lift[1], p.lift[2]))?;
-    d.set_item("sides", PyTuple::new(py, p.sides.iter().map(|s| s.name()))?)?;
-    d.set_item("com_offset", (p.com_offset[0], p.com_offset[1]))?;
-    Ok(d)
+    kwargs_dict(py, &p.to_kwargs())
 }
 
 /// A frame pose target `{position (3,), rotation (3, 3) = I, velocity (3,) = 0, angular_velocity (3,) = 0,
@@ -1030,7 +910,7 @@ impl BalanceController {
     #[pyo3(signature = (model, q0, **gains))]
     fn new(model: PyRef<'_, Model>, q0: &Bound<'_, PyAny>, gains: Option<&Bound<'_, PyDict>>) -> PyResult<BalanceController> {
         let q0 = model.config(q0, "q0")?;
-        let (_, g) = parse_kwargs("BalanceController", gains, false, true)?;
+        let (_, g) = parse_kwargs(model.py(), "BalanceController", gains, false, true)?;
         if !model.model.has_floating_base() {
             return err("the balance controller needs a floating-base model");
         }
@@ -1234,7 +1114,7 @@ impl BalanceTask {
     #[pyo3(signature = (model, q0, **params))]
     fn new(model: PyRef<'_, Model>, q0: &Bound<'_, PyAny>, params: Option<&Bound<'_, PyDict>>) -> PyResult<BalanceTask> {
         let q0 = model.config(q0, "q0")?;
-        let (p, _) = parse_kwargs("BalanceTask", params, true, false)?;
+        let (p, _) = parse_kwargs(model.py(), "BalanceTask", params, true, false)?;
         let m = Model::build(model.model.clone(), model.source.clone());
         check_nao_task(&m)?;
         let core = &m.model;
@@ -1344,7 +1224,7 @@ fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every
         return err(format!("log_every must be >= 1, got {every}"));
     }
     let every = every as usize;
-    let (params, gains) = parse_kwargs("run_balance_task", kwargs, true, true)?;
+    let (params, gains) = parse_kwargs(py, "run_balance_task", kwargs, true, true)?;
     {
         let core = sim.core_mut();
         let model = &core.model;
@@ -1419,15 +1299,15 @@ fn stance_arg(obj: &Bound<'_, PyAny>) -> PyResult<Stance> {
     }
 }
 
-fn push_setup(callable: &str, options: Option<&Bound<'_, PyAny>>, gains: Option<&Bound<'_, PyDict>>) -> PyResult<(SimOptions, BalanceGains)> {
+fn push_setup(py: Python<'_>, callable: &str, options: Option<&Bound<'_, PyAny>>, gains: Option<&Bound<'_, PyDict>>) -> PyResult<(SimOptions, BalanceGains)> {
     let o = match options.filter(|o| !o.is_none()) {
-        None => options_from_dict(None)?,
+        None => options_from_dict(py, None)?,
         Some(o) => {
             let d = o.cast::<PyDict>().map_err(|_| PyValueError::new_err("options must be a dict of Sim keyword options (e.g. sim.options)"))?;
-            options_from_dict(Some(d)).map_err(|e| PyValueError::new_err(format!("options: {}", e.value(o.py()))))?
+            options_from_dict(py, Some(d)).map_err(|e| PyValueError::new_err(format!("options: {}", e.value(o.py()))))?
         }
     };
-    let (_, g) = parse_kwargs(callable, gains, false, true)?;
+    let (_, g) = parse_kwargs(py, callable, gains, false, true)?;
     Ok((o, g))
 }
 
@@ -1455,7 +1335,7 @@ fn push_survives(
     if !(horizon.is_finite() && (0.0..=60.0).contains(&horizon)) {
         return err(format!("horizon must be in [0, 60] s, got {}", num(horizon)));
     }
-    let (o, g) = push_setup("push_survives", options, gains)?;
+    let (o, g) = push_setup(py, "push_survives", options, gains)?;
     let trial = PushTrial { stance, impulse: j, duration, horizon };
     py.detach(|| guard(|| tasks::survives(&o, g, &trial)))?.map_err(|e| PyValueError::new_err(e.to_string()))
 }
@@ -1487,7 +1367,7 @@ fn largest_survived_impulse(
     if high / tolerance > 1e6 {
         return err("tolerance is too small for high (more than 20 bisection steps)");
     }
-    let (o, g) = push_setup("largest_survived_impulse", options, gains)?;
+    let (o, g) = push_setup(py, "largest_survived_impulse", options, gains)?;
     py.detach(|| guard(|| tasks::largest_survived_impulse(&o, g, stance, direction, high, tolerance)))?.map_err(|e| PyValueError::new_err(e.to_string()))
 }
 

@@ -1,21 +1,21 @@
 //! The environments' bindings (issue 5), in the style of `Model` and `Sim`: every argument is validated
-//! before the core sees it (a `ValueError` naming it), every core call runs under `catch_unwind`, numpy
-//! in and out.
+//! (a `ValueError` naming it; the configuration by the core's spec), every core call runs under
+//! `catch_unwind`, numpy in and out.
 //!
 //! - `NaoEnvCore(config)`: one NAO environment (`floatbase::envs::NaoEnv`); `step` releases the GIL.
 //! - `VecEnvCore(config, num_envs, num_threads)`: a batch stepped on a thread pool with next-step
 //!   autoreset (`floatbase::envs::VecEnv`); `reset`, `step` and `reset_done` release the GIL.
 //!
-//! `config` is a dict whose keys are the Python environments' keyword arguments (`CONFIG_KEYS`); unknown
-//! keys are a `ValueError`. Observations are float32 and clipped to the bounds of the observation space
+//! `config` is a dict whose keys are the Python environments' keyword arguments (the core's `EnvKwargs`,
+//! `ENV_CONFIG_KEYS`); an unknown one is Python's `TypeError`. Observations are float32 and clipped to the bounds of the observation space
 //! (`observation_low`, `observation_high`: physical ranges the robot reaches only in a violent fall);
 //! actions are clipped to [−1, 1] (the core does the same), so the `previous_action` entries stay in
 //! the space too.
 
-use crate::args::{err, internal, positive, real, string, type_name, unexpected_keyword};
+use crate::args::{at_least, err, integer_in, internal, kwargs, kwargs_dict, positive, spec_error, string, type_name};
 use super::{num, shape_str, vector};
 use floatbase::algorithms::center_of_mass;
-use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode, ScriptedPush, StepOutcome, TaskKind, VecEnv};
+use floatbase::envs::{EnvConfig, EnvKwargs, NaoEnv, ScriptedPush, StepOutcome, VecEnv};
 use floatbase::Data;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
@@ -27,7 +27,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NaoEnvCore>()?;
     m.add_class::<VecEnvCore>()?;
-    m.add("ENV_CONFIG_KEYS", CONFIG_KEYS.to_vec())?;
+    m.add("ENV_CONFIG_KEYS", EnvKwargs::names().to_vec())?;
     Ok(())
 }
 
@@ -48,80 +48,11 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> PyResult<T> {
 
 
 
-fn at_least(obj: &Bound<'_, PyAny>, name: &str, min: f64) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x < min {
-        return err(format!("{name} must be >= {}, got {}", num(min), num(x)));
-    }
-    Ok(x)
-}
-
-
-fn integer(obj: &Bound<'_, PyAny>, name: &str, lo: i128, hi: i128) -> PyResult<i128> {
-    if obj.is_instance_of::<PyBool>() {
-        return err(format!("{name} must be an integer, got a bool"));
-    }
-    let n: i128 = obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be an integer, got {}", type_name(obj))))?;
-    if n < lo || n > hi {
-        return err(format!("{name} must be an integer in [{lo}, {hi}], got {n}"));
-    }
-    Ok(n)
-}
-
-
-/// A choice among `options` (case-sensitive).
-fn choice(obj: &Bound<'_, PyAny>, name: &str, options: &[&str]) -> PyResult<String> {
-    let s = string(obj, name)?;
-    if !options.contains(&s.as_str()) {
-        let list = options.iter().map(|o| format!("'{o}'")).collect::<Vec<_>>().join(", ");
-        return err(format!("{name} must be one of {list}, got '{s}'"));
-    }
-    Ok(s)
-}
-
-/// A range `(low, high)` with `min <= low <= high <= max`, or one number `x` for `(x, x)`.
-fn range(obj: &Bound<'_, PyAny>, name: &str, min: f64, max: f64) -> PyResult<(f64, f64)> {
-    let (lo, hi) = if obj.is_instance_of::<PyString>() {
-        return err(format!("{name} must be a range (low, high), got a str"));
-    } else if let Ok(x) = real(obj, name) {
-        (x, x)
-    } else {
-        let items: Vec<Bound<'_, PyAny>> = obj
-            .try_iter()
-            .map_err(|_| PyValueError::new_err(format!("{name} must be a range (low, high), got {}", type_name(obj))))?
-            .collect::<PyResult<_>>()?;
-        if items.len() != 2 {
-            return err(format!("{name} must be a range (low, high) of two numbers, got {} entries", items.len()));
-        }
-        (real(&items[0], &format!("{name}[0]"))?, real(&items[1], &format!("{name}[1]"))?)
-    };
-    if !(lo >= min && hi <= max && lo <= hi) {
-        return err(format!("{name} must be a range (low, high) with {} <= low <= high <= {}, got ({}, {})", num(min), num(max), num(lo), num(hi)));
-    }
-    Ok((lo, hi))
-}
-
-/// Names from a str (one) or an iterable of str, at least one.
-fn strings(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<String>> {
-    if let Ok(s) = obj.cast::<PyString>() {
-        return Ok(vec![s.to_str()?.to_owned()]);
-    }
-    let it = obj.try_iter().map_err(|_| PyValueError::new_err(format!("{name} must be a list of body names, got {}", type_name(obj))))?;
-    let mut out = Vec::new();
-    for x in it {
-        out.push(string(&x?, &format!("each entry of {name}"))?);
-    }
-    if out.is_empty() {
-        return err(format!("{name} must name at least one body"));
-    }
-    Ok(out)
-}
-
 fn seed_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
     match obj {
         None => Ok(None),
         Some(o) if o.is_none() => Ok(None),
-        Some(o) => Ok(Some(integer(o, "seed", 0, u64::MAX as i128)? as u64)),
+        Some(o) => Ok(Some(integer_in(o, "seed", 0, u64::MAX as i128)? as u64)),
     }
 }
 
@@ -129,179 +60,22 @@ fn seed_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
 // Configuration
 // ---------------------------------------------------------------------------------------------------------
 
-/// The keys of a configuration dict (the Python environments' keyword arguments besides `render_mode`).
-pub(crate) const CONFIG_KEYS: [&str; 21] = [
-    "task",
-    "base",
-    "residual",
-    "residual_scale",
-    "push_impulse",
-    "push_interval",
-    "push_duration",
-    "push_bodies",
-    "mass_randomization",
-    "com_randomization",
-    "friction",
-    "motor_strength",
-    "latency",
-    "gyro_noise",
-    "accelerometer_noise",
-    "encoder_noise",
-    "encoder_velocity_noise",
-    "fsr_noise",
-    "control_hz",
-    "sim_dt",
-    "max_episode_steps",
-];
+/// What Python's renderer reads, besides the core's keywords (listed among the accepted ones).
+const RENDER_KEYS: [&str; 3] = ["render_mode", "render_width", "render_height"];
 
-fn task_name(t: TaskKind) -> &'static str {
-    match t {
-        TaskKind::Balance => "balance",
-        TaskKind::OneLeg => "one_leg",
-    }
-}
-
-fn base_name(b: BaseLaw) -> &'static str {
-    match b {
-        BaseLaw::Qr => "qr",
-        BaseLaw::Force => "force",
-        BaseLaw::None => "none",
-    }
-}
-
-fn residual_name(r: ResidualMode) -> &'static str {
-    match r {
-        ResidualMode::Torque => "torque",
-        ResidualMode::Cog => "cog",
-    }
-}
-
-/// An `EnvConfig` from a dict of keyword arguments (a `None` value keeps the default). The defaults are
-/// `EnvConfig::balance()` or `EnvConfig::one_leg()` by `task`, and `residual_scale` is 1 when `base` is
-/// `"none"` (the action is then the whole torque, as a fraction of the effort limits).
-fn parse_config(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
-    let empty = PyDict::new(py);
-    let dict = match config {
-        None => &empty,
-        Some(c) if c.is_none() => &empty,
-        Some(c) => c.cast::<PyDict>().map_err(|_| PyValueError::new_err(format!("config must be a dict of keyword arguments, got {}", type_name(c))))?,
+/// An `EnvConfig` from a dict of keyword arguments (the core's `EnvKwargs`; a `None` value keeps the
+/// default); an unknown keyword is the `TypeError` of `callable`.
+fn parse_config(py: Python<'_>, callable: &str, config: Option<&Bound<'_, PyAny>>) -> PyResult<EnvConfig> {
+    let dict = match config.filter(|c| !c.is_none()) {
+        None => None,
+        Some(c) => Some(c.cast::<PyDict>().map_err(|_| PyValueError::new_err(format!("config must be a dict of keyword arguments, got {}", type_name(c))))?),
     };
-    let mut items: Vec<(String, Bound<'_, PyAny>)> = Vec::new();
-    for (k, v) in dict.iter() {
-        let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("config keys must be strings, got {}", type_name(&k))))?.to_str()?.to_owned();
-        if !CONFIG_KEYS.contains(&key.as_str()) {
-            let accepted: Vec<&str> = CONFIG_KEYS.iter().copied().chain(["render_mode", "render_width", "render_height"]).collect();
-            return Err(unexpected_keyword("NaoEnv", &key, &accepted));
-        }
-        if !v.is_none() {
-            items.push((key, v));
-        }
-    }
-    let get = |name: &str| items.iter().find(|(k, _)| k == name).map(|(_, v)| v);
-    let mut c = match get("task") {
-        None => EnvConfig::balance(),
-        Some(v) => match choice(v, "task", &["balance", "one_leg"])?.as_str() {
-            "balance" => EnvConfig::balance(),
-            _ => EnvConfig::one_leg(),
-        },
-    };
-    let mut scale_given = false;
-    for (key, v) in &items {
-        match key.as_str() {
-            "task" => {}
-            "base" => {
-                c.base = match choice(v, "base", &["qr", "force", "none"])?.as_str() {
-                    "qr" => BaseLaw::Qr,
-                    "force" => BaseLaw::Force,
-                    _ => BaseLaw::None,
-                }
-            }
-            "residual" => {
-                c.residual = match choice(v, "residual", &["torque", "cog"])?.as_str() {
-                    "torque" => ResidualMode::Torque,
-                    _ => ResidualMode::Cog,
-                }
-            }
-            "residual_scale" => {
-                c.residual_scale = at_least(v, "residual_scale", 0.0)?;
-                scale_given = true;
-            }
-            "push_impulse" => c.pushes.impulse = range(v, "push_impulse", 0.0, 1e3)?,
-            "push_interval" => c.pushes.interval = range(v, "push_interval", 1e-3, 1e6)?,
-            "push_duration" => {
-                let d = positive(v, "push_duration")?;
-                if d > 10.0 {
-                    return err(format!("push_duration must be at most 10 s, got {}", num(d)));
-                }
-                c.pushes.duration = d;
-            }
-            "push_bodies" => c.pushes.bodies = strings(v, "push_bodies")?,
-            "mass_randomization" => {
-                let m = at_least(v, "mass_randomization", 0.0)?;
-                if m >= 1.0 {
-                    return err(format!("mass_randomization must be in [0, 1) (each link's mass is scaled by a factor in [1 - m, 1 + m]), got {}", num(m)));
-                }
-                c.randomization.mass = m;
-            }
-            "com_randomization" => {
-                let x = at_least(v, "com_randomization", 0.0)?;
-                if x > 0.1 {
-                    return err(format!("com_randomization must be at most 0.1 m, got {}", num(x)));
-                }
-                c.randomization.com_offset = x;
-            }
-            "friction" => c.randomization.friction = range(v, "friction", 0.0, 10.0)?,
-            "motor_strength" => c.randomization.motor_strength = range(v, "motor_strength", 0.0, 10.0)?,
-            "latency" => c.randomization.latency = integer(v, "latency", 0, 1000)? as usize,
-            "gyro_noise" => c.noise.gyro = at_least(v, "gyro_noise", 0.0)?,
-            "accelerometer_noise" => c.noise.accelerometer = at_least(v, "accelerometer_noise", 0.0)?,
-            "encoder_noise" => c.noise.encoder = at_least(v, "encoder_noise", 0.0)?,
-            "encoder_velocity_noise" => c.noise.encoder_velocity = at_least(v, "encoder_velocity_noise", 0.0)?,
-            "fsr_noise" => c.noise.fsr = at_least(v, "fsr_noise", 0.0)?,
-            "control_hz" => c.control_hz = positive(v, "control_hz")?,
-            "sim_dt" => {
-                let dt = positive(v, "sim_dt")?;
-                if dt > 0.01 {
-                    return err(format!("sim_dt must be at most 0.01 s, got {}", num(dt)));
-                }
-                c.sim_dt = dt;
-            }
-            "max_episode_steps" => c.max_episode_steps = integer(v, "max_episode_steps", 1, 1_000_000_000)? as usize,
-            _ => unreachable!(),
-        }
-    }
-    if c.base == BaseLaw::None && !scale_given {
-        c.residual_scale = 1.0;
-    }
-    c.validate().map_err(PyValueError::new_err)?;
-    Ok(c)
+    EnvConfig::from_kwargs(&kwargs::<EnvKwargs>(py, callable, dict, &RENDER_KEYS)?).map_err(spec_error)
 }
 
 /// The full configuration as a dict of keyword arguments (what `parse_config` reads back).
 fn config_dict<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("task", task_name(c.task))?;
-    d.set_item("base", base_name(c.base))?;
-    d.set_item("residual", residual_name(c.residual))?;
-    d.set_item("residual_scale", c.residual_scale)?;
-    d.set_item("push_impulse", c.pushes.impulse)?;
-    d.set_item("push_interval", c.pushes.interval)?;
-    d.set_item("push_duration", c.pushes.duration)?;
-    d.set_item("push_bodies", PyTuple::new(py, &c.pushes.bodies)?)?;
-    d.set_item("mass_randomization", c.randomization.mass)?;
-    d.set_item("com_randomization", c.randomization.com_offset)?;
-    d.set_item("friction", c.randomization.friction)?;
-    d.set_item("motor_strength", c.randomization.motor_strength)?;
-    d.set_item("latency", c.randomization.latency)?;
-    d.set_item("gyro_noise", c.noise.gyro)?;
-    d.set_item("accelerometer_noise", c.noise.accelerometer)?;
-    d.set_item("encoder_noise", c.noise.encoder)?;
-    d.set_item("encoder_velocity_noise", c.noise.encoder_velocity)?;
-    d.set_item("fsr_noise", c.noise.fsr)?;
-    d.set_item("control_hz", c.control_hz)?;
-    d.set_item("sim_dt", c.sim_dt)?;
-    d.set_item("max_episode_steps", c.max_episode_steps)?;
-    Ok(d)
+    kwargs_dict(py, &c.to_kwargs())
 }
 
 /// The scripted pushes of `reset(pushes=...)`: a list of dicts `{time, body, impulse, duration}`
@@ -524,7 +298,7 @@ fn matrix_f32<'py>(py: Python<'py>, data: &[f32], rows: usize, cols: usize) -> P
 // ---------------------------------------------------------------------------------------------------------
 
 /// One NAO environment (the core of `floatbase.envs.NaoEnv`): `NaoEnvCore(config)` with `config` a dict
-/// of the environment's keyword arguments (`ENV_CONFIG_KEYS`; unknown keys are a `ValueError`).
+/// of the environment's keyword arguments (`ENV_CONFIG_KEYS`; an unknown one is a `TypeError`).
 ///
 /// `reset(seed=None, pushes=None)` returns the first observation (float32); `step(action)` returns
 /// `(observation, reward, terminated, truncated, info)` with the GIL released while it runs.
@@ -559,7 +333,7 @@ impl NaoEnvCore {
     #[new]
     #[pyo3(signature = (config = None))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<NaoEnvCore> {
-        NaoEnvCore::build(parse_config(py, config)?)
+        NaoEnvCore::build(parse_config(py, "NaoEnv", config)?)
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
@@ -581,9 +355,9 @@ impl NaoEnvCore {
         let c = &self.env.config;
         format!(
             "NaoEnvCore(task='{}', base='{}', residual='{}', residual_scale={}, control_hz={}, action_dim={}, observation_dim={})",
-            task_name(c.task),
-            base_name(c.base),
-            residual_name(c.residual),
+            c.task.name(),
+            c.base.name(),
+            c.residual.name(),
             num(c.residual_scale),
             num(c.control_hz),
             self.env.action_dim(),
@@ -749,13 +523,13 @@ impl VecEnvCore {
     #[new]
     #[pyo3(signature = (config = None, num_envs = None, num_threads = None))]
     fn new(py: Python<'_>, config: Option<&Bound<'_, PyAny>>, num_envs: Option<&Bound<'_, PyAny>>, num_threads: Option<&Bound<'_, PyAny>>) -> PyResult<VecEnvCore> {
-        let cfg = parse_config(py, config)?;
+        let cfg = parse_config(py, "NaoVectorEnv", config)?;
         let n = match num_envs {
-            Some(o) if !o.is_none() => integer(o, "num_envs", 1, 65536)? as usize,
+            Some(o) if !o.is_none() => integer_in(o, "num_envs", 1, 65536)? as usize,
             _ => 1,
         };
         let threads = match num_threads {
-            Some(o) if !o.is_none() => integer(o, "num_threads", 0, 1024)? as usize,
+            Some(o) if !o.is_none() => integer_in(o, "num_threads", 0, 1024)? as usize,
             _ => 0,
         };
         let vec = py.detach(|| catch_unwind(AssertUnwindSafe(|| VecEnv::new(cfg, n, threads)))).map_err(internal)?.map_err(PyValueError::new_err)?;
@@ -776,9 +550,9 @@ impl VecEnvCore {
         let c = &self.vec.envs[0].config;
         format!(
             "VecEnvCore(task='{}', base='{}', residual='{}', num_envs={}, num_threads={})",
-            task_name(c.task),
-            base_name(c.base),
-            residual_name(c.residual),
+            c.task.name(),
+            c.base.name(),
+            c.residual.name(),
             self.vec.len(),
             self.vec.threads()
         )

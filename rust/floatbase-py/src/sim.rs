@@ -5,12 +5,10 @@
 //! A step that diverges raises `floatbase.SimulationDiverged` (a `RuntimeError`); the simulator keeps
 //! its last finite state. `step(tau, n)` with `n > 1` releases the GIL for the whole batch.
 
-use crate::args::unexpected_keyword;
-use super::{num, panic_message, unit_blocks, vector, Model, UnitBlock, UNIT_TOL};
-use floatbase::contact::{Contact, Ground};
-use floatbase::rng::Rng;
-use floatbase::sim::sensors::{Foot, ImuState};
-use floatbase::sim::{self as core, ContactForce, Push, SimError, SimOptions};
+use crate::args::{self, internal, kwargs, kwargs_dict, spec_error};
+use super::{num, unit_blocks, vector, Model, UnitBlock, UNIT_TOL};
+use floatbase::sim::sensors::Foot;
+use floatbase::sim::{self as core, SimError, SimKwargs, SimOptions};
 use floatbase::spatial::Vec3;
 use floatbase::model::FrameKind;
 use numpy::{PyArray1, PyArrayMethods};
@@ -33,13 +31,6 @@ fn sim_error(e: SimError) -> PyErr {
     }
 }
 
-fn internal(p: Box<dyn std::any::Any + Send>) -> PyErr {
-    PyRuntimeError::new_err(format!(
-        "floatbase internal error (please report): {}",
-        panic_message(p)
-    ))
-}
-
 /// Runs a core call, turning a panic into a `RuntimeError` and a `SimError` into its exception.
 #[inline]
 fn guarded<T>(f: impl FnOnce() -> Result<T, SimError>) -> PyResult<T> {
@@ -54,366 +45,33 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, SimError>) -> PyResult<T> {
 // Options
 // ---------------------------------------------------------------------------------------------------------
 
-/// The keyword options of `Sim(...)` besides `dt`, `friction` and `seed`, in the order they are listed.
-const OPTION_NAMES: [&str; 19] = [
-    "gravity",
-    "ground_tilt",
-    "contact_margin",
-    "stabilization",
-    "joint_stops",
-    "damping",
-    "coulomb",
-    "coulomb_velocity",
-    "armature",
-    "torque_limits",
-    "speed_torque",
-    "kp",
-    "kd",
-    "gyro_noise",
-    "accelerometer_noise",
-    "fsr_noise",
-    "solver_iterations",
-    "solver_tolerance",
-    "ground_offset",
-];
-
-/// A float option: a real number (int or float, not bool), finite.
-fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyValueError::new_err(format!("{name} must be a number, got a bool")));
-    }
-    let x: f64 = obj.extract().map_err(|_| {
-        let t = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
-        PyValueError::new_err(format!("{name} must be a number, got {t}"))
-    })?;
-    if !x.is_finite() {
-        return Err(PyValueError::new_err(format!("{name} must be finite, got {x}")));
-    }
-    Ok(x)
-}
-
-fn non_negative(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x < 0.0 {
-        return Err(PyValueError::new_err(format!("{name} must be >= 0, got {}", num(x))));
-    }
-    Ok(x)
-}
-
-fn positive(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x <= 0.0 {
-        return Err(PyValueError::new_err(format!("{name} must be > 0, got {}", num(x))));
-    }
-    Ok(x)
-}
-
-fn boolean(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
-    obj.extract::<bool>().map_err(|_| {
-        let t = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
-        PyValueError::new_err(format!("{name} must be True or False, got {t}"))
-    })
-}
-
-fn integer(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<i128> {
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(PyValueError::new_err(format!("{name} must be an integer, got a bool")));
-    }
-    obj.extract::<i128>().map_err(|_| {
-        let t = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
-        PyValueError::new_err(format!("{name} must be an integer, got {t}"))
-    })
-}
-
-fn seed_value(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
-    let s = integer(obj, "seed")?;
-    u64::try_from(s).map_err(|_| PyValueError::new_err(format!("seed must be an integer in [0, 2**64), got {s}")))
-}
-
-/// Everything a `Sim` is built from, besides the model.
+/// Everything a `Sim` is built from, besides the model: the options and the ground's tilt (kept as given).
 #[derive(Clone, Debug)]
 struct Config {
     options: SimOptions,
     ground_tilt: f64,
-    ground_offset: f64,
 }
 
 impl Config {
-    fn parse(
-        dt: Option<&Bound<'_, PyAny>>,
-        friction: Option<&Bound<'_, PyAny>>,
-        seed: Option<&Bound<'_, PyAny>>,
-        kw: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Config> {
-        let mut o = SimOptions::default();
-        if let Some(x) = dt {
-            o.dt = positive(x, "dt")?;
-        }
-        if let Some(x) = friction {
-            o.friction = non_negative(x, "friction")?;
-        }
-        if let Some(x) = seed {
-            o.seed = seed_value(x)?;
-        }
-        let (mut tilt, mut offset) = (0.0, 0.0);
-        if let Some(kw) = kw {
-            for (k, v) in kw.iter() {
-                let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err("option names must be strings"))?.to_str()?.to_owned();
-                let a = &mut o.actuators;
-                match key.as_str() {
-                    "gravity" => {
-                        let g = vector(&v, "gravity", 3)?;
-                        let s = g.slice();
-                        o.gravity = Vec3::new(s[0], s[1], s[2]);
-                    }
-                    "ground_tilt" => {
-                        tilt = real(&v, "ground_tilt")?;
-                        if tilt.abs() >= std::f64::consts::FRAC_PI_2 {
-                            return Err(PyValueError::new_err(format!(
-                                "ground_tilt must be an angle in radians in (-pi/2, pi/2), got {}",
-                                num(tilt)
-                            )));
-                        }
-                    }
-                    "ground_offset" => offset = real(&v, "ground_offset")?,
-                    "contact_margin" => o.contact_margin = non_negative(&v, "contact_margin")?,
-                    "stabilization" => {
-                        let x = real(&v, "stabilization")?;
-                        if !(0.0..=1.0).contains(&x) {
-                            return Err(PyValueError::new_err(format!("stabilization must be in [0, 1], got {}", num(x))));
-                        }
-                        o.stabilization = x;
-                    }
-                    "joint_stops" => o.joint_stops = boolean(&v, "joint_stops")?,
-                    "damping" => a.damping = non_negative(&v, "damping")?,
-                    "coulomb" => a.coulomb = non_negative(&v, "coulomb")?,
-                    "coulomb_velocity" => a.coulomb_velocity = positive(&v, "coulomb_velocity")?,
-                    "armature" => a.armature = non_negative(&v, "armature")?,
-                    "torque_limits" => a.torque_limits = boolean(&v, "torque_limits")?,
-                    "speed_torque" => a.speed_torque = boolean(&v, "speed_torque")?,
-                    "kp" => a.kp = non_negative(&v, "kp")?,
-                    "kd" => a.kd = non_negative(&v, "kd")?,
-                    "gyro_noise" => o.gyro_noise = non_negative(&v, "gyro_noise")?,
-                    "accelerometer_noise" => o.accelerometer_noise = non_negative(&v, "accelerometer_noise")?,
-                    "fsr_noise" => o.fsr_noise = non_negative(&v, "fsr_noise")?,
-                    "solver_iterations" => {
-                        let n = integer(&v, "solver_iterations")?;
-                        if !(1..=1_000_000).contains(&n) {
-                            return Err(PyValueError::new_err(format!("solver_iterations must be in [1, 1000000], got {n}")));
-                        }
-                        o.solver.max_iterations = n as usize;
-                    }
-                    "solver_tolerance" => o.solver.tolerance = non_negative(&v, "solver_tolerance")?,
-                    other => {
-                        let accepted: Vec<&str> = ["dt", "friction", "seed"].into_iter().chain(OPTION_NAMES).collect();
-                        return Err(unexpected_keyword("Sim", other, &accepted));
-                    }
-                }
-            }
-        }
-        let mut ground = Ground::tilted_about_x(tilt);
-        ground.offset = offset;
-        o.ground = ground;
-        Ok(Config { options: o, ground_tilt: tilt, ground_offset: offset })
+    /// From a dict of `Sim(...)` keyword options (the core's `SimKwargs`).
+    fn parse(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<Config> {
+        let k: SimKwargs = kwargs(py, "Sim", kw, &[])?;
+        Ok(Config { options: SimOptions::from_kwargs(&k).map_err(spec_error)?, ground_tilt: k.ground_tilt.unwrap_or(0.0) })
     }
 
     /// The options as the keyword arguments that rebuild them.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let o = &self.options;
-        let a = &o.actuators;
-        let d = PyDict::new(py);
-        d.set_item("dt", o.dt)?;
-        d.set_item("friction", o.friction)?;
-        d.set_item("seed", o.seed)?;
-        d.set_item("gravity", (o.gravity.x, o.gravity.y, o.gravity.z))?;
-        d.set_item("ground_tilt", self.ground_tilt)?;
-        d.set_item("ground_offset", self.ground_offset)?;
-        d.set_item("contact_margin", o.contact_margin)?;
-        d.set_item("stabilization", o.stabilization)?;
-        d.set_item("joint_stops", o.joint_stops)?;
-        d.set_item("damping", a.damping)?;
-        d.set_item("coulomb", a.coulomb)?;
-        d.set_item("coulomb_velocity", a.coulomb_velocity)?;
-        d.set_item("armature", a.armature)?;
-        d.set_item("torque_limits", a.torque_limits)?;
-        d.set_item("speed_torque", a.speed_torque)?;
-        d.set_item("kp", a.kp)?;
-        d.set_item("kd", a.kd)?;
-        d.set_item("gyro_noise", o.gyro_noise)?;
-        d.set_item("accelerometer_noise", o.accelerometer_noise)?;
-        d.set_item("fsr_noise", o.fsr_noise)?;
-        d.set_item("solver_iterations", o.solver.max_iterations)?;
-        d.set_item("solver_tolerance", o.solver.tolerance)?;
-        Ok(d)
+        kwargs_dict(py, &self.options.to_kwargs(self.ground_tilt))
     }
-}
-
-// ---------------------------------------------------------------------------------------------------------
-// SimState and its byte format
-// ---------------------------------------------------------------------------------------------------------
-
-const MAGIC: &[u8; 8] = b"FBSIMST1";
-
-/// The generator's state (`Rng::new` of it restores the stream).
-fn rng_state(r: &Rng) -> PyResult<u64> {
-    Ok(r.state())
-}
-
-struct Writer(Vec<u8>);
-
-impl Writer {
-    fn u64(&mut self, x: u64) {
-        self.0.extend_from_slice(&x.to_le_bytes());
-    }
-    fn f64(&mut self, x: f64) {
-        self.0.extend_from_slice(&x.to_bits().to_le_bytes());
-    }
-    fn vec3(&mut self, v: &Vec3) {
-        self.f64(v.x);
-        self.f64(v.y);
-        self.f64(v.z);
-    }
-    fn f64s(&mut self, xs: &[f64]) {
-        self.u64(xs.len() as u64);
-        xs.iter().for_each(|&x| self.f64(x));
-    }
-}
-
-struct Reader<'a> {
-    data: &'a [u8],
-    at: usize,
-}
-
-fn corrupt(what: &str) -> PyErr {
-    PyValueError::new_err(format!("not a floatbase SimState: {what}"))
-}
-
-impl Reader<'_> {
-    fn u64(&mut self) -> PyResult<u64> {
-        let b = self.data.get(self.at..self.at + 8).ok_or_else(|| corrupt("truncated data"))?;
-        self.at += 8;
-        Ok(u64::from_le_bytes(b.try_into().unwrap()))
-    }
-    fn f64(&mut self) -> PyResult<f64> {
-        Ok(f64::from_bits(self.u64()?))
-    }
-    fn vec3(&mut self) -> PyResult<Vec3> {
-        Ok(Vec3::new(self.f64()?, self.f64()?, self.f64()?))
-    }
-    fn len(&mut self, item_bytes: usize) -> PyResult<usize> {
-        let n = self.u64()? as usize;
-        if n.saturating_mul(item_bytes) > self.data.len() - self.at {
-            return Err(corrupt("truncated data"));
-        }
-        Ok(n)
-    }
-    fn f64s(&mut self) -> PyResult<Vec<f64>> {
-        let n = self.len(8)?;
-        (0..n).map(|_| self.f64()).collect()
-    }
-    fn index(&mut self) -> PyResult<usize> {
-        usize::try_from(self.u64()?).map_err(|_| corrupt("an index out of range"))
-    }
-    fn byte(&mut self) -> PyResult<u8> {
-        let x = self.u64()?;
-        u8::try_from(x).map_err(|_| corrupt("a feature index out of range"))
-    }
-}
-
-fn encode(s: &core::SimState) -> PyResult<Vec<u8>> {
-    let mut w = Writer(Vec::with_capacity(1024));
-    w.0.extend_from_slice(MAGIC);
-    w.f64s(&s.q);
-    w.f64s(&s.v);
-    w.f64(s.time);
-    w.u64(s.steps);
-    w.u64(s.pushes.len() as u64);
-    for p in &s.pushes {
-        w.u64(p.joint as u64);
-        w.vec3(&p.force);
-        w.u64(p.steps_left as u64);
-    }
-    w.u64(s.contacts.len() as u64);
-    for c in &s.contacts {
-        w.u64(c.contact.geometry as u64);
-        w.u64(c.contact.feature as u64);
-        w.u64(c.contact.joint as u64);
-        w.vec3(&c.contact.point);
-        w.f64(c.contact.distance);
-        w.vec3(&c.normal);
-        w.vec3(&c.force);
-    }
-    w.u64(s.warm.len() as u64);
-    for (g, f, l) in &s.warm {
-        w.u64(*g as u64);
-        w.u64(*f as u64);
-        l.iter().for_each(|&x| w.f64(x));
-    }
-    w.vec3(&s.imu.point_velocity);
-    w.vec3(&s.imu.acceleration);
-    w.u64(s.imu.initialized as u64);
-    w.u64(rng_state(&s.rng)?);
-    w.f64s(&s.targets);
-    Ok(w.0)
 }
 
 fn decode(data: &[u8]) -> PyResult<core::SimState> {
-    if data.len() < MAGIC.len() || &data[..MAGIC.len()] != MAGIC {
-        return Err(corrupt("wrong header"));
-    }
-    let mut r = Reader { data, at: MAGIC.len() };
-    let q = r.f64s()?;
-    let v = r.f64s()?;
-    let time = r.f64()?;
-    let steps = r.u64()?;
-    let n = r.len(40)?;
-    let mut pushes = Vec::with_capacity(n);
-    for _ in 0..n {
-        let joint = r.index()?;
-        let force = r.vec3()?;
-        let steps_left = r.index()?;
-        pushes.push(Push { joint, force, steps_left });
-    }
-    let n = r.len(128)?;
-    let mut contacts = Vec::with_capacity(n);
-    for _ in 0..n {
-        let geometry = r.index()?;
-        let feature = r.byte()?;
-        let joint = r.index()?;
-        let point = r.vec3()?;
-        let distance = r.f64()?;
-        let normal = r.vec3()?;
-        let force = r.vec3()?;
-        contacts.push(ContactForce { contact: Contact { geometry, feature, joint, point, distance }, normal, force });
-    }
-    let n = r.len(40)?;
-    let mut warm = Vec::with_capacity(n);
-    for _ in 0..n {
-        let g = r.index()?;
-        let f = r.byte()?;
-        warm.push((g, f, [r.f64()?, r.f64()?, r.f64()?]));
-    }
-    let point_velocity = r.vec3()?;
-    let acceleration = r.vec3()?;
-    let initialized = r.u64()? != 0;
-    let rng = Rng::new(r.u64()?);
-    let targets = r.f64s()?;
-    if r.at != data.len() {
-        return Err(corrupt("trailing data"));
-    }
-    Ok(core::SimState {
-        q,
-        v,
-        time,
-        steps,
-        pushes,
-        contacts,
-        warm,
-        imu: ImuState { point_velocity, acceleration, initialized },
-        rng,
-        targets,
-    })
+    core::SimState::from_bytes(data).map_err(PyValueError::new_err)
 }
+
+// ---------------------------------------------------------------------------------------------------------
+// SimState
+// ---------------------------------------------------------------------------------------------------------
 
 /// An exact snapshot of a simulation (`Sim.get_state()`): configuration, velocity, time, pending pushes,
 /// the last step's contacts (the next step's warm start), the IMU's memory, the noise generator and the
@@ -446,9 +104,9 @@ impl SimState {
     fn steps(&self) -> u64 {
         self.state.steps
     }
-    /// The snapshot as bytes (a versioned little-endian format; floats bit-exact).
-    fn to_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
-        Ok(PyBytes::new(py, &encode(&self.state)?))
+    /// The snapshot as bytes (the core's versioned format: a header, then postcard; floats bit-exact).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.state.to_bytes())
     }
     /// The snapshot `to_bytes()` wrote.
     #[staticmethod]
@@ -457,7 +115,7 @@ impl SimState {
     }
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let f = py.get_type::<SimState>().getattr("from_bytes")?;
-        (f, (self.to_bytes(py)?,)).into_pyobject(py)
+        (f, (self.to_bytes(py),)).into_pyobject(py)
     }
     fn __copy__(&self) -> SimState {
         self.clone()
@@ -592,21 +250,23 @@ impl Sim {
         seed: Option<&Bound<'_, PyAny>>,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Sim> {
-        let config = Config::parse(dt, friction, seed, options)?;
+        let kw = match options {
+            Some(o) => o.copy()?,
+            None => PyDict::new(py),
+        };
+        for (k, v) in [("dt", dt), ("friction", friction), ("seed", seed)] {
+            if let Some(v) = v {
+                kw.set_item(k, v)?;
+            }
+        }
+        let config = Config::parse(py, Some(&kw))?;
         Sim::build(py, model, config)
     }
 
     /// Rebuilds a pickled simulator: `Sim(model, **options)` then `set_state`.
     #[staticmethod]
     fn _restore(py: Python<'_>, model: Py<Model>, options: &Bound<'_, PyDict>, state: &[u8]) -> PyResult<Sim> {
-        let kw = options.copy()?;
-        let take = |k: &str| -> PyResult<Bound<'_, PyAny>> {
-            let v = kw.get_item(k)?.ok_or_else(|| PyValueError::new_err(format!("pickled Sim without '{k}'")))?;
-            kw.del_item(k)?;
-            Ok(v)
-        };
-        let (dt, friction, seed) = (take("dt")?, take("friction")?, take("seed")?);
-        let config = Config::parse(Some(&dt), Some(&friction), Some(&seed), Some(&kw))?;
+        let config = Config::parse(py, Some(options))?;
         let mut sim = Sim::build(py, model, config)?;
         let st = decode(state)?;
         sim.check_state(&st)?;
@@ -618,7 +278,7 @@ impl Sim {
         let py = slf.py();
         let this = slf.borrow();
         let f = py.get_type::<Sim>().getattr("_restore")?;
-        let state = PyBytes::new(py, &encode(&this.sim.get_state())?);
+        let state = PyBytes::new(py, &this.sim.get_state().to_bytes());
         (f, (this.model.clone_ref(py), this.config.to_dict(py)?, state)).into_pyobject(py)
     }
 
@@ -646,7 +306,7 @@ impl Sim {
     /// The servo targets become the new posture. `seed` (optional) restarts the sensor noise.
     #[pyo3(signature = (q = None, v = None, *, seed = None))]
     fn reset(&mut self, q: Option<&Bound<'_, PyAny>>, v: Option<&Bound<'_, PyAny>>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
-        let seed = seed.map(seed_value).transpose()?;
+        let seed = seed.map(args::seed).transpose()?;
         let nv = self.sim.model.nv;
         let v = match v {
             Some(v) => Some(vector(v, "v", nv)?.slice().to_vec()),
@@ -730,7 +390,7 @@ impl Sim {
         }
         let j = vector(impulse, "impulse", 3)?;
         let j = Vec3::new(j.slice()[0], j.slice()[1], j.slice()[2]);
-        let duration = duration.map(|d| non_negative(d, "duration")).transpose()?.unwrap_or(0.0);
+        let duration = duration.map(|d| args::non_negative(d, "duration")).transpose()?.unwrap_or(0.0);
         let sim = &mut self.sim;
         guarded(|| sim.push(joint, j, duration))
     }
@@ -745,7 +405,7 @@ impl Sim {
 
     /// Restarts the sensor-noise stream from `seed`.
     fn seed(&mut self, seed: &Bound<'_, PyAny>) -> PyResult<()> {
-        let s = seed_value(seed)?;
+        let s = args::seed(seed)?;
         self.sim.seed(s);
         self.config.options.seed = s;
         Ok(())
@@ -930,16 +590,6 @@ impl Sim {
 
 /// Simulator options from a dict of `Sim(...)` keyword arguments (`dt`, `friction`, `seed` and the rest),
 /// validated as `Sim(...)` does; `None` gives the defaults.
-pub(crate) fn options_from_dict<'py>(kw: Option<&Bound<'py, PyDict>>) -> PyResult<SimOptions> {
-    let Some(kw) = kw else { return Ok(Config::parse(None, None, None, None)?.options) };
-    let rest = kw.copy()?;
-    fn take<'py>(d: &Bound<'py, PyDict>, k: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-        let v = d.get_item(k)?;
-        if v.is_some() {
-            d.del_item(k)?;
-        }
-        Ok(v)
-    }
-    let (dt, friction, seed) = (take(&rest, "dt")?, take(&rest, "friction")?, take(&rest, "seed")?);
-    Ok(Config::parse(dt.as_ref(), friction.as_ref(), seed.as_ref(), Some(&rest))?.options)
+pub(crate) fn options_from_dict(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<SimOptions> {
+    Ok(Config::parse(py, kw)?.options)
 }
