@@ -79,6 +79,34 @@ def test_a_bad_value_of_a_known_keyword_is_a_value_error_naming_it(name, make, b
         make(**bad)
 
 
+def test_the_keywords_are_the_cores_spec_and_numpy_values_convert():
+    """The env's, Sim's, the controller's and the task's keyword names, defaults and bounds are the Rust
+    core's specs (EnvKwargs, SimKwargs, BalanceGainsKwargs, BalanceTaskKwargs): the TypeError lists them in
+    the order of the dicts that read back, and numpy arrays and scalars are accepted as their values."""
+    from floatbase.envs.nao import ENV_CONFIG_KEYS
+
+    with pytest.raises(TypeError) as e:
+        NaoEnv(**{UNKNOWN: 1})
+    render = ("render_mode", "render_width", "render_height")
+    assert str(e.value).endswith(f"(accepted: {', '.join(ENV_CONFIG_KEYS + render)})")
+    env = NaoEnv(push_impulse=np.array([0.5, 1.0]), latency=np.int64(1), residual_scale=np.float32(0.25),
+                 push_bodies=np.array(["torso", "Head"]))
+    c = env.unwrapped.config
+    assert tuple(c) == ENV_CONFIG_KEYS
+    assert (c["push_impulse"], c["latency"], c["residual_scale"], c["push_bodies"]) == ((0.5, 1.0), 1, 0.25, ("torso", "Head"))
+    assert NaoEnv(base="none").unwrapped.config["residual_scale"] == 1.0  # the core's default for pure RL
+    m, q = _model_state()
+    with pytest.raises(TypeError) as e:
+        fb.Sim(m, **{UNKNOWN: 1})
+    assert str(e.value).endswith(f"(accepted: {', '.join(fb.Sim(m).options)})")
+    sim = fb.Sim(m, gravity=np.array([0.0, 0.0, -9.8]), solver_iterations=np.int32(50), joint_stops=np.bool_(False))
+    assert (sim.options["gravity"], sim.options["solver_iterations"], sim.options["joint_stops"]) == ((0.0, 0.0, -9.8), 50, False)
+    task = fb.BalanceTask(m, q, lift=np.array([-0.3, 0.6, -0.3]), sides="R")
+    assert (task.params["lift"], task.params["sides"]) == ((-0.3, 0.6, -0.3), ("right",))
+    with pytest.raises(ValueError, match=r"^push_impulse\[1\] must be a number, got str"):
+        NaoEnv(push_impulse=(1.0, "2"))
+
+
 def test_a_client_probing_an_optional_keyword_falls_back_on_the_type_error():
     """What libraries do with an optional keyword: try it, and on ``TypeError: ... unexpected keyword
     argument`` construct without it. A ``ValueError`` would break them."""

@@ -76,19 +76,8 @@ fn shape_str(shape: &[usize]) -> String {
     }
 }
 
-/// A number formatted for a message: up to 9 decimals, trailing zeros dropped.
-fn num(x: f64) -> String {
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    let s = format!("{x:.9}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.into()
-    }
-}
+/// A number formatted for a message (the core's specs format theirs the same way).
+use floatbase::spec::num;
 
 static NP_ARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 static NP_FLOAT64: PyOnceLock<Py<PyAny>> = PyOnceLock::new();

@@ -207,8 +207,8 @@ pub struct EnvKwargs {
     /// `"torque"` or `"cog"`.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
     pub residual: Option<String>,
-    /// >= 0; by default 1 with `base="none"` (the action is then the whole torque, as a fraction of the
-    /// effort limits), else the task's (0.1).
+    /// At least 0; by default 1 with `base="none"` (the action is then the whole torque, as a fraction of
+    /// the effort limits), else the task's (0.1).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub residual_scale: Option<f64>,
     /// N·s, within [0, 1000].
@@ -342,7 +342,7 @@ impl EnvConfig {
         if let Some(n) = k.max_episode_steps {
             c.max_episode_steps = spec::integer("max_episode_steps", n, 1, 1_000_000_000)? as usize;
         }
-        c.validate().map_err(|m| SpecError::new(&m.split(' ').next().unwrap_or("").to_string(), m))?;
+        c.validate().map_err(|message| SpecError { keyword: message.split(' ').next().unwrap_or("").to_string(), message })?;
         Ok(c)
     }
 

@@ -39,7 +39,7 @@ pub struct SimKwargs {
     pub damping: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub coulomb: Option<f64>,
-    /// > 0.
+    /// Positive.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub coulomb_velocity: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
