@@ -26,14 +26,6 @@ pub(crate) fn internal(p: Box<dyn std::any::Any + Send>) -> PyErr {
     PyRuntimeError::new_err(format!("floatbase internal error (please report): {}", panic_message(p)))
 }
 
-pub(crate) fn positive(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    let x = real(obj, name)?;
-    if x <= 0.0 {
-        return err(format!("{name} must be > 0, got {}", num(x)));
-    }
-    Ok(x)
-}
-
 pub(crate) fn at_least(obj: &Bound<'_, PyAny>, name: &str, min: f64) -> PyResult<f64> {
     let x = real(obj, name)?;
     if x < min {
@@ -117,17 +109,39 @@ fn plain<'py>(v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
 /// keyword is Python's `TypeError` for `callable` (listing `T`'s keywords, then `also`), a value of the wrong
 /// kind a `ValueError` naming it. The core's `from_kwargs` checks the values.
 pub(crate) fn kwargs<T: DeserializeOwned>(py: Python<'_>, callable: &str, kw: Option<&Bound<'_, PyDict>>, also: &[&str]) -> PyResult<T> {
+    let unknown = |key: &str, names: &[&str]| unexpected_keyword(callable, key, &[names, also].concat());
+    convert(py, kw, "keyword names", unknown, |path| path.to_string())
+}
+
+/// The entries of a dict named `what` (`"pushes[0]"`, not keyword arguments) as the core's struct `T`: an
+/// unknown key or a bad value is a `ValueError` naming the entry (`"pushes[0]['time']"`).
+pub(crate) fn entries<T: DeserializeOwned>(py: Python<'_>, what: &str, d: &Bound<'_, PyDict>) -> PyResult<T> {
+    let unknown = |key: &str, names: &[&str]| PyValueError::new_err(format!("{what}: unknown key '{key}' (expected {})", names.join(", ")));
+    let path = |p: &str| match p.split_once('[') {
+        Some((key, rest)) => format!("{what}['{key}'][{rest}"),
+        None => format!("{what}['{p}']"),
+    };
+    convert(py, Some(d), &format!("{what}: keys"), unknown, path)
+}
+
+fn convert<T: DeserializeOwned>(
+    py: Python<'_>,
+    d: Option<&Bound<'_, PyDict>>,
+    keys: &str,
+    unknown: impl Fn(&str, &[&str]) -> PyErr,
+    path: impl Fn(&str) -> String,
+) -> PyResult<T> {
     let names = field_names::<T>();
     let clean = PyDict::new(py);
-    for (k, v) in kw.into_iter().flat_map(|d| d.iter()) {
-        let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("keyword names must be strings, got {}", type_name(&k))))?.to_str()?.to_owned();
+    for (k, v) in d.into_iter().flat_map(|d| d.iter()) {
+        let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("{keys} must be strings, got {}", type_name(&k))))?.to_str()?.to_owned();
         if !names.contains(&key.as_str()) {
-            return Err(unexpected_keyword(callable, &key, &[names, also].concat()));
+            return Err(unknown(&key, names));
         }
         clean.set_item(&k, plain(&v)?)?;
     }
     let obj = clean.into_any();
-    serde_path_to_error::deserialize(&mut Depythonizer::from_object(&obj)).map_err(|e| spec_error(SpecError::at(&e.path().to_string(), &e.inner().to_string())))
+    serde_path_to_error::deserialize(&mut Depythonizer::from_object(&obj)).map_err(|e| spec_error(SpecError::at(&path(&e.path().to_string()), &e.inner().to_string())))
 }
 
 /// A kwargs struct of the core as a dict.

@@ -12,10 +12,10 @@
 //! actions are clipped to [−1, 1] (the core does the same), so the `previous_action` entries stay in
 //! the space too.
 
-use crate::args::{at_least, err, integer_in, internal, kwargs, kwargs_dict, positive, spec_error, string, type_name};
-use super::{num, shape_str, vector};
+use crate::args::{entries, err, integer_in, internal, kwargs, kwargs_dict, spec_error, type_name};
+use super::{num, shape_str};
 use floatbase::algorithms::center_of_mass;
-use floatbase::envs::{EnvConfig, EnvKwargs, NaoEnv, ScriptedPush, StepOutcome, VecEnv};
+use floatbase::envs::{EnvConfig, EnvKwargs, NaoEnv, PushKwargs, ScriptedPush, StepOutcome, VecEnv};
 use floatbase::Data;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
@@ -78,8 +78,8 @@ fn config_dict<'py>(py: Python<'py>, c: &EnvConfig) -> PyResult<Bound<'py, PyDic
     kwargs_dict(py, &c.to_kwargs())
 }
 
-/// The scripted pushes of `reset(pushes=...)`: a list of dicts `{time, body, impulse, duration}`
-/// (`duration` defaults to the configured push duration), validated against the model's frames.
+/// The scripted pushes of `reset(pushes=...)`: a list of dicts `{time, body, impulse, duration}` (the
+/// core's `PushKwargs`; `duration` defaults to the configured push duration), checked by the core.
 fn parse_pushes(obj: Option<&Bound<'_, PyAny>>, env: &NaoEnv) -> PyResult<Option<Vec<ScriptedPush>>> {
     let obj = match obj {
         None => return Ok(None),
@@ -90,51 +90,13 @@ fn parse_pushes(obj: Option<&Bound<'_, PyAny>>, env: &NaoEnv) -> PyResult<Option
         return err(format!("pushes must be a list of dicts {{time, body, impulse, duration}}, got a {}", type_name(obj)));
     }
     let it = obj.try_iter().map_err(|_| PyValueError::new_err(format!("pushes must be a list of dicts {{time, body, impulse, duration}}, got {}", type_name(obj))))?;
-    let model = &env.sim().model;
     let mut out = Vec::new();
     for (i, p) in it.enumerate() {
         let p = p?;
         let d = p.cast::<PyDict>().map_err(|_| PyValueError::new_err(format!("pushes[{i}] must be a dict {{time, body, impulse, duration}}, got {}", type_name(&p))))?;
-        let mut push = ScriptedPush { time: f64::NAN, body: String::new(), impulse: [f64::NAN; 3], duration: env.config.pushes.duration };
-        let (mut has_time, mut has_body, mut has_impulse) = (false, false, false);
-        for (k, v) in d.iter() {
-            let key = k.cast::<PyString>().map_err(|_| PyValueError::new_err(format!("pushes[{i}]: keys must be strings")))?.to_str()?.to_owned();
-            match key.as_str() {
-                "time" => {
-                    push.time = at_least(&v, &format!("pushes[{i}]['time']"), 0.0)?;
-                    has_time = true;
-                }
-                "body" => {
-                    push.body = string(&v, &format!("pushes[{i}]['body']"))?;
-                    if model.frame_id(&push.body).is_err() {
-                        return err(format!("pushes[{i}]: unknown push body '{}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')", push.body));
-                    }
-                    has_body = true;
-                }
-                "impulse" => {
-                    let j = vector(&v, &format!("pushes[{i}]['impulse']"), 3)?;
-                    push.impulse.copy_from_slice(j.slice());
-                    if push.impulse.iter().any(|x| x.abs() > 1e3) {
-                        return err(format!("pushes[{i}]['impulse'] must be at most 1000 N·s per axis"));
-                    }
-                    has_impulse = true;
-                }
-                "duration" => {
-                    let dur = positive(&v, &format!("pushes[{i}]['duration']"))?;
-                    if dur > 10.0 {
-                        return err(format!("pushes[{i}]['duration'] must be at most 10 s, got {}", num(dur)));
-                    }
-                    push.duration = dur;
-                }
-                _ => return err(format!("pushes[{i}]: unknown key '{key}' (expected time, body, impulse, duration)")),
-            }
-        }
-        for (has, what) in [(has_time, "time"), (has_body, "body"), (has_impulse, "impulse")] {
-            if !has {
-                return err(format!("pushes[{i}] is missing '{what}'"));
-            }
-        }
-        out.push(push);
+        let name = format!("pushes[{i}]");
+        let k: PushKwargs = entries(obj.py(), &name, d)?;
+        out.push(ScriptedPush::from_kwargs(&k, &name, &env.sim().model, env.config.pushes.duration).map_err(spec_error)?);
     }
     Ok(Some(out))
 }

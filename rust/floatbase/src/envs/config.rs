@@ -2,6 +2,7 @@
 //! ([`EnvKwargs`]: the Python environments' keyword arguments, with the defaults and bounds of
 //! [`EnvConfig::from_kwargs`]).
 
+use crate::model::Model;
 use crate::spec::{self, de_helpers as de, SpecError};
 use serde::{Deserialize, Serialize};
 
@@ -375,6 +376,52 @@ impl EnvConfig {
     }
 }
 
+/// One scripted push of `reset(pushes=[...])`, each entry `None` when not given: `time` (s, >= 0),
+/// `body` (a link or frame of the model), `impulse` (N·s, world, at most 1000 per axis), `duration` (s,
+/// in (0, 10]; by default the configured push duration).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PushKwargs {
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub time: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
+    pub body: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::vector")]
+    pub impulse: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub duration: Option<f64>,
+}
+
+impl PushKwargs {
+    pub fn names() -> &'static [&'static str] {
+        spec::field_names::<PushKwargs>()
+    }
+}
+
+impl ScriptedPush {
+    /// The push of `k`, named `name` in errors (`"pushes[0]"`, its entries `"pushes[0]['time']"`), on a
+    /// body of `model`; `duration` when `k` gives none.
+    pub fn from_kwargs(k: &PushKwargs, name: &str, model: &Model, duration: f64) -> Result<ScriptedPush, SpecError> {
+        let entry = |key: &str| format!("{name}['{key}']");
+        let missing = |key: &str| SpecError::new(name, format!("{name} is missing '{key}'"));
+        let time = spec::at_least(&entry("time"), k.time.ok_or_else(|| missing("time"))?, 0.0)?;
+        let body = k.body.clone().ok_or_else(|| missing("body"))?;
+        if model.frame_id(&body).is_err() {
+            return Err(SpecError::new(name, format!("{name}: unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')")));
+        }
+        let impulse = k.impulse.ok_or_else(|| missing("impulse"))?;
+        spec::finite_all(&entry("impulse"), &impulse)?;
+        if impulse.iter().any(|x| x.abs() > 1e3) {
+            return Err(SpecError::new(name, format!("{} must be at most 1000 N·s per axis", entry("impulse"))));
+        }
+        let duration = match k.duration {
+            Some(d) => spec::at_most(&entry("duration"), spec::positive(&entry("duration"), d)?, 10.0, " s")?,
+            None => duration,
+        };
+        Ok(ScriptedPush { time, body, impulse, duration })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -416,6 +463,19 @@ mod tests {
             assert!(e.message.starts_with(msg), "{} vs {msg}", e.message);
             assert!(msg.starts_with(&e.keyword), "{}", e.keyword);
         }
+    }
+
+    #[test]
+    fn scripted_pushes_are_checked_with_their_index() {
+        let m = Model::nao();
+        let k = PushKwargs { time: Some(1.0), body: Some("torso".into()), impulse: Some([1.0, 0.0, 0.0]), duration: None };
+        assert_eq!(ScriptedPush::from_kwargs(&k, "pushes[0]", &m, 0.1).unwrap().duration, 0.1);
+        let tail = PushKwargs { body: Some("tail".into()), ..k.clone() };
+        assert!(ScriptedPush::from_kwargs(&tail, "pushes[2]", &m, 0.1).unwrap_err().message.starts_with("pushes[2]: unknown push body 'tail'"));
+        let late = PushKwargs { time: Some(-1.0), ..k.clone() };
+        assert_eq!(ScriptedPush::from_kwargs(&late, "pushes[0]", &m, 0.1).unwrap_err().message, "pushes[0]['time'] must be >= 0, got -1");
+        let none = PushKwargs { impulse: None, ..k };
+        assert_eq!(ScriptedPush::from_kwargs(&none, "pushes[0]", &m, 0.1).unwrap_err().message, "pushes[0] is missing 'impulse'");
     }
 
     #[test]

@@ -7,6 +7,6 @@ mod config;
 mod nao_env;
 mod vector;
 
-pub use config::{BaseLaw, EnvConfig, EnvKwargs, PushConfig, Randomization, ResidualMode, ScriptedPush, SensorNoise, TaskKind};
+pub use config::{BaseLaw, EnvConfig, EnvKwargs, PushConfig, PushKwargs, Randomization, ResidualMode, ScriptedPush, SensorNoise, TaskKind};
 pub use nao_env::{NaoEnv, RewardTerms, StepOutcome};
 pub use vector::VecEnv;
