@@ -1,6 +1,7 @@
 //! The controllers' and tasks' bindings (issue 4), in the style of `Model` and `Sim`: every argument is
-//! validated before the core sees it (a `ValueError` naming it), every core call runs under
-//! `catch_unwind`, numpy in and out.
+//! validated before the core sees it (a `ValueError` naming it; the gains and task parameters by the
+//! core's `BalanceGainsKwargs` / `BalanceTaskKwargs` specs), every core call runs under `catch_unwind`,
+//! numpy in and out.
 //!
 //! - `OperationalSpace`: Khatib's operational space control of one frame (`Λ`, `μ`, `p`, `J̄`, the law).
 //! - `qr_law`, `force_law`, `project_consistent`, `contact_jacobian`, `contact_drift`: floating-base

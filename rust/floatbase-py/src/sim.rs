@@ -1,6 +1,7 @@
 //! The simulator's bindings: `Sim` (a model on the ground, stepped at a fixed time step) and `SimState`
 //! (an exact, picklable snapshot), in the style of `Model`: arguments validated before the core sees
-//! them, every core call under `catch_unwind`, numpy in and out.
+//! them (the keyword options by the core's `SimKwargs` spec, through `args::kwargs`), every core call
+//! under `catch_unwind`, numpy in and out; `SimState`'s bytes are the core's `SimState::to_bytes`.
 //!
 //! A step that diverges raises `floatbase.SimulationDiverged` (a `RuntimeError`); the simulator keeps
 //! its last finite state. `step(tau, n)` with `n > 1` releases the GIL for the whole batch.
