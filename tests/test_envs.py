@@ -273,6 +273,9 @@ def test_bad_actions_raise_value_error_and_leave_the_env_unchanged():
     assert env.step(np.zeros(26, np.int64))[0].dtype == np.float32
     x = env.step(np.full(26, 5.0))[0]
     assert x in env.observation_space and np.all(x[-26:] == 1.0)
+    # Finite beyond float32's range is still an action outside the space: clipped (once, by the core).
+    x = env.step(np.full(26, -1e300))[0]
+    assert np.all(x[-26:] == -1.0)
 
 
 BAD_KWARGS = [

@@ -9,7 +9,7 @@
 //! `config` is a dict whose keys are the Python environments' keyword arguments (the core's `EnvKwargs`,
 //! `ENV_CONFIG_KEYS`); an unknown one is Python's `TypeError`. Observations are float32 and clipped to the bounds of the observation space
 //! (`observation_low`, `observation_high`: physical ranges the robot reaches only in a violent fall);
-//! actions are clipped to [−1, 1] (the core does the same), so the `previous_action` entries stay in
+//! actions are clipped to [−1, 1] once, by the core (`NaoEnv::step`), so the `previous_action` entries stay in
 //! the space too.
 
 use crate::args::{entries, err, integer_in, internal, kwargs, kwargs_dict, spec_error, type_name};
@@ -169,8 +169,9 @@ static NP_ASCONTIGUOUS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 static NP_ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 static NP_FLOAT64: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 
-/// An action (or a batch) as float32 clipped to [−1, 1]: a real-valued array (float or integer dtype)
-/// of exactly `shape`, finite. Errors name `name` and the problem.
+/// An action (or a batch) as float32: a real-valued array (float or integer dtype) of exactly `shape`,
+/// finite. Errors name `name` and the problem. The clip to [−1, 1] is the core's (`NaoEnv::step`); here
+/// values only saturate at float32's range, so a finite float64 stays finite.
 fn actions_arg(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f32>> {
     let py = obj.py();
     let want = shape_str(shape);
@@ -200,7 +201,7 @@ fn actions_arg(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<
         let at = if shape.len() == 2 { format!("[{}, {}]", k / shape[1], k % shape[1]) } else { format!("[{k}]") };
         return err(format!("{name} contains NaN or inf (at {name}{at} = {})", s[k]));
     }
-    Ok(s.iter().map(|x| x.clamp(-1.0, 1.0) as f32).collect())
+    Ok(s.iter().map(|x| x.clamp(f32::MIN as f64, f32::MAX as f64) as f32).collect())
 }
 
 /// The info dict of one step: every reward term (`reward_<term>`), the pushes applied during the step
@@ -271,7 +272,6 @@ pub struct NaoEnvCore {
     env: NaoEnv,
     low: Vec<f32>,
     high: Vec<f32>,
-    done: bool,
     data: Data,
 }
 
@@ -280,7 +280,7 @@ impl NaoEnvCore {
         let env = guarded(|| NaoEnv::new(config))?;
         let (low, high) = observation_bounds(&env);
         let data = Data::new(&env.sim().model);
-        Ok(NaoEnvCore { env, low, high, done: false, data })
+        Ok(NaoEnvCore { env, low, high, data })
     }
 
     fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
@@ -310,7 +310,7 @@ impl NaoEnvCore {
 
     #[pyo3(signature = (_memo = None))]
     fn __deepcopy__(&self, _memo: Option<&Bound<'_, PyAny>>) -> NaoEnvCore {
-        NaoEnvCore { env: self.env.clone(), low: self.low.clone(), high: self.high.clone(), done: self.done, data: self.data.clone() }
+        NaoEnvCore { env: self.env.clone(), low: self.low.clone(), high: self.high.clone(), data: self.data.clone() }
     }
 
     fn __repr__(&self) -> String {
@@ -336,7 +336,6 @@ impl NaoEnvCore {
         let pushes = parse_pushes(pushes, &self.env)?;
         let env = &mut self.env;
         guarded(|| env.reset(seed, pushes).map(|_| ()))?;
-        self.done = false;
         Ok(self.obs(py))
     }
 
@@ -344,12 +343,11 @@ impl NaoEnvCore {
     /// `(observation, reward, terminated, truncated, info)`. The GIL is released during the step.
     fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let a = actions_arg(action, "action", &[self.env.action_dim()])?;
-        if self.done {
+        if self.env.is_done() {
             return Err(PyRuntimeError::new_err("the episode has ended (terminated or truncated): call reset() before step()"));
         }
         let env = &mut self.env;
         let out = py.detach(|| catch_unwind(AssertUnwindSafe(|| env.step(&a)))).map_err(internal)?.map_err(PyValueError::new_err)?;
-        self.done = out.terminated || out.truncated;
         let info = info_dict(py, &out, self.env.sim().time())?;
         PyTuple::new(py, [self.obs(py).into_any(), out.reward.into_pyobject(py)?.into_any(), PyBool::new(py, out.terminated).to_owned().into_any(), PyBool::new(py, out.truncated).to_owned().into_any(), info.into_any()])
     }
@@ -416,7 +414,7 @@ impl NaoEnvCore {
     /// True after a step that terminated or truncated, until the next reset.
     #[getter]
     fn done(&self) -> bool {
-        self.done
+        self.env.is_done()
     }
 
     #[getter]
@@ -570,7 +568,7 @@ impl VecEnvCore {
     fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.vec.len();
         let a = actions_arg(actions, "actions", &[n, self.vec.envs[0].action_dim()])?;
-        let resetting: Vec<bool> = self.vec.pending_resets().to_vec();
+        let resetting: Vec<bool> = self.vec.pending_resets();
         let vec = &mut self.vec;
         let outs = py.detach(|| catch_unwind(AssertUnwindSafe(|| vec.step(&a)))).map_err(internal)?.map_err(PyValueError::new_err)?;
         let obs = self.observations_out(py)?;
@@ -604,7 +602,7 @@ impl VecEnvCore {
 
     /// Which environments reset at their next step (bool `(N,)`).
     fn pending_resets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_slice(py, self.vec.pending_resets())
+        PyArray1::from_vec(py, self.vec.pending_resets())
     }
 
     /// `{q, com, contacts, time}` of environment `i`'s simulated robot (for drawing it).

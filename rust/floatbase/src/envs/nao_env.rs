@@ -147,6 +147,12 @@ impl NaoEnv {
         self.sim.nu()
     }
 
+    /// Whether the episode has ended (terminated or truncated) and `step` waits for a `reset`: the one
+    /// record of it (the vector env and the bindings read this).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
     pub fn action_dim(&self) -> usize {
         match self.config.residual {
             ResidualMode::Torque => self.nu(),

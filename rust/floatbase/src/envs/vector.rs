@@ -9,7 +9,6 @@ use rayon::prelude::*;
 pub struct VecEnv {
     pub envs: Vec<NaoEnv>,
     pool: rayon::ThreadPool,
-    needs_reset: Vec<bool>,
 }
 
 impl VecEnv {
@@ -21,7 +20,7 @@ impl VecEnv {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
         let first = NaoEnv::new(config)?;
         let envs = vec![first; n];
-        Ok(VecEnv { envs, pool, needs_reset: vec![false; n] })
+        Ok(VecEnv { envs, pool })
     }
 
     pub fn len(&self) -> usize {
@@ -41,7 +40,6 @@ impl VecEnv {
         let results: Vec<Result<(), String>> = self.pool.install(|| {
             self.envs.par_iter_mut().enumerate().map(|(i, e)| e.reset(seed.map(|s| s.wrapping_add(i as u64)), None).map(|_| ())).collect()
         });
-        self.needs_reset.iter_mut().for_each(|x| *x = false);
         results.into_iter().collect()
     }
 
@@ -52,21 +50,16 @@ impl VecEnv {
         if actions.len() != dim * self.envs.len() {
             return Err(format!("actions must have shape ({}, {dim}), got {} numbers", self.envs.len(), actions.len()));
         }
-        let needs = &mut self.needs_reset;
         let results: Vec<Result<StepOutcome, String>> = self.pool.install(|| {
             self.envs
                 .par_iter_mut()
-                .zip(needs.par_iter_mut())
                 .zip(actions.par_chunks(dim))
-                .map(|((env, needs), a)| {
-                    if *needs {
-                        *needs = false;
+                .map(|(env, a)| {
+                    if env.is_done() {
                         env.reset(None, None)?;
                         return Ok(StepOutcome::default());
                     }
-                    let out = env.step(a)?;
-                    *needs = out.terminated || out.truncated;
-                    Ok(out)
+                    env.step(a)
                 })
                 .collect()
         });
@@ -79,33 +72,23 @@ impl VecEnv {
         let n = self.envs.len();
         let env = self.envs.get_mut(i).ok_or_else(|| format!("sub-environment index {i} out of range for {n} environments"))?;
         env.reset(seed, pushes)?;
-        self.needs_reset[i] = false;
         Ok(())
     }
 
     /// Resets now, in parallel, the sub-environments whose episode ended at the last step (instead of at
     /// their next step: same-step autoreset, as Stable-Baselines3 expects); returns their indices.
     pub fn reset_done(&mut self) -> Result<Vec<usize>, String> {
-        let done: Vec<usize> = (0..self.envs.len()).filter(|&i| self.needs_reset[i]).collect();
-        let needs = &mut self.needs_reset;
+        let done: Vec<usize> = (0..self.envs.len()).filter(|&i| self.envs[i].is_done()).collect();
         let results: Vec<Result<(), String>> = self.pool.install(|| {
-            self.envs
-                .par_iter_mut()
-                .zip(needs.par_iter_mut())
-                .filter(|(_, needs)| **needs)
-                .map(|(env, needs)| {
-                    *needs = false;
-                    env.reset(None, None).map(|_| ())
-                })
-                .collect()
+            self.envs.par_iter_mut().filter(|env| env.is_done()).map(|env| env.reset(None, None).map(|_| ())).collect()
         });
         results.into_iter().collect::<Result<(), String>>()?;
         Ok(done)
     }
 
     /// Which sub-environments reset at their next step (their episode ended at the last one).
-    pub fn pending_resets(&self) -> &[bool] {
-        &self.needs_reset
+    pub fn pending_resets(&self) -> Vec<bool> {
+        self.envs.iter().map(|e| e.is_done()).collect()
     }
 
     /// The observations, row-major (`len × obs_dim`).
