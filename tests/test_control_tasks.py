@@ -166,3 +166,13 @@ def test_balance_function_without_animation(tmp_path):
     assert s["completed"] and tuple(s["params"]["sides"]) == ("left",)
     assert not (tmp_path / "balance.gif").exists() and (tmp_path / "summary.json").exists()
     assert any("completed" in m for m in msgs)
+
+
+def test_the_completion_measure_runs_and_counts(tmp_path):
+    from floatbase import completion
+
+    r = completion.completion(seeds=3, start=7, seconds=0.5, num_threads=1)
+    assert r["seeds"] == 3 and r["completed"] + len(r["falls"]) == 3 and 0 <= r["rate"] <= 1
+    out = tmp_path / "c.json"
+    completion.main(["--seeds", "2", "--seconds", "0.3", "--threads", "1", "--json", str(out)])
+    assert json.loads(out.read_text())["seeds"] == 2
