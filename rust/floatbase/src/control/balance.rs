@@ -4,7 +4,8 @@
 //! whole desired configuration, base included; the PD on the base error acts through the contacts.
 
 use super::cog_ik::{CogIk, FrameRow, JointRow};
-use super::inverse_dynamics::{distribute_internal_forces, force_law, ContactQr, IdSolution};
+use super::inverse_dynamics::{ContactQr, ForceLaw, IdSolution, InternalForces};
+use super::workspace::{Mat, Vector};
 use super::ContactSet;
 use crate::algorithms::{compute_all_terms, difference};
 use crate::model::{Data, Model};
@@ -63,9 +64,15 @@ pub struct BalanceController {
     pub ik: CogIk,
     data: Data,
     m: DMatrix<f64>,
-    jc: DMatrix<f64>,
-    drift: DVector<f64>,
+    h: DVector<f64>,
+    err: Vec<f64>,
+    jc: Mat,
+    drift: Vector,
     rows: Vec<JointRow>,
+    internal: InternalForces,
+    force: ForceLaw,
+    desired: DVector<f64>,
+    weights: DVector<f64>,
     pub last: IdSolution,
     pub qdd_ref: DVector<f64>,
     /// Centre of a sole's support area in its frame (world axes; the NAO's is 2 cm ahead of the ankle).
@@ -87,9 +94,15 @@ impl BalanceController {
         BalanceController {
             data: Data::new(&model),
             m: DMatrix::zeros(nv, nv),
-            jc: DMatrix::zeros(0, nv),
-            drift: DVector::zeros(0),
+            h: DVector::zeros(nv),
+            err: vec![0.0; nv],
+            jc: Mat::default(),
+            drift: Vector::default(),
             rows: Vec::new(),
+            internal: InternalForces::default(),
+            force: ForceLaw::default(),
+            desired: DVector::zeros(12),
+            weights: DVector::zeros(12),
             last: IdSolution { tau: DVector::zeros(nv - 6), lambda: DVector::zeros(0) },
             qdd_ref: DVector::zeros(nv),
             sole_centre: Vec3::new(0.02, 0.0, 0.0),
@@ -117,11 +130,18 @@ impl BalanceController {
     /// (Reads the sole placements the last kinematics pass at the measured `q` left in `data`.)
     fn distribute(&mut self) {
         let model = &self.model;
-        let active: Vec<usize> = self.contacts.frames.iter().zip(&self.contacts.active).filter(|(_, a)| **a).map(|(f, _)| *f).collect();
-        if active.len() != 2 {
+        let mut active = [0usize; 2];
+        let mut count = 0;
+        for (f, _) in self.contacts.frames.iter().zip(&self.contacts.active).filter(|(_, a)| **a) {
+            if count < 2 {
+                active[count] = *f;
+            }
+            count += 1;
+        }
+        if count != 2 {
             return;
         }
-        let p: Vec<Vec3> = active.iter().map(|&f| self.data.o_m_i[model.frames[f].parent_joint].act_point(&model.frames[f].placement.trans)).collect();
+        let p: [Vec3; 2] = active.map(|f| self.data.o_m_i[model.frames[f].parent_joint].act_point(&model.frames[f].placement.trans));
         let l = &self.last.lambda;
         let part = |k: usize| (Vec3::new(l[6 * k], l[6 * k + 1], l[6 * k + 2]), Vec3::new(l[6 * k + 3], l[6 * k + 4], l[6 * k + 5]));
         // Total wrench about the world origin, and its centre of pressure on the plane of the soles.
@@ -144,8 +164,8 @@ impl BalanceController {
         let shares = [share0, 1.0 - share0];
         let blended = centre(0) * shares[0] + centre(1) * shares[1];
         let residual = n - blended.cross(&f);
-        let mut desired = DVector::zeros(12);
-        let mut weights = DVector::zeros(12);
+        let desired = &mut self.desired;
+        let weights = &mut self.weights;
         for (k, share) in [(0, shares[0]), (1, shares[1])] {
             let fk = f * share;
             desired.rows_mut(6 * k, 3).copy_from(&fk);
@@ -153,7 +173,7 @@ impl BalanceController {
             weights.rows_mut(6 * k, 3).fill(1.0);
             weights.rows_mut(6 * k + 3, 3).fill(400.0); // (1 / 5 cm)²: a moment is a force at a lever arm
         }
-        distribute_internal_forces(model, &self.jc, &desired, &weights, &mut self.last);
+        self.internal.distribute(model, &self.jc.m, desired, weights, &mut self.last);
     }
 
     /// Joint torques for the measured state `q, v` at one tick of `dt`.
@@ -174,28 +194,30 @@ impl BalanceController {
         }
         self.ik.step(model, &self.contacts, &self.rows, &targets.frames, &targets.com, &targets.com_vel, dt);
         // q̈_des = a_des + K_d (v_des − v) + K_p (q_des ⊖ q), then consistent with the contacts.
-        let mut err = vec![0.0; nv];
-        difference(model, q, &self.ik.q_des, &mut err);
-        let mut qdd = self.ik.a_des.clone();
+        difference(model, q, &self.ik.q_des, &mut self.err);
+        let qdd = &mut self.qdd_ref;
+        qdd.copy_from(&self.ik.a_des);
         for k in 0..nv {
-            qdd[k] += self.gains.kd * (self.ik.v_des[k] - v[k]) + self.gains.kp * err[k];
+            qdd[k] += self.gains.kd * (self.ik.v_des[k] - v[k]) + self.gains.kp * self.err[k];
         }
         compute_all_terms(model, &mut self.data, q, v);
         self.m.copy_from(&self.data.mass_matrix);
         for k in 6..nv {
             self.m[(k, k)] += self.gains.armature;
         }
-        let h = DVector::from_column_slice(&self.data.tau);
-        self.contacts.jacobian_from_data(model, &mut self.data, &mut self.jc);
-        self.contacts.drift(model, &mut self.data, q, v, &mut self.drift);
-        self.qr.factor(&self.jc);
-        self.qr.project(&self.jc, &self.drift, &mut qdd);
-        self.last = self.qr.solve(model, &self.m, &h, &qdd);
-        if self.jc.nrows() > 6 {
+        self.h.copy_from_slice(&self.data.tau);
+        let k = self.contacts.rows();
+        self.contacts.jacobian_from_data(model, &mut self.data, self.jc.shaped(k, nv));
+        self.contacts.drift(model, &mut self.data, q, v, self.drift.sized(k));
+        let jc = &self.jc.m;
+        self.qr.factor(jc);
+        self.qr.project_in_place(jc, &self.drift.v, qdd);
+        self.qr.solve_into(model, &self.m, &self.h, qdd, &mut self.last);
+        if jc.nrows() > 6 {
             self.distribute();
         }
-        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.nrows() {
-            self.last.tau = force_law(&self.model, &self.m, &h, &self.jc, &self.measured, &qdd);
+        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.m.nrows() {
+            self.force.solve(&self.model, &self.m, &self.h, &self.jc.m, &self.measured, &self.qdd_ref, &mut self.last.tau);
             self.last.lambda.copy_from(&self.measured);
         }
         // Friction compensation: the drives' viscous and (regularized) Coulomb friction at the measured speed.
@@ -205,7 +227,6 @@ impl BalanceController {
             let coulomb = if qd.abs() < vs { self.gains.coulomb * qd / vs } else { self.gains.coulomb * qd.signum() };
             *tau += self.gains.damping * qd + coulomb;
         }
-        self.qdd_ref = qdd;
         &self.last
     }
 }

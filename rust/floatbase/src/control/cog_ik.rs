@@ -13,7 +13,8 @@ use crate::algorithms::{com_jacobian, integrate};
 use crate::control::ContactSet;
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
-use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, UnitQuaternion};
+use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, tr_mul_fma, transpose_into, Mat, Vector};
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion};
 
 /// Joint-velocity constraint rows: coordinate `dof` moves at `velocity`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,8 +51,63 @@ pub struct CogIk {
     pub v_des: DVector<f64>,
     pub a_des: DVector<f64>,
     data: Data,
-    jc: DMatrix<f64>,
+    jc: Mat,
     started: bool,
+    ws: Workspace,
+}
+
+/// The IK's scratch space (no allocation once each constraint count has been seen).
+#[derive(Clone, Debug, Default)]
+struct Workspace {
+    jcog: DMatrix<f64>,
+    jcog_t: DMatrix<f64>,
+    c: Vector,
+    jc_t: Mat,
+    gram: Mat,
+    y: Vector,
+    jc_jcog_t: Mat,
+    solved_t: Mat,
+    jcc: DMatrix<f64>,
+    jcc_t: DMatrix<f64>,
+    gram3: DMatrix<f64>,
+    v_c: DVector<f64>,
+    y3: DVector<f64>,
+    v: DVector<f64>,
+    post: DVector<f64>,
+    n_post: DVector<f64>,
+    tmp: DVector<f64>,
+    q_next: Vec<f64>,
+}
+
+impl Workspace {
+    fn new(nq: usize, nv: usize) -> Workspace {
+        Workspace {
+            jcog: DMatrix::zeros(3, nv),
+            jcog_t: DMatrix::zeros(nv, 3),
+            jcc: DMatrix::zeros(3, nv),
+            jcc_t: DMatrix::zeros(nv, 3),
+            gram3: DMatrix::zeros(3, 3),
+            v_c: DVector::zeros(nv),
+            y3: DVector::zeros(3),
+            v: DVector::zeros(nv),
+            post: DVector::zeros(nv),
+            n_post: DVector::zeros(nv),
+            tmp: DVector::zeros(nv),
+            q_next: vec![0.0; nq],
+            ..Default::default()
+        }
+    }
+}
+
+/// `out ← J⁺ y = Jᵀ (J Jᵀ)⁻¹ y` given `Jᵀ` and the Cholesky factor of `J Jᵀ` (zeros without a factor).
+fn pinv_apply(jt: &DMatrix<f64>, factor: Option<&DMatrix<f64>>, y: &mut DVector<f64>, out: &mut DVector<f64>) {
+    match factor {
+        Some(l) => {
+            cholesky_solve_vec(l, y);
+            out.gemv(1.0, jt, y, 0.0);
+        }
+        None => out.fill(0.0),
+    }
 }
 
 impl CogIk {
@@ -66,8 +122,9 @@ impl CogIk {
             v_des: DVector::zeros(model.nv),
             a_des: DVector::zeros(model.nv),
             data: Data::new(model),
-            jc: DMatrix::zeros(0, model.nv),
+            jc: Mat::default(),
             started: false,
+            ws: Workspace::new(model.nq, model.nv),
         }
     }
 
@@ -84,29 +141,33 @@ impl CogIk {
         crate::algorithms::center_of_mass(model, &mut self.data, &self.q_des)
     }
 
-    /// The constraint rows of `contacts` and `joints` at the desired configuration, and their targets.
-    /// (Reads the placements and world columns that `com_jacobian` left in `data` at `q_des`.)
-    fn constraints(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow]) -> DVector<f64> {
-        let mut feet = DMatrix::zeros(0, 0);
-        contacts.jacobian_from_data(model, &mut self.data, &mut feet);
-        let nf = feet.nrows();
+    /// The constraint rows of `contacts` and `joints` at the desired configuration into `self.jc`, and
+    /// their targets into `self.ws.c`. (Reads the placements and world columns that `com_jacobian` left
+    /// in `data` at `q_des`.)
+    fn constraints(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow]) {
+        let nf = contacts.rows();
         let k = nf + joints.len() + 6 * frames.len();
-        if self.jc.nrows() != k {
-            self.jc = DMatrix::zeros(k, model.nv);
-        } else {
-            self.jc.fill(0.0);
+        let jc = self.jc.shaped(k, model.nv);
+        jc.fill(0.0);
+        let mut r = 0;
+        for (&f, _) in contacts.frames.iter().zip(&contacts.active).filter(|(_, a)| **a) {
+            let mut block = std::mem::take(&mut self.data.jacobian);
+            crate::algorithms::get_frame_jacobian(model, &mut self.data, f, crate::algorithms::ReferenceFrame::LocalWorldAligned, &mut block);
+            jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
+            self.data.jacobian = block;
+            r += 6;
         }
-        self.jc.view_mut((0, 0), (nf, model.nv)).copy_from(&feet);
-        let mut c = DVector::zeros(k);
+        let c = self.ws.c.sized(k);
+        c.fill(0.0);
         for (i, row) in joints.iter().enumerate() {
-            self.jc[(nf + i, row.dof)] = 1.0;
+            jc[(nf + i, row.dof)] = 1.0;
             c[nf + i] = row.velocity;
         }
         for (i, f) in frames.iter().enumerate() {
             let r = nf + joints.len() + 6 * i;
             let mut block = std::mem::take(&mut self.data.jacobian);
             crate::algorithms::get_frame_jacobian(model, &mut self.data, f.frame, crate::algorithms::ReferenceFrame::LocalWorldAligned, &mut block);
-            self.jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
+            jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
             self.data.jacobian = block;
             let pose = self.data.o_m_f[f.frame];
             let lin = f.velocity + (f.position - pose.trans) * f.gain;
@@ -117,45 +178,72 @@ impl CogIk {
                 c[r + 3 + a] = ang[a];
             }
         }
-        c
     }
 
-    /// One IK step of `dt` toward the COG target; returns `v_des`.
+    /// One IK step of `dt` toward the COG target; returns `v_des`. Allocates nothing once each
+    /// constraint count has been seen.
+    #[allow(clippy::too_many_arguments)]
     pub fn step(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow], com: &Vec3, com_vel: &Vec3, dt: f64) -> &DVector<f64> {
         let nv = model.nv;
         com_jacobian(model, &mut self.data, &self.q_des);
-        let jcog = self.data.com_jacobian.clone();
-        let c = self.constraints(model, contacts, joints, frames);
+        self.ws.jcog.copy_from(&self.data.com_jacobian);
+        self.constraints(model, contacts, joints, frames);
         let x = self.data.com;
-        let jc = &self.jc;
+        let ws = &mut self.ws;
+        let jc = &self.jc.m;
+        let k = jc.nrows();
         // J_c⁺ y = J_cᵀ (J_c J_cᵀ)⁻¹ y.
-        let a = Cholesky::new(jc * jc.transpose());
-        let pinv_c = |y: &DVector<f64>| -> DVector<f64> {
-            match &a {
-                Some(ch) => jc.transpose() * ch.solve(y),
-                None => DVector::zeros(nv),
-            }
-        };
-        let v_c = if jc.nrows() > 0 { pinv_c(&c) } else { DVector::zeros(nv) };
+        let jc_t = ws.jc_t.shaped(nv, k);
+        transpose_into(jc, jc_t);
+        let gram = ws.gram.shaped(k, k);
+        tr_mul_fma(jc_t, jc_t, gram, true);
+        let a = cholesky_in_place(gram);
+        let fa = if a { Some(&*gram) } else { None };
+        if k > 0 {
+            let y = ws.y.sized(k);
+            y.copy_from(&ws.c.v);
+            pinv_apply(jc_t, fa, y, &mut ws.v_c);
+        } else {
+            ws.v_c.fill(0.0);
+        }
         // J_cog,const = J_cog − (J_cog J_cᵀ) (J_c J_cᵀ)⁻¹ J_c.
-        let jcc = match &a {
-            Some(ch) if jc.nrows() > 0 => &jcog - (ch.solve(&(jc * jcog.transpose()))).transpose() * jc,
-            _ => jcog.clone(),
-        };
-        let xd_ref = (com - x) * self.com_gain + com_vel;
-        let b = Cholesky::new(&jcc * jcc.transpose() + Matrix3::identity() * self.damping);
-        let pinv_cc = |y: &DVector<f64>| -> DVector<f64> {
-            match &b {
-                Some(ch) => jcc.transpose() * ch.solve(y),
-                None => DVector::zeros(nv),
+        if a && k > 0 {
+            transpose_into(&ws.jcog, &mut ws.jcog_t);
+            let t = ws.jc_jcog_t.shaped(k, 3);
+            jc.mul_to(&ws.jcog_t, t);
+            cholesky_solve(gram, t);
+            let tt = ws.solved_t.shaped(3, k);
+            transpose_into(t, tt);
+            tt.mul_to(jc, &mut ws.jcc);
+            for (o, g) in ws.jcc.iter_mut().zip(ws.jcog.iter()) {
+                *o = g - *o;
             }
-        };
-        let cog_err = DVector::from_column_slice((xd_ref - &jcog * &v_c).as_slice());
-        let mut v = &v_c + pinv_cc(&cog_err);
+        } else {
+            ws.jcc.copy_from(&ws.jcog);
+        }
+        let xd_ref = (com - x) * self.com_gain + com_vel;
+        transpose_into(&ws.jcc, &mut ws.jcc_t);
+        ws.jcc.mul_to(&ws.jcc_t, &mut ws.gram3);
+        for c in 0..3 {
+            for r in 0..3 {
+                ws.gram3[(r, c)] += if r == c { self.damping } else { 0.0 * self.damping };
+            }
+        }
+        let b = cholesky_in_place(&mut ws.gram3);
+        let fb = if b { Some(&ws.gram3) } else { None };
+        // cog_err = ẋ_cog,ref − J_cog v_c.
+        ws.y3.gemv(1.0, &ws.jcog, &ws.v_c, 0.0);
+        for i in 0..3 {
+            ws.y3[i] = xd_ref[i] - ws.y3[i];
+        }
+        pinv_apply(&ws.jcc_t, fb, &mut ws.y3, &mut ws.tmp);
+        for i in 0..nv {
+            ws.v[i] = ws.v_c[i] + ws.tmp[i];
+        }
         // Posture: joints toward the nominal posture, trunk toward its orientation, in the null space of both.
-        let mut post = DVector::zeros(nv);
+        let post = &mut ws.post;
+        post.fill(0.0);
         let base = model.has_floating_base();
-        let nb = if base { 6 } else { 0 };
         for jt in &model.joints[1..] {
             if jt.nv() == 1 && jt.nq() == 1 {
                 post[jt.idx_v] = self.posture_gain * (self.posture[jt.idx_q] - self.q_des[jt.idx_q]);
@@ -170,28 +258,32 @@ impl CogIk {
                 post[3 + k] = self.posture_gain * w_local[k];
             }
         }
-        let _ = nb;
-        let mut n_post = post.clone();
-        if jc.nrows() > 0 {
-            n_post -= pinv_c(&(jc * &post));
+        ws.n_post.copy_from(&ws.post);
+        if k > 0 {
+            let y = ws.y.sized(k);
+            y.gemv(1.0, jc, &ws.post, 0.0);
+            pinv_apply(jc_t, fa, y, &mut ws.tmp);
+            ws.n_post -= &ws.tmp;
         }
-        let jcc_post = &jcc * &n_post;
-        n_post -= pinv_cc(&DVector::from_column_slice(jcc_post.as_slice()));
-        v += n_post;
+        ws.y3.gemv(1.0, &ws.jcc, &ws.n_post, 0.0);
+        pinv_apply(&ws.jcc_t, fb, &mut ws.y3, &mut ws.tmp);
+        ws.n_post -= &ws.tmp;
+        ws.v += &ws.n_post;
         // Integrate.
-        let mut q_next = vec![0.0; model.nq];
-        integrate(model, &self.q_des, v.as_slice(), dt, &mut q_next);
-        self.q_des = q_next;
+        integrate(model, &self.q_des, ws.v.as_slice(), dt, &mut ws.q_next);
+        std::mem::swap(&mut self.q_des, &mut ws.q_next);
         // q̈_des by difference, low-passed (time constant `accel_filter`) so a change of the constraint set
         // (a foot released or restored) does not turn a step in v_des into an impulse.
         if self.started {
             let alpha = (dt / self.accel_filter.max(dt)).min(1.0);
-            let raw = (&v - &self.v_des) / dt;
-            self.a_des += (raw - &self.a_des) * alpha;
+            for i in 0..nv {
+                let raw = (ws.v[i] - self.v_des[i]) / dt;
+                self.a_des[i] += (raw - self.a_des[i]) * alpha;
+            }
         } else {
             self.a_des.fill(0.0);
         }
-        self.v_des = v;
+        std::mem::swap(&mut self.v_des, &mut ws.v);
         self.started = true;
         &self.v_des
     }

@@ -2,38 +2,66 @@
 //! both `Qᵀ x` and `Q x` are applied without forming `Q`. Written here because nalgebra's QR applies only
 //! `Qᵀ` (its reflection signs are private) and allocates per factorization; this one reuses its buffers.
 
+use super::workspace::Mat;
 use nalgebra::DMatrix;
 
 #[derive(Clone, Debug, Default)]
 pub struct Householder {
     m: usize,
     k: usize,
-    /// Reflection vectors `v_j` (column j, rows j..m), unit first entry implied by storage of all rows.
-    v: DMatrix<f64>,
+    /// Reflection vectors `v_j` (column j of an `m × k` column-major array, rows j..m).
+    v: Vec<f64>,
     beta: Vec<f64>,
     /// `R` (k × k, upper triangle).
-    r: DMatrix<f64>,
-    work: DMatrix<f64>,
+    r: Mat,
+    work: Vec<f64>,
 }
 
 impl Householder {
     /// Factors `a` (`m × k`, `m ≥ k`).
     pub fn factor(&mut self, a: &DMatrix<f64>) {
         let (m, k) = a.shape();
+        self.start(m, k);
+        self.work.copy_from_slice(a.as_slice());
+        self.finish();
+    }
+
+    /// Factors `aᵀ` (`a` is `k × m`, `m ≥ k`) without forming it.
+    pub fn factor_transposed(&mut self, a: &DMatrix<f64>) {
+        let (k, m) = a.shape();
+        self.start(m, k);
+        for c in 0..k {
+            for r in 0..m {
+                self.work[c * m + r] = a[(c, r)];
+            }
+        }
+        self.finish();
+    }
+
+    /// Factors the first `k` columns of `a` (`m × ≥k`).
+    pub fn factor_columns(&mut self, a: &DMatrix<f64>, k: usize) {
+        let m = a.nrows();
+        self.start(m, k);
+        self.work.copy_from_slice(&a.as_slice()[..m * k]);
+        self.finish();
+    }
+
+    fn start(&mut self, m: usize, k: usize) {
         assert!(m >= k, "Householder QR needs a tall matrix");
         self.m = m;
         self.k = k;
-        if self.work.shape() != (m, k) {
-            self.work = DMatrix::zeros(m, k);
-            self.v = DMatrix::zeros(m, k);
-            self.r = DMatrix::zeros(k, k);
-        }
-        self.work.copy_from(a);
-        self.v.fill(0.0);
+        // Within the capacity of the largest factorization seen: no allocation.
+        self.work.resize(m * k, 0.0);
+        self.v.clear();
+        self.v.resize(m * k, 0.0);
         self.beta.clear();
+    }
+
+    fn finish(&mut self) {
+        let (m, k) = (self.m, self.k);
         // Column-major storage: column c is the slice [c m, (c + 1) m).
-        let w = self.work.as_mut_slice();
-        let vs = self.v.as_mut_slice();
+        let w = &mut self.work[..];
+        let vs = &mut self.v[..];
         for j in 0..k {
             let col = &w[j * m + j..(j + 1) * m];
             let norm = col.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -45,16 +73,13 @@ impl Householder {
             let beta = if vtv > 0.0 { 2.0 / vtv } else { 0.0 };
             self.beta.push(beta);
             // Columns j.. of the working matrix: A ← (I − β v vᵀ) A.
-            for c in j..k {
-                let wc = &mut w[c * m + j..(c + 1) * m];
-                let f = beta * v.iter().zip(wc.iter()).map(|(a, b)| a * b).sum::<f64>();
-                wc.iter_mut().zip(v.iter()).for_each(|(x, vi)| *x -= f * vi);
-            }
+            reflect_columns(v, beta, &mut w[j * m..], m, j, k - j);
         }
-        self.r.fill(0.0);
+        let r = self.r.shaped(k, k);
+        r.fill(0.0);
         for c in 0..k {
-            for r in 0..=c {
-                self.r[(r, c)] = self.work[(r, c)];
+            for i in 0..=c {
+                r[(i, c)] = w[c * m + i];
             }
         }
     }
@@ -66,16 +91,30 @@ impl Householder {
         self.k
     }
     pub fn r(&self) -> &DMatrix<f64> {
-        &self.r
+        &self.r.m
     }
 
     #[inline]
     fn reflect(&self, j: usize, x: &mut [f64]) {
         let m = self.m;
-        let v = &self.v.as_slice()[j * m + j..(j + 1) * m];
-        let x = &mut x[j..m];
-        let f = self.beta[j] * v.iter().zip(x.iter()).map(|(a, b)| a * b).sum::<f64>();
-        x.iter_mut().zip(v).for_each(|(xi, vi)| *xi -= f * vi);
+        let v = &self.v[j * m + j..(j + 1) * m];
+        reflect_columns(v, self.beta[j], x, m, j, 1);
+    }
+
+    /// `X ← Qᵀ X` for the `count` columns of `x` (column-major, `m` rows each), several at a time.
+    pub fn apply_qt_columns(&self, x: &mut [f64], count: usize) {
+        let m = self.m;
+        for j in 0..self.k {
+            reflect_columns(&self.v[j * m + j..(j + 1) * m], self.beta[j], x, m, j, count);
+        }
+    }
+
+    /// `X ← Q X` for the `count` columns of `x` (column-major, `m` rows each).
+    pub fn apply_q_columns(&self, x: &mut [f64], count: usize) {
+        let m = self.m;
+        for j in (0..self.k).rev() {
+            reflect_columns(&self.v[j * m + j..(j + 1) * m], self.beta[j], x, m, j, count);
+        }
     }
 
     /// `x ← Qᵀ x`.
@@ -97,9 +136,9 @@ impl Householder {
         for i in (0..self.k).rev() {
             let mut s = x[i];
             for c in i + 1..self.k {
-                s -= self.r[(i, c)] * x[c];
+                s -= self.r.m[(i, c)] * x[c];
             }
-            let d = self.r[(i, i)];
+            let d = self.r.m[(i, i)];
             if d.abs() < 1e-14 {
                 return false;
             }
@@ -113,15 +152,61 @@ impl Householder {
         for i in 0..self.k {
             let mut s = x[i];
             for c in 0..i {
-                s -= self.r[(c, i)] * x[c];
+                s -= self.r.m[(c, i)] * x[c];
             }
-            let d = self.r[(i, i)];
+            let d = self.r.m[(i, i)];
             if d.abs() < 1e-14 {
                 return false;
             }
             x[i] = s / d;
         }
         true
+    }
+}
+
+/// `x_c ← x_c − β v (vᵀ x_c)` on rows `j..m` of the `count` columns `x_c` of `x` (column-major, `m` rows
+/// each). Each column's dot product is summed in order, as `Iterator::sum` does, four columns at a time
+/// (independent chains the CPU overlaps), so every column gets the bits of the one-at-a-time loop.
+#[inline]
+fn reflect_columns(v: &[f64], beta: f64, x: &mut [f64], m: usize, j: usize, count: usize) {
+    let len = m - j;
+    debug_assert_eq!(v.len(), len);
+    let mut c = 0;
+    while c + 4 <= count {
+        let block = &mut x[c * m..(c + 4) * m];
+        let (x0, rest) = block.split_at_mut(m);
+        let (x1, rest) = rest.split_at_mut(m);
+        let (x2, x3) = rest.split_at_mut(m);
+        let (x0, x1, x2, x3) = (&mut x0[j..], &mut x1[j..], &mut x2[j..], &mut x3[j..m]);
+        let (mut s0, mut s1, mut s2, mut s3) = (-0.0f64, -0.0f64, -0.0f64, -0.0f64);
+        for i in 0..len {
+            let vi = v[i];
+            s0 += vi * x0[i];
+            s1 += vi * x1[i];
+            s2 += vi * x2[i];
+            s3 += vi * x3[i];
+        }
+        let (f0, f1, f2, f3) = (beta * s0, beta * s1, beta * s2, beta * s3);
+        for i in 0..len {
+            let vi = v[i];
+            x0[i] -= f0 * vi;
+            x1[i] -= f1 * vi;
+            x2[i] -= f2 * vi;
+            x3[i] -= f3 * vi;
+        }
+        c += 4;
+    }
+    while c < count {
+        let xc = &mut x[c * m + j..(c + 1) * m];
+        let mut s = -0.0f64;
+        for i in 0..len {
+            s += v[i] * xc[i];
+        }
+        let f = beta * s;
+        for i in 0..len {
+            xc[i] -= f * v[i];
+        }
+        c += 1;
     }
 }
 

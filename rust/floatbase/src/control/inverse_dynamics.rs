@@ -12,14 +12,15 @@
 //! freedom) and `λ = R⁻¹ S_c Qᵀ (M q̈_ref + h − Sᵀ τ)`, with no contact force measured. Both need a
 //! consistent `q̈_ref`, `J_c q̈_ref + J̇_c v = 0`; [`project_consistent`] makes one.
 
-use crate::model::Model;
 use super::householder::Householder;
+use super::workspace::{cholesky_in_place, cholesky_solve_vec, resize_vector, Mat, Vector};
+use crate::model::Model;
 use nalgebra::{Cholesky, DMatrix, DVector};
 
 /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + J̇_c v)`: the nearest acceleration (Euclidean) that keeps the contacts.
 pub fn project_consistent(jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
     if jc.nrows() > 0 {
-        ContactQr::new(jc).project(jc, drift, qdd);
+        ContactQr::new(jc).project_in_place(jc, drift, qdd);
     }
 }
 
@@ -33,12 +34,24 @@ pub struct IdSolution {
 }
 
 /// The QR decomposition `J_cᵀ = Q [R; 0]` of a contact Jacobian, kept as Householder reflections (the full
-/// `Q` is applied, never formed), with what the QR law needs from it.
+/// `Q` is applied, never formed), with what the QR law needs from it and the scratch space of its solves
+/// (reused: once warmed up on each contact set, factoring and solving allocate nothing).
 #[derive(Clone, Debug, Default)]
 pub struct ContactQr {
     h: Householder,
     k: usize,
     nv: usize,
+    // Scratch.
+    residual: Vector,
+    full: DVector<f64>,
+    b: DVector<f64>,
+    qt_b: DVector<f64>,
+    units: DMatrix<f64>,
+    base_rows: Mat,
+    gram: Mat,
+    y: Vector,
+    st_tau: DVector<f64>,
+    lambda_parked: Vec<DVector<f64>>,
 }
 
 impl ContactQr {
@@ -53,33 +66,46 @@ impl ContactQr {
         self.k = jc.nrows();
         self.nv = jc.ncols();
         if self.k > 0 {
-            self.h.factor(&jc.transpose());
+            self.h.factor_transposed(jc);
+        }
+        for buf in [&mut self.full, &mut self.b, &mut self.qt_b, &mut self.st_tau] {
+            if buf.len() != self.nv {
+                *buf = DVector::zeros(self.nv);
+            }
         }
     }
 
-    fn qt(&self, x: &mut DVector<f64>) {
-        if self.k > 0 {
-            self.h.apply_qt(x.as_mut_slice());
+    fn qt(h: &Householder, k: usize, x: &mut DVector<f64>) {
+        if k > 0 {
+            h.apply_qt(x.as_mut_slice());
         }
     }
 
-    fn q(&self, x: &mut DVector<f64>) {
-        if self.k > 0 {
-            self.h.apply_q(x.as_mut_slice());
+    fn q(h: &Householder, k: usize, x: &mut DVector<f64>) {
+        if k > 0 {
+            h.apply_q(x.as_mut_slice());
         }
     }
 
     /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + drift)`, with `J_c⁺ = Q₁ R⁻ᵀ` from the thin factor `J_cᵀ = Q₁ R`.
     pub fn project(&self, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
+        self.clone().project_in_place(jc, drift, qdd);
+    }
+
+    /// [`ContactQr::project`] in the factor's scratch space (no allocation).
+    pub fn project_in_place(&mut self, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
         if self.k == 0 {
             return;
         }
-        let residual = jc * &*qdd + drift;
-        let mut full = DVector::zeros(self.nv);
-        full.rows_mut(0, self.k).copy_from(&residual);
+        let residual = self.residual.sized(self.k);
+        residual.gemv(1.0, jc, qdd, 0.0);
+        *residual += drift;
+        let full = &mut self.full;
+        full.fill(0.0);
+        full.rows_mut(0, self.k).copy_from(residual);
         if self.h.solve_rt(full.as_mut_slice()) {
-            self.q(&mut full);
-            *qdd -= full;
+            Self::q(&self.h, self.k, full);
+            *qdd -= &*full;
         }
     }
 
@@ -87,58 +113,93 @@ impl ContactQr {
     /// `S_u Qᵀ Sᵀ = Q_uᵀ Sᵀ` has Gram matrix `Q_uᵀ Sᵀ S Q_u = I − Bᵀ B` (`B`: the base rows of `Q_u`, as
     /// `Q_uᵀ Q_u = I`), so `τ = (Q_uᵀ Sᵀ)⁺ Q_uᵀ b = S Q_u (I − BᵀB)⁻¹ Q_uᵀ b` without forming `Q_uᵀ Sᵀ`.
     pub fn solve(&self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
+        let mut out = IdSolution { tau: DVector::zeros(actuated(model)), lambda: DVector::zeros(self.k) };
+        self.clone().solve_into(model, m, h, qdd_ref, &mut out);
+        out
+    }
+
+    /// [`ContactQr::solve`] into `out` (`out.tau` of `n` entries; `out.lambda` is resized, and allocates
+    /// nothing once it has had each size).
+    pub fn solve_into(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>, out: &mut IdSolution) {
         let nv = model.nv;
         let nb = nv - actuated(model);
         let k = self.k;
-        let b = m * qdd_ref + h;
-        let mut qt_b = b.clone();
-        self.qt(&mut qt_b);
+        if out.tau.len() != nv - nb {
+            out.tau = DVector::zeros(nv - nb);
+        }
+        // b = M q̈ + h.
+        self.b.gemv(1.0, m, qdd_ref, 0.0);
+        self.b += h;
+        self.qt_b.copy_from(&self.b);
+        Self::qt(&self.h, k, &mut self.qt_b);
         let nu = nv - k; // rows free of λ
         if nu > nv - nb {
-            return self.solve_dense(model, &qt_b);
+            let sol = self.solve_dense(model);
+            out.tau.copy_from(&sol.tau);
+            out.lambda = sol.lambda;
+            return;
         }
         // B = rows 0..nb of Q_u: (Qᵀ e_r)[k..] for the base coordinates r.
-        let mut base_rows = DMatrix::zeros(nb, nu);
-        let mut e = DVector::zeros(nv);
-        for r in 0..nb {
-            e.fill(0.0);
-            e[r] = 1.0;
-            self.qt(&mut e);
-            base_rows.row_mut(r).copy_from(&e.rows(k, nu).transpose());
+        let base_rows = self.base_rows.shaped(nb, nu);
+        if self.units.shape() != (nv, nb) {
+            self.units = DMatrix::zeros(nv, nb);
         }
-        let gram = DMatrix::identity(nu, nu) - base_rows.transpose() * &base_rows;
-        match Cholesky::new(gram) {
-            Some(ch) => {
-                let y = ch.solve(&qt_b.rows(k, nu).into_owned());
-                let mut full = DVector::zeros(nv);
-                full.rows_mut(k, nu).copy_from(&y);
-                self.q(&mut full);
-                let tau = full.rows(nb, nv - nb).into_owned();
-                let lambda = self.recover_lambda(nb, &qt_b, &tau);
-                IdSolution { tau, lambda }
+        self.units.fill(0.0);
+        for r in 0..nb {
+            self.units[(r, r)] = 1.0;
+        }
+        if k > 0 {
+            self.h.apply_qt_columns(self.units.as_mut_slice(), nb);
+        }
+        for r in 0..nb {
+            for c in 0..nu {
+                base_rows[(r, c)] = self.units[(k + c, r)];
             }
-            None => self.solve_dense(model, &qt_b),
+        }
+        let gram = self.gram.shaped(nu, nu);
+        super::workspace::tr_mul_fma(base_rows, base_rows, gram, true);
+        for c in 0..nu {
+            for r in 0..nu {
+                gram[(r, c)] = if r == c { 1.0 - gram[(r, c)] } else { 0.0 - gram[(r, c)] };
+            }
+        }
+        if cholesky_in_place(gram) {
+            let y = self.y.sized(nu);
+            y.copy_from(&self.qt_b.rows(k, nu));
+            cholesky_solve_vec(gram, y);
+            self.full.fill(0.0);
+            self.full.rows_mut(k, nu).copy_from(y);
+            Self::q(&self.h, k, &mut self.full);
+            out.tau.copy_from(&self.full.rows(nb, nv - nb));
+            resize_vector(&mut out.lambda, &mut self.lambda_parked, k);
+            self.recover_lambda_into(nb, &out.tau, &mut out.lambda);
+        } else {
+            let sol = self.solve_dense(model);
+            out.tau.copy_from(&sol.tau);
+            out.lambda = sol.lambda;
         }
     }
 
-    /// `λ = R⁻¹ S_c Qᵀ (b − Sᵀ τ)`.
-    fn recover_lambda(&self, nb: usize, qt_b: &DVector<f64>, tau: &DVector<f64>) -> DVector<f64> {
+    /// `λ = R⁻¹ S_c Qᵀ (b − Sᵀ τ)` into `lambda` (`k` entries), from `Qᵀ b` in `self.qt_b`.
+    fn recover_lambda_into(&mut self, nb: usize, tau: &DVector<f64>, lambda: &mut DVector<f64>) {
         if self.k == 0 {
-            return DVector::zeros(0);
+            return;
         }
-        let mut st_tau = DVector::zeros(self.nv);
+        let st_tau = &mut self.st_tau;
+        st_tau.fill(0.0);
         st_tau.rows_mut(nb, self.nv - nb).copy_from(tau);
-        self.qt(&mut st_tau);
-        let mut top = (qt_b - st_tau).rows(0, self.k).into_owned();
-        if !self.h.solve_r(top.as_mut_slice()) {
-            top.fill(0.0);
+        Self::qt(&self.h, self.k, st_tau);
+        for i in 0..self.k {
+            lambda[i] = self.qt_b[i] - st_tau[i];
         }
-        top
+        if !self.h.solve_r(lambda.as_mut_slice()) {
+            lambda.fill(0.0);
+        }
     }
 
     /// The law with `Q_uᵀ Sᵀ` formed, for what the Gram shortcut does not cover (no contact: more
-    /// λ-free rows than joints, least squares; or a rank-deficient contact set).
-    fn solve_dense(&self, model: &Model, qt_b: &DVector<f64>) -> IdSolution {
+    /// λ-free rows than joints, least squares; or a rank-deficient contact set). Allocates.
+    fn solve_dense(&mut self, model: &Model) -> IdSolution {
         let nv = model.nv;
         let nb = nv - actuated(model);
         let k = self.k;
@@ -147,12 +208,13 @@ impl ContactQr {
         for c in 0..nv - nb {
             col.fill(0.0);
             col[nb + c] = 1.0;
-            self.qt(&mut col);
+            Self::qt(&self.h, k, &mut col);
             qt_st.set_column(c, &col);
         }
         let a_u = qt_st.rows(k, nv - k).into_owned();
-        let tau = pinv_solve(&a_u, &qt_b.rows(k, nv - k).into_owned());
-        let lambda = self.recover_lambda(nb, qt_b, &tau);
+        let tau = pinv_solve(&a_u, &self.qt_b.rows(k, nv - k).into_owned());
+        let mut lambda = DVector::zeros(k);
+        self.recover_lambda_into(nb, &tau, &mut lambda);
         IdSolution { tau, lambda }
     }
 }
@@ -175,16 +237,57 @@ pub fn qr_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f6
 
 /// The force-measurement law: torques from `M`, `h`, `J_c`, the measured contact wrenches `λ` and `q̈_ref`.
 pub fn force_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>) -> DVector<f64> {
-    let nv = model.nv;
-    let n = actuated(model);
-    let nb = nv - n;
-    // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)].
-    let Some(mch) = Cholesky::new(m.clone()) else { return DVector::zeros(n) };
-    let minv = mch.inverse();
-    let smst = minv.view((nb, nb), (n, n)).into_owned();
-    let bias = if jc.nrows() > 0 { h - jc.transpose() * lambda } else { h.clone() };
-    let rhs = qdd_ref.rows(nb, n) + minv.rows(nb, n) * bias;
-    Cholesky::new(smst).map(|ch| ch.solve(&rhs)).unwrap_or_else(|| DVector::zeros(n))
+    let mut tau = DVector::zeros(actuated(model));
+    ForceLaw::default().solve(model, m, h, jc, lambda, qdd_ref, &mut tau);
+    tau
+}
+
+/// The force-measurement law with its scratch space (no allocation once sized).
+///
+/// `τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)]` needs no inverse of `M`: with `M = [A B; Bᵀ C]`
+/// (`A` the base block), `S M⁻¹ Sᵀ = P⁻¹` for the Schur complement `P = C − Bᵀ A⁻¹ B`, and
+/// `S M⁻¹ x = P⁻¹ (x_j − Bᵀ A⁻¹ x_b)`, so `τ = P q̈_j + x_j − Bᵀ A⁻¹ x_b`
+/// `= C q̈_j + x_j + Bᵀ y` with `y = −A⁻¹ (B q̈_j + x_b)`: the base acceleration the base rows of the
+/// dynamics imply, `x = h − J_cᵀ λ`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ForceLaw {
+    bias: DVector<f64>,
+    a: DMatrix<f64>,
+    y: DVector<f64>,
+}
+
+impl ForceLaw {
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>, tau: &mut DVector<f64>) {
+        let nv = model.nv;
+        let n = actuated(model);
+        let nb = nv - n;
+        if self.bias.len() != nv {
+            self.bias = DVector::zeros(nv);
+            self.a = DMatrix::zeros(nb, nb);
+            self.y = DVector::zeros(nb);
+        }
+        self.bias.copy_from(h);
+        if jc.nrows() > 0 {
+            self.bias.gemv_tr(-1.0, jc, lambda, 1.0);
+        }
+        let qj = qdd_ref.rows(nb, n);
+        // τ = C q̈_j + x_j (+ Bᵀ y).
+        tau.copy_from(&self.bias.rows(nb, n));
+        tau.gemv(1.0, &m.view((nb, nb), (n, n)), &qj, 1.0);
+        if nb == 0 {
+            return;
+        }
+        self.a.copy_from(&m.view((0, 0), (nb, nb)));
+        if !cholesky_in_place(&mut self.a) {
+            tau.fill(0.0);
+            return;
+        }
+        self.y.copy_from(&self.bias.rows(0, nb));
+        self.y.gemv(1.0, &m.view((0, nb), (nb, n)), &qj, 1.0);
+        cholesky_solve_vec(&self.a, &mut self.y);
+        tau.gemv_tr(-1.0, &m.view((0, nb), (nb, n)), &self.y, 1.0);
+    }
 }
 
 /// Number of actuated coordinates (all but a free-flyer root's six).
@@ -262,6 +365,40 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_schur_force_law_equals_the_dense_inverse_one() {
+        // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)] with M⁻¹ formed, the law as first written.
+        let model = nao();
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(3);
+        let feet = ContactSet::nao_feet(&model).unwrap();
+        let n = model.nv - 6;
+        let mut worst: f64 = 0.0;
+        for _ in 0..20 {
+            let mut q = crate::model::nao::standing_configuration(&model);
+            for x in q[7..].iter_mut() {
+                *x += rng.range(-0.3, 0.3);
+            }
+            let v: Vec<f64> = (0..model.nv).map(|_| rng.range(-0.5, 0.5)).collect();
+            let (mut m, h) = dynamics(&model, &mut data, &q, &v);
+            for k in 6..model.nv {
+                m[(k, k)] += 0.005;
+            }
+            let mut jc = DMatrix::zeros(0, 0);
+            feet.jacobian(&model, &mut data, &q, &mut jc);
+            let lambda = DVector::from_fn(12, |_, _| rng.range(-20.0, 20.0));
+            let qdd = random_qdd(&mut rng, model.nv, 2.0);
+            let minv = m.clone().cholesky().unwrap().inverse();
+            let smst = minv.view((6, 6), (n, n)).into_owned();
+            let rhs = qdd.rows(6, n) + minv.rows(6, n) * (&h - jc.transpose() * &lambda);
+            let dense = smst.cholesky().unwrap().solve(&rhs);
+            let tau = force_law(&model, &m, &h, &jc, &lambda, &qdd);
+            worst = worst.max((&tau - &dense).amax() / dense.amax());
+        }
+        eprintln!("Schur vs dense force law: relative difference {worst:.2e}");
+        assert!(worst < 1e-10, "{worst}");
+    }
+
     /// The wrench `[f; n]` the ground exerts on a sole, moments about the sole frame origin.
     fn sole_wrench(sim: &Sim, geometry: &str, origin: &Vec3) -> DVector<f64> {
         let g = sim.model.geometries.iter().position(|x| x.name == geometry).unwrap();
@@ -334,32 +471,72 @@ mod tests {
 /// `Δλ = B y`, `y = argmin ‖W^½ (λ + B y − λ_des)‖²` (Righetti, Buchli, Mistry & Schaal, ICRA 2011,
 /// optimize the same freedom).
 pub fn distribute_internal_forces(model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
-    let k = jc.nrows();
-    let nb = model.nv - actuated(model);
-    if k <= nb || nb == 0 {
-        return;
-    }
-    let jcb = jc.columns(0, nb).into_owned(); // k × 6
-    // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
-    let mut qr = Householder::default();
-    qr.factor(&jcb);
-    let mut basis = DMatrix::zeros(k, k - nb);
-    let mut e = vec![0.0; k];
-    for c in 0..k - nb {
-        e.iter_mut().for_each(|x| *x = 0.0);
-        e[nb + c] = 1.0;
-        qr.apply_q(&mut e);
-        basis.set_column(c, &DVector::from_column_slice(&e));
-    }
-    let mut wb = basis.clone();
-    for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
-        row *= *w;
-    }
-    let lhs = basis.transpose() * &wb;
-    let rhs = -(wb.transpose() * (&sol.lambda - desired));
-    if let Some(ch) = Cholesky::new(lhs) {
-        let dl = &basis * ch.solve(&rhs);
-        sol.tau -= jc.columns(nb, model.nv - nb).transpose() * &dl;
-        sol.lambda += dl;
+    InternalForces::default().distribute(model, jc, desired, weights, sol);
+}
+
+/// [`distribute_internal_forces`] with its scratch space (no allocation once sized).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct InternalForces {
+    qr: Householder,
+    basis: Mat,
+    wb: Mat,
+    wb_t: Mat,
+    lhs: Mat,
+    diff: Vector,
+    rhs: Vector,
+    dl: Vector,
+    dtau: DVector<f64>,
+}
+
+impl InternalForces {
+    pub fn distribute(&mut self, model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
+        let k = jc.nrows();
+        let nv = model.nv;
+        let nb = nv - actuated(model);
+        if k <= nb || nb == 0 {
+            return;
+        }
+        let free = k - nb;
+        // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
+        self.qr.factor_columns(jc, nb);
+        let basis = self.basis.shaped(k, free);
+        basis.fill(0.0);
+        for c in 0..free {
+            basis[(nb + c, c)] = 1.0;
+        }
+        self.qr.apply_q_columns(basis.as_mut_slice(), free);
+        let wb = self.wb.shaped(k, free);
+        wb.copy_from(basis);
+        for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
+            row *= *w;
+        }
+        let lhs = self.lhs.shaped(free, free);
+        super::workspace::tr_mul_fma(basis, wb, lhs, false);
+        let diff = self.diff.sized(k);
+        diff.copy_from(&sol.lambda);
+        *diff -= desired;
+        let wb_t = self.wb_t.shaped(free, k);
+        super::workspace::transpose_into(wb, wb_t);
+        let rhs = self.rhs.sized(free);
+        rhs.gemv(1.0, wb_t, diff, 0.0);
+        rhs.neg_mut();
+        if cholesky_in_place(lhs) {
+            cholesky_solve_vec(lhs, rhs);
+            let dl = self.dl.sized(k);
+            dl.gemv(1.0, basis, rhs, 0.0);
+            if self.dtau.len() != nv - nb {
+                self.dtau = DVector::zeros(nv - nb);
+            }
+            // Δτ = J_c,jᵀ Δλ: column by column of J_c,j, as the product with its transpose.
+            for i in 0..nv - nb {
+                let mut s = 0.0;
+                for r in 0..k {
+                    s += jc[(r, nb + i)] * dl[r];
+                }
+                self.dtau[i] = s;
+            }
+            sol.tau -= &self.dtau;
+            sol.lambda += &*dl;
+        }
     }
 }

@@ -1,0 +1,183 @@
+//! Scratch buffers of the controllers, reused from tick to tick so a tick allocates nothing once every
+//! shape it needs has been seen (a change of the contact set changes the shapes: the buffers of the
+//! shapes not in use are parked, not dropped), and the in-place Cholesky the solves use.
+
+use nalgebra::{DMatrix, DVector};
+
+/// A matrix whose shape may change between ticks, with the buffers of its other shapes parked.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Mat {
+    pub m: DMatrix<f64>,
+    parked: Vec<DMatrix<f64>>,
+}
+
+impl Mat {
+    /// The matrix with shape `r × c` (contents unspecified: a buffer of that shape seen before, or zeros).
+    pub fn shaped(&mut self, r: usize, c: usize) -> &mut DMatrix<f64> {
+        reshape(&mut self.m, &mut self.parked, r, c);
+        &mut self.m
+    }
+}
+
+/// A vector whose length may change between ticks.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Vector {
+    pub v: DVector<f64>,
+    parked: Vec<DVector<f64>>,
+}
+
+impl Vector {
+    pub fn sized(&mut self, n: usize) -> &mut DVector<f64> {
+        resize_vector(&mut self.v, &mut self.parked, n);
+        &mut self.v
+    }
+}
+
+/// Gives `m` the shape `r × c`, swapping in a parked buffer of that shape when there is one.
+pub(crate) fn reshape(m: &mut DMatrix<f64>, parked: &mut Vec<DMatrix<f64>>, r: usize, c: usize) {
+    if m.shape() == (r, c) {
+        return;
+    }
+    match parked.iter().position(|p| p.shape() == (r, c)) {
+        Some(i) => std::mem::swap(m, &mut parked[i]),
+        None => {
+            let old = std::mem::replace(m, DMatrix::zeros(r, c));
+            parked.push(old);
+        }
+    }
+}
+
+/// [`reshape`] for a vector.
+pub(crate) fn resize_vector(v: &mut DVector<f64>, parked: &mut Vec<DVector<f64>>, n: usize) {
+    if v.len() == n {
+        return;
+    }
+    match parked.iter().position(|p| p.len() == n) {
+        Some(i) => std::mem::swap(v, &mut parked[i]),
+        None => {
+            let old = std::mem::replace(v, DVector::zeros(n));
+            parked.push(old);
+        }
+    }
+}
+
+/// Cholesky factor `A = L Lᴴ` in place (the lower triangle of `a` becomes `L`; only it is read), the
+/// same operations as `nalgebra::Cholesky::new` (so bit for bit its factor) but keeping the buffer when
+/// `A` is not positive definite (then false).
+pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
+    let n = a.nrows();
+    debug_assert_eq!(n, a.ncols());
+    for j in 0..n {
+        for k in 0..j {
+            let factor = -a[(j, k)];
+            let (mut col_j, col_k) = a.columns_range_pair_mut(j, k);
+            let mut col_j = col_j.rows_range_mut(j..);
+            let col_k = col_k.rows_range(j..);
+            col_j.axpy(factor, &col_k, 1.0);
+        }
+        let diag = a[(j, j)];
+        if diag == 0.0 || diag < 0.0 || diag.is_nan() {
+            return false;
+        }
+        let denom = diag.sqrt();
+        a[(j, j)] = denom;
+        let mut col = a.view_range_mut(j + 1.., j);
+        col /= denom;
+    }
+    true
+}
+
+/// `b ← A⁻¹ b` with the factor of [`cholesky_in_place`] (as `nalgebra::Cholesky::solve_mut`).
+pub(crate) fn cholesky_solve<S>(l: &DMatrix<f64>, b: &mut nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, S>)
+where
+    S: nalgebra::StorageMut<f64, nalgebra::Dyn, nalgebra::Dyn>,
+{
+    l.solve_lower_triangular_unchecked_mut(b);
+    l.ad_solve_lower_triangular_unchecked_mut(b);
+}
+
+/// [`cholesky_solve`] for a vector.
+pub(crate) fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut DVector<f64>) {
+    l.solve_lower_triangular_unchecked_mut(b);
+    l.ad_solve_lower_triangular_unchecked_mut(b);
+}
+
+/// `out ← aᵀ` (`out` already `c × r`).
+pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (r, c) = a.shape();
+    debug_assert_eq!(out.shape(), (c, r));
+    for j in 0..c {
+        for i in 0..r {
+            out[(j, i)] = a[(i, j)];
+        }
+    }
+}
+
+/// `out ← aᵀ b` (`a`: `n × r`, `b`: `n × c`, `out`: `r × c`), each entry a chain of fused multiply-adds
+/// over the inner index in order, from zero. That is what nalgebra's product of dynamic matrices larger
+/// than 5 × 5 computes through `matrixmultiply` on FMA hardware (one accumulator per entry, the inner
+/// index in order), so the controllers' products keep its bits, without its packing buffers' allocations.
+/// With `symmetric` (`a = b`), the lower triangle is computed and mirrored (the same products, so the
+/// same bits).
+pub(crate) fn tr_mul_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, symmetric: bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has FMA.
+            unsafe { tr_mul_fma_hw(a, b, out, symmetric) };
+            return;
+        }
+    }
+    tr_mul_kernel(a, b, out, symmetric);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn tr_mul_fma_hw(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, symmetric: bool) {
+    tr_mul_kernel(a, b, out, symmetric);
+}
+
+#[inline(always)]
+fn tr_mul_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, symmetric: bool) {
+    let n = a.nrows();
+    let (r, c) = (a.ncols(), b.ncols());
+    assert!(b.nrows() == n && out.shape() == (r, c));
+    let (a, b) = (a.as_slice(), b.as_slice());
+    for j in 0..c {
+        let bj = &b[j * n..(j + 1) * n];
+        let start = if symmetric { j } else { 0 };
+        let mut i = start;
+        while i + 4 <= r {
+            let (a0, a1, a2, a3) = (&a[i * n..(i + 1) * n], &a[(i + 1) * n..(i + 2) * n], &a[(i + 2) * n..(i + 3) * n], &a[(i + 3) * n..(i + 4) * n]);
+            let (mut s0, mut s1, mut s2, mut s3) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            for k in 0..n {
+                let x = bj[k];
+                s0 = a0[k].mul_add(x, s0);
+                s1 = a1[k].mul_add(x, s1);
+                s2 = a2[k].mul_add(x, s2);
+                s3 = a3[k].mul_add(x, s3);
+            }
+            out[(i, j)] = s0;
+            out[(i + 1, j)] = s1;
+            out[(i + 2, j)] = s2;
+            out[(i + 3, j)] = s3;
+            i += 4;
+        }
+        while i < r {
+            let ai = &a[i * n..(i + 1) * n];
+            let mut s = 0.0f64;
+            for k in 0..n {
+                s = ai[k].mul_add(bj[k], s);
+            }
+            out[(i, j)] = s;
+            i += 1;
+        }
+    }
+    if symmetric {
+        for j in 0..c {
+            for i in 0..j {
+                out[(i, j)] = out[(j, i)];
+            }
+        }
+    }
+}
