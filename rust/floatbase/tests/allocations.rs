@@ -5,6 +5,7 @@
 //! parallel) do not disturb the count.
 
 use floatbase::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet};
+use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode};
 use floatbase::model::nao::nao;
 use floatbase::sim::{Sim, SimOptions};
 use floatbase::tasks::BalanceTask;
@@ -94,4 +95,64 @@ fn the_controller_tick_does_not_allocate() {
         counts.push((name, n));
     }
     assert!(counts.iter().all(|(_, n)| *n == 0), "allocations in 10 ticks: {counts:?}");
+}
+
+/// Steps `env` from a reset with seed 1 for up to `steps` control steps after the first; returns the
+/// allocations of each step after the first (until an episode end, which is excluded).
+fn env_run(env: &mut NaoEnv, steps: usize, label: &str) -> Vec<usize> {
+    env.reset(Some(1), None).unwrap();
+    let dim = env.action_dim();
+    let action = |k: usize| -> Vec<f32> { (0..dim).map(|i| 0.3 * ((0.37 * (i + 1) as f64 * k as f64).sin() as f32)).collect() };
+    let actions: Vec<Vec<f32>> = (0..=steps).map(action).collect();
+    env.step(&actions[0]).unwrap();
+    let mut counts = Vec::new();
+    for (k, a) in actions[1..].iter().enumerate() {
+        let (n, out) = allocations(|| env.step(a).map(|o| (o.terminated, o.truncated)));
+        let (terminated, truncated) = out.unwrap();
+        counts.push(n);
+        if terminated || truncated {
+            eprintln!("{label}: episode ended at step {}", k + 2);
+            break;
+        }
+    }
+    counts
+}
+
+#[test]
+fn the_env_control_step_does_not_allocate() {
+    let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut failures = Vec::new();
+    for task in ["balance", "one_leg"] {
+        for residual in [ResidualMode::Torque, ResidualMode::Cog] {
+            for base in [BaseLaw::Qr, BaseLaw::Force] {
+                let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
+                config.residual = residual;
+                config.base = base;
+                // A push allocates its record (`StepOutcome::pushes` names the body): none in the window.
+                config.pushes.interval = (1e6, 1e6);
+                let mut env = NaoEnv::new(config).unwrap();
+                // One-leg: 450 control steps (4.5 s) cross pause, shift, the lift (a contact switch) and
+                // reach the one-foot balance.
+                let steps = if task == "balance" { 100 } else { 450 };
+                let label = format!("{task} {residual:?} {base:?}");
+                // Warm-up: the same episode once (the first contact switch and the first contact counts
+                // the simulator meets size buffers), then the measured one, after its first step.
+                let first = env_run(&mut env, steps, &label);
+                let counts = env_run(&mut env, steps, &label);
+                let total: usize = counts.iter().sum();
+                let first_total: usize = first.iter().sum();
+                eprintln!(
+                    "{label}: {:.2} allocations per control step over {} steps (warm-up episode: {:.2}, at most {} in a step)",
+                    total as f64 / counts.len() as f64,
+                    counts.len(),
+                    first_total as f64 / first.len() as f64,
+                    first.iter().max().unwrap()
+                );
+                if total > 0 {
+                    failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "allocations after the first step (step, count): {failures:?}");
 }

@@ -117,6 +117,28 @@ impl BalanceController {
         }
     }
 
+    /// Back to the state [`BalanceController::new`] gives at `q0` with `gains` (all contacts active, the QR
+    /// law), keeping the model, the contact frames and the scratch buffers (so a restarted controller
+    /// allocates nothing on the contact sets it has seen).
+    pub fn restart(&mut self, q0: &[f64], gains: BalanceGains) {
+        self.gains = gains;
+        let fresh = CogIk::new_settings();
+        self.ik.com_gain = gains.com_gain;
+        self.ik.posture_gain = gains.posture_gain;
+        self.ik.damping = fresh.0;
+        self.ik.accel_filter = fresh.1;
+        self.ik.posture.copy_from_slice(q0);
+        self.ik.reset(q0);
+        self.contacts.active.iter_mut().for_each(|a| *a = true);
+        self.last_active.copy_from_slice(&self.contacts.active);
+        self.last.tau.fill(0.0);
+        self.last.lambda.fill(0.0);
+        self.qdd_ref.fill(0.0);
+        self.sole_centre = Vec3::new(0.02, 0.0, 0.0);
+        self.law = InverseDynamicsLaw::Qr;
+        self.measured.fill(0.0);
+    }
+
     /// Restarts the IK at the measured configuration.
     pub fn reset(&mut self, q: &[f64]) {
         self.ik.reset(q);

@@ -111,12 +111,18 @@ fn pinv_apply(jt: &DMatrix<f64>, factor: Option<&DMatrix<f64>>, y: &mut DVector<
 }
 
 impl CogIk {
+    /// The defaults of `damping` and `accel_filter`.
+    pub(crate) fn new_settings() -> (f64, f64) {
+        (1e-8, 0.02)
+    }
+
     pub fn new(model: &Model, q0: &[f64]) -> CogIk {
+        let (damping, accel_filter) = Self::new_settings();
         CogIk {
             com_gain: 20.0,
             posture_gain: 2.0,
-            damping: 1e-8,
-            accel_filter: 0.02,
+            damping,
+            accel_filter,
             posture: q0.to_vec(),
             q_des: q0.to_vec(),
             v_des: DVector::zeros(model.nv),

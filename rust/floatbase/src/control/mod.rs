@@ -9,7 +9,7 @@ pub mod contacts;
 pub mod householder;
 pub mod inverse_dynamics;
 pub mod osc;
-mod workspace;
+pub(crate) mod workspace;
 
 pub use balance::{BalanceController, BalanceGains, BalanceTargets, InverseDynamicsLaw};
 pub use cog_ik::{CogIk, FrameRow, JointRow};

@@ -1,15 +1,15 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
 use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind};
-use crate::algorithms::{center_of_mass, forward_kinematics, update_frame_placements};
+use crate::algorithms::{center_of_mass, forward_kinematics};
 use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, InverseDynamicsLaw};
 use crate::model::nao::nao;
 use crate::model::{Data, Model};
 use crate::rng::Rng;
 use crate::sim::{Sim, SimError, SimOptions};
 use crate::spatial::{Inertia, Vec3};
-use crate::tasks::balance_run::{convex_hull, polygon_margin};
-use crate::tasks::push_recovery::fallen;
+use crate::tasks::balance_run::{convex_hull_into, polygon_margin};
+use crate::tasks::push_recovery::fallen_with_com;
 use crate::tasks::{BalanceTask, BalanceTaskParams, Phase, Side};
 use nalgebra::DVector;
 use std::collections::VecDeque;
@@ -89,6 +89,16 @@ pub struct NaoEnv {
     actuated_q: Vec<usize>,
     sole_geoms: [Option<usize>; 2],
     done: bool,
+    // Per-step scratch, kept so a control step allocates nothing.
+    action: Vec<f64>,
+    spare: Vec<Vec<f64>>,
+    zeros: Vec<f64>,
+    targets: BalanceTargets,
+    measured_parked: Vec<DVector<f64>>,
+    fsr: Vec<f64>,
+    q_meas: Vec<f64>,
+    points: Vec<[f64; 2]>,
+    hull: Vec<[f64; 2]>,
 }
 
 impl NaoEnv {
@@ -135,8 +145,18 @@ impl NaoEnv {
             actuated_q,
             sole_geoms,
             done: false,
+            action: Vec::new(),
+            spare: Vec::new(),
+            zeros: vec![0.0; q0.len()],
+            targets: BalanceTargets::default(),
+            measured_parked: Vec::new(),
+            fsr: Vec::new(),
+            q_meas: q0.clone(),
+            points: Vec::new(),
+            hull: Vec::new(),
             config,
         };
+        env.zeros = vec![0.0; env.nu()];
         env.last_action = vec![0.0; env.action_dim()];
         env.reset(Some(0), None)?;
         Ok(env)
@@ -233,7 +253,8 @@ impl NaoEnv {
         self.sim.seed(self.rng.next_u64());
         self.sim.reset_standing().map_err(|e| e.to_string())?;
         let q = self.sim.q().to_vec();
-        self.ctrl = BalanceController::new(self.nominal.clone(), ContactSet::nao_feet(&self.nominal).map_err(|e| e.to_string())?, &q, BalanceGains::default());
+        // The controller restarted in place: it keeps the buffers it has sized.
+        self.ctrl.restart(&q, BalanceGains::default());
         self.ctrl.law = if self.config.base == BaseLaw::Force { InverseDynamicsLaw::ForceMeasurement } else { InverseDynamicsLaw::Qr };
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
         self.posture_offset.iter_mut().for_each(|x| *x = 0.0);
@@ -245,7 +266,7 @@ impl NaoEnv {
             }
         };
         self.next_push = if self.scripted.is_some() { f64::INFINITY } else { self.rng.range(self.config.pushes.interval.0, self.config.pushes.interval.1) };
-        self.delay.clear();
+        self.spare.extend(self.delay.drain(..));
         self.steps = 0;
         self.done = false;
         self.phase = Phase::Pause;
@@ -279,15 +300,20 @@ impl NaoEnv {
     }
 
     /// The sole wrenches `[f; n]` (moments about each sole frame) the simulator's contacts exert, for the
-    /// active soles: what a force–torque sensor in each foot would read.
-    fn measured_wrenches(&mut self) -> DVector<f64> {
-        let q = self.sim.q().to_vec();
-        forward_kinematics(&self.nominal, &mut self.data, &q);
-        update_frame_placements(&self.nominal, &mut self.data);
-        let active: Vec<usize> = (0..2).filter(|&k| self.ctrl.contacts.active[k]).collect();
-        let mut w = DVector::zeros(6 * active.len());
-        for (r, &k) in active.iter().enumerate() {
-            let origin = self.data.o_m_f[self.soles[k]].trans;
+    /// active soles, into `ctrl.measured`: what a force–torque sensor in each foot would read.
+    fn measure_wrenches(&mut self) {
+        forward_kinematics(&self.nominal, &mut self.data, self.sim.q());
+        let n = 6 * self.ctrl.contacts.active.iter().take(2).filter(|a| **a).count();
+        let w = &mut self.ctrl.measured;
+        crate::control::workspace::resize_vector(w, &mut self.measured_parked, n);
+        w.fill(0.0);
+        let mut r = 0;
+        for k in 0..2 {
+            if !self.ctrl.contacts.active[k] {
+                continue;
+            }
+            let f = &self.nominal.frames[self.soles[k]];
+            let origin = self.data.o_m_i[f.parent_joint].compose(&f.placement).trans;
             for c in self.sim.contacts().iter().filter(|c| Some(c.contact.geometry) == self.sole_geoms[k]) {
                 let n = (c.contact.point - origin).cross(&c.force);
                 for a in 0..3 {
@@ -295,8 +321,8 @@ impl NaoEnv {
                     w[6 * r + 3 + a] += n[a];
                 }
             }
+            r += 1;
         }
-        w
     }
 
     /// One control step (`substeps` simulator steps) with `action` in [−1, 1] (clipped).
@@ -310,7 +336,8 @@ impl NaoEnv {
         if self.done {
             return Err("the episode has ended: call reset()".into());
         }
-        let a: Vec<f64> = action.iter().map(|x| (*x as f64).clamp(-1.0, 1.0)).collect();
+        self.action.clear();
+        self.action.extend(action.iter().map(|x| (*x as f64).clamp(-1.0, 1.0)));
         let dt = self.config.sim_dt;
         let nu = self.nu();
         let scale = self.config.residual_scale;
@@ -319,7 +346,7 @@ impl NaoEnv {
         // COG-mode residual on the IK's posture targets, applied as a change of offset.
         if self.config.residual == ResidualMode::Cog {
             for (i, &iq) in self.actuated_q.iter().enumerate() {
-                let offset = scale * 0.2 * a[3 + i];
+                let offset = scale * 0.2 * self.action[3 + i];
                 self.ctrl.ik.posture[iq] += offset - self.posture_offset[iq];
                 self.posture_offset[iq] = offset;
             }
@@ -327,35 +354,44 @@ impl NaoEnv {
         for _ in 0..self.config.substeps() {
             let t = self.sim.time();
             self.apply_pushes(t, dt, &mut out.pushes)?;
-            let mut tau = vec![0.0; nu];
+            let mut tau = self.spare.pop().unwrap_or_default();
+            tau.clear();
+            tau.resize(nu, 0.0);
             if self.config.base == BaseLaw::None {
                 // Pure RL: no controller, but the task's clock still sets the phase it is asked for.
                 if let Some(task) = &self.task {
                     self.phase = task.phase_at(t).0;
                 }
             } else {
-                let (phase, mut targets, flags) = match &mut self.task {
-                    None => (Phase::Pause, BalanceTargets { com: self.com0, ..Default::default() }, [true, true]),
-                    Some(task) => task.targets(&self.nominal, t, &self.ctrl.ik.q_des),
+                let targets = &mut self.targets;
+                let (phase, flags) = match &mut self.task {
+                    None => {
+                        targets.com = self.com0;
+                        targets.com_vel = Vec3::zeros();
+                        targets.joints.clear();
+                        targets.frames.clear();
+                        (Phase::Pause, [true, true])
+                    }
+                    Some(task) => task.targets_into(&self.nominal, t, &self.ctrl.ik.q_des, targets),
                 };
                 self.phase = phase;
                 if self.config.residual == ResidualMode::Cog {
                     for k in 0..3 {
-                        targets.com[k] += scale * 0.02 * a[k];
+                        targets.com[k] += scale * 0.02 * self.action[k];
                     }
                 }
                 if self.ctrl.contacts.active != flags {
                     self.ctrl.contacts.active.copy_from_slice(&flags);
                 }
                 if self.config.base == BaseLaw::Force {
-                    self.ctrl.measured = self.measured_wrenches();
+                    self.measure_wrenches();
                 }
-                tau.copy_from_slice(self.ctrl.compute(self.sim.q(), self.sim.v(), &targets, dt).tau.as_slice());
+                tau.copy_from_slice(self.ctrl.compute(self.sim.q(), self.sim.v(), &self.targets, dt).tau.as_slice());
             }
             let limits = &self.effort_limits;
             if self.config.residual == ResidualMode::Torque {
                 for i in 0..nu {
-                    tau[i] += scale * limits[i] * a[i];
+                    tau[i] += scale * limits[i] * self.action[i];
                 }
             }
             for i in 0..nu {
@@ -363,8 +399,12 @@ impl NaoEnv {
                 effort += (tau[i] / limits[i]).powi(2) / nu as f64;
             }
             self.delay.push_back(tau);
-            let applied = if self.delay.len() > self.latency { self.delay.pop_front().unwrap() } else { vec![0.0; nu] };
-            match self.sim.step(&applied) {
+            let applied = if self.delay.len() > self.latency { self.delay.pop_front() } else { None };
+            let result = self.sim.step(applied.as_deref().unwrap_or(&self.zeros));
+            if let Some(v) = applied {
+                self.spare.push(v);
+            }
+            match result {
                 Ok(()) => {}
                 Err(SimError::Diverged { .. }) => {
                     out.diverged = true;
@@ -374,12 +414,21 @@ impl NaoEnv {
             }
         }
         self.steps += 1;
-        for (l, x) in self.last_action.iter_mut().zip(&a) {
+        for (l, x) in self.last_action.iter_mut().zip(&self.action) {
             *l = *x as f32; // the action as applied (clipped)
         }
+        self.evaluate(&mut out, effort);
+        self.done = out.terminated || out.truncated;
+        Ok(out)
+    }
+
+    /// Observation, reward terms and termination of the state reached (`effort`: the sum over the
+    /// substeps of `mean((τ / τ_max)²)`; the residual term reads the last action).
+    fn evaluate(&mut self, out: &mut StepOutcome, effort: f64) {
         self.observe();
-        let (margin, cos_tilt) = self.support_and_tilt();
-        let fell = out.diverged || fallen(&self.sim, &self.sim.model, &mut self.data, &self.sole_geoms) || self.swing_foot_down();
+        let (margin, cos_tilt, com) = self.support_and_tilt();
+        let fell = out.diverged || fallen_with_com(&self.sim, &self.sole_geoms, &com) || self.swing_foot_down();
+        let a = &self.action;
         out.terms = RewardTerms {
             alive: 1.0,
             com_margin: 0.5 * (margin / 0.02).clamp(-1.0, 1.0),
@@ -392,8 +441,18 @@ impl NaoEnv {
         out.terminated = fell;
         out.truncated = !fell && self.steps >= self.config.max_episode_steps;
         out.phase = PHASES[self.phase.code().min(6) as usize];
-        self.done = out.terminated || out.truncated;
-        Ok(out)
+    }
+
+    /// The observation, reward and termination of the current state without stepping (what a control
+    /// step computes after its simulator steps, with zero effort and the last action): for benchmarks.
+    #[doc(hidden)]
+    pub fn observe_and_evaluate(&mut self) -> StepOutcome {
+        if self.action.len() != self.action_dim() {
+            self.action = vec![0.0; self.action_dim()];
+        }
+        let mut out = StepOutcome::default();
+        self.evaluate(&mut out, 0.0);
+        out
     }
 
     /// On one foot (the balance phase of the one-leg task), the lifted sole bearing load: the task failed
@@ -404,24 +463,26 @@ impl NaoEnv {
         self.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && c.force.dot(&c.normal) > 1e-3)
     }
 
-    /// COG margin to the loaded contact polygon (m; −1 with no support) and the trunk tilt's cosine.
-    fn support_and_tilt(&mut self) -> (f64, f64) {
-        let points: Vec<[f64; 2]> = self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]).collect();
-        let q = self.sim.q().to_vec();
-        let com = center_of_mass(&self.sim.model, &mut self.data, &q);
-        let hull = convex_hull(points);
-        let margin = if hull.len() >= 3 { polygon_margin(&hull, [com.x, com.y]) } else { -1.0 };
+    /// COG margin to the loaded contact polygon (m; −1 with no support), the trunk tilt's cosine and
+    /// the COG (of the simulated robot).
+    fn support_and_tilt(&mut self) -> (f64, f64, Vec3) {
+        self.points.clear();
+        self.points.extend(self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]));
+        let q = self.sim.q();
+        let com = center_of_mass(&self.sim.model, &mut self.data, q);
+        convex_hull_into(&mut self.points, &mut self.hull);
+        let margin = if self.hull.len() >= 3 { polygon_margin(&self.hull, [com.x, com.y]) } else { -1.0 };
         let (x, y) = (q[3], q[4]);
-        (margin, 1.0 - 2.0 * (x * x + y * y))
+        (margin, 1.0 - 2.0 * (x * x + y * y), com)
     }
 
     /// What the robot senses, in the layout of [`NaoEnv::observation_names`].
     fn observe(&mut self) {
-        let noise = self.config.noise.clone();
+        let noise = &self.config.noise;
         let imu = self.sim.imu().expect("the NAO has an IMU");
-        let fsr = self.sim.fsr();
-        let q = self.sim.q().to_vec();
-        let v = self.sim.v().to_vec();
+        self.sim.fsr_into(&mut self.fsr);
+        let q = self.sim.q();
+        let v = self.sim.v();
         let obs = &mut self.obs;
         obs.clear();
         obs.extend(imu.gyro.iter().map(|x| *x as f32));
@@ -430,17 +491,16 @@ impl NaoEnv {
         let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
         let g = quat.inverse() * Vec3::new(0.0, 0.0, -1.0);
         obs.extend(g.iter().map(|x| *x as f32));
-        let dofs = self.sim.actuated_dofs().to_vec();
-        let mut q_meas = q.clone();
-        for &k in &dofs {
-            let iq = self.nominal.joints[self.nominal.dof_joint[k]].idx_q;
+        let q_meas = &mut self.q_meas;
+        q_meas.copy_from_slice(q);
+        for &iq in &self.actuated_q {
             q_meas[iq] += noise.encoder * self.rng.normal();
             obs.push(q_meas[iq] as f32);
         }
-        for &k in &dofs {
+        for &k in self.sim.actuated_dofs() {
             obs.push((v[k] + noise.encoder_velocity * self.rng.normal()) as f32);
         }
-        obs.extend(fsr.iter().map(|x| *x as f32));
+        obs.extend(self.fsr.iter().map(|x| *x as f32));
         obs.extend(self.ctrl.contacts.active.iter().map(|a| if *a { 1.0 } else { 0.0 }));
         let code = self.phase.code() as usize;
         obs.extend((0..PHASES.len()).map(|i| if i == code { 1.0 } else { 0.0 }));
@@ -448,9 +508,12 @@ impl NaoEnv {
         obs.push(progress as f32);
         // COG and its target relative to the soles' midpoint, from the nominal kinematics at the measured
         // joints (the base position cancels).
-        let com = center_of_mass(&self.nominal, &mut self.data, &q_meas);
-        update_frame_placements(&self.nominal, &mut self.data);
-        let mid = (self.data.o_m_f[self.soles[0]].trans + self.data.o_m_f[self.soles[1]].trans) * 0.5;
+        let com = center_of_mass(&self.nominal, &mut self.data, q_meas);
+        let sole = |k: usize| {
+            let f = &self.nominal.frames[self.soles[k]];
+            self.data.o_m_i[f.parent_joint].compose(&f.placement).trans
+        };
+        let mid = (sole(0) + sole(1)) * 0.5;
         obs.extend((com - mid).iter().map(|x| *x as f32));
         let target = match &self.task {
             Some(task) => match self.phase.single_support() {

@@ -27,6 +27,8 @@ pub struct Rows {
     scaled: Vec<f64>,
     /// `L` restricted to a path, packed by rows (row m holds its m entries left of the diagonal).
     l_path: Vec<f64>,
+    /// Runs of rows on the same body.
+    runs: Vec<(usize, usize)>,
 }
 
 impl Rows {
@@ -91,12 +93,17 @@ impl Rows {
                 self.scaled.push(z[m] / h[k * nv + k]);
             }
         }
-        if w.nrows() != n {
-            *w = DMatrix::zeros(n, n);
+        if w.shape() != (n, n) {
+            // Reuse the buffer: it only grows (every entry is written below).
+            let mut buf: Vec<f64> = std::mem::replace(w, DMatrix::zeros(0, 0)).data.into();
+            buf.clear();
+            buf.resize(n * n, 0.0);
+            *w = DMatrix::from_vec(n, n, buf);
         }
         // Rows come in runs on the same body (a contact's three, a foot's corners): one common-ancestor
         // search per pair of runs.
-        let mut runs: Vec<(usize, usize)> = Vec::new();
+        let mut runs = std::mem::take(&mut self.runs);
+        runs.clear();
         for r in 0..n {
             match runs.last_mut() {
                 Some((start, end)) if self.joint[*start] == self.joint[r] => *end = r + 1,
@@ -117,6 +124,7 @@ impl Rows {
                 }
             }
         }
+        self.runs = runs;
     }
 
     /// `out = D⁻¹ Z λ` (dense, `nv`), after [`Rows::delassus`]; `L⁻¹ out` is then `M⁻¹ Jᵀ λ`.

@@ -225,7 +225,8 @@ impl Sim {
             paths,
             distances: Vec::new(),
             blocks: Vec::new(),
-            w: nalgebra::DMatrix::zeros(0, 0),
+            // Room for 64 constraint rows before the Delassus buffer grows.
+            w: nalgebra::DMatrix::from_vec(0, 0, Vec::with_capacity(64 * 64)),
             b: Vec::new(),
             lambda: Vec::new(),
             u: Vec::new(),
@@ -290,17 +291,35 @@ impl Sim {
     /// The foot force sensors (N), four per foot in the order FL, FR, RL, RR, left foot first, from the
     /// contact forces of the last step (empty for a model without the NAO's feet).
     pub fn fsr(&mut self) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.fsr_into(&mut out);
+        out
+    }
+
+    /// [`Sim::fsr`] into `out` (cleared first; no allocation when it has the capacity).
+    pub fn fsr_into(&mut self, out: &mut Vec<f64>) {
+        out.clear();
+        if self.feet.is_empty() {
+            return;
+        }
         crate::algorithms::forward_kinematics(&self.model, &mut self.data, &self.state.q);
-        crate::algorithms::update_frame_placements(&self.model, &mut self.data);
+        // Only the sensor frames are read.
+        for foot in &self.feet {
+            for &f in &foot.fsr_frames {
+                let fr = &self.model.frames[f];
+                self.data.o_m_f[f] = self.data.o_m_i[fr.parent_joint].compose(&fr.placement);
+            }
+        }
         let frame = self.options.ground.frame();
         let tangents = (frame.column(0).into_owned(), frame.column(1).into_owned());
-        let mut out: Vec<f64> = self.feet.iter().flat_map(|f| f.fsr(&self.data, &self.state.contacts, tangents)).collect();
+        for foot in &self.feet {
+            out.extend_from_slice(&foot.fsr(&self.data, &self.state.contacts, tangents));
+        }
         if self.options.fsr_noise > 0.0 {
             for x in out.iter_mut() {
                 *x = (*x + self.options.fsr_noise * self.state.rng.normal()).max(0.0);
             }
         }
-        out
     }
 
     /// Sets the position-servo targets (`nu` angles, in `actuated_dofs` order); see `ActuatorOptions::kp`.

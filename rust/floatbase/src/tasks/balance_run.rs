@@ -47,17 +47,28 @@ pub struct BalanceReport {
 
 /// Counter-clockwise convex hull (Andrew's monotone chain).
 pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup();
+    let mut hull = Vec::new();
+    convex_hull_into(&mut p, &mut hull);
+    hull
+}
+
+/// [`convex_hull`] of `points` (sorted and deduplicated in place) into `hull`, allocating nothing when
+/// `hull` has the capacity (at most `points.len() + 1` entries are used).
+pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
+    hull.clear();
+    // Unstable sort (no buffer): points equal under this order are bit-identical, and dedup drops them.
+    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.dedup();
+    let p = &points[..];
     if p.len() < 3 {
-        return p;
+        hull.extend_from_slice(p);
+        return;
     }
     let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    let mut hull: Vec<[f64; 2]> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
-        for &q in iter {
+        for i in 0..p.len() {
+            let q = if pass == 0 { p[i] } else { p[p.len() - 1 - i] };
             while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
                 hull.pop();
             }
@@ -65,7 +76,6 @@ pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
         }
         hull.pop();
     }
-    hull
 }
 
 /// Signed distance from `x` to the edge of a counter-clockwise convex polygon (> 0 inside).

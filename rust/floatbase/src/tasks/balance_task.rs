@@ -228,8 +228,19 @@ impl BalanceTask {
     /// Targets and contact flags (left, right) at time `t`; `q_des` is the controller's desired
     /// configuration (read when a lift begins).
     pub fn targets(&mut self, model: &Model, t: f64, q_des: &[f64]) -> (Phase, BalanceTargets, [bool; 2]) {
+        let mut out = BalanceTargets::default();
+        let (phase, contacts) = self.targets_into(model, t, q_des, &mut out);
+        (phase, out, contacts)
+    }
+
+    /// [`BalanceTask::targets`] into `out` (its lists cleared and refilled: no allocation once they have
+    /// the capacity); returns the phase and the contact flags.
+    pub fn targets_into(&mut self, model: &Model, t: f64, q_des: &[f64], out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
         let (phase, tp) = self.phase_at(t);
-        let mut out = BalanceTargets { com: self.com0, com_vel: Vec3::zeros(), joints: Vec::new(), frames: Vec::new() };
+        out.com = self.com0;
+        out.com_vel = Vec3::zeros();
+        out.joints.clear();
+        out.frames.clear();
         let mut contacts = [true, true];
         let com_move = |a: Vec3, b: Vec3, d: f64, out: &mut BalanceTargets| {
             for k in 0..2 {
@@ -239,8 +250,8 @@ impl BalanceTask {
             }
         };
         match phase {
-            Phase::Shift(s) => com_move(self.com0, self.stance_com(s), self.params.shift_time, &mut out),
-            Phase::ShiftBack(s) => com_move(self.stance_com(s), self.com0, self.params.back_time, &mut out),
+            Phase::Shift(s) => com_move(self.com0, self.stance_com(s), self.params.shift_time, out),
+            Phase::ShiftBack(s) => com_move(self.stance_com(s), self.com0, self.params.back_time, out),
             Phase::Settle(s) => out.com = self.stance_com(s),
             Phase::Lift(s) | Phase::Balance(s) | Phase::PutDown(s) => {
                 out.com = self.stance_com(s);
@@ -286,6 +297,6 @@ impl BalanceTask {
         if phase.single_support().is_none() {
             self.swing_side = None;
         }
-        (phase, out, contacts)
+        (phase, contacts)
     }
 }

@@ -30,12 +30,17 @@ pub struct PushTrial {
 
 /// Whether the robot fell: a body other than a sole touches the ground, or the trunk drops or tilts.
 pub fn fallen(sim: &Sim, model: &Model, data: &mut Data, soles: &[Option<usize>; 2]) -> bool {
+    let com = center_of_mass(model, data, sim.q());
+    fallen_with_com(sim, soles, &com)
+}
+
+/// [`fallen`] given the COG of the simulator's configuration.
+pub fn fallen_with_com(sim: &Sim, soles: &[Option<usize>; 2], com: &Vec3) -> bool {
     let touching = sim.contacts().iter().any(|c| c.force.dot(&c.normal) > 1e-3 && !soles.contains(&Some(c.contact.geometry)));
     let q = sim.q();
     // Trunk tilt: the angle between its z axis and the world's, from the base quaternion.
     let (x, y) = (q[3], q[4]);
     let cos_tilt = 1.0 - 2.0 * (x * x + y * y);
-    let com = center_of_mass(model, data, q);
     touching || cos_tilt < (0.6f64).cos() || com.z < 0.18
 }
 
