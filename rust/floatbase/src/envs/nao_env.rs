@@ -241,7 +241,9 @@ impl NaoEnv {
             }
             let scale = 1.0 + r.mass * self.rng.range(-1.0, 1.0);
             let offset = Vec3::new(self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0)) * r.com_offset;
-            self.sim.model.inertias[i] = Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale);
+            // Unchanged bodies keep the nominal inertia itself: rebuilding it from its COM would change
+            // its last bits.
+            self.sim.model.inertias[i] = if scale == 1.0 && offset == Vec3::zeros() { y } else { Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale) };
         }
         self.sim.options.friction = self.rng.range(r.friction.0, r.friction.1);
         self.strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
@@ -531,6 +533,7 @@ impl NaoEnv {
 mod tests {
     use super::*;
     use crate::envs::VecEnv;
+    use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
 
     fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> Vec<f32> {
         let mut rng = Rng::new(seed);
@@ -561,14 +564,66 @@ mod tests {
         }
     }
 
+    /// Every randomization off and no noise: the simulated robot is the nominal one.
+    fn nominal(config: EnvConfig) -> EnvConfig {
+        use crate::envs::{Randomization, SensorNoise};
+        let friction = SimOptions::default().friction;
+        EnvConfig {
+            randomization: Randomization { mass: 0.0, com_offset: 0.0, friction: (friction, friction), motor_strength: (1.0, 1.0), latency: 0 },
+            noise: SensorNoise { gyro: 0.0, accelerometer: 0.0, encoder: 0.0, encoder_velocity: 0.0, fsr: 0.0 },
+            ..config
+        }
+    }
+
+    #[test]
+    fn with_randomization_off_the_simulated_robot_is_the_nominal_one_bit_for_bit() {
+        let mut env = NaoEnv::new(nominal(EnvConfig::balance())).unwrap();
+        env.reset(Some(4), Some(vec![])).unwrap();
+        let model = nao();
+        for (i, (a, b)) in env.sim().model.inertias.iter().zip(&model.inertias).enumerate() {
+            assert!(a.mass.to_bits() == b.mass.to_bits() && a.h == b.h && a.rot_com() == b.rot_com(), "body {i}: {a:?} vs {b:?}");
+        }
+        assert_eq!(env.sim().options.friction.to_bits(), SimOptions::default().friction.to_bits());
+    }
+
     #[test]
     fn with_zero_residual_the_env_is_the_analytic_controller_and_stands() {
-        let mut env = NaoEnv::new(EnvConfig { residual_scale: 0.0, ..EnvConfig::balance() }).unwrap();
-        env.reset(Some(3), Some(vec![])).unwrap();
-        let zero = vec![0.0f32; env.action_dim()];
-        for _ in 0..300 {
-            let out = env.step(&zero).unwrap();
-            assert!(!out.terminated, "fell standing still");
+        // The env (residual_scale = 0, nominal robot, no noise, no pushes) against the balance controller
+        // and the simulator driven by hand: the same trajectory, bit for bit.
+        for config in [EnvConfig::balance(), EnvConfig::one_leg()] {
+            let config = nominal(EnvConfig { residual_scale: 0.0, max_episode_steps: 600, ..config });
+            let mut env = NaoEnv::new(config.clone()).unwrap();
+            env.reset(Some(3), Some(vec![])).unwrap();
+            let mut sim = Sim::new(nao(), SimOptions { dt: config.sim_dt, ..SimOptions::default() }).unwrap();
+            sim.reset_standing().unwrap();
+            let model = nao();
+            let q0 = sim.q().to_vec();
+            let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), &q0, BalanceGains::default());
+            let com0 = center_of_mass(&model, &mut Data::new(&model), &q0);
+            let mut task = match config.task {
+                TaskKind::Balance => None,
+                TaskKind::OneLeg => Some(BalanceTask::new(&model, &q0, BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() }).unwrap()),
+            };
+            let limits: Vec<f64> = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
+            let zero = vec![0.0f32; env.action_dim()];
+            for step in 0..500 {
+                let out = env.step(&zero).unwrap();
+                assert!(!out.terminated, "fell standing still at step {step}");
+                for _ in 0..config.substeps() {
+                    let (targets, flags) = match &mut task {
+                        None => (BalanceTargets { com: com0, ..Default::default() }, [true, true]),
+                        Some(task) => {
+                            let (_, targets, flags) = task.targets(&model, sim.time(), &ctrl.ik.q_des);
+                            (targets, flags)
+                        }
+                    };
+                    ctrl.contacts.active.copy_from_slice(&flags);
+                    let tau: Vec<f64> = ctrl.compute(sim.q(), sim.v(), &targets, config.sim_dt).tau.iter().zip(&limits).map(|(t, l)| t.clamp(-l, *l)).collect();
+                    sim.step(&tau).unwrap();
+                }
+                let same = env.sim().q().iter().chain(env.sim().v()).zip(sim.q().iter().chain(sim.v())).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{:?} at step {step}: the env left the hand-driven trajectory", config.task);
+            }
         }
     }
 
