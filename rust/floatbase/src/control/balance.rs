@@ -75,7 +75,8 @@ pub struct BalanceController {
     weights: DVector<f64>,
     pub last: IdSolution,
     pub qdd_ref: DVector<f64>,
-    /// Centre of a sole's support area in its frame (world axes; the NAO's is 2 cm ahead of the ankle).
+    /// Centre of a sole's support area in its frame (the sole frame's axes; the NAO's is 2 cm ahead of the
+    /// ankle, along the sole's x).
     pub sole_centre: Vec3,
     last_active: Vec<bool>,
     qr: ContactQr,
@@ -164,6 +165,8 @@ impl BalanceController {
             return;
         }
         let p: [Vec3; 2] = active.map(|f| self.data.o_m_i[model.frames[f].parent_joint].act_point(&model.frames[f].placement.trans));
+        // Each sole's centre, `sole_centre` in the sole frame's axes.
+        let offset: [Vec3; 2] = active.map(|f| self.data.o_m_i[model.frames[f].parent_joint].rot * (model.frames[f].placement.rot * self.sole_centre));
         let l = &self.last.lambda;
         let part = |k: usize| (Vec3::new(l[6 * k], l[6 * k + 1], l[6 * k + 2]), Vec3::new(l[6 * k + 3], l[6 * k + 4], l[6 * k + 5]));
         // Total wrench about the world origin, and its centre of pressure on the plane of the soles.
@@ -178,7 +181,7 @@ impl BalanceController {
         }
         let z = 0.5 * (p[0].z + p[1].z);
         let cop = Vec3::new((f.x * z - n.y) / f.z, (n.x + f.y * z) / f.z, z);
-        let centre = |k: usize| p[k] + self.sole_centre;
+        let centre = |k: usize| p[k] + offset[k];
         let axis = centre(0) - centre(1);
         let share0 = ((cop - centre(1)).xy().dot(&axis.xy()) / axis.xy().norm_squared()).clamp(0.0, 1.0);
         // Each sole: its share of the force with the pressure centre at its centre, plus its share of what
@@ -266,6 +269,34 @@ mod tests {
         let contacts = ContactSet::nao_feet(&model).unwrap();
         let ctrl = BalanceController::new(model, contacts, sim.q(), BalanceGains::default());
         (sim, ctrl)
+    }
+
+    /// The controller's torques do not change when the whole robot (and its COG target) is turned
+    /// about the vertical: gravity is vertical, the contact forces and the IK are equivariant, and the
+    /// sole centres (2 cm ahead of each ankle) turn with the soles.
+    #[test]
+    fn the_torques_are_invariant_under_a_yaw_of_the_whole_robot() {
+        let (sim, _) = standing();
+        let model = sim.model.clone();
+        let q = sim.q().to_vec();
+        let mut data = Data::new(&model);
+        let com = crate::algorithms::center_of_mass(&model, &mut data, &q);
+        let yaw = nalgebra::UnitQuaternion::from_axis_angle(&Vec3::z_axis(), 1.2);
+        let mut q_yaw = q.clone();
+        let p = yaw * Vec3::new(q[0], q[1], q[2]);
+        let r = yaw * nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        q_yaw[..3].copy_from_slice(p.as_slice());
+        q_yaw[3..7].copy_from_slice(&[r.i, r.j, r.k, r.w]);
+        let v = vec![0.0; model.nv];
+        let mut tau = Vec::new();
+        for (q, com) in [(&q, com), (&q_yaw, yaw * com)] {
+            let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), q, BalanceGains::default());
+            let targets = BalanceTargets { com, ..Default::default() };
+            tau.push(ctrl.compute(q, &v, &targets, 1e-3).tau.clone());
+        }
+        let diff = (&tau[0] - &tau[1]).amax();
+        eprintln!("max |Δτ| under a yaw of 1.2 rad: {diff:.2e} N·m (|τ| up to {:.2})", tau[0].amax());
+        assert!(diff < 1e-6, "{diff}");
     }
 
     #[test]
