@@ -83,6 +83,12 @@ pub struct BalanceController {
     pub law: InverseDynamicsLaw,
     /// Measured wrenches of the active contacts (`6 k`), read by the force-measurement law.
     pub measured: DVector<f64>,
+    /// The posture the controller holds (`nq`): the start configuration, then the IK's configuration at
+    /// each change of the contacts.
+    pub posture_nominal: Vec<f64>,
+    /// An offset added to it (`nq`, zero by default: a policy's residual on the joints' targets). The IK's
+    /// posture is set to `posture_nominal + posture_offset` at every tick.
+    pub posture_offset: Vec<f64>,
 }
 
 impl BalanceController {
@@ -111,6 +117,8 @@ impl BalanceController {
             qr: ContactQr::default(),
             law: InverseDynamicsLaw::Qr,
             measured: DVector::zeros(0),
+            posture_nominal: q0.to_vec(),
+            posture_offset: vec![0.0; q0.len()],
             model,
             gains,
             contacts,
@@ -138,12 +146,15 @@ impl BalanceController {
         self.sole_centre = Vec3::new(0.02, 0.0, 0.0);
         self.law = InverseDynamicsLaw::Qr;
         self.measured.fill(0.0);
+        self.posture_nominal.copy_from_slice(q0);
+        self.posture_offset.fill(0.0);
     }
 
     /// Restarts the IK at the measured configuration.
     pub fn reset(&mut self, q: &[f64]) {
         self.ik.reset(q);
         self.ik.posture.copy_from_slice(q);
+        self.posture_nominal.copy_from_slice(q);
     }
 
     /// Spreads the contact wrench over the two soles in proportion to where its centre of pressure lies
@@ -208,8 +219,11 @@ impl BalanceController {
         // A change of the contacts opens or closes directions of motion; holding the posture where the IK
         // is at that moment keeps v_des continuous across it.
         if self.contacts.active != self.last_active {
-            self.ik.posture.copy_from_slice(&self.ik.q_des);
+            self.posture_nominal.copy_from_slice(&self.ik.q_des);
             self.last_active.clone_from(&self.contacts.active);
+        }
+        for ((p, n), o) in self.ik.posture.iter_mut().zip(&self.posture_nominal).zip(&self.posture_offset) {
+            *p = if *o != 0.0 { n + o } else { *n };
         }
         self.rows.clear();
         for &(dof, pos, vel) in &targets.joints {

@@ -79,7 +79,6 @@ pub struct NaoEnv {
     latency: usize,
     strength: f64,
     com0: Vec3,
-    posture_offset: Vec<f64>,
     obs: Vec<f32>,
     last_action: Vec<f32>,
     phase: Phase,
@@ -123,7 +122,6 @@ impl NaoEnv {
         let ctrl = BalanceController::new(nominal.clone(), ContactSet::nao_feet(&nominal).map_err(|e| e.to_string())?, &q0, BalanceGains::default());
         let mut env = NaoEnv {
             data: Data::new(&nominal),
-            posture_offset: vec![0.0; nominal.nq],
             nominal,
             sim,
             ctrl,
@@ -259,7 +257,6 @@ impl NaoEnv {
         self.ctrl.restart(&q, BalanceGains::default());
         self.ctrl.law = if self.config.base == BaseLaw::Force { InverseDynamicsLaw::ForceMeasurement } else { InverseDynamicsLaw::Qr };
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
-        self.posture_offset.iter_mut().for_each(|x| *x = 0.0);
         self.task = match self.config.task {
             TaskKind::Balance => None,
             TaskKind::OneLeg => {
@@ -345,12 +342,10 @@ impl NaoEnv {
         let scale = self.config.residual_scale;
         let mut out = StepOutcome::default();
         let mut effort = 0.0;
-        // COG-mode residual on the IK's posture targets, applied as a change of offset.
+        // COG-mode residual on the IK's posture targets: an offset from the posture the controller holds.
         if self.config.residual == ResidualMode::Cog {
             for (i, &iq) in self.actuated_q.iter().enumerate() {
-                let offset = scale * 0.2 * self.action[3 + i];
-                self.ctrl.ik.posture[iq] += offset - self.posture_offset[iq];
-                self.posture_offset[iq] = offset;
+                self.ctrl.posture_offset[iq] = scale * 0.2 * self.action[3 + i];
             }
         }
         for _ in 0..self.config.substeps() {
@@ -625,6 +620,41 @@ mod tests {
                 assert!(same, "{:?} at step {step}: the env left the hand-driven trajectory", config.task);
             }
         }
+    }
+
+    /// The COG residual's posture offset is applied on top of the posture the controller holds, also
+    /// after a contact switch (the lift), where the controller takes the IK's configuration as its posture.
+    #[test]
+    fn the_cog_residual_posture_offset_is_applied_on_the_held_posture_across_a_contact_switch() {
+        // One simulator step per control step, so the configuration the switch holds is observable.
+        let config = EnvConfig { residual: ResidualMode::Cog, control_hz: 1000.0, max_episode_steps: 10_000, ..nominal(EnvConfig::one_leg()) };
+        let mut env = NaoEnv::new(config.clone()).unwrap();
+        env.reset(Some(5), Some(vec![])).unwrap();
+        let dim = env.action_dim();
+        let action = |x: f32| -> Vec<f32> { (0..dim).map(|i| if i < 3 { 0.0 } else { x }).collect() };
+        let offset = |x: f32| config.residual_scale * 0.2 * (x as f64);
+        let actuated = env.actuated_q.clone();
+        let mut held: Option<Vec<f64>> = None;
+        let mut checked = 0;
+        for step in 0..3500 {
+            // Before the lift one value, after it another: an offset changed after the switch too.
+            let x = if step < 2600 { 0.5 } else { -0.3 };
+            let before = env.ctrl.ik.q_des.clone();
+            let flags = env.ctrl.contacts.active.clone();
+            let out = env.step(&action(x)).unwrap();
+            assert!(!out.terminated, "fell at step {step}");
+            if env.ctrl.contacts.active != flags {
+                held = Some(before);
+            }
+            if let Some(h) = &held {
+                for &iq in &actuated {
+                    let want = h[iq] + offset(x);
+                    assert!(env.ctrl.ik.posture[iq] == want, "step {step}, q[{iq}]: posture {} != held {} + offset {}", env.ctrl.ik.posture[iq], h[iq], offset(x));
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 500, "no contact switch seen");
     }
 
     #[test]
