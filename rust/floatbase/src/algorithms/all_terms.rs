@@ -14,6 +14,15 @@ pub fn compute_all_terms(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     mass_matrix_from_composites(model, data);
 }
 
+/// [`compute_all_terms`] that also leaves in `data.a_drift` the accelerations without gravity at `q̈ = 0`
+/// (Pinocchio keeps `a` and `a_gf`): the contact drifts then need no second kinematics pass.
+pub fn compute_all_terms_with_drift(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    debug_assert!(q.len() == model.nq && v.len() == model.nv);
+    super::crba::composites(model, data, q);
+    super::rnea::newton_euler_with_drift(model, data, v);
+    mass_matrix_from_composites(model, data);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

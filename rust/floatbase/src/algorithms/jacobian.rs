@@ -102,12 +102,42 @@ pub fn get_frame_jacobian(model: &Model, data: &mut Data, frame: usize, referenc
     fill_frame_jacobian(model, data, f.parent_joint, &o_m_f, reference, out);
 }
 
+/// The Jacobian columns of frame `frame` on its path into rows `row..row + 6` of `out` (the other
+/// columns untouched), from the placements and world columns in `data`; sets `data.o_m_f[frame]`.
+pub(crate) fn frame_jacobian_into_rows(model: &Model, data: &mut Data, frame: usize, reference: ReferenceFrame, out: &mut nalgebra::DMatrix<f64>, row: usize) {
+    let f = &model.frames[frame];
+    let o_m_f = data.o_m_i[f.parent_joint].compose(&f.placement);
+    data.o_m_f[frame] = o_m_f;
+    let mut i = f.parent_joint;
+    while i != 0 {
+        let j = &model.joints[i];
+        for k in j.idx_v..j.idx_v + j.nv() {
+            let s = &data.o_s[k];
+            let col = match reference {
+                ReferenceFrame::World => *s,
+                ReferenceFrame::LocalWorldAligned => s.shifted(&o_m_f.trans),
+                ReferenceFrame::Local => o_m_f.act_inv_motion(s),
+            };
+            let c = [col.lin.x, col.lin.y, col.lin.z, col.ang.x, col.ang.y, col.ang.z];
+            for (a, x) in c.iter().enumerate() {
+                out[(row + a, k)] = *x;
+            }
+        }
+        i = j.parent;
+    }
+}
+
 /// The drift `J̇ q̇` of frame `frame` from the twists and accelerations a
 /// [`forward_kinematics_vel`](super::forward_kinematics_vel) pass at `q̈ = 0` left in `data`.
 pub fn get_frame_drift(model: &Model, data: &mut Data, frame: usize, reference: ReferenceFrame) -> Motion {
+    frame_drift_from(model, data, frame, reference, false)
+}
+
+/// [`get_frame_drift`] from `data.a_drift` (after `compute_all_terms_with_drift`) when `from_drift`.
+pub(crate) fn frame_drift_from(model: &Model, data: &mut Data, frame: usize, reference: ReferenceFrame, from_drift: bool) -> Motion {
     let f = &model.frames[frame];
     let i = f.parent_joint;
-    let a_f = f.placement.act_inv_motion(&data.a[i]);
+    let a_f = f.placement.act_inv_motion(if from_drift { &data.a_drift[i] } else { &data.a[i] });
     let o_m_f = data.o_m_i[i].compose(&f.placement);
     data.o_m_f[frame] = o_m_f;
     match reference {

@@ -16,7 +16,7 @@ pub mod momentum;
 pub mod rnea;
 
 pub use aba::aba;
-pub use all_terms::compute_all_terms;
+pub use all_terms::{compute_all_terms, compute_all_terms_with_drift};
 pub use com::{center_of_mass, com_jacobian};
 pub use configuration::{difference, integrate, random_configuration};
 pub use crba::crba;

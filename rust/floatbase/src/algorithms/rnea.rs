@@ -31,6 +31,22 @@ fn placements(model: &Model, data: &mut Data, q: &[f64]) {
 /// The two RNEA passes from the local placements `data.li_m_i` already computed for `q`.
 #[inline(always)]
 pub(crate) fn newton_euler_from_placements(model: &Model, data: &mut Data, v: &[f64], a: Option<&[f64]>) {
+    newton_euler_passes::<false>(model, data, v, a);
+}
+
+/// [`newton_euler_from_placements`] with `a = 0` that also keeps the accelerations without gravity in
+/// `data.a_drift` (what `forward_kinematics_vel` at `q̈ = 0` gives, bit for bit).
+pub(crate) fn newton_euler_with_drift(model: &Model, data: &mut Data, v: &[f64]) {
+    newton_euler_passes::<true>(model, data, v, None);
+}
+
+const ZERO_VELOCITY: [f64; 6] = [0.0; 6];
+
+#[inline(always)]
+fn newton_euler_passes<const DRIFT: bool>(model: &Model, data: &mut Data, v: &[f64], a: Option<&[f64]>) {
+    if DRIFT {
+        data.a_drift[0] = Motion::zero();
+    }
     let n = model.njoints();
     data.v[0] = Motion::zero();
     data.a[0] = Motion::new(-model.gravity, crate::spatial::Vec3::zeros());
@@ -42,6 +58,10 @@ pub(crate) fn newton_euler_from_placements(model: &Model, data: &mut Data, v: &[
         let mut ai = li.act_inv_motion(&data.a[j.parent]) + vi.cross(&vj);
         if let Some(a) = a {
             ai += joint_motion(&j.kind, &a[j.idx_v..]);
+        }
+        if DRIFT {
+            // As forward_kinematics_vel: X a_λ + S q̈ (q̈ = 0) + v × S q̇.
+            data.a_drift[i] = li.act_inv_motion(&data.a_drift[j.parent]) + joint_motion(&j.kind, &ZERO_VELOCITY) + vi.cross(&vj);
         }
         let y = &model.inertias[i];
         data.f[i] = y.mul_motion(&ai) + vi.cross_force(&y.mul_motion(&vi));

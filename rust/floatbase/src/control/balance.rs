@@ -7,7 +7,7 @@ use super::cog_ik::{CogIk, FrameRow, JointRow};
 use super::inverse_dynamics::{ContactQr, ForceLaw, IdSolution, InternalForces};
 use super::workspace::{Mat, Vector};
 use super::ContactSet;
-use crate::algorithms::{compute_all_terms, difference};
+use crate::algorithms::{compute_all_terms_with_drift, difference};
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
 use nalgebra::{DMatrix, DVector};
@@ -239,15 +239,15 @@ impl BalanceController {
         for k in 0..nv {
             qdd[k] += self.gains.kd * (self.ik.v_des[k] - v[k]) + self.gains.kp * self.err[k];
         }
-        compute_all_terms(model, &mut self.data, q, v);
+        compute_all_terms_with_drift(model, &mut self.data, q, v);
         self.m.copy_from(&self.data.mass_matrix);
         for k in 6..nv {
             self.m[(k, k)] += self.gains.armature;
         }
         self.h.copy_from_slice(&self.data.tau);
         let k = self.contacts.rows();
-        self.contacts.jacobian_from_data(model, &mut self.data, self.jc.shaped(k, nv));
-        self.contacts.drift(model, &mut self.data, q, v, self.drift.sized(k));
+        self.contacts.jacobian_in_place(model, &mut self.data, self.jc.shaped(k, nv));
+        self.contacts.drift_from_data(model, &mut self.data, self.drift.sized(k));
         let jc = &self.jc.m;
         self.qr.factor(jc);
         self.qr.project_in_place(jc, &self.drift.v, qdd);

@@ -13,7 +13,7 @@ use crate::algorithms::{com_jacobian, integrate};
 use crate::control::ContactSet;
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
-use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, tr_mul_fma, transpose_into, Mat, Vector};
+use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, mul_small, tr_mul_fma, transpose_into, Mat, Vector};
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion};
 
 /// Joint-velocity constraint rows: coordinate `dof` moves at `velocity`.
@@ -157,10 +157,7 @@ impl CogIk {
         jc.fill(0.0);
         let mut r = 0;
         for (&f, _) in contacts.frames.iter().zip(&contacts.active).filter(|(_, a)| **a) {
-            let mut block = std::mem::take(&mut self.data.jacobian);
-            crate::algorithms::get_frame_jacobian(model, &mut self.data, f, crate::algorithms::ReferenceFrame::LocalWorldAligned, &mut block);
-            jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
-            self.data.jacobian = block;
+            crate::algorithms::jacobian::frame_jacobian_into_rows(model, &mut self.data, f, crate::algorithms::ReferenceFrame::LocalWorldAligned, jc, r);
             r += 6;
         }
         let c = self.ws.c.sized(k);
@@ -171,10 +168,7 @@ impl CogIk {
         }
         for (i, f) in frames.iter().enumerate() {
             let r = nf + joints.len() + 6 * i;
-            let mut block = std::mem::take(&mut self.data.jacobian);
-            crate::algorithms::get_frame_jacobian(model, &mut self.data, f.frame, crate::algorithms::ReferenceFrame::LocalWorldAligned, &mut block);
-            jc.view_mut((r, 0), (6, model.nv)).copy_from(&block);
-            self.data.jacobian = block;
+            crate::algorithms::jacobian::frame_jacobian_into_rows(model, &mut self.data, f.frame, crate::algorithms::ReferenceFrame::LocalWorldAligned, jc, r);
             let pose = self.data.o_m_f[f.frame];
             let lin = f.velocity + (f.position - pose.trans) * f.gain;
             let rot_err = super::osc::log3(&(f.rotation * pose.rot.transpose()));
@@ -216,11 +210,11 @@ impl CogIk {
         if a && k > 0 {
             transpose_into(&ws.jcog, &mut ws.jcog_t);
             let t = ws.jc_jcog_t.shaped(k, 3);
-            jc.mul_to(&ws.jcog_t, t);
+            mul_small(jc, &ws.jcog_t, t);
             cholesky_solve(gram, t);
             let tt = ws.solved_t.shaped(3, k);
             transpose_into(t, tt);
-            tt.mul_to(jc, &mut ws.jcc);
+            mul_small(tt, jc, &mut ws.jcc);
             for (o, g) in ws.jcc.iter_mut().zip(ws.jcog.iter()) {
                 *o = g - *o;
             }
@@ -229,7 +223,7 @@ impl CogIk {
         }
         let xd_ref = (com - x) * self.com_gain + com_vel;
         transpose_into(&ws.jcc, &mut ws.jcc_t);
-        ws.jcc.mul_to(&ws.jcc_t, &mut ws.gram3);
+        mul_small(&ws.jcc, &ws.jcc_t, &mut ws.gram3);
         for c in 0..3 {
             for r in 0..3 {
                 ws.gram3[(r, c)] += if r == c { self.damping } else { 0.0 * self.damping };

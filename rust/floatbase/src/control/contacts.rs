@@ -53,6 +53,29 @@ impl ContactSet {
         }
     }
 
+    /// `J_c` into `jc` (already `k × nv`) from the placements and world columns in `data`, written in
+    /// place (the same values as [`ContactSet::jacobian_from_data`]).
+    pub(crate) fn jacobian_in_place(&self, model: &Model, data: &mut Data, jc: &mut DMatrix<f64>) {
+        debug_assert_eq!(jc.shape(), (self.rows(), model.nv));
+        jc.fill(0.0);
+        let mut r = 0;
+        for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
+            crate::algorithms::jacobian::frame_jacobian_into_rows(model, data, f, ReferenceFrame::LocalWorldAligned, jc, r);
+            r += 6;
+        }
+    }
+
+    /// `J̇_c v` into `out` (already `k` long) from the twists and drift accelerations a
+    /// `compute_all_terms_with_drift` pass left in `data` (the same values as [`ContactSet::drift`]).
+    pub(crate) fn drift_from_data(&self, model: &Model, data: &mut Data, out: &mut DVector<f64>) {
+        let mut r = 0;
+        for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
+            let a = crate::algorithms::jacobian::frame_drift_from(model, data, f, ReferenceFrame::LocalWorldAligned, true).to_vec6();
+            out.rows_mut(r, 6).copy_from(&a);
+            r += 6;
+        }
+    }
+
     /// `J̇_c v` (`k`): the classical accelerations of the active soles at `q̈ = 0`, one kinematics pass.
     pub fn drift(&self, model: &Model, data: &mut Data, q: &[f64], v: &[f64], out: &mut DVector<f64>) {
         let k = self.rows();

@@ -147,6 +147,26 @@ fn tr_mul_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, sym
         let bj = &b[j * n..(j + 1) * n];
         let start = if symmetric { j } else { 0 };
         let mut i = start;
+        while i + 8 <= r {
+            let col = |t: usize| &a[(i + t) * n..(i + t + 1) * n];
+            let (a0, a1, a2, a3, a4, a5, a6, a7) = (col(0), col(1), col(2), col(3), col(4), col(5), col(6), col(7));
+            let mut s = [0.0f64; 8];
+            for k in 0..n {
+                let x = bj[k];
+                s[0] = a0[k].mul_add(x, s[0]);
+                s[1] = a1[k].mul_add(x, s[1]);
+                s[2] = a2[k].mul_add(x, s[2]);
+                s[3] = a3[k].mul_add(x, s[3]);
+                s[4] = a4[k].mul_add(x, s[4]);
+                s[5] = a5[k].mul_add(x, s[5]);
+                s[6] = a6[k].mul_add(x, s[6]);
+                s[7] = a7[k].mul_add(x, s[7]);
+            }
+            for (t, v) in s.iter().enumerate() {
+                out[(i + t, j)] = *v;
+            }
+            i += 8;
+        }
         while i + 4 <= r {
             let (a0, a1, a2, a3) = (&a[i * n..(i + 1) * n], &a[(i + 1) * n..(i + 2) * n], &a[(i + 2) * n..(i + 3) * n], &a[(i + 3) * n..(i + 4) * n]);
             let (mut s0, mut s1, mut s2, mut s3) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -177,6 +197,34 @@ fn tr_mul_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, sym
         for j in 0..c {
             for i in 0..j {
                 out[(i, j)] = out[(j, i)];
+            }
+        }
+    }
+}
+
+/// `out ← a b` as nalgebra computes a product whose sizes keep it off `matrixmultiply` (a `gemv` per
+/// column of `b`: each entry `Σ_r a[i, r] b[r, j]` summed in order, unfused), so the same bits, without
+/// the per-column call overhead.
+pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (m, n) = a.shape();
+    let c = b.ncols();
+    assert!(b.nrows() == n && out.shape() == (m, c));
+    let (a, b) = (a.as_slice(), b.as_slice());
+    let o = out.as_mut_slice();
+    for j in 0..c {
+        let oj = &mut o[j * m..(j + 1) * m];
+        if n == 0 {
+            oj.fill(0.0);
+            continue;
+        }
+        let x = b[j * n];
+        for (y, a) in oj.iter_mut().zip(&a[..m]) {
+            *y = a * x;
+        }
+        for r in 1..n {
+            let x = b[j * n + r];
+            for (y, a) in oj.iter_mut().zip(&a[r * m..(r + 1) * m]) {
+                *y += a * x;
             }
         }
     }

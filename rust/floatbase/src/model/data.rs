@@ -19,6 +19,9 @@ pub struct Data {
     pub f: Vec<Force>,
     /// Twist and spatial acceleration of each body in the world frame.
     pub ov: Vec<Motion>,
+    /// Spatial accelerations at `q̈ = 0` without gravity (local frames), for contact drifts: filled by
+    /// `compute_all_terms_with_drift` beside `a` (which holds them with gravity).
+    pub a_drift: Vec<Motion>,
     pub oa: Vec<Motion>,
     /// Body inertias and composite (subtree) inertias in the world frame.
     pub o_y: Vec<Inertia>,
@@ -58,6 +61,7 @@ impl Data {
             a: vec![Motion::zero(); nj],
             f: vec![Force::zero(); nj],
             ov: vec![Motion::zero(); nj],
+            a_drift: vec![Motion::zero(); nj],
             oa: vec![Motion::zero(); nj],
             o_y: vec![Inertia::zero(); nj],
             o_ycrb: vec![Inertia::zero(); nj],
