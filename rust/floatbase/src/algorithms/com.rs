@@ -12,6 +12,13 @@ use crate::spatial::Vec3;
 /// World centre of mass at `q` (also into `data.com`).
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vec3 {
     forward_kinematics(model, data, q);
+    data.com = center_of_mass_from_placements(model, data);
+    data.com
+}
+
+/// The centre of mass of `model`'s bodies at the world placements in `data.o_m_i` (of a model with the
+/// same kinematics), as [`center_of_mass`] computes it.
+pub(crate) fn center_of_mass_from_placements(model: &Model, data: &Data) -> Vec3 {
     let mut h = Vec3::zeros();
     let mut m = 0.0;
     for i in 1..model.njoints() {
@@ -20,8 +27,11 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Vec3 {
         h += o.rot * y.h + o.trans * y.mass;
         m += y.mass;
     }
-    data.com = if m > 0.0 { h / m } else { Vec3::zeros() };
-    data.com
+    if m > 0.0 {
+        h / m
+    } else {
+        Vec3::zeros()
+    }
 }
 
 /// Centre of mass (`data.com`) and its Jacobian (`data.com_jacobian`, 3 × nv) at `q`.

@@ -466,7 +466,8 @@ impl NaoEnv {
         self.points.clear();
         self.points.extend(self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]));
         let q = self.sim.q();
-        let com = center_of_mass(&self.sim.model, &mut self.data, q);
+        // The simulator's scratch holds the placements of q (the observation's sensor pass).
+        let com = crate::algorithms::com::center_of_mass_from_placements(&self.sim.model, self.sim.data());
         convex_hull_into(&mut self.points, &mut self.hull);
         let margin = if self.hull.len() >= 3 { polygon_margin(&self.hull, [com.x, com.y]) } else { -1.0 };
         let (x, y) = (q[3], q[4]);
@@ -476,8 +477,7 @@ impl NaoEnv {
     /// What the robot senses, in the layout of [`NaoEnv::observation_names`].
     fn observe(&mut self) {
         let noise = &self.config.noise;
-        let imu = self.sim.imu().expect("the NAO has an IMU");
-        self.sim.fsr_into(&mut self.fsr);
+        let imu = self.sim.imu_and_fsr(&mut self.fsr).expect("the NAO has an IMU");
         let q = self.sim.q();
         let v = self.sim.v();
         let obs = &mut self.obs;

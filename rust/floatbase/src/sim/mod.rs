@@ -303,6 +303,25 @@ impl Sim {
             return;
         }
         crate::algorithms::forward_kinematics(&self.model, &mut self.data, &self.state.q);
+        self.fsr_from_placements(out);
+    }
+
+    /// The IMU reading and the FSR readings into `fsr` from one kinematics pass (as [`Sim::imu`] then
+    /// [`Sim::fsr_into`]; the scratch `data` is left with the placements of the current `q`).
+    pub(crate) fn imu_and_fsr(&mut self, fsr: &mut Vec<f64>) -> Option<sensors::ImuReading> {
+        let imu = self.imu();
+        fsr.clear();
+        if self.feet.is_empty() {
+            return imu;
+        }
+        if imu.is_none() {
+            crate::algorithms::forward_kinematics(&self.model, &mut self.data, &self.state.q);
+        }
+        self.fsr_from_placements(fsr);
+        imu
+    }
+
+    fn fsr_from_placements(&mut self, out: &mut Vec<f64>) {
         // Only the sensor frames are read.
         for foot in &self.feet {
             for &f in &foot.fsr_frames {
