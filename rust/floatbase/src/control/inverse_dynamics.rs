@@ -52,6 +52,21 @@ pub struct ContactQr {
     y: Vector,
     st_tau: DVector<f64>,
     lambda_parked: Vec<DVector<f64>>,
+    /// The factored `J_c` and what the fast path keeps of it: `J_cᵀ`, the Cholesky factor of `J_c J_cᵀ`,
+    /// the QR of the base columns `J_c,b` and the null-space basis `N` of `J_c,bᵀ`.
+    jc: Mat,
+    jc_t: Mat,
+    jjt: Mat,
+    jjt_ok: bool,
+    h_ready: bool,
+    hb: Householder,
+    joints: Mat,
+    null: Mat,
+    g: Mat,
+    gtg: Mat,
+    lambda_p: Vector,
+    r0: DVector<f64>,
+    z: Vector,
 }
 
 impl ContactQr {
@@ -61,17 +76,35 @@ impl ContactQr {
         c
     }
 
-    /// Factors `J_cᵀ` (reusing the buffers).
+    /// Factors `J_c` (reusing the buffers): `J_c J_cᵀ` for the projection; the Householder QR of `J_cᵀ`
+    /// only when a solve needs it (the fallbacks).
     pub fn factor(&mut self, jc: &DMatrix<f64>) {
-        self.k = jc.nrows();
-        self.nv = jc.ncols();
-        if self.k > 0 {
-            self.h.factor_transposed(jc);
-        }
+        let (k, nv) = jc.shape();
+        self.k = k;
+        self.nv = nv;
+        self.jc.shaped(k, nv).copy_from(jc);
+        self.h_ready = false;
         for buf in [&mut self.full, &mut self.b, &mut self.qt_b, &mut self.st_tau] {
-            if buf.len() != self.nv {
-                *buf = DVector::zeros(self.nv);
+            if buf.len() != nv {
+                *buf = DVector::zeros(nv);
             }
+        }
+        if k > 0 {
+            let jc_t = self.jc_t.shaped(nv, k);
+            super::workspace::transpose_into(jc, jc_t);
+            let jjt = self.jjt.shaped(k, k);
+            super::workspace::tr_mul_fma(jc_t, jc_t, jjt, true);
+            self.jjt_ok = cholesky_in_place(jjt);
+        }
+    }
+
+    /// The Householder QR `J_cᵀ = Q [R; 0]` of the factored `J_c`, if not done yet.
+    fn ensure_householder(&mut self) {
+        if !self.h_ready {
+            if self.k > 0 {
+                self.h.factor_transposed(&self.jc.m);
+            }
+            self.h_ready = true;
         }
     }
 
@@ -87,7 +120,8 @@ impl ContactQr {
         }
     }
 
-    /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + drift)`, with `J_c⁺ = Q₁ R⁻ᵀ` from the thin factor `J_cᵀ = Q₁ R`.
+    /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + drift)`, with `J_c⁺ = J_cᵀ (J_c J_cᵀ)⁻¹` (`Q₁ R⁻ᵀ` from the thin factor
+    /// `J_cᵀ = Q₁ R` when `J_c J_cᵀ` is not positive definite).
     pub fn project(&self, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
         self.clone().project_in_place(jc, drift, qdd);
     }
@@ -100,6 +134,13 @@ impl ContactQr {
         let residual = self.residual.sized(self.k);
         residual.gemv(1.0, jc, qdd, 0.0);
         *residual += drift;
+        if self.jjt_ok {
+            cholesky_solve_vec(&self.jjt.m, residual);
+            qdd.gemv(-1.0, &self.jc_t.m, residual, 1.0);
+            return;
+        }
+        self.ensure_householder();
+        let residual = &self.residual.v;
         let full = &mut self.full;
         full.fill(0.0);
         full.rows_mut(0, self.k).copy_from(residual);
@@ -120,16 +161,86 @@ impl ContactQr {
 
     /// [`ContactQr::solve`] into `out` (`out.tau` of `n` entries; `out.lambda` is resized, and allocates
     /// nothing once it has had each size).
+    ///
+    /// The same torque, computed in the contact forces (`k` unknowns rather than `nv`): the solutions of
+    /// `b = Sᵀτ + J_cᵀλ` (`b = M q̈ + h`) are `λ` with `J_c,bᵀ λ = b_b` (the base rows) and
+    /// `τ = b_j − J_c,jᵀ λ`. With `J_c,b = Q_b [R_b; 0]`, `λ = λ_p + N y`, `λ_p = Q_b [R_b⁻ᵀ b_b; 0]`, `N`
+    /// the last `k − 6` columns of `Q_b`; the minimum-norm `τ` is `r₀ − G y` with `r₀ = b_j − J_c,jᵀ λ_p`,
+    /// `G = J_c,jᵀ N` and `GᵀG y = Gᵀ r₀`. The Householder form above is the fallback (no contact, fewer
+    /// contact rows than base coordinates, or a singular factor).
     pub fn solve_into(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>, out: &mut IdSolution) {
         let nv = model.nv;
         let nb = nv - actuated(model);
+        let n = nv - nb;
         let k = self.k;
-        if out.tau.len() != nv - nb {
-            out.tau = DVector::zeros(nv - nb);
+        if out.tau.len() != n {
+            out.tau = DVector::zeros(n);
         }
         // b = M q̈ + h.
         self.b.gemv(1.0, m, qdd_ref, 0.0);
         self.b += h;
+        if k == 0 || nb == 0 || k < nb || !self.solve_in_forces(nb, out) {
+            self.solve_householder_into(model, out);
+        }
+    }
+
+    /// The force-space solve; false (nothing written) when a factor is singular.
+    fn solve_in_forces(&mut self, nb: usize, out: &mut IdSolution) -> bool {
+        let (k, nv) = (self.k, self.nv);
+        let n = nv - nb;
+        let free = k - nb;
+        let jc = &self.jc.m;
+        self.hb.factor_columns(jc, nb);
+        let lp = self.lambda_p.sized(k);
+        lp.fill(0.0);
+        lp.rows_mut(0, nb).copy_from(&self.b.rows(0, nb));
+        if !self.hb.solve_rt(lp.as_mut_slice()) {
+            return false;
+        }
+        self.hb.apply_q(lp.as_mut_slice());
+        // r₀ = b_j − J_c,jᵀ λ_p.
+        let joints = self.joints.shaped(k, n);
+        joints.as_mut_slice().copy_from_slice(&jc.as_slice()[k * nb..]);
+        if self.r0.len() != n {
+            self.r0 = DVector::zeros(n);
+        }
+        self.r0.copy_from(&self.b.rows(nb, n));
+        self.r0.gemv_tr(-1.0, joints, lp, 1.0);
+        resize_vector(&mut out.lambda, &mut self.lambda_parked, k);
+        if free == 0 {
+            out.lambda.copy_from(lp);
+            out.tau.copy_from(&self.r0);
+            return true;
+        }
+        let null = self.null.shaped(k, free);
+        null.fill(0.0);
+        for c in 0..free {
+            null[(nb + c, c)] = 1.0;
+        }
+        self.hb.apply_q_columns(null.as_mut_slice(), free);
+        let g = self.g.shaped(n, free);
+        super::workspace::tr_mul_fma(joints, null, g, false);
+        let gtg = self.gtg.shaped(free, free);
+        super::workspace::tr_mul_fma(g, g, gtg, true);
+        if !cholesky_in_place(gtg) {
+            return false;
+        }
+        let z = self.z.sized(free);
+        z.gemv_tr(1.0, g, &self.r0, 0.0);
+        cholesky_solve_vec(gtg, z);
+        out.lambda.copy_from(lp);
+        out.lambda.gemv(1.0, null, z, 1.0);
+        out.tau.copy_from(&self.r0);
+        out.tau.gemv(-1.0, g, z, 1.0);
+        true
+    }
+
+    /// The QR law from the Householder QR of `J_cᵀ`, `b` in `self.b`.
+    fn solve_householder_into(&mut self, model: &Model, out: &mut IdSolution) {
+        self.ensure_householder();
+        let nv = model.nv;
+        let nb = nv - actuated(model);
+        let k = self.k;
         self.qt_b.copy_from(&self.b);
         Self::qt(&self.h, k, &mut self.qt_b);
         let nu = nv - k; // rows free of λ
