@@ -93,7 +93,7 @@ impl ContactQr {
             let jc_t = self.jc_t.shaped(nv, k);
             super::workspace::transpose_into(jc, jc_t);
             let jjt = self.jjt.shaped(k, k);
-            super::workspace::tr_mul_fma(jc_t, jc_t, jjt, true);
+            super::workspace::mul_t_fma(jc, jc, jjt);
             self.jjt_ok = cholesky_in_place(jjt);
         }
     }
@@ -218,8 +218,19 @@ impl ContactQr {
             null[(nb + c, c)] = 1.0;
         }
         self.hb.apply_q_columns(null.as_mut_slice(), free);
+        // G = J_c,jᵀ N, a column at a time from the contiguous columns of J_cᵀ.
         let g = self.g.shaped(n, free);
-        super::workspace::tr_mul_fma(joints, null, g, false);
+        let jt = self.jc_t.m.as_slice();
+        for c in 0..free {
+            let gc = &mut g.as_mut_slice()[c * n..(c + 1) * n];
+            gc.fill(0.0);
+            for r in 0..k {
+                let x = null[(r, c)];
+                for (y, a) in gc.iter_mut().zip(&jt[r * nv + nb..(r + 1) * nv]) {
+                    *y += a * x;
+                }
+            }
+        }
         let gtg = self.gtg.shaped(free, free);
         super::workspace::tr_mul_fma(g, g, gtg, true);
         if !cholesky_in_place(gtg) {

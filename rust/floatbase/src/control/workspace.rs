@@ -211,6 +211,27 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
     assert!(b.nrows() == n && out.shape() == (m, c));
     let (a, b) = (a.as_slice(), b.as_slice());
     let o = out.as_mut_slice();
+    if m == 3 {
+        // Three rows (the IK's COG products): the three sums in registers.
+        for j in 0..c {
+            if n == 0 {
+                o[3 * j..3 * j + 3].fill(0.0);
+                continue;
+            }
+            let x = b[j * n];
+            let (mut s0, mut s1, mut s2) = (a[0] * x, a[1] * x, a[2] * x);
+            for r in 1..n {
+                let x = b[j * n + r];
+                s0 += a[3 * r] * x;
+                s1 += a[3 * r + 1] * x;
+                s2 += a[3 * r + 2] * x;
+            }
+            o[3 * j] = s0;
+            o[3 * j + 1] = s1;
+            o[3 * j + 2] = s2;
+        }
+        return;
+    }
     for j in 0..c {
         let oj = &mut o[j * m..(j + 1) * m];
         if n == 0 {
@@ -226,6 +247,115 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
             for (y, a) in oj.iter_mut().zip(&a[r * m..(r + 1) * m]) {
                 *y += a * x;
             }
+        }
+    }
+}
+
+/// `out ← a bᵀ` (`a`: `r × n`, `b`: `c × n`, `out`: `r × c`), each entry a chain of fused multiply-adds
+/// over the inner index in order, from zero: the same bits as [`tr_mul_fma`] of the transposes (and as
+/// nalgebra's `a * b.transpose()` through `matrixmultiply` on FMA hardware), but a column of `out` is
+/// one vector operation per inner index (`a`'s columns are contiguous), which the compiler vectorizes.
+pub(crate) fn mul_t_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has FMA and AVX2.
+            unsafe { mul_t_fma_hw(a, b, out) };
+            return;
+        }
+    }
+    mul_t_kernel(a, b, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma,avx2")]
+unsafe fn mul_t_fma_hw(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    mul_t_kernel(a, b, out);
+}
+
+#[inline(always)]
+fn mul_t_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (r, n) = a.shape();
+    let c = b.nrows();
+    assert!(b.ncols() == n && out.shape() == (r, c));
+    let (a, b) = (a.as_slice(), b.as_slice());
+    let o = out.as_mut_slice();
+    // The contact sets' row counts: the sums of two columns in registers.
+    match r {
+        12 => return mul_t_rows::<12>(a, b, o, n, c),
+        6 => return mul_t_rows::<6>(a, b, o, n, c),
+        _ => {}
+    }
+    for j in 0..c {
+        let oj = &mut o[j * r..(j + 1) * r];
+        oj.fill(0.0);
+        for k in 0..n {
+            let x = b[k * c + j];
+            for (y, a) in oj.iter_mut().zip(&a[k * r..(k + 1) * r]) {
+                *y = a.mul_add(x, *y);
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn mul_t_rows<const R: usize>(a: &[f64], b: &[f64], o: &mut [f64], n: usize, c: usize) {
+    let mut j = 0;
+    while j + 2 <= c {
+        let (mut s0, mut s1) = ([0.0f64; R], [0.0f64; R]);
+        for k in 0..n {
+            let (x0, x1) = (b[k * c + j], b[k * c + j + 1]);
+            let ak = &a[k * R..(k + 1) * R];
+            for i in 0..R {
+                s0[i] = ak[i].mul_add(x0, s0[i]);
+                s1[i] = ak[i].mul_add(x1, s1[i]);
+            }
+        }
+        o[j * R..(j + 1) * R].copy_from_slice(&s0);
+        o[(j + 1) * R..(j + 2) * R].copy_from_slice(&s1);
+        j += 2;
+    }
+    while j < c {
+        let mut s0 = [0.0f64; R];
+        for k in 0..n {
+            let x0 = b[k * c + j];
+            let ak = &a[k * R..(k + 1) * R];
+            for i in 0..R {
+                s0[i] = ak[i].mul_add(x0, s0[i]);
+            }
+        }
+        o[j * R..(j + 1) * R].copy_from_slice(&s0);
+        j += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    #[test]
+    fn the_products_keep_nalgebras_bits() {
+        let mut rng = Rng::new(7);
+        for (r, n) in [(12, 32), (6, 32), (9, 20), (3, 32)] {
+            let a = DMatrix::from_fn(r, n, |_, _| rng.range(-1.0, 1.0));
+            let at = a.transpose();
+            let b = DMatrix::from_fn(n, 3, |_, _| rng.range(-1.0, 1.0));
+            // Through matrixmultiply (all sizes > 5), on FMA hardware: in-order FMA chains.
+            let fma = cfg!(target_arch = "x86_64") && std::is_x86_feature_detected!("fma");
+            if r > 5 && fma {
+                let want = &a * &at;
+                let mut got = DMatrix::zeros(r, r);
+                tr_mul_fma(&at, &at, &mut got, true);
+                assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "tr_mul_fma {r}x{n}");
+                mul_t_fma(&a, &a, &mut got);
+                assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "mul_t_fma {r}x{n}");
+            }
+            // Off matrixmultiply (a dimension <= 5): gemv per column.
+            let want = &a * &b;
+            let mut got = DMatrix::zeros(r, 3);
+            mul_small(&a, &b, &mut got);
+            assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "mul_small {r}x{n}");
         }
     }
 }
