@@ -209,7 +209,7 @@ impl BalanceController {
             weights.rows_mut(6 * k, 3).fill(1.0);
             weights.rows_mut(6 * k + 3, 3).fill(400.0); // (1 / 5 cm)²: a moment is a force at a lever arm
         }
-        self.internal.distribute(model, &self.jc.m, desired, weights, &mut self.last);
+        self.internal.distribute_with_basis(model, &self.jc.m, self.qr.null_basis(), desired, weights, &mut self.last);
     }
 
     /// Joint torques for the measured state `q, v` at one tick of `dt`.

@@ -67,6 +67,7 @@ pub struct ContactQr {
     lambda_p: Vector,
     r0: DVector<f64>,
     z: Vector,
+    null_ok: bool,
 }
 
 impl ContactQr {
@@ -179,13 +180,21 @@ impl ContactQr {
         // b = M q̈ + h.
         self.b.gemv(1.0, m, qdd_ref, 0.0);
         self.b += h;
+        self.null_ok = false;
         if k == 0 || nb == 0 || k < nb || !self.solve_in_forces(nb, out) {
             self.solve_householder_into(model, out);
         }
     }
 
+    /// The basis of `null(J_c,bᵀ)` the last solve used (when it solved in the forces with internal
+    /// forces free).
+    pub(crate) fn null_basis(&self) -> Option<&DMatrix<f64>> {
+        if self.null_ok { Some(&self.null.m) } else { None }
+    }
+
     /// The force-space solve; false (nothing written) when a factor is singular.
     fn solve_in_forces(&mut self, nb: usize, out: &mut IdSolution) -> bool {
+        self.null_ok = false;
         let (k, nv) = (self.k, self.nv);
         let n = nv - nb;
         let free = k - nb;
@@ -218,6 +227,7 @@ impl ContactQr {
             null[(nb + c, c)] = 1.0;
         }
         self.hb.apply_q_columns(null.as_mut_slice(), free);
+        self.null_ok = true;
         // G = J_c,jᵀ N, a column at a time from the contiguous columns of J_cᵀ.
         let g = self.g.shaped(n, free);
         let jt = self.jc_t.m.as_slice();
@@ -612,6 +622,12 @@ pub(crate) struct InternalForces {
 
 impl InternalForces {
     pub fn distribute(&mut self, model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
+        self.distribute_with_basis(model, jc, None, desired, weights, sol);
+    }
+
+    /// [`InternalForces::distribute`], given the basis of `null(J_c,bᵀ)` when it is at hand (the QR law's,
+    /// computed the same way: the same bits).
+    pub fn distribute_with_basis(&mut self, model: &Model, jc: &DMatrix<f64>, known: Option<&DMatrix<f64>>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
         let k = jc.nrows();
         let nv = model.nv;
         let nb = nv - actuated(model);
@@ -619,14 +635,19 @@ impl InternalForces {
             return;
         }
         let free = k - nb;
-        // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
-        self.qr.factor_columns(jc, nb);
         let basis = self.basis.shaped(k, free);
-        basis.fill(0.0);
-        for c in 0..free {
-            basis[(nb + c, c)] = 1.0;
+        match known {
+            Some(b) if b.shape() == (k, free) => basis.copy_from(b),
+            _ => {
+                // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
+                self.qr.factor_columns(jc, nb);
+                basis.fill(0.0);
+                for c in 0..free {
+                    basis[(nb + c, c)] = 1.0;
+                }
+                self.qr.apply_q_columns(basis.as_mut_slice(), free);
+            }
         }
-        self.qr.apply_q_columns(basis.as_mut_slice(), free);
         let wb = self.wb.shaped(k, free);
         wb.copy_from(basis);
         for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
@@ -650,12 +671,13 @@ impl InternalForces {
                 self.dtau = DVector::zeros(nv - nb);
             }
             // Δτ = J_c,jᵀ Δλ: column by column of J_c,j, as the product with its transpose.
-            for i in 0..nv - nb {
+            let cols = &jc.as_slice()[k * nb..];
+            for (t, col) in self.dtau.iter_mut().zip(cols.chunks_exact(k)) {
                 let mut s = 0.0;
-                for r in 0..k {
-                    s += jc[(r, nb + i)] * dl[r];
+                for (a, d) in col.iter().zip(dl.iter()) {
+                    s += a * d;
                 }
-                self.dtau[i] = s;
+                *t = s;
             }
             sol.tau -= &self.dtau;
             sol.lambda += &*dl;
