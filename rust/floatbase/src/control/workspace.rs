@@ -76,7 +76,7 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
             col_j.axpy(factor, &col_k, 1.0);
         }
         let diag = a[(j, j)];
-        if diag == 0.0 || diag < 0.0 || diag.is_nan() {
+        if diag.is_nan() || diag <= 0.0 {
             return false;
         }
         let denom = diag.sqrt();
