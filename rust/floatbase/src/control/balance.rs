@@ -4,9 +4,10 @@
 //! whole desired configuration, base included; the PD on the base error acts through the contacts.
 
 use super::cog_ik::{CogIk, FrameRow, JointRow};
-use super::inverse_dynamics::{distribute_internal_forces, force_law, ContactQr, IdSolution};
+use super::inverse_dynamics::{ContactQr, ForceLaw, IdSolution, InternalForces};
+use super::workspace::{Mat, Vector};
 use super::ContactSet;
-use crate::algorithms::{compute_all_terms, difference};
+use crate::algorithms::{compute_all_terms_with_drift, difference};
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
 use nalgebra::{DMatrix, DVector};
@@ -63,18 +64,31 @@ pub struct BalanceController {
     pub ik: CogIk,
     data: Data,
     m: DMatrix<f64>,
-    jc: DMatrix<f64>,
-    drift: DVector<f64>,
+    h: DVector<f64>,
+    err: Vec<f64>,
+    jc: Mat,
+    drift: Vector,
     rows: Vec<JointRow>,
+    internal: InternalForces,
+    force: ForceLaw,
+    desired: DVector<f64>,
+    weights: DVector<f64>,
     pub last: IdSolution,
     pub qdd_ref: DVector<f64>,
-    /// Centre of a sole's support area in its frame (world axes; the NAO's is 2 cm ahead of the ankle).
+    /// Centre of a sole's support area in its frame (the sole frame's axes; the NAO's is 2 cm ahead of the
+    /// ankle, along the sole's x).
     pub sole_centre: Vec3,
     last_active: Vec<bool>,
     qr: ContactQr,
     pub law: InverseDynamicsLaw,
     /// Measured wrenches of the active contacts (`6 k`), read by the force-measurement law.
     pub measured: DVector<f64>,
+    /// The posture the controller holds (`nq`): the start configuration, then the IK's configuration at
+    /// each change of the contacts.
+    pub posture_nominal: Vec<f64>,
+    /// An offset added to it (`nq`, zero by default: a policy's residual on the joints' targets). The IK's
+    /// posture is set to `posture_nominal + posture_offset` at every tick.
+    pub posture_offset: Vec<f64>,
 }
 
 impl BalanceController {
@@ -87,9 +101,15 @@ impl BalanceController {
         BalanceController {
             data: Data::new(&model),
             m: DMatrix::zeros(nv, nv),
-            jc: DMatrix::zeros(0, nv),
-            drift: DVector::zeros(0),
+            h: DVector::zeros(nv),
+            err: vec![0.0; nv],
+            jc: Mat::default(),
+            drift: Vector::default(),
             rows: Vec::new(),
+            internal: InternalForces::default(),
+            force: ForceLaw::default(),
+            desired: DVector::zeros(12),
+            weights: DVector::zeros(12),
             last: IdSolution { tau: DVector::zeros(nv - 6), lambda: DVector::zeros(0) },
             qdd_ref: DVector::zeros(nv),
             sole_centre: Vec3::new(0.02, 0.0, 0.0),
@@ -97,6 +117,8 @@ impl BalanceController {
             qr: ContactQr::default(),
             law: InverseDynamicsLaw::Qr,
             measured: DVector::zeros(0),
+            posture_nominal: q0.to_vec(),
+            posture_offset: vec![0.0; q0.len()],
             model,
             gains,
             contacts,
@@ -104,10 +126,35 @@ impl BalanceController {
         }
     }
 
+    /// Back to the state [`BalanceController::new`] gives at `q0` with `gains` (all contacts active, the QR
+    /// law), keeping the model, the contact frames and the scratch buffers (so a restarted controller
+    /// allocates nothing on the contact sets it has seen).
+    pub fn restart(&mut self, q0: &[f64], gains: BalanceGains) {
+        self.gains = gains;
+        let fresh = CogIk::new_settings();
+        self.ik.com_gain = gains.com_gain;
+        self.ik.posture_gain = gains.posture_gain;
+        self.ik.damping = fresh.0;
+        self.ik.accel_filter = fresh.1;
+        self.ik.posture.copy_from_slice(q0);
+        self.ik.reset(q0);
+        self.contacts.active.iter_mut().for_each(|a| *a = true);
+        self.last_active.copy_from_slice(&self.contacts.active);
+        self.last.tau.fill(0.0);
+        self.last.lambda.fill(0.0);
+        self.qdd_ref.fill(0.0);
+        self.sole_centre = Vec3::new(0.02, 0.0, 0.0);
+        self.law = InverseDynamicsLaw::Qr;
+        self.measured.fill(0.0);
+        self.posture_nominal.copy_from_slice(q0);
+        self.posture_offset.fill(0.0);
+    }
+
     /// Restarts the IK at the measured configuration.
     pub fn reset(&mut self, q: &[f64]) {
         self.ik.reset(q);
         self.ik.posture.copy_from_slice(q);
+        self.posture_nominal.copy_from_slice(q);
     }
 
     /// Spreads the contact wrench over the two soles in proportion to where its centre of pressure lies
@@ -117,11 +164,20 @@ impl BalanceController {
     /// (Reads the sole placements the last kinematics pass at the measured `q` left in `data`.)
     fn distribute(&mut self) {
         let model = &self.model;
-        let active: Vec<usize> = self.contacts.frames.iter().zip(&self.contacts.active).filter(|(_, a)| **a).map(|(f, _)| *f).collect();
-        if active.len() != 2 {
+        let mut active = [0usize; 2];
+        let mut count = 0;
+        for (f, _) in self.contacts.frames.iter().zip(&self.contacts.active).filter(|(_, a)| **a) {
+            if count < 2 {
+                active[count] = *f;
+            }
+            count += 1;
+        }
+        if count != 2 {
             return;
         }
-        let p: Vec<Vec3> = active.iter().map(|&f| self.data.o_m_i[model.frames[f].parent_joint].act_point(&model.frames[f].placement.trans)).collect();
+        let p: [Vec3; 2] = active.map(|f| self.data.o_m_i[model.frames[f].parent_joint].act_point(&model.frames[f].placement.trans));
+        // Each sole's centre, `sole_centre` in the sole frame's axes.
+        let offset: [Vec3; 2] = active.map(|f| self.data.o_m_i[model.frames[f].parent_joint].rot * (model.frames[f].placement.rot * self.sole_centre));
         let l = &self.last.lambda;
         let part = |k: usize| (Vec3::new(l[6 * k], l[6 * k + 1], l[6 * k + 2]), Vec3::new(l[6 * k + 3], l[6 * k + 4], l[6 * k + 5]));
         // Total wrench about the world origin, and its centre of pressure on the plane of the soles.
@@ -136,7 +192,7 @@ impl BalanceController {
         }
         let z = 0.5 * (p[0].z + p[1].z);
         let cop = Vec3::new((f.x * z - n.y) / f.z, (n.x + f.y * z) / f.z, z);
-        let centre = |k: usize| p[k] + self.sole_centre;
+        let centre = |k: usize| p[k] + offset[k];
         let axis = centre(0) - centre(1);
         let share0 = ((cop - centre(1)).xy().dot(&axis.xy()) / axis.xy().norm_squared()).clamp(0.0, 1.0);
         // Each sole: its share of the force with the pressure centre at its centre, plus its share of what
@@ -144,8 +200,8 @@ impl BalanceController {
         let shares = [share0, 1.0 - share0];
         let blended = centre(0) * shares[0] + centre(1) * shares[1];
         let residual = n - blended.cross(&f);
-        let mut desired = DVector::zeros(12);
-        let mut weights = DVector::zeros(12);
+        let desired = &mut self.desired;
+        let weights = &mut self.weights;
         for (k, share) in [(0, shares[0]), (1, shares[1])] {
             let fk = f * share;
             desired.rows_mut(6 * k, 3).copy_from(&fk);
@@ -153,7 +209,7 @@ impl BalanceController {
             weights.rows_mut(6 * k, 3).fill(1.0);
             weights.rows_mut(6 * k + 3, 3).fill(400.0); // (1 / 5 cm)²: a moment is a force at a lever arm
         }
-        distribute_internal_forces(model, &self.jc, &desired, &weights, &mut self.last);
+        self.internal.distribute_with_basis(model, &self.jc.m, self.qr.null_basis(), desired, weights, &mut self.last);
     }
 
     /// Joint torques for the measured state `q, v` at one tick of `dt`.
@@ -163,8 +219,11 @@ impl BalanceController {
         // A change of the contacts opens or closes directions of motion; holding the posture where the IK
         // is at that moment keeps v_des continuous across it.
         if self.contacts.active != self.last_active {
-            self.ik.posture.copy_from_slice(&self.ik.q_des);
+            self.posture_nominal.copy_from_slice(&self.ik.q_des);
             self.last_active.clone_from(&self.contacts.active);
+        }
+        for ((p, n), o) in self.ik.posture.iter_mut().zip(&self.posture_nominal).zip(&self.posture_offset) {
+            *p = if *o != 0.0 { n + o } else { *n };
         }
         self.rows.clear();
         for &(dof, pos, vel) in &targets.joints {
@@ -174,28 +233,30 @@ impl BalanceController {
         }
         self.ik.step(model, &self.contacts, &self.rows, &targets.frames, &targets.com, &targets.com_vel, dt);
         // q̈_des = a_des + K_d (v_des − v) + K_p (q_des ⊖ q), then consistent with the contacts.
-        let mut err = vec![0.0; nv];
-        difference(model, q, &self.ik.q_des, &mut err);
-        let mut qdd = self.ik.a_des.clone();
+        difference(model, q, &self.ik.q_des, &mut self.err);
+        let qdd = &mut self.qdd_ref;
+        qdd.copy_from(&self.ik.a_des);
         for k in 0..nv {
-            qdd[k] += self.gains.kd * (self.ik.v_des[k] - v[k]) + self.gains.kp * err[k];
+            qdd[k] += self.gains.kd * (self.ik.v_des[k] - v[k]) + self.gains.kp * self.err[k];
         }
-        compute_all_terms(model, &mut self.data, q, v);
+        compute_all_terms_with_drift(model, &mut self.data, q, v);
         self.m.copy_from(&self.data.mass_matrix);
         for k in 6..nv {
             self.m[(k, k)] += self.gains.armature;
         }
-        let h = DVector::from_column_slice(&self.data.tau);
-        self.contacts.jacobian_from_data(model, &mut self.data, &mut self.jc);
-        self.contacts.drift(model, &mut self.data, q, v, &mut self.drift);
-        self.qr.factor(&self.jc);
-        self.qr.project(&self.jc, &self.drift, &mut qdd);
-        self.last = self.qr.solve(model, &self.m, &h, &qdd);
-        if self.jc.nrows() > 6 {
+        self.h.copy_from_slice(&self.data.tau);
+        let k = self.contacts.rows();
+        self.contacts.jacobian_in_place(model, &mut self.data, self.jc.shaped(k, nv));
+        self.contacts.drift_from_data(model, &mut self.data, self.drift.sized(k));
+        let jc = &self.jc.m;
+        self.qr.factor(jc);
+        self.qr.project_in_place(jc, &self.drift.v, qdd);
+        self.qr.solve_into(model, &self.m, &self.h, qdd, &mut self.last);
+        if jc.nrows() > 6 {
             self.distribute();
         }
-        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.nrows() {
-            self.last.tau = force_law(&self.model, &self.m, &h, &self.jc, &self.measured, &qdd);
+        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.m.nrows() {
+            self.force.solve(&self.model, &self.m, &self.h, &self.jc.m, &self.measured, &self.qdd_ref, &mut self.last.tau);
             self.last.lambda.copy_from(&self.measured);
         }
         // Friction compensation: the drives' viscous and (regularized) Coulomb friction at the measured speed.
@@ -205,7 +266,6 @@ impl BalanceController {
             let coulomb = if qd.abs() < vs { self.gains.coulomb * qd / vs } else { self.gains.coulomb * qd.signum() };
             *tau += self.gains.damping * qd + coulomb;
         }
-        self.qdd_ref = qdd;
         &self.last
     }
 }
@@ -223,6 +283,34 @@ mod tests {
         let contacts = ContactSet::nao_feet(&model).unwrap();
         let ctrl = BalanceController::new(model, contacts, sim.q(), BalanceGains::default());
         (sim, ctrl)
+    }
+
+    /// The controller's torques do not change when the whole robot (and its COG target) is turned
+    /// about the vertical: gravity is vertical, the contact forces and the IK are equivariant, and the
+    /// sole centres (2 cm ahead of each ankle) turn with the soles.
+    #[test]
+    fn the_torques_are_invariant_under_a_yaw_of_the_whole_robot() {
+        let (sim, _) = standing();
+        let model = sim.model.clone();
+        let q = sim.q().to_vec();
+        let mut data = Data::new(&model);
+        let com = crate::algorithms::center_of_mass(&model, &mut data, &q);
+        let yaw = nalgebra::UnitQuaternion::from_axis_angle(&Vec3::z_axis(), 1.2);
+        let mut q_yaw = q.clone();
+        let p = yaw * Vec3::new(q[0], q[1], q[2]);
+        let r = yaw * nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        q_yaw[..3].copy_from_slice(p.as_slice());
+        q_yaw[3..7].copy_from_slice(&[r.i, r.j, r.k, r.w]);
+        let v = vec![0.0; model.nv];
+        let mut tau = Vec::new();
+        for (q, com) in [(&q, com), (&q_yaw, yaw * com)] {
+            let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), q, BalanceGains::default());
+            let targets = BalanceTargets { com, ..Default::default() };
+            tau.push(ctrl.compute(q, &v, &targets, 1e-3).tau.clone());
+        }
+        let diff = (&tau[0] - &tau[1]).amax();
+        eprintln!("max |Δτ| under a yaw of 1.2 rad: {diff:.2e} N·m (|τ| up to {:.2})", tau[0].amax());
+        assert!(diff < 1e-6, "{diff}");
     }
 
     #[test]

@@ -12,14 +12,15 @@
 //! freedom) and `λ = R⁻¹ S_c Qᵀ (M q̈_ref + h − Sᵀ τ)`, with no contact force measured. Both need a
 //! consistent `q̈_ref`, `J_c q̈_ref + J̇_c v = 0`; [`project_consistent`] makes one.
 
-use crate::model::Model;
 use super::householder::Householder;
+use super::workspace::{cholesky_in_place, cholesky_solve_vec, resize_vector, Mat, Vector};
+use crate::model::Model;
 use nalgebra::{Cholesky, DMatrix, DVector};
 
 /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + J̇_c v)`: the nearest acceleration (Euclidean) that keeps the contacts.
 pub fn project_consistent(jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
     if jc.nrows() > 0 {
-        ContactQr::new(jc).project(jc, drift, qdd);
+        ContactQr::new(jc).project_in_place(jc, drift, qdd);
     }
 }
 
@@ -33,12 +34,40 @@ pub struct IdSolution {
 }
 
 /// The QR decomposition `J_cᵀ = Q [R; 0]` of a contact Jacobian, kept as Householder reflections (the full
-/// `Q` is applied, never formed), with what the QR law needs from it.
+/// `Q` is applied, never formed), with what the QR law needs from it and the scratch space of its solves
+/// (reused: once warmed up on each contact set, factoring and solving allocate nothing).
 #[derive(Clone, Debug, Default)]
 pub struct ContactQr {
     h: Householder,
     k: usize,
     nv: usize,
+    // Scratch.
+    residual: Vector,
+    full: DVector<f64>,
+    b: DVector<f64>,
+    qt_b: DVector<f64>,
+    units: DMatrix<f64>,
+    base_rows: Mat,
+    gram: Mat,
+    y: Vector,
+    st_tau: DVector<f64>,
+    lambda_parked: Vec<DVector<f64>>,
+    /// The factored `J_c` and what the fast path keeps of it: `J_cᵀ`, the Cholesky factor of `J_c J_cᵀ`,
+    /// the QR of the base columns `J_c,b` and the null-space basis `N` of `J_c,bᵀ`.
+    jc: Mat,
+    jc_t: Mat,
+    jjt: Mat,
+    jjt_ok: bool,
+    h_ready: bool,
+    hb: Householder,
+    joints: Mat,
+    null: Mat,
+    g: Mat,
+    gtg: Mat,
+    lambda_p: Vector,
+    r0: DVector<f64>,
+    z: Vector,
+    null_ok: bool,
 }
 
 impl ContactQr {
@@ -48,38 +77,77 @@ impl ContactQr {
         c
     }
 
-    /// Factors `J_cᵀ` (reusing the buffers).
+    /// Factors `J_c` (reusing the buffers): `J_c J_cᵀ` for the projection; the Householder QR of `J_cᵀ`
+    /// only when a solve needs it (the fallbacks).
     pub fn factor(&mut self, jc: &DMatrix<f64>) {
-        self.k = jc.nrows();
-        self.nv = jc.ncols();
-        if self.k > 0 {
-            self.h.factor(&jc.transpose());
+        let (k, nv) = jc.shape();
+        self.k = k;
+        self.nv = nv;
+        self.jc.shaped(k, nv).copy_from(jc);
+        self.h_ready = false;
+        for buf in [&mut self.full, &mut self.b, &mut self.qt_b, &mut self.st_tau] {
+            if buf.len() != nv {
+                *buf = DVector::zeros(nv);
+            }
+        }
+        if k > 0 {
+            let jc_t = self.jc_t.shaped(nv, k);
+            super::workspace::transpose_into(jc, jc_t);
+            let jjt = self.jjt.shaped(k, k);
+            super::workspace::mul_t_fma(jc, jc, jjt);
+            self.jjt_ok = cholesky_in_place(jjt);
         }
     }
 
-    fn qt(&self, x: &mut DVector<f64>) {
-        if self.k > 0 {
-            self.h.apply_qt(x.as_mut_slice());
+    /// The Householder QR `J_cᵀ = Q [R; 0]` of the factored `J_c`, if not done yet.
+    fn ensure_householder(&mut self) {
+        if !self.h_ready {
+            if self.k > 0 {
+                self.h.factor_transposed(&self.jc.m);
+            }
+            self.h_ready = true;
         }
     }
 
-    fn q(&self, x: &mut DVector<f64>) {
-        if self.k > 0 {
-            self.h.apply_q(x.as_mut_slice());
+    fn qt(h: &Householder, k: usize, x: &mut DVector<f64>) {
+        if k > 0 {
+            h.apply_qt(x.as_mut_slice());
         }
     }
 
-    /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + drift)`, with `J_c⁺ = Q₁ R⁻ᵀ` from the thin factor `J_cᵀ = Q₁ R`.
+    fn q(h: &Householder, k: usize, x: &mut DVector<f64>) {
+        if k > 0 {
+            h.apply_q(x.as_mut_slice());
+        }
+    }
+
+    /// `q̈ ← q̈ − J_c⁺ (J_c q̈ + drift)`, with `J_c⁺ = J_cᵀ (J_c J_cᵀ)⁻¹` (`Q₁ R⁻ᵀ` from the thin factor
+    /// `J_cᵀ = Q₁ R` when `J_c J_cᵀ` is not positive definite).
     pub fn project(&self, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
+        self.clone().project_in_place(jc, drift, qdd);
+    }
+
+    /// [`ContactQr::project`] in the factor's scratch space (no allocation).
+    pub fn project_in_place(&mut self, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
         if self.k == 0 {
             return;
         }
-        let residual = jc * &*qdd + drift;
-        let mut full = DVector::zeros(self.nv);
-        full.rows_mut(0, self.k).copy_from(&residual);
+        let residual = self.residual.sized(self.k);
+        residual.gemv(1.0, jc, qdd, 0.0);
+        *residual += drift;
+        if self.jjt_ok {
+            cholesky_solve_vec(&self.jjt.m, residual);
+            qdd.gemv(-1.0, &self.jc_t.m, residual, 1.0);
+            return;
+        }
+        self.ensure_householder();
+        let residual = &self.residual.v;
+        let full = &mut self.full;
+        full.fill(0.0);
+        full.rows_mut(0, self.k).copy_from(residual);
         if self.h.solve_rt(full.as_mut_slice()) {
-            self.q(&mut full);
-            *qdd -= full;
+            Self::q(&self.h, self.k, full);
+            *qdd -= &*full;
         }
     }
 
@@ -87,58 +155,183 @@ impl ContactQr {
     /// `S_u Qᵀ Sᵀ = Q_uᵀ Sᵀ` has Gram matrix `Q_uᵀ Sᵀ S Q_u = I − Bᵀ B` (`B`: the base rows of `Q_u`, as
     /// `Q_uᵀ Q_u = I`), so `τ = (Q_uᵀ Sᵀ)⁺ Q_uᵀ b = S Q_u (I − BᵀB)⁻¹ Q_uᵀ b` without forming `Q_uᵀ Sᵀ`.
     pub fn solve(&self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
+        let mut out = IdSolution { tau: DVector::zeros(actuated(model)), lambda: DVector::zeros(self.k) };
+        self.clone().solve_into(model, m, h, qdd_ref, &mut out);
+        out
+    }
+
+    /// [`ContactQr::solve`] into `out` (`out.tau` of `n` entries; `out.lambda` is resized, and allocates
+    /// nothing once it has had each size).
+    ///
+    /// The same torque, computed in the contact forces (`k` unknowns rather than `nv`): the solutions of
+    /// `b = Sᵀτ + J_cᵀλ` (`b = M q̈ + h`) are `λ` with `J_c,bᵀ λ = b_b` (the base rows) and
+    /// `τ = b_j − J_c,jᵀ λ`. With `J_c,b = Q_b [R_b; 0]`, `λ = λ_p + N y`, `λ_p = Q_b [R_b⁻ᵀ b_b; 0]`, `N`
+    /// the last `k − 6` columns of `Q_b`; the minimum-norm `τ` is `r₀ − G y` with `r₀ = b_j − J_c,jᵀ λ_p`,
+    /// `G = J_c,jᵀ N` and `GᵀG y = Gᵀ r₀`. The Householder form above is the fallback (no contact, fewer
+    /// contact rows than base coordinates, or a singular factor).
+    pub fn solve_into(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>, out: &mut IdSolution) {
+        let nv = model.nv;
+        let nb = nv - actuated(model);
+        let n = nv - nb;
+        let k = self.k;
+        if out.tau.len() != n {
+            out.tau = DVector::zeros(n);
+        }
+        // b = M q̈ + h.
+        self.b.gemv(1.0, m, qdd_ref, 0.0);
+        self.b += h;
+        self.null_ok = false;
+        if k == 0 || nb == 0 || k < nb || !self.solve_in_forces(nb, out) {
+            self.solve_householder_into(model, out);
+        }
+    }
+
+    /// The basis of `null(J_c,bᵀ)` the last solve used (when it solved in the forces with internal
+    /// forces free).
+    pub(crate) fn null_basis(&self) -> Option<&DMatrix<f64>> {
+        if self.null_ok { Some(&self.null.m) } else { None }
+    }
+
+    /// The force-space solve; false (nothing written) when a factor is singular.
+    fn solve_in_forces(&mut self, nb: usize, out: &mut IdSolution) -> bool {
+        self.null_ok = false;
+        let (k, nv) = (self.k, self.nv);
+        let n = nv - nb;
+        let free = k - nb;
+        let jc = &self.jc.m;
+        self.hb.factor_columns(jc, nb);
+        let lp = self.lambda_p.sized(k);
+        lp.fill(0.0);
+        lp.rows_mut(0, nb).copy_from(&self.b.rows(0, nb));
+        if !self.hb.solve_rt(lp.as_mut_slice()) {
+            return false;
+        }
+        self.hb.apply_q(lp.as_mut_slice());
+        // r₀ = b_j − J_c,jᵀ λ_p.
+        let joints = self.joints.shaped(k, n);
+        joints.as_mut_slice().copy_from_slice(&jc.as_slice()[k * nb..]);
+        if self.r0.len() != n {
+            self.r0 = DVector::zeros(n);
+        }
+        self.r0.copy_from(&self.b.rows(nb, n));
+        self.r0.gemv_tr(-1.0, joints, lp, 1.0);
+        resize_vector(&mut out.lambda, &mut self.lambda_parked, k);
+        if free == 0 {
+            out.lambda.copy_from(lp);
+            out.tau.copy_from(&self.r0);
+            return true;
+        }
+        let null = self.null.shaped(k, free);
+        null.fill(0.0);
+        for c in 0..free {
+            null[(nb + c, c)] = 1.0;
+        }
+        self.hb.apply_q_columns(null.as_mut_slice(), free);
+        self.null_ok = true;
+        // G = J_c,jᵀ N, a column at a time from the contiguous columns of J_cᵀ.
+        let g = self.g.shaped(n, free);
+        let jt = self.jc_t.m.as_slice();
+        for c in 0..free {
+            let gc = &mut g.as_mut_slice()[c * n..(c + 1) * n];
+            gc.fill(0.0);
+            for r in 0..k {
+                let x = null[(r, c)];
+                for (y, a) in gc.iter_mut().zip(&jt[r * nv + nb..(r + 1) * nv]) {
+                    *y += a * x;
+                }
+            }
+        }
+        let gtg = self.gtg.shaped(free, free);
+        super::workspace::tr_mul_fma(g, g, gtg, true);
+        if !cholesky_in_place(gtg) {
+            return false;
+        }
+        let z = self.z.sized(free);
+        z.gemv_tr(1.0, g, &self.r0, 0.0);
+        cholesky_solve_vec(gtg, z);
+        out.lambda.copy_from(lp);
+        out.lambda.gemv(1.0, null, z, 1.0);
+        out.tau.copy_from(&self.r0);
+        out.tau.gemv(-1.0, g, z, 1.0);
+        true
+    }
+
+    /// The QR law from the Householder QR of `J_cᵀ`, `b` in `self.b`.
+    fn solve_householder_into(&mut self, model: &Model, out: &mut IdSolution) {
+        self.ensure_householder();
         let nv = model.nv;
         let nb = nv - actuated(model);
         let k = self.k;
-        let b = m * qdd_ref + h;
-        let mut qt_b = b.clone();
-        self.qt(&mut qt_b);
+        self.qt_b.copy_from(&self.b);
+        Self::qt(&self.h, k, &mut self.qt_b);
         let nu = nv - k; // rows free of λ
         if nu > nv - nb {
-            return self.solve_dense(model, &qt_b);
+            let sol = self.solve_dense(model);
+            out.tau.copy_from(&sol.tau);
+            out.lambda = sol.lambda;
+            return;
         }
         // B = rows 0..nb of Q_u: (Qᵀ e_r)[k..] for the base coordinates r.
-        let mut base_rows = DMatrix::zeros(nb, nu);
-        let mut e = DVector::zeros(nv);
-        for r in 0..nb {
-            e.fill(0.0);
-            e[r] = 1.0;
-            self.qt(&mut e);
-            base_rows.row_mut(r).copy_from(&e.rows(k, nu).transpose());
+        let base_rows = self.base_rows.shaped(nb, nu);
+        if self.units.shape() != (nv, nb) {
+            self.units = DMatrix::zeros(nv, nb);
         }
-        let gram = DMatrix::identity(nu, nu) - base_rows.transpose() * &base_rows;
-        match Cholesky::new(gram) {
-            Some(ch) => {
-                let y = ch.solve(&qt_b.rows(k, nu).into_owned());
-                let mut full = DVector::zeros(nv);
-                full.rows_mut(k, nu).copy_from(&y);
-                self.q(&mut full);
-                let tau = full.rows(nb, nv - nb).into_owned();
-                let lambda = self.recover_lambda(nb, &qt_b, &tau);
-                IdSolution { tau, lambda }
+        self.units.fill(0.0);
+        for r in 0..nb {
+            self.units[(r, r)] = 1.0;
+        }
+        if k > 0 {
+            self.h.apply_qt_columns(self.units.as_mut_slice(), nb);
+        }
+        for r in 0..nb {
+            for c in 0..nu {
+                base_rows[(r, c)] = self.units[(k + c, r)];
             }
-            None => self.solve_dense(model, &qt_b),
+        }
+        let gram = self.gram.shaped(nu, nu);
+        super::workspace::tr_mul_fma(base_rows, base_rows, gram, true);
+        for c in 0..nu {
+            for r in 0..nu {
+                gram[(r, c)] = if r == c { 1.0 - gram[(r, c)] } else { 0.0 - gram[(r, c)] };
+            }
+        }
+        if cholesky_in_place(gram) {
+            let y = self.y.sized(nu);
+            y.copy_from(&self.qt_b.rows(k, nu));
+            cholesky_solve_vec(gram, y);
+            self.full.fill(0.0);
+            self.full.rows_mut(k, nu).copy_from(y);
+            Self::q(&self.h, k, &mut self.full);
+            out.tau.copy_from(&self.full.rows(nb, nv - nb));
+            resize_vector(&mut out.lambda, &mut self.lambda_parked, k);
+            self.recover_lambda_into(nb, &out.tau, &mut out.lambda);
+        } else {
+            let sol = self.solve_dense(model);
+            out.tau.copy_from(&sol.tau);
+            out.lambda = sol.lambda;
         }
     }
 
-    /// `λ = R⁻¹ S_c Qᵀ (b − Sᵀ τ)`.
-    fn recover_lambda(&self, nb: usize, qt_b: &DVector<f64>, tau: &DVector<f64>) -> DVector<f64> {
+    /// `λ = R⁻¹ S_c Qᵀ (b − Sᵀ τ)` into `lambda` (`k` entries), from `Qᵀ b` in `self.qt_b`.
+    fn recover_lambda_into(&mut self, nb: usize, tau: &DVector<f64>, lambda: &mut DVector<f64>) {
         if self.k == 0 {
-            return DVector::zeros(0);
+            return;
         }
-        let mut st_tau = DVector::zeros(self.nv);
+        let st_tau = &mut self.st_tau;
+        st_tau.fill(0.0);
         st_tau.rows_mut(nb, self.nv - nb).copy_from(tau);
-        self.qt(&mut st_tau);
-        let mut top = (qt_b - st_tau).rows(0, self.k).into_owned();
-        if !self.h.solve_r(top.as_mut_slice()) {
-            top.fill(0.0);
+        Self::qt(&self.h, self.k, st_tau);
+        for i in 0..self.k {
+            lambda[i] = self.qt_b[i] - st_tau[i];
         }
-        top
+        if !self.h.solve_r(lambda.as_mut_slice()) {
+            lambda.fill(0.0);
+        }
     }
 
     /// The law with `Q_uᵀ Sᵀ` formed, for what the Gram shortcut does not cover (no contact: more
-    /// λ-free rows than joints, least squares; or a rank-deficient contact set).
-    fn solve_dense(&self, model: &Model, qt_b: &DVector<f64>) -> IdSolution {
+    /// λ-free rows than joints, least squares; or a rank-deficient contact set). Allocates.
+    fn solve_dense(&mut self, model: &Model) -> IdSolution {
         let nv = model.nv;
         let nb = nv - actuated(model);
         let k = self.k;
@@ -147,12 +340,13 @@ impl ContactQr {
         for c in 0..nv - nb {
             col.fill(0.0);
             col[nb + c] = 1.0;
-            self.qt(&mut col);
+            Self::qt(&self.h, k, &mut col);
             qt_st.set_column(c, &col);
         }
         let a_u = qt_st.rows(k, nv - k).into_owned();
-        let tau = pinv_solve(&a_u, &qt_b.rows(k, nv - k).into_owned());
-        let lambda = self.recover_lambda(nb, qt_b, &tau);
+        let tau = pinv_solve(&a_u, &self.qt_b.rows(k, nv - k).into_owned());
+        let mut lambda = DVector::zeros(k);
+        self.recover_lambda_into(nb, &tau, &mut lambda);
         IdSolution { tau, lambda }
     }
 }
@@ -175,16 +369,57 @@ pub fn qr_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f6
 
 /// The force-measurement law: torques from `M`, `h`, `J_c`, the measured contact wrenches `λ` and `q̈_ref`.
 pub fn force_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>) -> DVector<f64> {
-    let nv = model.nv;
-    let n = actuated(model);
-    let nb = nv - n;
-    // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)].
-    let Some(mch) = Cholesky::new(m.clone()) else { return DVector::zeros(n) };
-    let minv = mch.inverse();
-    let smst = minv.view((nb, nb), (n, n)).into_owned();
-    let bias = if jc.nrows() > 0 { h - jc.transpose() * lambda } else { h.clone() };
-    let rhs = qdd_ref.rows(nb, n) + minv.rows(nb, n) * bias;
-    Cholesky::new(smst).map(|ch| ch.solve(&rhs)).unwrap_or_else(|| DVector::zeros(n))
+    let mut tau = DVector::zeros(actuated(model));
+    ForceLaw::default().solve(model, m, h, jc, lambda, qdd_ref, &mut tau);
+    tau
+}
+
+/// The force-measurement law with its scratch space (no allocation once sized).
+///
+/// `τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)]` needs no inverse of `M`: with `M = [A B; Bᵀ C]`
+/// (`A` the base block), `S M⁻¹ Sᵀ = P⁻¹` for the Schur complement `P = C − Bᵀ A⁻¹ B`, and
+/// `S M⁻¹ x = P⁻¹ (x_j − Bᵀ A⁻¹ x_b)`, so `τ = P q̈_j + x_j − Bᵀ A⁻¹ x_b`
+/// `= C q̈_j + x_j + Bᵀ y` with `y = −A⁻¹ (B q̈_j + x_b)`: the base acceleration the base rows of the
+/// dynamics imply, `x = h − J_cᵀ λ`.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ForceLaw {
+    bias: DVector<f64>,
+    a: DMatrix<f64>,
+    y: DVector<f64>,
+}
+
+impl ForceLaw {
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>, tau: &mut DVector<f64>) {
+        let nv = model.nv;
+        let n = actuated(model);
+        let nb = nv - n;
+        if self.bias.len() != nv {
+            self.bias = DVector::zeros(nv);
+            self.a = DMatrix::zeros(nb, nb);
+            self.y = DVector::zeros(nb);
+        }
+        self.bias.copy_from(h);
+        if jc.nrows() > 0 {
+            self.bias.gemv_tr(-1.0, jc, lambda, 1.0);
+        }
+        let qj = qdd_ref.rows(nb, n);
+        // τ = C q̈_j + x_j (+ Bᵀ y).
+        tau.copy_from(&self.bias.rows(nb, n));
+        tau.gemv(1.0, &m.view((nb, nb), (n, n)), &qj, 1.0);
+        if nb == 0 {
+            return;
+        }
+        self.a.copy_from(&m.view((0, 0), (nb, nb)));
+        if !cholesky_in_place(&mut self.a) {
+            tau.fill(0.0);
+            return;
+        }
+        self.y.copy_from(&self.bias.rows(0, nb));
+        self.y.gemv(1.0, &m.view((0, nb), (nb, n)), &qj, 1.0);
+        cholesky_solve_vec(&self.a, &mut self.y);
+        tau.gemv_tr(-1.0, &m.view((0, nb), (nb, n)), &self.y, 1.0);
+    }
 }
 
 /// Number of actuated coordinates (all but a free-flyer root's six).
@@ -262,6 +497,40 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_schur_force_law_equals_the_dense_inverse_one() {
+        // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)] with M⁻¹ formed, the law as first written.
+        let model = nao();
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(3);
+        let feet = ContactSet::nao_feet(&model).unwrap();
+        let n = model.nv - 6;
+        let mut worst: f64 = 0.0;
+        for _ in 0..20 {
+            let mut q = crate::model::nao::standing_configuration(&model);
+            for x in q[7..].iter_mut() {
+                *x += rng.range(-0.3, 0.3);
+            }
+            let v: Vec<f64> = (0..model.nv).map(|_| rng.range(-0.5, 0.5)).collect();
+            let (mut m, h) = dynamics(&model, &mut data, &q, &v);
+            for k in 6..model.nv {
+                m[(k, k)] += 0.005;
+            }
+            let mut jc = DMatrix::zeros(0, 0);
+            feet.jacobian(&model, &mut data, &q, &mut jc);
+            let lambda = DVector::from_fn(12, |_, _| rng.range(-20.0, 20.0));
+            let qdd = random_qdd(&mut rng, model.nv, 2.0);
+            let minv = m.clone().cholesky().unwrap().inverse();
+            let smst = minv.view((6, 6), (n, n)).into_owned();
+            let rhs = qdd.rows(6, n) + minv.rows(6, n) * (&h - jc.transpose() * &lambda);
+            let dense = smst.cholesky().unwrap().solve(&rhs);
+            let tau = force_law(&model, &m, &h, &jc, &lambda, &qdd);
+            worst = worst.max((&tau - &dense).amax() / dense.amax());
+        }
+        eprintln!("Schur vs dense force law: relative difference {worst:.2e}");
+        assert!(worst < 1e-10, "{worst}");
+    }
+
     /// The wrench `[f; n]` the ground exerts on a sole, moments about the sole frame origin.
     fn sole_wrench(sim: &Sim, geometry: &str, origin: &Vec3) -> DVector<f64> {
         let g = sim.model.geometries.iter().position(|x| x.name == geometry).unwrap();
@@ -334,32 +603,84 @@ mod tests {
 /// `Δλ = B y`, `y = argmin ‖W^½ (λ + B y − λ_des)‖²` (Righetti, Buchli, Mistry & Schaal, ICRA 2011,
 /// optimize the same freedom).
 pub fn distribute_internal_forces(model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
-    let k = jc.nrows();
-    let nb = model.nv - actuated(model);
-    if k <= nb || nb == 0 {
-        return;
+    InternalForces::default().distribute(model, jc, desired, weights, sol);
+}
+
+/// [`distribute_internal_forces`] with its scratch space (no allocation once sized).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct InternalForces {
+    qr: Householder,
+    basis: Mat,
+    wb: Mat,
+    wb_t: Mat,
+    lhs: Mat,
+    diff: Vector,
+    rhs: Vector,
+    dl: Vector,
+    dtau: DVector<f64>,
+}
+
+impl InternalForces {
+    pub fn distribute(&mut self, model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
+        self.distribute_with_basis(model, jc, None, desired, weights, sol);
     }
-    let jcb = jc.columns(0, nb).into_owned(); // k × 6
-    // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
-    let mut qr = Householder::default();
-    qr.factor(&jcb);
-    let mut basis = DMatrix::zeros(k, k - nb);
-    let mut e = vec![0.0; k];
-    for c in 0..k - nb {
-        e.iter_mut().for_each(|x| *x = 0.0);
-        e[nb + c] = 1.0;
-        qr.apply_q(&mut e);
-        basis.set_column(c, &DVector::from_column_slice(&e));
-    }
-    let mut wb = basis.clone();
-    for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
-        row *= *w;
-    }
-    let lhs = basis.transpose() * &wb;
-    let rhs = -(wb.transpose() * (&sol.lambda - desired));
-    if let Some(ch) = Cholesky::new(lhs) {
-        let dl = &basis * ch.solve(&rhs);
-        sol.tau -= jc.columns(nb, model.nv - nb).transpose() * &dl;
-        sol.lambda += dl;
+
+    /// [`InternalForces::distribute`], given the basis of `null(J_c,bᵀ)` when it is at hand (the QR law's,
+    /// computed the same way: the same bits).
+    pub fn distribute_with_basis(&mut self, model: &Model, jc: &DMatrix<f64>, known: Option<&DMatrix<f64>>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
+        let k = jc.nrows();
+        let nv = model.nv;
+        let nb = nv - actuated(model);
+        if k <= nb || nb == 0 {
+            return;
+        }
+        let free = k - nb;
+        let basis = self.basis.shaped(k, free);
+        match known {
+            Some(b) if b.shape() == (k, free) => basis.copy_from(b),
+            _ => {
+                // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
+                self.qr.factor_columns(jc, nb);
+                basis.fill(0.0);
+                for c in 0..free {
+                    basis[(nb + c, c)] = 1.0;
+                }
+                self.qr.apply_q_columns(basis.as_mut_slice(), free);
+            }
+        }
+        let wb = self.wb.shaped(k, free);
+        wb.copy_from(basis);
+        for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
+            row *= *w;
+        }
+        let lhs = self.lhs.shaped(free, free);
+        super::workspace::tr_mul_fma(basis, wb, lhs, false);
+        let diff = self.diff.sized(k);
+        diff.copy_from(&sol.lambda);
+        *diff -= desired;
+        let wb_t = self.wb_t.shaped(free, k);
+        super::workspace::transpose_into(wb, wb_t);
+        let rhs = self.rhs.sized(free);
+        rhs.gemv(1.0, wb_t, diff, 0.0);
+        rhs.neg_mut();
+        if cholesky_in_place(lhs) {
+            cholesky_solve_vec(lhs, rhs);
+            let dl = self.dl.sized(k);
+            dl.gemv(1.0, basis, rhs, 0.0);
+            if self.dtau.len() != nv - nb {
+                self.dtau = DVector::zeros(nv - nb);
+            }
+            // Δτ = J_c,jᵀ Δλ: column by column of J_c,j, as the product with its transpose.
+            let cols = &jc.as_slice()[k * nb..];
+            for (t, col) in self.dtau.iter_mut().zip(cols.chunks_exact(k)) {
+                let mut s = 0.0;
+                for (a, d) in col.iter().zip(dl.iter()) {
+                    s += a * d;
+                }
+                *t = s;
+            }
+            sol.tau -= &self.dtau;
+            sol.lambda += &*dl;
+        }
     }
 }

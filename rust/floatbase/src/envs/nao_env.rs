@@ -1,15 +1,15 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
 use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind};
-use crate::algorithms::{center_of_mass, forward_kinematics, update_frame_placements};
+use crate::algorithms::{center_of_mass, forward_kinematics};
 use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, InverseDynamicsLaw};
 use crate::model::nao::nao;
 use crate::model::{Data, Model};
 use crate::rng::Rng;
 use crate::sim::{Sim, SimError, SimOptions};
 use crate::spatial::{Inertia, Vec3};
-use crate::tasks::balance_run::{convex_hull, polygon_margin};
-use crate::tasks::push_recovery::fallen;
+use crate::tasks::balance_run::{convex_hull_into, polygon_margin};
+use crate::tasks::push_recovery::fallen_with_com;
 use crate::tasks::{BalanceTask, BalanceTaskParams, Phase, Side};
 use nalgebra::DVector;
 use std::collections::VecDeque;
@@ -79,7 +79,6 @@ pub struct NaoEnv {
     latency: usize,
     strength: f64,
     com0: Vec3,
-    posture_offset: Vec<f64>,
     obs: Vec<f32>,
     last_action: Vec<f32>,
     phase: Phase,
@@ -89,6 +88,16 @@ pub struct NaoEnv {
     actuated_q: Vec<usize>,
     sole_geoms: [Option<usize>; 2],
     done: bool,
+    // Per-step scratch, kept so a control step allocates nothing.
+    action: Vec<f64>,
+    spare: Vec<Vec<f64>>,
+    zeros: Vec<f64>,
+    targets: BalanceTargets,
+    measured_parked: Vec<DVector<f64>>,
+    fsr: Vec<f64>,
+    q_meas: Vec<f64>,
+    points: Vec<[f64; 2]>,
+    hull: Vec<[f64; 2]>,
 }
 
 impl NaoEnv {
@@ -113,7 +122,6 @@ impl NaoEnv {
         let ctrl = BalanceController::new(nominal.clone(), ContactSet::nao_feet(&nominal).map_err(|e| e.to_string())?, &q0, BalanceGains::default());
         let mut env = NaoEnv {
             data: Data::new(&nominal),
-            posture_offset: vec![0.0; nominal.nq],
             nominal,
             sim,
             ctrl,
@@ -135,8 +143,18 @@ impl NaoEnv {
             actuated_q,
             sole_geoms,
             done: false,
+            action: Vec::new(),
+            spare: Vec::new(),
+            zeros: vec![0.0; q0.len()],
+            targets: BalanceTargets::default(),
+            measured_parked: Vec::new(),
+            fsr: Vec::new(),
+            q_meas: q0.clone(),
+            points: Vec::new(),
+            hull: Vec::new(),
             config,
         };
+        env.zeros = vec![0.0; env.nu()];
         env.last_action = vec![0.0; env.action_dim()];
         env.reset(Some(0), None)?;
         Ok(env)
@@ -227,7 +245,9 @@ impl NaoEnv {
             }
             let scale = 1.0 + r.mass * self.rng.range(-1.0, 1.0);
             let offset = Vec3::new(self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0)) * r.com_offset;
-            self.sim.model.inertias[i] = Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale);
+            // Unchanged bodies keep the nominal inertia itself: rebuilding it from its COM would change
+            // its last bits.
+            self.sim.model.inertias[i] = if scale == 1.0 && offset == Vec3::zeros() { y } else { Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale) };
         }
         self.sim.options.friction = self.rng.range(r.friction.0, r.friction.1);
         self.strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
@@ -239,10 +259,10 @@ impl NaoEnv {
         self.sim.seed(self.rng.next_u64());
         self.sim.reset_standing().map_err(|e| e.to_string())?;
         let q = self.sim.q().to_vec();
-        self.ctrl = BalanceController::new(self.nominal.clone(), ContactSet::nao_feet(&self.nominal).map_err(|e| e.to_string())?, &q, BalanceGains::default());
+        // The controller restarted in place: it keeps the buffers it has sized.
+        self.ctrl.restart(&q, BalanceGains::default());
         self.ctrl.law = if self.config.base == BaseLaw::Force { InverseDynamicsLaw::ForceMeasurement } else { InverseDynamicsLaw::Qr };
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
-        self.posture_offset.iter_mut().for_each(|x| *x = 0.0);
         self.task = match self.config.task {
             TaskKind::Balance => None,
             TaskKind::OneLeg => {
@@ -251,7 +271,7 @@ impl NaoEnv {
             }
         };
         self.next_push = if self.scripted.is_some() { f64::INFINITY } else { self.rng.range(self.config.pushes.interval.0, self.config.pushes.interval.1) };
-        self.delay.clear();
+        self.spare.extend(self.delay.drain(..));
         self.steps = 0;
         self.done = false;
         self.phase = Phase::Pause;
@@ -285,15 +305,20 @@ impl NaoEnv {
     }
 
     /// The sole wrenches `[f; n]` (moments about each sole frame) the simulator's contacts exert, for the
-    /// active soles: what a force–torque sensor in each foot would read.
-    fn measured_wrenches(&mut self) -> DVector<f64> {
-        let q = self.sim.q().to_vec();
-        forward_kinematics(&self.nominal, &mut self.data, &q);
-        update_frame_placements(&self.nominal, &mut self.data);
-        let active: Vec<usize> = (0..2).filter(|&k| self.ctrl.contacts.active[k]).collect();
-        let mut w = DVector::zeros(6 * active.len());
-        for (r, &k) in active.iter().enumerate() {
-            let origin = self.data.o_m_f[self.soles[k]].trans;
+    /// active soles, into `ctrl.measured`: what a force–torque sensor in each foot would read.
+    fn measure_wrenches(&mut self) {
+        forward_kinematics(&self.nominal, &mut self.data, self.sim.q());
+        let n = 6 * self.ctrl.contacts.active.iter().take(2).filter(|a| **a).count();
+        let w = &mut self.ctrl.measured;
+        crate::control::workspace::resize_vector(w, &mut self.measured_parked, n);
+        w.fill(0.0);
+        let mut r = 0;
+        for k in 0..2 {
+            if !self.ctrl.contacts.active[k] {
+                continue;
+            }
+            let f = &self.nominal.frames[self.soles[k]];
+            let origin = self.data.o_m_i[f.parent_joint].compose(&f.placement).trans;
             for c in self.sim.contacts().iter().filter(|c| Some(c.contact.geometry) == self.sole_geoms[k]) {
                 let n = (c.contact.point - origin).cross(&c.force);
                 for a in 0..3 {
@@ -301,8 +326,8 @@ impl NaoEnv {
                     w[6 * r + 3 + a] += n[a];
                 }
             }
+            r += 1;
         }
-        w
     }
 
     /// One control step (`substeps` simulator steps) with `action` in [−1, 1] (clipped).
@@ -316,52 +341,60 @@ impl NaoEnv {
         if self.done {
             return Err("the episode has ended: call reset()".into());
         }
-        let a: Vec<f64> = action.iter().map(|x| (*x as f64).clamp(-1.0, 1.0)).collect();
+        self.action.clear();
+        self.action.extend(action.iter().map(|x| (*x as f64).clamp(-1.0, 1.0)));
         let dt = self.config.sim_dt;
         let nu = self.nu();
         let scale = self.config.residual_scale;
         let mut out = StepOutcome::default();
         let mut effort = 0.0;
-        // COG-mode residual on the IK's posture targets, applied as a change of offset.
+        // COG-mode residual on the IK's posture targets: an offset from the posture the controller holds.
         if self.config.residual == ResidualMode::Cog {
             for (i, &iq) in self.actuated_q.iter().enumerate() {
-                let offset = scale * 0.2 * a[3 + i];
-                self.ctrl.ik.posture[iq] += offset - self.posture_offset[iq];
-                self.posture_offset[iq] = offset;
+                self.ctrl.posture_offset[iq] = scale * 0.2 * self.action[3 + i];
             }
         }
         for _ in 0..self.config.substeps() {
             let t = self.sim.time();
             self.apply_pushes(t, dt, &mut out.pushes)?;
-            let mut tau = vec![0.0; nu];
+            let mut tau = self.spare.pop().unwrap_or_default();
+            tau.clear();
+            tau.resize(nu, 0.0);
             if self.config.base == BaseLaw::None {
                 // Pure RL: no controller, but the task's clock still sets the phase it is asked for.
                 if let Some(task) = &self.task {
                     self.phase = task.phase_at(t).0;
                 }
             } else {
-                let (phase, mut targets, flags) = match &mut self.task {
-                    None => (Phase::Pause, BalanceTargets { com: self.com0, ..Default::default() }, [true, true]),
-                    Some(task) => task.targets(&self.nominal, t, &self.ctrl.ik.q_des),
+                let targets = &mut self.targets;
+                let (phase, flags) = match &mut self.task {
+                    None => {
+                        targets.com = self.com0;
+                        targets.com_vel = Vec3::zeros();
+                        targets.joints.clear();
+                        targets.frames.clear();
+                        (Phase::Pause, [true, true])
+                    }
+                    Some(task) => task.targets_into(&self.nominal, t, &self.ctrl.ik.q_des, targets),
                 };
                 self.phase = phase;
                 if self.config.residual == ResidualMode::Cog {
                     for k in 0..3 {
-                        targets.com[k] += scale * 0.02 * a[k];
+                        targets.com[k] += scale * 0.02 * self.action[k];
                     }
                 }
                 if self.ctrl.contacts.active != flags {
                     self.ctrl.contacts.active.copy_from_slice(&flags);
                 }
                 if self.config.base == BaseLaw::Force {
-                    self.ctrl.measured = self.measured_wrenches();
+                    self.measure_wrenches();
                 }
-                tau.copy_from_slice(self.ctrl.compute(self.sim.q(), self.sim.v(), &targets, dt).tau.as_slice());
+                tau.copy_from_slice(self.ctrl.compute(self.sim.q(), self.sim.v(), &self.targets, dt).tau.as_slice());
             }
             let limits = &self.effort_limits;
             if self.config.residual == ResidualMode::Torque {
                 for i in 0..nu {
-                    tau[i] += scale * limits[i] * a[i];
+                    tau[i] += scale * limits[i] * self.action[i];
                 }
             }
             for i in 0..nu {
@@ -369,8 +402,12 @@ impl NaoEnv {
                 effort += (tau[i] / limits[i]).powi(2) / nu as f64;
             }
             self.delay.push_back(tau);
-            let applied = if self.delay.len() > self.latency { self.delay.pop_front().unwrap() } else { vec![0.0; nu] };
-            match self.sim.step(&applied) {
+            let applied = if self.delay.len() > self.latency { self.delay.pop_front() } else { None };
+            let result = self.sim.step(applied.as_deref().unwrap_or(&self.zeros));
+            if let Some(v) = applied {
+                self.spare.push(v);
+            }
+            match result {
                 Ok(()) => {}
                 Err(SimError::Diverged { .. }) => {
                     out.diverged = true;
@@ -380,12 +417,21 @@ impl NaoEnv {
             }
         }
         self.steps += 1;
-        for (l, x) in self.last_action.iter_mut().zip(&a) {
+        for (l, x) in self.last_action.iter_mut().zip(&self.action) {
             *l = *x as f32; // the action as applied (clipped)
         }
+        self.evaluate(&mut out, effort);
+        self.done = out.terminated || out.truncated;
+        Ok(out)
+    }
+
+    /// Observation, reward terms and termination of the state reached (`effort`: the sum over the
+    /// substeps of `mean((τ / τ_max)²)`; the residual term reads the last action).
+    fn evaluate(&mut self, out: &mut StepOutcome, effort: f64) {
         self.observe();
-        let (margin, cos_tilt) = self.support_and_tilt();
-        let fell = out.diverged || fallen(&self.sim, &self.sim.model, &mut self.data, &self.sole_geoms) || self.swing_foot_down();
+        let (margin, cos_tilt, com) = self.support_and_tilt();
+        let fell = out.diverged || fallen_with_com(&self.sim, &self.sole_geoms, &com) || self.swing_foot_down();
+        let a = &self.action;
         out.terms = RewardTerms {
             alive: 1.0,
             com_margin: 0.5 * (margin / 0.02).clamp(-1.0, 1.0),
@@ -398,8 +444,18 @@ impl NaoEnv {
         out.terminated = fell;
         out.truncated = !fell && self.steps >= self.config.max_episode_steps;
         out.phase = PHASES[self.phase.code().min(6) as usize];
-        self.done = out.terminated || out.truncated;
-        Ok(out)
+    }
+
+    /// The observation, reward and termination of the current state without stepping (what a control
+    /// step computes after its simulator steps, with zero effort and the last action): for benchmarks.
+    #[doc(hidden)]
+    pub fn observe_and_evaluate(&mut self) -> StepOutcome {
+        if self.action.len() != self.action_dim() {
+            self.action = vec![0.0; self.action_dim()];
+        }
+        let mut out = StepOutcome::default();
+        self.evaluate(&mut out, 0.0);
+        out
     }
 
     /// On one foot (the balance phase of the one-leg task), the lifted sole bearing load: the task failed
@@ -410,24 +466,26 @@ impl NaoEnv {
         self.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && c.force.dot(&c.normal) > 1e-3)
     }
 
-    /// COG margin to the loaded contact polygon (m; −1 with no support) and the trunk tilt's cosine.
-    fn support_and_tilt(&mut self) -> (f64, f64) {
-        let points: Vec<[f64; 2]> = self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]).collect();
-        let q = self.sim.q().to_vec();
-        let com = center_of_mass(&self.sim.model, &mut self.data, &q);
-        let hull = convex_hull(points);
-        let margin = if hull.len() >= 3 { polygon_margin(&hull, [com.x, com.y]) } else { -1.0 };
+    /// COG margin to the loaded contact polygon (m; −1 with no support), the trunk tilt's cosine and
+    /// the COG (of the simulated robot).
+    fn support_and_tilt(&mut self) -> (f64, f64, Vec3) {
+        self.points.clear();
+        self.points.extend(self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]));
+        let q = self.sim.q();
+        // The simulator's scratch holds the placements of q (the observation's sensor pass).
+        let com = crate::algorithms::com::center_of_mass_from_placements(&self.sim.model, self.sim.data());
+        convex_hull_into(&mut self.points, &mut self.hull);
+        let margin = if self.hull.len() >= 3 { polygon_margin(&self.hull, [com.x, com.y]) } else { -1.0 };
         let (x, y) = (q[3], q[4]);
-        (margin, 1.0 - 2.0 * (x * x + y * y))
+        (margin, 1.0 - 2.0 * (x * x + y * y), com)
     }
 
     /// What the robot senses, in the layout of [`NaoEnv::observation_names`].
     fn observe(&mut self) {
-        let noise = self.config.noise.clone();
-        let imu = self.sim.imu().expect("the NAO has an IMU");
-        let fsr = self.sim.fsr();
-        let q = self.sim.q().to_vec();
-        let v = self.sim.v().to_vec();
+        let noise = &self.config.noise;
+        let imu = self.sim.imu_and_fsr(&mut self.fsr).expect("the NAO has an IMU");
+        let q = self.sim.q();
+        let v = self.sim.v();
         let obs = &mut self.obs;
         obs.clear();
         obs.extend(imu.gyro.iter().map(|x| *x as f32));
@@ -436,17 +494,16 @@ impl NaoEnv {
         let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
         let g = quat.inverse() * Vec3::new(0.0, 0.0, -1.0);
         obs.extend(g.iter().map(|x| *x as f32));
-        let dofs = self.sim.actuated_dofs().to_vec();
-        let mut q_meas = q.clone();
-        for &k in &dofs {
-            let iq = self.nominal.joints[self.nominal.dof_joint[k]].idx_q;
+        let q_meas = &mut self.q_meas;
+        q_meas.copy_from_slice(q);
+        for &iq in &self.actuated_q {
             q_meas[iq] += noise.encoder * self.rng.normal();
             obs.push(q_meas[iq] as f32);
         }
-        for &k in &dofs {
+        for &k in self.sim.actuated_dofs() {
             obs.push((v[k] + noise.encoder_velocity * self.rng.normal()) as f32);
         }
-        obs.extend(fsr.iter().map(|x| *x as f32));
+        obs.extend(self.fsr.iter().map(|x| *x as f32));
         obs.extend(self.ctrl.contacts.active.iter().map(|a| if *a { 1.0 } else { 0.0 }));
         let code = self.phase.code() as usize;
         obs.extend((0..PHASES.len()).map(|i| if i == code { 1.0 } else { 0.0 }));
@@ -454,9 +511,12 @@ impl NaoEnv {
         obs.push(progress as f32);
         // COG and its target relative to the soles' midpoint, from the nominal kinematics at the measured
         // joints (the base position cancels).
-        let com = center_of_mass(&self.nominal, &mut self.data, &q_meas);
-        update_frame_placements(&self.nominal, &mut self.data);
-        let mid = (self.data.o_m_f[self.soles[0]].trans + self.data.o_m_f[self.soles[1]].trans) * 0.5;
+        let com = center_of_mass(&self.nominal, &mut self.data, q_meas);
+        let sole = |k: usize| {
+            let f = &self.nominal.frames[self.soles[k]];
+            self.data.o_m_i[f.parent_joint].compose(&f.placement).trans
+        };
+        let mid = (sole(0) + sole(1)) * 0.5;
         obs.extend((com - mid).iter().map(|x| *x as f32));
         let target = match &self.task {
             Some(task) => match self.phase.single_support() {
@@ -474,6 +534,7 @@ impl NaoEnv {
 mod tests {
     use super::*;
     use crate::envs::VecEnv;
+    use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
 
     fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> Vec<f32> {
         let mut rng = Rng::new(seed);
@@ -504,15 +565,102 @@ mod tests {
         }
     }
 
+    /// Every randomization off and no noise: the simulated robot is the nominal one.
+    fn nominal(config: EnvConfig) -> EnvConfig {
+        use crate::envs::{Randomization, SensorNoise};
+        let friction = SimOptions::default().friction;
+        EnvConfig {
+            randomization: Randomization { mass: 0.0, com_offset: 0.0, friction: (friction, friction), motor_strength: (1.0, 1.0), latency: 0 },
+            noise: SensorNoise { gyro: 0.0, accelerometer: 0.0, encoder: 0.0, encoder_velocity: 0.0, fsr: 0.0 },
+            ..config
+        }
+    }
+
+    #[test]
+    fn with_randomization_off_the_simulated_robot_is_the_nominal_one_bit_for_bit() {
+        let mut env = NaoEnv::new(nominal(EnvConfig::balance())).unwrap();
+        env.reset(Some(4), Some(vec![])).unwrap();
+        let model = nao();
+        for (i, (a, b)) in env.sim().model.inertias.iter().zip(&model.inertias).enumerate() {
+            assert!(a.mass.to_bits() == b.mass.to_bits() && a.h == b.h && a.rot_com() == b.rot_com(), "body {i}: {a:?} vs {b:?}");
+        }
+        assert_eq!(env.sim().options.friction.to_bits(), SimOptions::default().friction.to_bits());
+    }
+
     #[test]
     fn with_zero_residual_the_env_is_the_analytic_controller_and_stands() {
-        let mut env = NaoEnv::new(EnvConfig { residual_scale: 0.0, ..EnvConfig::balance() }).unwrap();
-        env.reset(Some(3), Some(vec![])).unwrap();
-        let zero = vec![0.0f32; env.action_dim()];
-        for _ in 0..300 {
-            let out = env.step(&zero).unwrap();
-            assert!(!out.terminated, "fell standing still");
+        // The env (residual_scale = 0, nominal robot, no noise, no pushes) against the balance controller
+        // and the simulator driven by hand: the same trajectory, bit for bit.
+        for config in [EnvConfig::balance(), EnvConfig::one_leg()] {
+            let config = nominal(EnvConfig { residual_scale: 0.0, max_episode_steps: 600, ..config });
+            let mut env = NaoEnv::new(config.clone()).unwrap();
+            env.reset(Some(3), Some(vec![])).unwrap();
+            let mut sim = Sim::new(nao(), SimOptions { dt: config.sim_dt, ..SimOptions::default() }).unwrap();
+            sim.reset_standing().unwrap();
+            let model = nao();
+            let q0 = sim.q().to_vec();
+            let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), &q0, BalanceGains::default());
+            let com0 = center_of_mass(&model, &mut Data::new(&model), &q0);
+            let mut task = match config.task {
+                TaskKind::Balance => None,
+                TaskKind::OneLeg => Some(BalanceTask::new(&model, &q0, BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() }).unwrap()),
+            };
+            let limits: Vec<f64> = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
+            let zero = vec![0.0f32; env.action_dim()];
+            for step in 0..500 {
+                let out = env.step(&zero).unwrap();
+                assert!(!out.terminated, "fell standing still at step {step}");
+                for _ in 0..config.substeps() {
+                    let (targets, flags) = match &mut task {
+                        None => (BalanceTargets { com: com0, ..Default::default() }, [true, true]),
+                        Some(task) => {
+                            let (_, targets, flags) = task.targets(&model, sim.time(), &ctrl.ik.q_des);
+                            (targets, flags)
+                        }
+                    };
+                    ctrl.contacts.active.copy_from_slice(&flags);
+                    let tau: Vec<f64> = ctrl.compute(sim.q(), sim.v(), &targets, config.sim_dt).tau.iter().zip(&limits).map(|(t, l)| t.clamp(-l, *l)).collect();
+                    sim.step(&tau).unwrap();
+                }
+                let same = env.sim().q().iter().chain(env.sim().v()).zip(sim.q().iter().chain(sim.v())).all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(same, "{:?} at step {step}: the env left the hand-driven trajectory", config.task);
+            }
         }
+    }
+
+    /// The COG residual's posture offset is applied on top of the posture the controller holds, also
+    /// after a contact switch (the lift), where the controller takes the IK's configuration as its posture.
+    #[test]
+    fn the_cog_residual_posture_offset_is_applied_on_the_held_posture_across_a_contact_switch() {
+        // One simulator step per control step, so the configuration the switch holds is observable.
+        let config = EnvConfig { residual: ResidualMode::Cog, control_hz: 1000.0, max_episode_steps: 10_000, ..nominal(EnvConfig::one_leg()) };
+        let mut env = NaoEnv::new(config.clone()).unwrap();
+        env.reset(Some(5), Some(vec![])).unwrap();
+        let dim = env.action_dim();
+        let action = |x: f32| -> Vec<f32> { (0..dim).map(|i| if i < 3 { 0.0 } else { x }).collect() };
+        let offset = |x: f32| config.residual_scale * 0.2 * (x as f64);
+        let actuated = env.actuated_q.clone();
+        let mut held: Option<Vec<f64>> = None;
+        let mut checked = 0;
+        for step in 0..3500 {
+            // Before the lift one value, after it another: an offset changed after the switch too.
+            let x = if step < 2600 { 0.5 } else { -0.3 };
+            let before = env.ctrl.ik.q_des.clone();
+            let flags = env.ctrl.contacts.active.clone();
+            let out = env.step(&action(x)).unwrap();
+            assert!(!out.terminated, "fell at step {step}");
+            if env.ctrl.contacts.active != flags {
+                held = Some(before);
+            }
+            if let Some(h) = &held {
+                for &iq in &actuated {
+                    let want = h[iq] + offset(x);
+                    assert!(env.ctrl.ik.posture[iq] == want, "step {step}, q[{iq}]: posture {} != held {} + offset {}", env.ctrl.ik.posture[iq], h[iq], offset(x));
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 500, "no contact switch seen");
     }
 
     #[test]

@@ -1,0 +1,361 @@
+//! Scratch buffers of the controllers, reused from tick to tick so a tick allocates nothing once every
+//! shape it needs has been seen (a change of the contact set changes the shapes: the buffers of the
+//! shapes not in use are parked, not dropped), and the in-place Cholesky the solves use.
+
+use nalgebra::{DMatrix, DVector};
+
+/// A matrix whose shape may change between ticks, with the buffers of its other shapes parked.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Mat {
+    pub m: DMatrix<f64>,
+    parked: Vec<DMatrix<f64>>,
+}
+
+impl Mat {
+    /// The matrix with shape `r × c` (contents unspecified: a buffer of that shape seen before, or zeros).
+    pub fn shaped(&mut self, r: usize, c: usize) -> &mut DMatrix<f64> {
+        reshape(&mut self.m, &mut self.parked, r, c);
+        &mut self.m
+    }
+}
+
+/// A vector whose length may change between ticks.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Vector {
+    pub v: DVector<f64>,
+    parked: Vec<DVector<f64>>,
+}
+
+impl Vector {
+    pub fn sized(&mut self, n: usize) -> &mut DVector<f64> {
+        resize_vector(&mut self.v, &mut self.parked, n);
+        &mut self.v
+    }
+}
+
+/// Gives `m` the shape `r × c`, swapping in a parked buffer of that shape when there is one.
+pub(crate) fn reshape(m: &mut DMatrix<f64>, parked: &mut Vec<DMatrix<f64>>, r: usize, c: usize) {
+    if m.shape() == (r, c) {
+        return;
+    }
+    match parked.iter().position(|p| p.shape() == (r, c)) {
+        Some(i) => std::mem::swap(m, &mut parked[i]),
+        None => {
+            let old = std::mem::replace(m, DMatrix::zeros(r, c));
+            parked.push(old);
+        }
+    }
+}
+
+/// [`reshape`] for a vector.
+pub(crate) fn resize_vector(v: &mut DVector<f64>, parked: &mut Vec<DVector<f64>>, n: usize) {
+    if v.len() == n {
+        return;
+    }
+    match parked.iter().position(|p| p.len() == n) {
+        Some(i) => std::mem::swap(v, &mut parked[i]),
+        None => {
+            let old = std::mem::replace(v, DVector::zeros(n));
+            parked.push(old);
+        }
+    }
+}
+
+/// Cholesky factor `A = L Lᴴ` in place (the lower triangle of `a` becomes `L`; only it is read), the
+/// same operations as `nalgebra::Cholesky::new` (so bit for bit its factor) but keeping the buffer when
+/// `A` is not positive definite (then false).
+pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
+    let n = a.nrows();
+    debug_assert_eq!(n, a.ncols());
+    for j in 0..n {
+        for k in 0..j {
+            let factor = -a[(j, k)];
+            let (mut col_j, col_k) = a.columns_range_pair_mut(j, k);
+            let mut col_j = col_j.rows_range_mut(j..);
+            let col_k = col_k.rows_range(j..);
+            col_j.axpy(factor, &col_k, 1.0);
+        }
+        let diag = a[(j, j)];
+        if diag.is_nan() || diag <= 0.0 {
+            return false;
+        }
+        let denom = diag.sqrt();
+        a[(j, j)] = denom;
+        let mut col = a.view_range_mut(j + 1.., j);
+        col /= denom;
+    }
+    true
+}
+
+/// `b ← A⁻¹ b` with the factor of [`cholesky_in_place`] (as `nalgebra::Cholesky::solve_mut`).
+pub(crate) fn cholesky_solve<S>(l: &DMatrix<f64>, b: &mut nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, S>)
+where
+    S: nalgebra::StorageMut<f64, nalgebra::Dyn, nalgebra::Dyn>,
+{
+    l.solve_lower_triangular_unchecked_mut(b);
+    l.ad_solve_lower_triangular_unchecked_mut(b);
+}
+
+/// [`cholesky_solve`] for a vector.
+pub(crate) fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut DVector<f64>) {
+    l.solve_lower_triangular_unchecked_mut(b);
+    l.ad_solve_lower_triangular_unchecked_mut(b);
+}
+
+/// `out ← aᵀ` (`out` already `c × r`).
+pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (r, c) = a.shape();
+    debug_assert_eq!(out.shape(), (c, r));
+    for j in 0..c {
+        for i in 0..r {
+            out[(j, i)] = a[(i, j)];
+        }
+    }
+}
+
+/// `out ← aᵀ b` (`a`: `n × r`, `b`: `n × c`, `out`: `r × c`), each entry a chain of fused multiply-adds
+/// over the inner index in order, from zero. That is what nalgebra's product of dynamic matrices larger
+/// than 5 × 5 computes through `matrixmultiply` on FMA hardware (one accumulator per entry, the inner
+/// index in order), so the controllers' products keep its bits, without its packing buffers' allocations.
+/// With `symmetric` (`a = b`), the lower triangle is computed and mirrored (the same products, so the
+/// same bits).
+pub(crate) fn tr_mul_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, symmetric: bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has FMA.
+            unsafe { tr_mul_fma_hw(a, b, out, symmetric) };
+            return;
+        }
+    }
+    tr_mul_kernel(a, b, out, symmetric);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn tr_mul_fma_hw(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, symmetric: bool) {
+    tr_mul_kernel(a, b, out, symmetric);
+}
+
+#[inline(always)]
+fn tr_mul_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, symmetric: bool) {
+    let n = a.nrows();
+    let (r, c) = (a.ncols(), b.ncols());
+    assert!(b.nrows() == n && out.shape() == (r, c));
+    let (a, b) = (a.as_slice(), b.as_slice());
+    for j in 0..c {
+        let bj = &b[j * n..(j + 1) * n];
+        let start = if symmetric { j } else { 0 };
+        let mut i = start;
+        while i + 8 <= r {
+            let col = |t: usize| &a[(i + t) * n..(i + t + 1) * n];
+            let (a0, a1, a2, a3, a4, a5, a6, a7) = (col(0), col(1), col(2), col(3), col(4), col(5), col(6), col(7));
+            let mut s = [0.0f64; 8];
+            for k in 0..n {
+                let x = bj[k];
+                s[0] = a0[k].mul_add(x, s[0]);
+                s[1] = a1[k].mul_add(x, s[1]);
+                s[2] = a2[k].mul_add(x, s[2]);
+                s[3] = a3[k].mul_add(x, s[3]);
+                s[4] = a4[k].mul_add(x, s[4]);
+                s[5] = a5[k].mul_add(x, s[5]);
+                s[6] = a6[k].mul_add(x, s[6]);
+                s[7] = a7[k].mul_add(x, s[7]);
+            }
+            for (t, v) in s.iter().enumerate() {
+                out[(i + t, j)] = *v;
+            }
+            i += 8;
+        }
+        while i + 4 <= r {
+            let (a0, a1, a2, a3) = (&a[i * n..(i + 1) * n], &a[(i + 1) * n..(i + 2) * n], &a[(i + 2) * n..(i + 3) * n], &a[(i + 3) * n..(i + 4) * n]);
+            let (mut s0, mut s1, mut s2, mut s3) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            for k in 0..n {
+                let x = bj[k];
+                s0 = a0[k].mul_add(x, s0);
+                s1 = a1[k].mul_add(x, s1);
+                s2 = a2[k].mul_add(x, s2);
+                s3 = a3[k].mul_add(x, s3);
+            }
+            out[(i, j)] = s0;
+            out[(i + 1, j)] = s1;
+            out[(i + 2, j)] = s2;
+            out[(i + 3, j)] = s3;
+            i += 4;
+        }
+        while i < r {
+            let ai = &a[i * n..(i + 1) * n];
+            let mut s = 0.0f64;
+            for k in 0..n {
+                s = ai[k].mul_add(bj[k], s);
+            }
+            out[(i, j)] = s;
+            i += 1;
+        }
+    }
+    if symmetric {
+        for j in 0..c {
+            for i in 0..j {
+                out[(i, j)] = out[(j, i)];
+            }
+        }
+    }
+}
+
+/// `out ← a b` as nalgebra computes a product whose sizes keep it off `matrixmultiply` (a `gemv` per
+/// column of `b`: each entry `Σ_r a[i, r] b[r, j]` summed in order, unfused), so the same bits, without
+/// the per-column call overhead.
+pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (m, n) = a.shape();
+    let c = b.ncols();
+    assert!(b.nrows() == n && out.shape() == (m, c));
+    let (a, b) = (a.as_slice(), b.as_slice());
+    let o = out.as_mut_slice();
+    if m == 3 {
+        // Three rows (the IK's COG products): the three sums in registers.
+        for j in 0..c {
+            if n == 0 {
+                o[3 * j..3 * j + 3].fill(0.0);
+                continue;
+            }
+            let x = b[j * n];
+            let (mut s0, mut s1, mut s2) = (a[0] * x, a[1] * x, a[2] * x);
+            for r in 1..n {
+                let x = b[j * n + r];
+                s0 += a[3 * r] * x;
+                s1 += a[3 * r + 1] * x;
+                s2 += a[3 * r + 2] * x;
+            }
+            o[3 * j] = s0;
+            o[3 * j + 1] = s1;
+            o[3 * j + 2] = s2;
+        }
+        return;
+    }
+    for j in 0..c {
+        let oj = &mut o[j * m..(j + 1) * m];
+        if n == 0 {
+            oj.fill(0.0);
+            continue;
+        }
+        let x = b[j * n];
+        for (y, a) in oj.iter_mut().zip(&a[..m]) {
+            *y = a * x;
+        }
+        for r in 1..n {
+            let x = b[j * n + r];
+            for (y, a) in oj.iter_mut().zip(&a[r * m..(r + 1) * m]) {
+                *y += a * x;
+            }
+        }
+    }
+}
+
+/// `out ← a bᵀ` (`a`: `r × n`, `b`: `c × n`, `out`: `r × c`), each entry a chain of fused multiply-adds
+/// over the inner index in order, from zero: the same bits as [`tr_mul_fma`] of the transposes (and as
+/// nalgebra's `a * b.transpose()` through `matrixmultiply` on FMA hardware), but a column of `out` is
+/// one vector operation per inner index (`a`'s columns are contiguous), which the compiler vectorizes.
+pub(crate) fn mul_t_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has FMA and AVX2.
+            unsafe { mul_t_fma_hw(a, b, out) };
+            return;
+        }
+    }
+    mul_t_kernel(a, b, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma,avx2")]
+unsafe fn mul_t_fma_hw(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    mul_t_kernel(a, b, out);
+}
+
+#[inline(always)]
+fn mul_t_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (r, n) = a.shape();
+    let c = b.nrows();
+    assert!(b.ncols() == n && out.shape() == (r, c));
+    let (a, b) = (a.as_slice(), b.as_slice());
+    let o = out.as_mut_slice();
+    // The contact sets' row counts: the sums of two columns in registers.
+    match r {
+        12 => return mul_t_rows::<12>(a, b, o, n, c),
+        6 => return mul_t_rows::<6>(a, b, o, n, c),
+        _ => {}
+    }
+    for j in 0..c {
+        let oj = &mut o[j * r..(j + 1) * r];
+        oj.fill(0.0);
+        for k in 0..n {
+            let x = b[k * c + j];
+            for (y, a) in oj.iter_mut().zip(&a[k * r..(k + 1) * r]) {
+                *y = a.mul_add(x, *y);
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn mul_t_rows<const R: usize>(a: &[f64], b: &[f64], o: &mut [f64], n: usize, c: usize) {
+    let mut j = 0;
+    while j + 2 <= c {
+        let (mut s0, mut s1) = ([0.0f64; R], [0.0f64; R]);
+        for k in 0..n {
+            let (x0, x1) = (b[k * c + j], b[k * c + j + 1]);
+            let ak = &a[k * R..(k + 1) * R];
+            for i in 0..R {
+                s0[i] = ak[i].mul_add(x0, s0[i]);
+                s1[i] = ak[i].mul_add(x1, s1[i]);
+            }
+        }
+        o[j * R..(j + 1) * R].copy_from_slice(&s0);
+        o[(j + 1) * R..(j + 2) * R].copy_from_slice(&s1);
+        j += 2;
+    }
+    while j < c {
+        let mut s0 = [0.0f64; R];
+        for k in 0..n {
+            let x0 = b[k * c + j];
+            let ak = &a[k * R..(k + 1) * R];
+            for i in 0..R {
+                s0[i] = ak[i].mul_add(x0, s0[i]);
+            }
+        }
+        o[j * R..(j + 1) * R].copy_from_slice(&s0);
+        j += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    #[test]
+    fn the_products_keep_nalgebras_bits() {
+        let mut rng = Rng::new(7);
+        for (r, n) in [(12, 32), (6, 32), (9, 20), (3, 32)] {
+            let a = DMatrix::from_fn(r, n, |_, _| rng.range(-1.0, 1.0));
+            let at = a.transpose();
+            let b = DMatrix::from_fn(n, 3, |_, _| rng.range(-1.0, 1.0));
+            // Through matrixmultiply (all sizes > 5), on FMA hardware: in-order FMA chains.
+            let fma = cfg!(target_arch = "x86_64") && std::is_x86_feature_detected!("fma");
+            if r > 5 && fma {
+                let want = &a * &at;
+                let mut got = DMatrix::zeros(r, r);
+                tr_mul_fma(&at, &at, &mut got, true);
+                assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "tr_mul_fma {r}x{n}");
+                mul_t_fma(&a, &a, &mut got);
+                assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "mul_t_fma {r}x{n}");
+            }
+            // Off matrixmultiply (a dimension <= 5): gemv per column.
+            let want = &a * &b;
+            let mut got = DMatrix::zeros(r, 3);
+            mul_small(&a, &b, &mut got);
+            assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "mul_small {r}x{n}");
+        }
+    }
+}

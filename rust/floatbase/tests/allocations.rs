@@ -1,0 +1,158 @@
+//! No heap allocation in the controller tick and the env control step once warmed up.
+//!
+//! A counting global allocator wraps `System`; it counts only on a thread whose thread-local `ARMED`
+//! flag is set, so the test harness's other threads (and the other tests of this binary running in
+//! parallel) do not disturb the count.
+
+use floatbase::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet};
+use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode};
+use floatbase::model::nao::nao;
+use floatbase::sim::{Sim, SimOptions};
+use floatbase::tasks::BalanceTask;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn note() {
+    // `try_with`: the flag may be gone while a thread is being torn down.
+    if ARMED.try_with(|a| a.get()).unwrap_or(false) {
+        COUNT.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Heap allocations `f` makes on this thread. (`COUNT` is shared, but only armed threads add to it and
+/// the tests that arm it hold `SERIAL`.)
+fn allocations<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = COUNT.load(Ordering::SeqCst);
+    ARMED.with(|a| a.set(true));
+    let r = f();
+    ARMED.with(|a| a.set(false));
+    (COUNT.load(Ordering::SeqCst) - before, r)
+}
+
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+#[test]
+fn the_controller_tick_does_not_allocate() {
+    let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
+    sim.reset_standing().unwrap();
+    let model = sim.model.clone();
+    let mut task = BalanceTask::new(&model, sim.q(), Default::default()).unwrap();
+    let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), sim.q(), BalanceGains::default());
+    // Targets of double support (t = 1 s, the COG shift) and of one foot (t = 3 s, the lift: joint rows).
+    let (_, double, double_flags) = task.targets(&model, 1.0, &ctrl.ik.q_des.clone());
+    let (_, single, single_flags) = task.targets(&model, 3.0, &ctrl.ik.q_des.clone());
+    assert!(!single.joints.is_empty());
+    let tick = |ctrl: &mut BalanceController, sim: &mut Sim, targets: &BalanceTargets, flags: [bool; 2]| {
+        ctrl.contacts.active.copy_from_slice(&flags);
+        let tau = &ctrl.compute(sim.q(), sim.v(), targets, 1e-3).tau;
+        assert!(tau.iter().all(|x| x.is_finite()));
+    };
+    // Warm-up: both contact sets once, with a switch each way.
+    for (targets, flags) in [(&double, double_flags), (&single, single_flags), (&double, double_flags)] {
+        for _ in 0..3 {
+            tick(&mut ctrl, &mut sim, targets, flags);
+        }
+    }
+    let mut counts = Vec::new();
+    for (name, targets, flags) in [("double support", &double, double_flags), ("one foot (after a switch)", &single, single_flags), ("double support (after a switch)", &double, double_flags)] {
+        let (n, ()) = allocations(|| {
+            for _ in 0..10 {
+                tick(&mut ctrl, &mut sim, targets, flags);
+            }
+        });
+        eprintln!("{name}: {} allocations per tick", n as f64 / 10.0);
+        counts.push((name, n));
+    }
+    assert!(counts.iter().all(|(_, n)| *n == 0), "allocations in 10 ticks: {counts:?}");
+}
+
+/// Steps `env` from a reset with seed 1 for up to `steps` control steps after the first; returns the
+/// allocations of each step after the first (until an episode end, which is excluded).
+fn env_run(env: &mut NaoEnv, steps: usize, label: &str) -> Vec<usize> {
+    env.reset(Some(1), None).unwrap();
+    let dim = env.action_dim();
+    let action = |k: usize| -> Vec<f32> { (0..dim).map(|i| 0.3 * ((0.37 * (i + 1) as f64 * k as f64).sin() as f32)).collect() };
+    let actions: Vec<Vec<f32>> = (0..=steps).map(action).collect();
+    env.step(&actions[0]).unwrap();
+    let mut counts = Vec::new();
+    for (k, a) in actions[1..].iter().enumerate() {
+        let (n, out) = allocations(|| env.step(a).map(|o| (o.terminated, o.truncated)));
+        let (terminated, truncated) = out.unwrap();
+        counts.push(n);
+        if terminated || truncated {
+            eprintln!("{label}: episode ended at step {}", k + 2);
+            break;
+        }
+    }
+    counts
+}
+
+#[test]
+fn the_env_control_step_does_not_allocate() {
+    let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut failures = Vec::new();
+    for task in ["balance", "one_leg"] {
+        for residual in [ResidualMode::Torque, ResidualMode::Cog] {
+            for base in [BaseLaw::Qr, BaseLaw::Force] {
+                let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
+                config.residual = residual;
+                config.base = base;
+                // A push allocates its record (`StepOutcome::pushes` names the body): none in the window.
+                config.pushes.interval = (1e6, 1e6);
+                let mut env = NaoEnv::new(config).unwrap();
+                // One-leg: 450 control steps (4.5 s) cross pause, shift, the lift (a contact switch) and
+                // reach the one-foot balance.
+                let steps = if task == "balance" { 100 } else { 450 };
+                let label = format!("{task} {residual:?} {base:?}");
+                // Warm-up: the same episode once (the first contact switch and the first contact counts
+                // the simulator meets size buffers), then the measured one, after its first step.
+                let first = env_run(&mut env, steps, &label);
+                let counts = env_run(&mut env, steps, &label);
+                let total: usize = counts.iter().sum();
+                let first_total: usize = first.iter().sum();
+                eprintln!(
+                    "{label}: {:.2} allocations per control step over {} steps (warm-up episode: {:.2}, at most {} in a step)",
+                    total as f64 / counts.len() as f64,
+                    counts.len(),
+                    first_total as f64 / first.len() as f64,
+                    first.iter().max().unwrap()
+                );
+                if total > 0 {
+                    failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "allocations after the first step (step, count): {failures:?}");
+}
