@@ -111,10 +111,16 @@ def test_balance_task_targets():
     start, _ = [(p[1], p[2]) for p in task.phases if p[0] == "lift_left"][0]
     tg = task.targets(start + 0.5, q)
     assert tg["contacts"] == {"l_sole": False, "r_sole": True}
-    assert set(tg["joints"]) == {"LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll"}
+    # The lifted leg follows its joint trajectory, and the stance-side arm is held raised sideways.
+    assert set(tg["joints"]) == {"LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll",
+                                 "RShoulderRoll"}
+    assert tg["joints"]["RShoulderRoll"][0] == pytest.approx(q[m.joint_names.index("RShoulderRoll") + 6] - 0.9)
     start, _ = [(p[1], p[2]) for p in task.phases if p[0] == "put_down_left"][0]
     tg = task.targets(start + 0.1, q)
     assert set(tg["frames"]) == {"l_sole"} and tg["frames"]["l_sole"]["rotation"].shape == (3, 3)
+    assert set(tg["joints"]) == {"RShoulderRoll"}
+    flat = fb.BalanceTask(m, sim.q, arm_abduction=0.0).targets(start + 0.1, q)
+    assert "RShoulderRoll" not in flat["joints"]
     assert task.phase_at(task.duration + 1.0)[0] == "done"
 
 
@@ -176,3 +182,23 @@ def test_the_completion_measure_runs_and_counts(tmp_path):
     out = tmp_path / "c.json"
     completion.main(["--seeds", "2", "--seconds", "0.3", "--threads", "1", "--json", str(out)])
     assert json.loads(out.read_text())["seeds"] == 2
+
+
+@pytest.mark.parametrize("strength", [0.9, 1.05, 1.1])
+def test_the_one_leg_task_survives_motors_weaker_or_stronger_than_the_model(strength):
+    """The failure the margins fixed: with everything else nominal, a motor strength of 1.05 used to fell
+    every robot in the lift (the swing sole was held at zero load and tilted on its edge)."""
+    from floatbase import completion
+
+    exact = dict(mass_randomization=0.0, com_randomization=0.0, friction=0.8, latency=0, gyro_noise=0.0,
+                 accelerometer_noise=0.0, encoder_noise=0.0, encoder_velocity_noise=0.0, fsr_noise=0.0)
+    r = completion.completion(seeds=2, seconds=6.0, num_threads=1, motor_strength=strength, **exact)
+    assert r["rate"] == 1.0, r["falls"]
+
+
+def test_default_randomised_one_leg_robots_complete_with_the_law_alone():
+    """A CI-sized sample of `python -m floatbase.completion` (200 of 200 measured on seeds 10000-10199)."""
+    from floatbase import completion
+
+    r = completion.completion(seeds=24, start=20_000, seconds=6.0)
+    assert r["completed"] == 24, r["falls"]

@@ -79,6 +79,12 @@ pub struct BalanceController {
     /// ankle, along the sole's x).
     pub sole_centre: Vec3,
     last_active: Vec<bool>,
+    /// The constraint set of the last tick besides the contacts: the joint-row dofs and frame-row frames.
+    last_joint_rows: Vec<usize>,
+    last_frame_rows: Vec<usize>,
+    /// The least share of the weight each sole is given in double support (0.15): a sole the controller
+    /// holds as a contact never carries zero planned load, where any torque error would tilt it on its edge.
+    pub min_load_share: f64,
     qr: ContactQr,
     pub law: InverseDynamicsLaw,
     /// Measured wrenches of the active contacts (`6 k`), read by the force-measurement law.
@@ -114,6 +120,9 @@ impl BalanceController {
             qdd_ref: DVector::zeros(nv),
             sole_centre: Vec3::new(0.02, 0.0, 0.0),
             last_active: contacts.active.clone(),
+            last_joint_rows: Vec::with_capacity(nv),
+            last_frame_rows: Vec::with_capacity(8),
+            min_load_share: 0.15,
             qr: ContactQr::default(),
             law: InverseDynamicsLaw::Qr,
             measured: DVector::zeros(0),
@@ -140,6 +149,9 @@ impl BalanceController {
         self.ik.reset(q0);
         self.contacts.active.iter_mut().for_each(|a| *a = true);
         self.last_active.copy_from_slice(&self.contacts.active);
+        self.last_joint_rows.clear();
+        self.last_frame_rows.clear();
+        self.min_load_share = 0.15;
         self.last.tau.fill(0.0);
         self.last.lambda.fill(0.0);
         self.qdd_ref.fill(0.0);
@@ -158,7 +170,7 @@ impl BalanceController {
     }
 
     /// Spreads the contact wrench over the two soles in proportion to where its centre of pressure lies
-    /// between the sole centres (all of it on one sole when the pressure centre is over it), each sole
+    /// between the sole centres (at least `min_load_share` of it on each sole), each sole
     /// pressing at its centre, using the internal-force freedom the QR law leaves; the desired split always
     /// sums to the total wrench the motion needs, so it is attainable exactly.
     /// (Reads the sole placements the last kinematics pass at the measured `q` left in `data`.)
@@ -194,7 +206,8 @@ impl BalanceController {
         let cop = Vec3::new((f.x * z - n.y) / f.z, (n.x + f.y * z) / f.z, z);
         let centre = |k: usize| p[k] + offset[k];
         let axis = centre(0) - centre(1);
-        let share0 = ((cop - centre(1)).xy().dot(&axis.xy()) / axis.xy().norm_squared()).clamp(0.0, 1.0);
+        let floor = self.min_load_share.clamp(0.0, 0.5);
+        let share0 = ((cop - centre(1)).xy().dot(&axis.xy()) / axis.xy().norm_squared()).clamp(floor, 1.0 - floor);
         // Each sole: its share of the force with the pressure centre at its centre, plus its share of what
         // remains of the moment about the blended centre c* (so the parts add up to the total).
         let shares = [share0, 1.0 - share0];
@@ -216,11 +229,19 @@ impl BalanceController {
     pub fn compute(&mut self, q: &[f64], v: &[f64], targets: &BalanceTargets, dt: f64) -> &IdSolution {
         let model = &self.model;
         let nv = model.nv;
-        // A change of the contacts opens or closes directions of motion; holding the posture where the IK
-        // is at that moment keeps v_des continuous across it.
-        if self.contacts.active != self.last_active {
+        // A change of the constraints (the contacts, or which joints and frames follow trajectories) opens
+        // or closes directions of motion; holding the posture where the IK is at that moment keeps v_des
+        // continuous across it (else the posture task's error in the newly free directions, e.g. a lifted
+        // leg's joints when its sole switches to a Cartesian put-down, makes v_des jump).
+        let joints_changed = !self.last_joint_rows.iter().copied().eq(targets.joints.iter().map(|j| j.0));
+        let frames_changed = !self.last_frame_rows.iter().copied().eq(targets.frames.iter().map(|f| f.frame));
+        if self.contacts.active != self.last_active || joints_changed || frames_changed {
             self.posture_nominal.copy_from_slice(&self.ik.q_des);
             self.last_active.clone_from(&self.contacts.active);
+            self.last_joint_rows.clear();
+            self.last_joint_rows.extend(targets.joints.iter().map(|j| j.0));
+            self.last_frame_rows.clear();
+            self.last_frame_rows.extend(targets.frames.iter().map(|f| f.frame));
         }
         for ((p, n), o) in self.ik.posture.iter_mut().zip(&self.posture_nominal).zip(&self.posture_offset) {
             *p = if *o != 0.0 { n + o } else { *n };

@@ -205,6 +205,6 @@ mod tests {
         );
         assert!(r.completed, "{:?}", r.failure);
         assert!(r.single_support_time.iter().all(|t| *t >= 10.0));
-        assert!(r.min_com_margin > 0.0 && r.max_stance_slip < 2e-3 && r.max_torque_ratio <= 1.0);
+        assert!(r.min_com_margin > 0.0 && r.max_stance_slip < 2e-3 && r.max_torque_ratio <= 0.8, "{}", r.max_torque_ratio);
     }
 }

@@ -100,6 +100,11 @@ pub struct BalanceTaskParams {
     pub sides: Vec<Side>,
     /// COG target over the stance foot: the centre of its force-sensor polygon plus this (m, x forward).
     pub com_offset: [f64; 2],
+    /// The stance-side arm is raised sideways by this (rad of shoulder roll) during the COG shift and held
+    /// up on one foot: its mass moves out over the stance foot, so the stance hip's roll torque (the
+    /// joint nearest its limit on one foot) falls, from 0.76 to 0.71 of the limit on the nominal NAO at
+    /// the default 0.9 rad.
+    pub arm_abduction: f64,
 }
 
 impl Default for BalanceTaskParams {
@@ -116,6 +121,7 @@ impl Default for BalanceTaskParams {
             lift: [-0.35, 0.7, -0.35],
             sides: vec![Side::Left, Side::Right],
             com_offset: [0.0, 0.0],
+            arm_abduction: 0.9,
         }
     }
 }
@@ -134,7 +140,11 @@ pub struct BalanceTask {
     swing_side: Option<Side>,
     soles: [usize; 2],
     release_pose: SE3,
-    down_start: Option<Vec3>,
+    down_start: Option<SE3>,
+    /// Each side's shoulder roll: its velocity index, configuration index and the sign that raises it
+    /// sideways (left +, right −); and the stance arm's angle when its shift began.
+    arms: [(usize, usize, f64); 2],
+    arm_start: Option<(Side, f64)>,
     data: Data,
 }
 
@@ -183,7 +193,13 @@ impl BalanceTask {
             add(Phase::Pause, p.pause, &mut t);
         }
         let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
-        Ok(BalanceTask { params, segments, com0, foot_centres, legs, swing_start: [0.0; 6], swing_side: None, soles, release_pose: SE3::identity(), down_start: None, data })
+        let mut arms = [(0, 0, 1.0), (0, 0, -1.0)];
+        for (side, name) in ["LShoulderRoll", "RShoulderRoll"].iter().enumerate() {
+            let j = &model.joints[model.joint_id(name)?];
+            arms[side].0 = j.idx_v;
+            arms[side].1 = j.idx_q;
+        }
+        Ok(BalanceTask { params, segments, com0, foot_centres, legs, swing_start: [0.0; 6], swing_side: None, soles, release_pose: SE3::identity(), down_start: None, arms, arm_start: None, data })
     }
 
     pub fn duration(&self) -> f64 {
@@ -270,8 +286,14 @@ impl BalanceTask {
                 }
                 if let Phase::PutDown(_) = phase {
                     // Back to where the sole was released, along a min-jerk line, level.
-                    let from = *self.down_start.get_or_insert_with(|| frame_placement(model, &mut self.data, q_des, sole).trans);
+                    let start = *self.down_start.get_or_insert_with(|| frame_placement(model, &mut self.data, q_des, sole));
+                    let from = start.trans;
                     let to = self.release_pose.trans;
+                    // The sole turns from where it is to its release orientation on the same min-jerk
+                    // profile (about one fixed axis), so the frame row starts without a jump.
+                    let turn = nalgebra::UnitQuaternion::from_matrix(&(self.release_pose.rot * start.rot.transpose())).scaled_axis();
+                    let (s_turn, sv_turn, _) = min_jerk(0.0, 1.0, self.params.down_time, tp);
+                    let rotation = nalgebra::Rotation3::from_scaled_axis(turn * s_turn).matrix() * start.rot;
                     let mut position = Vec3::zeros();
                     let mut velocity = Vec3::zeros();
                     for a in 0..3 {
@@ -279,7 +301,7 @@ impl BalanceTask {
                         position[a] = x;
                         velocity[a] = v;
                     }
-                    out.frames.push(FrameRow { frame: sole, position, rotation: self.release_pose.rot, velocity, angular_velocity: Vec3::zeros(), gain: 20.0 });
+                    out.frames.push(FrameRow { frame: sole, position, rotation, velocity, angular_velocity: turn * sv_turn, gain: 20.0 });
                 } else {
                     let lift = |k: usize| if (2..5).contains(&k) { self.params.lift[k - 2] } else { 0.0 };
                     for (k, &d) in dofs.iter().enumerate() {
@@ -293,6 +315,30 @@ impl BalanceTask {
                 }
             }
             Phase::Pause | Phase::Done => {}
+        }
+        // The stance-side arm: raised sideways along the COG shift, held up on one foot, lowered along the
+        // shift back (a joint trajectory, like the lifted leg's).
+        let arm = match phase {
+            Phase::Shift(s) => Some((s, min_jerk(0.0, 1.0, self.params.shift_time, tp))),
+            Phase::Lift(s) | Phase::Balance(s) | Phase::PutDown(s) | Phase::Settle(s) => Some((s, (1.0, 0.0, 0.0))),
+            Phase::ShiftBack(s) => Some((s, min_jerk(1.0, 0.0, self.params.back_time, tp))),
+            Phase::Pause | Phase::Done => None,
+        };
+        match arm {
+            Some((s, (x, v, _))) if self.params.arm_abduction > 0.0 => {
+                let (dof, iq, sign) = self.arms[s.index()];
+                // From where the arm is when its side's shift begins (where the posture task left it).
+                let q0 = match self.arm_start {
+                    Some((side, q)) if side == s => q,
+                    _ => {
+                        self.arm_start = Some((s, q_des[iq]));
+                        q_des[iq]
+                    }
+                };
+                let a = sign * self.params.arm_abduction;
+                out.joints.push((dof, q0 + a * x, a * v));
+            }
+            _ => self.arm_start = None,
         }
         if phase.single_support().is_none() {
             self.swing_side = None;

@@ -101,6 +101,8 @@ pub struct BalanceTaskKwargs {
     pub sides: Option<Vec<String>>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::vector")]
     pub com_offset: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub arm_abduction: Option<f64>,
 }
 
 impl BalanceTaskKwargs {
@@ -159,6 +161,9 @@ impl BalanceTaskParams {
             }
             p.com_offset = o;
         }
+        if let Some(a) = k.arm_abduction {
+            p.arm_abduction = spec::at_most("arm_abduction", spec::at_least("arm_abduction", a, 0.0)?, 1.0, " rad")?;
+        }
         Ok(p)
     }
 
@@ -175,6 +180,7 @@ impl BalanceTaskParams {
             lift: Some(self.lift),
             sides: Some(self.sides.iter().map(|s| s.name().to_string()).collect()),
             com_offset: Some(self.com_offset),
+            arm_abduction: Some(self.arm_abduction),
         }
     }
 }
@@ -196,6 +202,6 @@ mod tests {
         let k = BalanceTaskKwargs { sides: Some(vec!["left".into(), "up".into()]), ..Default::default() };
         assert_eq!(BalanceTaskParams::from_kwargs(&k).unwrap_err().message, "each entry of sides must be 'left' or 'right', got 'up'");
         assert_eq!(BalanceGainsKwargs::names().len(), 8);
-        assert_eq!(BalanceTaskKwargs::names().len(), 11);
+        assert_eq!(BalanceTaskKwargs::names().len(), 12);
     }
 }
