@@ -10,6 +10,7 @@ import pickle
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -158,7 +159,7 @@ TERMS = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort",
 
 
 def test_info_has_every_reward_term_the_pushes_the_phase_and_diverged():
-    env = gym.make("floatbase/NaoBalance-v0")
+    env = gym.make("floatbase/NaoBalance-v1")
     push = {"time": 0.053, "body": "torso", "impulse": [0.4, -0.2, 0.0], "duration": 0.05}
     env.reset(seed=0, options={"pushes": [push]})
     seen = []
@@ -189,10 +190,10 @@ def test_random_pushes_are_reported_and_scripted_ones_replace_them():
 
 
 def test_the_core_truncates_at_max_episode_steps_once():
-    assert gym.make("floatbase/NaoBalance-v0").unwrapped.config["max_episode_steps"] == 1000
-    assert gym.make("floatbase/NaoOneLeg-v0").unwrapped.config["max_episode_steps"] == 1200
+    assert gym.make("floatbase/NaoBalance-v1").unwrapped.config["max_episode_steps"] == 1000
+    assert gym.make("floatbase/NaoOneLeg-v1").unwrapped.config["max_episode_steps"] == 1200
     # gym.make's own max_episode_steps is Gymnasium's TimeLimit, over the core's limit: it shortens.
-    env = gym.make("floatbase/NaoBalance-v0", max_episode_steps=5)
+    env = gym.make("floatbase/NaoBalance-v1", max_episode_steps=5)
     env.reset(seed=0)
     assert [env.step(np.zeros(26, np.float32))[3] for _ in range(5)] == [False] * 4 + [True]
     env = NaoEnv(max_episode_steps=7)
@@ -210,7 +211,7 @@ def test_the_core_truncates_at_max_episode_steps_once():
 # ---------------------------------------------------------------------------------------------------------
 
 def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
-    env = gym.make("floatbase/NaoOneLeg-v0", residual="cog", push_interval=(0.1, 0.2)).unwrapped
+    env = gym.make("floatbase/NaoOneLeg-v1", residual="cog", push_interval=(0.1, 0.2)).unwrapped
     env.reset(seed=4)
     for a in actions(env, 15):
         env.step(a)
@@ -229,13 +230,13 @@ def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
 
 
 def test_close_twice_and_render_without_a_mode():
-    env = gym.make("floatbase/NaoBalance-v0")
+    env = gym.make("floatbase/NaoBalance-v1")
     env.reset(seed=0)
     env.close()
     env.close()
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.unwrapped.render() is None
-    venv = gym.make_vec("floatbase/NaoBalance-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("floatbase/NaoBalance-v1", num_envs=2, vectorization_mode="vector_entry_point")
     venv.close()
     venv.close()
 
@@ -316,9 +317,9 @@ def test_bad_kwargs_raise_value_error_naming_them(kwargs, message):
         NaoEnv(**kwargs)
     if "max_episode_steps" not in kwargs:  # gym.make takes that name for its own TimeLimit wrapper
         with pytest.raises(ValueError, match=message):
-            gym.make("floatbase/NaoBalance-v0", **kwargs)
+            gym.make("floatbase/NaoBalance-v1", **kwargs)
     with pytest.raises(ValueError, match=message):
-        gym.make_vec("floatbase/NaoOneLeg-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+        gym.make_vec("floatbase/NaoOneLeg-v1", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
 
 
 BAD_OPTIONS = [
@@ -346,7 +347,7 @@ def test_bad_reset_options_raise_value_error_and_leave_the_env_unchanged(options
     with pytest.raises(ValueError, match=message):
         env.reset(seed=5, options=options)
     assert env.step(a[1])[0].tobytes() == ref.step(a[1])[0].tobytes()
-    venv = gym.make_vec("floatbase/NaoBalance-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("floatbase/NaoBalance-v1", num_envs=2, vectorization_mode="vector_entry_point")
     with pytest.raises(ValueError, match=message):
         venv.reset(seed=5, options=options)
 
@@ -383,7 +384,7 @@ def test_zero_residual_reproduces_the_balance_controller_and_simulator_run_direc
 @pytest.mark.parametrize("impulse,survives", [(1.5, True), (3.5, False)])
 def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, survives):
     assert fb.push_survives("double", impulse=(impulse, 0, 0)) is survives
-    env = gym.make("floatbase/NaoBalance-v0", **EXACT)
+    env = gym.make("floatbase/NaoBalance-v1", **EXACT)
     env.reset(seed=0, options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [impulse, 0, 0], "duration": 0.1}]})
     fell = False
     for _ in range(410):
@@ -397,7 +398,7 @@ def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, surv
 
 def test_zero_residual_one_leg_survives_a_push_on_one_foot():
     assert fb.push_survives("single", impulse=(1.0, 0, 0))
-    env = gym.make("floatbase/NaoOneLeg-v0", **EXACT)
+    env = gym.make("floatbase/NaoOneLeg-v1", **EXACT)
     env.reset(seed=0, options={"pushes": [{"time": 6.0, "body": "torso", "impulse": [1.0, 0, 0], "duration": 0.1}]})
     phases = []
     for _ in range(900):
@@ -410,7 +411,7 @@ def test_zero_residual_one_leg_survives_a_push_on_one_foot():
 def test_one_leg_ends_when_the_lifted_foot_comes_down():
     """On one foot, putting the lifted (right) foot down is the task failing, not a recovery: the episode
     terminates while the robot is still upright. Straighten the right leg with the residual at 4.5 s."""
-    env = gym.make("floatbase/NaoOneLeg-v0", **{**EXACT, "residual_scale": 1.0})
+    env = gym.make("floatbase/NaoOneLeg-v1", **{**EXACT, "residual_scale": 1.0})
     names = env.unwrapped.observation_names
     first = names.index("q_HeadYaw")
     down = np.zeros(env.action_space.shape, np.float32)
@@ -430,7 +431,7 @@ def test_one_leg_ends_when_the_lifted_foot_comes_down():
 
 def test_pure_rl_one_leg_observes_the_task_phase():
     """With no analytic law the task's clock still sets the phase in the observation."""
-    env = gym.make("floatbase/NaoOneLeg-v0", base="none")
+    env = gym.make("floatbase/NaoOneLeg-v1", base="none")
     names = env.unwrapped.observation_names
     first, nu = names.index("q_HeadYaw"), env.action_space.shape[0]
     obs, _ = env.reset(seed=0)
@@ -451,7 +452,7 @@ def test_pure_rl_one_leg_observes_the_task_phase():
 # ---------------------------------------------------------------------------------------------------------
 
 def test_rgb_array_frames_follow_the_robot():
-    env = gym.make("floatbase/NaoBalance-v0", render_mode="rgb_array", render_width=160, render_height=120)
+    env = gym.make("floatbase/NaoBalance-v1", render_mode="rgb_array", render_width=160, render_height=120)
     env.reset(seed=0, options={"pushes": [{"time": 0.02, "body": "torso", "impulse": [0, 1.5, 0]}]})
     first = env.render()
     assert first.shape == (120, 160, 3) and first.dtype == np.uint8 and first.std() > 10
@@ -463,7 +464,7 @@ def test_rgb_array_frames_follow_the_robot():
 
 def test_record_video_writes_a_video(tmp_path):
     pytest.importorskip("moviepy")
-    env = gym.make("floatbase/NaoBalance-v0", render_mode="rgb_array", render_width=160, render_height=120,
+    env = gym.make("floatbase/NaoBalance-v1", render_mode="rgb_array", render_width=160, render_height=120,
                    max_episode_steps=20)
     env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
     env.reset(seed=0)
@@ -480,3 +481,13 @@ def test_record_video_writes_a_video(tmp_path):
         assert reader.get_meta_data()["fps"] == pytest.approx(100)
         frames = [f for f in reader]
     assert len(frames) == 21 and frames[0].shape == (120, 160, 3)
+
+
+@pytest.mark.parametrize("old,new", [("floatbase/NaoBalance-v0", "floatbase/NaoBalance-v1"),
+                                     ("floatbase/NaoOneLeg-v0", "floatbase/NaoOneLeg-v1")])
+def test_the_replaced_version_is_gone_with_gymnasiums_pointer_to_the_new_one(old, new):
+    """v1 changed results (CHANGELOG.md): v0 is not silently the new env; Gymnasium names its successor."""
+    assert old not in gym.registry and new in gym.registry
+    with pytest.warns(DeprecationWarning), pytest.raises(gym.error.DeprecatedEnv, match=new):
+        gym.make(old)
+    assert (Path(__file__).resolve().parents[1] / "CHANGELOG.md").read_text().count(new.split("/")[1]) >= 1

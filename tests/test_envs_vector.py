@@ -15,7 +15,7 @@ from floatbase.envs import ENV_IDS, NaoEnv, NaoVectorEnv
 MODES = [(env_id, residual) for env_id in ENV_IDS for residual in ("torque", "cog")]
 
 
-def make_vec(env_id="floatbase/NaoBalance-v0", n=3, **kwargs):
+def make_vec(env_id="floatbase/NaoBalance-v1", n=3, **kwargs):
     return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
 
 
@@ -100,7 +100,7 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
     total, t0 = 0, time.perf_counter()
     ends = 0
     rng = np.random.default_rng(0)
-    for k, (env_id, residual) in enumerate(MODES + [("floatbase/NaoBalance-v0", "torque")]):
+    for k, (env_id, residual) in enumerate(MODES + [("floatbase/NaoBalance-v1", "torque")]):
         extra = dict(base="none") if k == len(MODES) else {}
         steps = 1000 if extra else 25_000 // 8
         venv = make_vec(env_id, 8, residual=residual, num_threads=2, **extra)
@@ -140,7 +140,7 @@ def test_sb3_adapter_autoresets_in_the_same_step_with_terminal_observations():
     from floatbase.envs import SB3VecEnv
 
     n, seed, length = 2, 9, 6
-    sb3 = SB3VecEnv("floatbase/NaoBalance-v0", num_envs=n, max_episode_steps=length)
+    sb3 = SB3VecEnv("floatbase/NaoBalance-v1", num_envs=n, max_episode_steps=length)
     native = make_vec(n=n, max_episode_steps=length)
     sb3.seed(seed)
     obs = sb3.reset()
@@ -173,7 +173,7 @@ def test_sb3_ppo_and_sac_train_on_the_adapter():
 
     from floatbase.envs import SB3VecEnv
 
-    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v0", num_envs=4, num_threads=2, max_episode_steps=50,
+    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v1", num_envs=4, num_threads=2, max_episode_steps=50,
                                 residual="cog"))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu", verbose=0)
     model.learn(total_timesteps=1024)
@@ -181,7 +181,7 @@ def test_sb3_ppo_and_sac_train_on_the_adapter():
     assert all(ep["l"] <= 50 for ep in model.ep_info_buffer)
     act, _ = model.predict(venv.reset(), deterministic=True)
     assert act.shape == (4, 29)
-    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v0", num_envs=2, max_episode_steps=40), learning_starts=64,
+    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v1", num_envs=2, max_episode_steps=40), learning_starts=64,
               batch_size=64, buffer_size=2000, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu")
     sac.learn(total_timesteps=256)
     assert sac.num_timesteps >= 256

@@ -37,7 +37,7 @@ def test_a_tiny_local_sweep_end_to_end_and_resumed(tmp_path):
         assert info["seed"] == seed and info["total_timesteps"] >= 4096 and info["evaluations"]
         assert (runs / "balance_torque_ppo" / f"seed{seed}" / "tb").is_dir()
         weights.append((d / "model.zip").read_bytes())
-        assert policy.env_id == "floatbase/NaoBalance-v0"
+        assert policy.env_id == "floatbase/NaoBalance-v1"
     assert weights[0] != weights[1]  # two seeds, two policies
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("policy.json")}
     # Resumed: nothing left to run, nothing rewritten; a larger budget would run them again.

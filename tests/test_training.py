@@ -69,10 +69,10 @@ def test_bad_configs_are_rejected(tmp_path):
     with pytest.raises(ValueError, match="extends itself"):
         train.load_config(loop)
     with pytest.raises(ValueError, match="algorithm must be one of"):
-        train.check_config({"name": "x", "env_id": "floatbase/NaoBalance-v0", "algorithm": "DQN",
+        train.check_config({"name": "x", "env_id": "floatbase/NaoBalance-v1", "algorithm": "DQN",
                             "total_timesteps": 1, "num_envs": 1})
     with pytest.raises(ValueError, match="num_envs must be a positive integer"):
-        train.check_config({"name": "x", "env_id": "floatbase/NaoBalance-v0", "algorithm": "PPO",
+        train.check_config({"name": "x", "env_id": "floatbase/NaoBalance-v1", "algorithm": "PPO",
                             "total_timesteps": 1, "num_envs": 0})
 
 
@@ -100,7 +100,7 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     cfg = small()
     out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")
     meta = json.loads((out / "policy.json").read_text())
-    assert meta["env_id"] == "floatbase/NaoBalance-v0" and meta["algorithm"] == "PPO"
+    assert meta["env_id"] == "floatbase/NaoBalance-v1" and meta["algorithm"] == "PPO"
     assert meta["total_timesteps"] >= 4096 and meta["evaluations"][-1]["timesteps"] == meta["total_timesteps"]
     assert meta["training_curve"] and meta["training_curve"][-1]["timesteps"] <= meta["total_timesteps"]
     assert (out / "model.zip").stat().st_size < 3e6
@@ -209,7 +209,7 @@ def test_impulse_at_half():
 
 
 def test_the_analytic_policy_is_residual_scale_zero():
-    p = AnalyticPolicy("floatbase/NaoBalance-v0", {"residual": "cog"}, action_dim=29)
+    p = AnalyticPolicy("floatbase/NaoBalance-v1", {"residual": "cog"}, action_dim=29)
     assert p.env_kwargs == {"residual": "cog", "residual_scale": 0.0}
     assert p.act(np.zeros((3, 114))).shape == (3, 29) and not p.act(np.zeros(114)).any()
 
@@ -219,7 +219,11 @@ def test_shipped_checkpoints_load_and_match_their_configs(name):
     directory = TRAINING / "checkpoints" / name
     policy = load_policy(directory)
     cfg = train.load_config(TRAINING / "configs" / f"{name}.toml")
-    assert policy.info["config"] == cfg, "the checkpoint was trained with its config as it is now"
+    # The checkpoints were trained with their config as it is now, on the env's version then (v0; the
+    # configs now name v1, which policy.env_id maps the trained id to).
+    trained = dict(policy.info["config"], env_id=policy.env_id)
+    assert trained == cfg, "the checkpoint was trained with its config as it is now"
+    assert policy.trained_env_id == cfg["env_id"].replace("-v1", "-v0")
     assert policy.env_id == cfg["env_id"] and policy.env_kwargs == cfg["env_kwargs"]
     assert policy.info["total_timesteps"] >= cfg["total_timesteps"]
     assert sum(f.stat().st_size for f in directory.iterdir()) < 3e6

@@ -5,7 +5,7 @@ interval estimates over training seeds and over the protocol's episodes.
     python training/compare.py --retrain    # first train every shipped policy from scratch (train.py --shipped)
     python training/compare.py --quick      # a coarser protocol (CI-sized)
 
-For each stance (double support: `floatbase/NaoBalance-v0`; one foot: `floatbase/NaoOneLeg-v0`, pushes
+For each stance (double support: `floatbase/NaoBalance-v1`; one foot: `floatbase/NaoOneLeg-v1`, pushes
 during the one-foot balance) and each controller (the analytic QR balance law alone; the residual
 policies, torque and COG mode; the pure-RL policy trained with the same number of steps), the protocol
 draws `cells`: each a randomised robot (the env's domain randomisation and sensor noise, by its seed), a
@@ -52,8 +52,8 @@ from policies import AnalyticPolicy, load_seeds, seed_directories  # noqa: E402
 
 STANCES = {
     # stance: (env id, checkpoint prefix, label)
-    "double": ("floatbase/NaoBalance-v0", "balance", "double support"),
-    "single": ("floatbase/NaoOneLeg-v0", "one_leg", "one foot (left)"),
+    "double": ("floatbase/NaoBalance-v1", "balance", "double support"),
+    "single": ("floatbase/NaoOneLeg-v1", "one_leg", "one foot (left)"),
 }
 CONTROLLERS = ("analytic", "residual_torque", "residual_cog", "pure_rl")
 CHECKPOINT = {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo", "pure_rl": "{}_pure_ppo"}

@@ -47,7 +47,10 @@ class Policy:
         self.directory = directory
         self.info: dict[str, Any] = meta
         self.name: str = meta.get("name", directory.name)
-        self.env_id: str = meta["env_id"]
+        #: The env the policy was trained on, and the current version of that env (what `env_id` names,
+        #: so `gym.make(policy.env_id)` works after a version bump; see CHANGELOG.md).
+        self.trained_env_id: str = meta["env_id"]
+        self.env_id: str = current_version(meta["env_id"])
         self.env_kwargs: dict[str, Any] = dict(meta["env_kwargs"])
         self.algorithm: str = meta["algorithm"]
         self.model = getattr(stable_baselines3, self.algorithm).load(model_path, device="cpu")
@@ -99,6 +102,20 @@ class AnalyticPolicy:
 
     def __repr__(self) -> str:
         return f"AnalyticPolicy({self.env_id} {self.env_kwargs})"
+
+
+def current_version(env_id: str) -> str:
+    """The newest registered version of `env_id`'s environment (`floatbase/NaoBalance-v0` ->
+    `floatbase/NaoBalance-v1` once v1 replaced v0); `env_id` itself if it is registered or unknown."""
+    import gymnasium as gym
+
+    import floatbase  # noqa: F401  (registers the environments)
+
+    if env_id in gym.registry:
+        return env_id
+    base, _, version = env_id.rpartition("-v")
+    versions = [int(k.rpartition("-v")[2]) for k in gym.registry if k.rpartition("-v")[0] == base and k.rpartition("-v")[2].isdigit()]
+    return f"{base}-v{max(versions)}" if base and versions else env_id
 
 
 def load_policy(directory: str | Path) -> Policy:

@@ -70,7 +70,7 @@ def nao_urdf_path() -> str:
     return path
 
 
-# Gymnasium environments (issue 5): `floatbase/NaoBalance-v0` and `floatbase/NaoOneLeg-v0` are registered
+# Gymnasium environments (issue 5): `floatbase/NaoBalance-v1` and `floatbase/NaoOneLeg-v1` are registered
 # on import when gymnasium is installed (`floatbase.envs`).
 def _register_envs() -> None:
     import importlib.util

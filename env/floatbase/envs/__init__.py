@@ -1,12 +1,12 @@
 """Gymnasium environments of the NAO (issue 5), registered when ``floatbase`` is imported:
 
-- ``floatbase/NaoBalance-v0``: standing on both feet while random pushes hit the torso;
-- ``floatbase/NaoOneLeg-v0``: the balance task's sequence (COG shift, lift, one-foot balance), with
+- ``floatbase/NaoBalance-v1``: standing on both feet while random pushes hit the torso;
+- ``floatbase/NaoOneLeg-v1``: the balance task's sequence (COG shift, lift, one-foot balance), with
   smaller random pushes.
 
 >>> import gymnasium as gym, floatbase
->>> env = gym.make("floatbase/NaoBalance-v0", residual="cog")
->>> venv = gym.make_vec("floatbase/NaoBalance-v0", num_envs=8, vectorization_mode="vector_entry_point")
+>>> env = gym.make("floatbase/NaoBalance-v1", residual="cog")
+>>> venv = gym.make_vec("floatbase/NaoBalance-v1", num_envs=8, vectorization_mode="vector_entry_point")
 
 :class:`NaoEnv` is the single environment, :class:`NaoVectorEnv` the native vector environment (Rust,
 thread pool) and ``SB3VecEnv`` (imported on first use: it needs ``stable-baselines3``) an adapter of it
@@ -18,7 +18,7 @@ from __future__ import annotations
 from .nao import NaoEnv
 from .vector import NaoVectorEnv
 
-ENV_IDS = ("floatbase/NaoBalance-v0", "floatbase/NaoOneLeg-v0")
+ENV_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1")
 
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "register_envs"]
 

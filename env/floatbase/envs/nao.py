@@ -1,4 +1,4 @@
-"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v0`` and ``floatbase/NaoOneLeg-v0``.
+"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v1`` and ``floatbase/NaoOneLeg-v1``.
 
 The policy acts at ``control_hz`` (100 Hz); under it the analytic balance controller (``base="qr"`` or
 ``"force"``) and the simulator run at ``1 / sim_dt`` (1 kHz), and the action is a *residual* added to what

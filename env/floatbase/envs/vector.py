@@ -1,6 +1,6 @@
 """The native vector environment: N NAO environments stepped in Rust on a thread pool, GIL released.
 
-``gym.make_vec("floatbase/NaoBalance-v0", num_envs=N, vectorization_mode="vector_entry_point",
+``gym.make_vec("floatbase/NaoBalance-v1", num_envs=N, vectorization_mode="vector_entry_point",
 num_threads=None)`` returns a :class:`NaoVectorEnv`. It autoresets at the next step
 (``metadata["autoreset_mode"] = AutoresetMode.NEXT_STEP``, as Gymnasium's own vector environments): the
 step after sub-environment ``i``'s episode ends resets it and returns its first observation, reward 0,

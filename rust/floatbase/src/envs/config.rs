@@ -118,7 +118,7 @@ pub struct EnvConfig {
 }
 
 impl EnvConfig {
-    /// `NaoBalance-v0`: both feet, random torso pushes.
+    /// `NaoBalance-v1`: both feet, random torso pushes.
     pub fn balance() -> EnvConfig {
         EnvConfig {
             task: TaskKind::Balance,
@@ -134,7 +134,7 @@ impl EnvConfig {
         }
     }
 
-    /// `NaoOneLeg-v0`: the balance task's sequence on the left foot, smaller pushes.
+    /// `NaoOneLeg-v1`: the balance task's sequence on the left foot, smaller pushes.
     pub fn one_leg() -> EnvConfig {
         EnvConfig {
             task: TaskKind::OneLeg,
