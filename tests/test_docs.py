@@ -35,7 +35,9 @@ def test_every_relative_link_and_figure_exists(page):
 
 
 def test_the_headline_table_is_the_comparisons():
-    results = json.loads((ROOT / "training" / "results" / "comparison.json").read_text())["results"]
+    report = json.loads((ROOT / "training" / "results" / "comparison.json").read_text())
+    results = report["results"]
+    cells_of = {stance: p["cells"] for stance, p in report["protocol"].items()}
     front = (ROOT / "README.md").read_text()
     order = ["analytic", "residual_torque", "residual_cog", "pure_rl"]
     for stance, label in (("double", "double support"), ("single", "one foot")):
@@ -44,10 +46,15 @@ def test_the_headline_table_is_the_comparisons():
         assert len(cells) == len(order)
         for cell, name in zip(cells, order):
             r = results[stance][name]
-            assert cell.split()[0] == f"{r['impulse_50']:.2f}", (stance, name, cell)
+            assert cell.split()[0] == f"{r['impulse_50']['iqm']:.2f}", (stance, name, cell)
             if name != "analytic" and "(" in cell:
-                gain = round(100 * r["impulse_50_gain"])
+                gain = round(100 * r["gain"]["gain"])
                 assert f"({gain:+d} %)".replace("-", "−") == cell[cell.index("("):], (stance, name, cell)
+        lost = next(line for line in front.splitlines() if line.startswith(f"| {label}, lost with no push"))
+        cells = [c.strip() for c in lost.strip("|").split("|")][1:]
+        for cell, name in zip(cells, order):
+            r = results[stance][name]
+            assert cell == f"{r['no_push_lost']} of {r['seeds'] * cells_of[stance]}", (stance, name, cell)
 
 
 def test_the_tour_runs():
@@ -68,3 +75,8 @@ def test_the_two_commands_are_the_scripts():
     commands = [line.split("#")[0].strip() for line in block.splitlines() if line.strip()]
     assert commands == ["bash scripts/main.sh", "bash scripts/test.sh"]
     assert "bash scripts/test.sh" in (ROOT / ".ci" / "run").read_text()
+
+
+def test_the_training_page_shows_the_comparison_as_compare_wrote_it():
+    table = (ROOT / "training" / "results" / "comparison.md").read_text().strip()
+    assert table in (ROOT / "docs" / "training.md").read_text()
