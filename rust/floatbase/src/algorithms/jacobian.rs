@@ -54,6 +54,12 @@ pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
 /// column written) from the columns in `data.o_s`.
 pub(crate) fn fill_frame_jacobian(model: &Model, data: &Data, joint: usize, o_m_f: &SE3, reference: ReferenceFrame, out: &mut nalgebra::DMatrix<f64>) {
     out.fill(0.0);
+    write_path_columns(model, data, joint, o_m_f, reference, out, 0);
+}
+
+/// The columns of the frame at `o_m_f` on joint `joint`'s path into rows `row..row + 6` of `out` (the
+/// other columns untouched).
+fn write_path_columns(model: &Model, data: &Data, joint: usize, o_m_f: &SE3, reference: ReferenceFrame, out: &mut nalgebra::DMatrix<f64>, row: usize) {
     let mut i = joint;
     while i != 0 {
         let j = &model.joints[i];
@@ -64,13 +70,10 @@ pub(crate) fn fill_frame_jacobian(model: &Model, data: &Data, joint: usize, o_m_
                 ReferenceFrame::LocalWorldAligned => s.shifted(&o_m_f.trans),
                 ReferenceFrame::Local => o_m_f.act_inv_motion(s),
             };
-            let mut c = out.column_mut(k);
-            c[0] = col.lin.x;
-            c[1] = col.lin.y;
-            c[2] = col.lin.z;
-            c[3] = col.ang.x;
-            c[4] = col.ang.y;
-            c[5] = col.ang.z;
+            let c = [col.lin.x, col.lin.y, col.lin.z, col.ang.x, col.ang.y, col.ang.z];
+            for (a, x) in c.iter().enumerate() {
+                out[(row + a, k)] = *x;
+            }
         }
         i = j.parent;
     }
@@ -108,23 +111,7 @@ pub(crate) fn frame_jacobian_into_rows(model: &Model, data: &mut Data, frame: us
     let f = &model.frames[frame];
     let o_m_f = data.o_m_i[f.parent_joint].compose(&f.placement);
     data.o_m_f[frame] = o_m_f;
-    let mut i = f.parent_joint;
-    while i != 0 {
-        let j = &model.joints[i];
-        for k in j.idx_v..j.idx_v + j.nv() {
-            let s = &data.o_s[k];
-            let col = match reference {
-                ReferenceFrame::World => *s,
-                ReferenceFrame::LocalWorldAligned => s.shifted(&o_m_f.trans),
-                ReferenceFrame::Local => o_m_f.act_inv_motion(s),
-            };
-            let c = [col.lin.x, col.lin.y, col.lin.z, col.ang.x, col.ang.y, col.ang.z];
-            for (a, x) in c.iter().enumerate() {
-                out[(row + a, k)] = *x;
-            }
-        }
-        i = j.parent;
-    }
+    write_path_columns(model, data, f.parent_joint, &o_m_f, reference, out, row);
 }
 
 /// The drift `J̇ q̇` of frame `frame` from the twists and accelerations a
