@@ -22,7 +22,7 @@ if [[ "$PY" == "$FB_VENV/bin/python" ]] && ! "$PY" -c 'import sys; assert sys.ve
     exit 1; }
   "$PY" -m pip install --disable-pip-version-check -q --upgrade pip
 fi
-echo "setup: using $PY, $FB_PY_KIND" >&2
+echo "setup: using $("$PY" -c 'import sys; print(sys.executable)' 2>/dev/null || echo "$PY"), $FB_PY_KIND" >&2
 if [[ "$PY" == "$FB_VENV/bin/python" ]]; then
   echo "setup: to use floatbase afterwards: source ${FB_VENV#"$PWD/"}/bin/activate" >&2
 fi
