@@ -14,3 +14,5 @@ pub use balance::{BalanceController, BalanceGains, BalanceTargets, InverseDynami
 pub use cog_ik::{CogIk, FrameRow, JointRow};
 pub use contacts::ContactSet;
 pub use inverse_dynamics::{distribute_internal_forces, force_law, project_consistent, qr_law, ContactQr, IdSolution};
+pub mod stepping;
+pub use stepping::{SteppingLaw, SteppingParams, StepRecord};

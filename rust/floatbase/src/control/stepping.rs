@@ -1,0 +1,518 @@
+//! Capture-point stepping for large pushes in double support (Pratt et al. 2006; Stephens & Atkeson 2010),
+//! on top of the balance controller (COG IK → joint PD → QR law):
+//!
+//! - the instantaneous capture point of the linear inverted pendulum, `ξ = c + ċ / ω`, `ω = √(g / z_c)`;
+//! - a step is triggered when the measured `ξ` leaves the support polygon (the convex hull of the soles)
+//!   by more than `trigger_margin` (what the ankle/hip strategy recovers);
+//! - the swing foot is the one on the side `ξ` left toward (no crossing steps); the stance foot's centre
+//!   of pressure `p` is assumed at the point of its sole (shrunk by `cop_margin`) nearest to `ξ`, and the
+//!   landing point puts the predicted touchdown capture point `ξ(T) = p + (ξ₀ − p) e^{ωT}` inside the new
+//!   polygon (the sole centre `landing_margin` beyond it), clamped to the leg's reach and to a minimum
+//!   lateral separation of the sole centres;
+//! - the swing sole follows a min-jerk line with a lift bump (level sole) through a COG-IK frame row, while
+//!   the COG reference is the LIP's motion about `p`; the IK is re-anchored at the measured configuration
+//!   when a step starts and at touchdown;
+//! - touchdown (the swing sole loaded late in the swing, or the trajectory's end) switches its contact on;
+//!   the COG reference then moves from the measured COG and velocity to the new polygon's centre along a
+//!   quintic, and another step is taken if `ξ` is still outside.
+
+use super::cog_ik::FrameRow;
+use super::{BalanceController, BalanceTargets};
+use crate::algorithms::{com_jacobian, forward_kinematics, update_frame_placements};
+use crate::model::Shape;
+use crate::model::{Data, Model, ModelError};
+use crate::spatial::{Mat3, Vec3, SE3};
+use nalgebra::Vector2;
+
+pub type Vec2 = Vector2<f64>;
+
+/// The instantaneous capture point `c + ċ / ω` (horizontal).
+pub fn capture_point(com: &Vec3, com_vel: &Vec3, omega: f64) -> Vec2 {
+    Vec2::new(com.x + com_vel.x / omega, com.y + com_vel.y / omega)
+}
+
+/// The LIP capture point at time `t` with the centre of pressure fixed at `p`: `p + (ξ₀ − p) e^{ωt}`.
+pub fn predicted_capture_point(xi0: &Vec2, p: &Vec2, omega: f64, t: f64) -> Vec2 {
+    p + (xi0 - p) * (omega * t).exp()
+}
+
+/// The LIP's COG position and velocity at time `t` about a fixed centre of pressure `p`, from `c₀, ċ₀`.
+pub fn lip_com(c0: &Vec2, cd0: &Vec2, p: &Vec2, omega: f64, t: f64) -> (Vec2, Vec2) {
+    let x0 = c0 - p;
+    let a = (x0 + cd0 / omega) * 0.5;
+    let b = (x0 - cd0 / omega) * 0.5;
+    let (ep, em) = ((omega * t).exp(), (-omega * t).exp());
+    (p + a * ep + b * em, (a * ep - b * em) * omega)
+}
+
+/// A quintic from position `x0`, velocity `v0` (zero acceleration) to rest at `x1` in `duration`:
+/// position, velocity at `t`.
+pub fn quintic_to_rest(x0: f64, v0: f64, x1: f64, duration: f64, t: f64) -> (f64, f64) {
+    if duration <= 0.0 || t >= duration {
+        return (x1, 0.0);
+    }
+    let t = t.max(0.0);
+    let (d, tt) = (x1 - x0, duration);
+    // x(t) = x0 + v0 t + a3 t³ + a4 t⁴ + a5 t⁵ with x(T) = x1, ẋ(T) = ẍ(T) = 0.
+    let a3 = (20.0 * d - 12.0 * v0 * tt) / (2.0 * tt.powi(3));
+    let a4 = (-30.0 * d + 16.0 * v0 * tt) / (2.0 * tt.powi(4));
+    let a5 = (12.0 * d - 6.0 * v0 * tt) / (2.0 * tt.powi(5));
+    let x = x0 + v0 * t + a3 * t.powi(3) + a4 * t.powi(4) + a5 * t.powi(5);
+    let v = v0 + 3.0 * a3 * t * t + 4.0 * a4 * t.powi(3) + 5.0 * a5 * t.powi(4);
+    (x, v)
+}
+
+/// Convex hull (counter-clockwise) of points in the plane (Andrew's monotone chain).
+pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
+    let mut p: Vec<Vec2> = points.to_vec();
+    p.sort_by(|a, b| a.x.partial_cmp(&b.x).unwrap().then(a.y.partial_cmp(&b.y).unwrap()));
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: &Vec2, a: &Vec2, b: &Vec2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        for q in iter {
+            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(*q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+fn nearest_on_segment(a: &Vec2, b: &Vec2, p: &Vec2) -> Vec2 {
+    let ab = b - a;
+    let s = ((p - a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
+    a + ab * s
+}
+
+/// Signed distance of `p` to the convex CCW polygon: positive outside, negative inside.
+pub fn signed_distance(poly: &[Vec2], p: &Vec2) -> f64 {
+    let n = poly.len();
+    let mut inside = n >= 3;
+    let mut dmin = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let e = b - a;
+        if e.x * (p.y - a.y) - e.y * (p.x - a.x) < 0.0 {
+            inside = false;
+        }
+        dmin = dmin.min((nearest_on_segment(&a, &b, p) - p).norm());
+    }
+    if inside {
+        -dmin
+    } else {
+        dmin
+    }
+}
+
+/// The point of the convex polygon nearest to `p` (`p` itself if inside).
+pub fn nearest_point(poly: &[Vec2], p: &Vec2) -> Vec2 {
+    if signed_distance(poly, p) <= 0.0 {
+        return *p;
+    }
+    let n = poly.len();
+    let mut best = poly[0];
+    for i in 0..n {
+        let q = nearest_on_segment(&poly[i], &poly[(i + 1) % n], p);
+        if (q - p).norm() < (best - p).norm() {
+            best = q;
+        }
+    }
+    best
+}
+
+/// Whether two convex polygons overlap (separating axis test).
+pub fn polygons_overlap(a: &[Vec2], b: &[Vec2]) -> bool {
+    for poly in [a, b] {
+        for i in 0..poly.len() {
+            let e = poly[(i + 1) % poly.len()] - poly[i];
+            let axis = Vec2::new(-e.y, e.x);
+            let proj = |s: &[Vec2]| s.iter().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            let (a0, a1) = proj(a);
+            let (b0, b1) = proj(b);
+            if a1 < b0 || b1 < a0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The yaw-only part of a rotation (a level sole with the same heading).
+pub fn level(rot: &Mat3) -> Mat3 {
+    let yaw = rot[(1, 0)].atan2(rot[(0, 0)]);
+    let (s, c) = yaw.sin_cos();
+    Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// Settings of the stepping law (lengths in m, times in s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SteppingParams {
+    /// A step is taken when `ξ` is this far outside the support polygon.
+    pub trigger_margin: f64,
+    /// The stance foot's assumed centre of pressure is kept this far inside its sole.
+    pub cop_margin: f64,
+    /// The landing sole centre is placed this far beyond the predicted touchdown capture point.
+    pub landing_margin: f64,
+    pub swing_time: f64,
+    pub lift_height: f64,
+    /// Minimum lateral distance of the sole centres (the feet never overlap).
+    pub min_separation: f64,
+    /// Reach of the swing sole centre from the stance sole centre, in the stance foot's heading.
+    pub max_forward: f64,
+    pub max_backward: f64,
+    pub max_lateral: f64,
+    /// Time of the COG move to the new polygon's centre after touchdown.
+    pub settle_time: f64,
+    /// Time after a touchdown before another step may start.
+    pub min_double_support: f64,
+    pub max_steps: usize,
+    /// Vertical force (N) on the swing sole that counts as touchdown in the last part of the swing.
+    pub touchdown_force: f64,
+    /// Gain (1/s) of the swing sole's frame row.
+    pub swing_gain: f64,
+    /// During the swing, the IK's base pose follows the measured one at every tick (the IK plans the
+    /// legs from the real trunk).
+    pub anchor_base: bool,
+}
+
+impl Default for SteppingParams {
+    fn default() -> Self {
+        SteppingParams {
+            trigger_margin: 0.015,
+            cop_margin: 0.01,
+            landing_margin: 0.0,
+            swing_time: 0.3,
+            lift_height: 0.02,
+            min_separation: 0.10,
+            max_forward: 0.15,
+            max_backward: 0.09,
+            max_lateral: 0.20,
+            settle_time: 0.8,
+            min_double_support: 0.1,
+            max_steps: 3,
+            touchdown_force: 5.0,
+            swing_gain: 40.0,
+            anchor_base: false,
+        }
+    }
+}
+
+impl SteppingParams {
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let pos = [self.swing_time, self.lift_height, self.min_separation, self.max_forward, self.max_lateral, self.settle_time, self.swing_gain];
+        if !pos.iter().all(|x| x.is_finite() && *x > 0.0) || !(self.max_backward >= 0.0) || self.max_lateral < self.min_separation {
+            return Err(ModelError::Invalid(format!("stepping parameters out of range: {self:?}")));
+        }
+        Ok(())
+    }
+}
+
+/// One step as planned and executed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepRecord {
+    /// 0 left, 1 right.
+    pub swing: usize,
+    pub start_time: f64,
+    pub touchdown_time: Option<f64>,
+    /// Capture point and stance centre of pressure at the start, predicted touchdown capture point.
+    pub xi0: Vec2,
+    pub stance_cop: Vec2,
+    pub xi_predicted: Vec2,
+    /// Planned landing sole centre (after clamping) and where the sole centre actually landed.
+    pub target: Vec2,
+    pub landed: Option<Vec2>,
+    pub clamped: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Mode {
+    Stand,
+    Swing { swing: usize, start: f64, from: Vec3, to: Vec3, rot: Mat3, c0: Vec2, cd0: Vec2, p: Vec2 },
+    Settle { start: f64, c0: Vec2, cd0: Vec2, goal: Vec2 },
+}
+
+/// The stepping state machine: each tick it reads the measured state, may re-anchor the controller's IK,
+/// and returns the targets and contact flags (left, right) for `BalanceController::compute`.
+#[derive(Clone, Debug)]
+pub struct SteppingLaw {
+    pub params: SteppingParams,
+    pub omega: f64,
+    pub com_height: f64,
+    soles: [usize; 2],
+    /// The sole box's centre in the sole frame and its half extents (x, y).
+    box_offset: Vec3,
+    half: Vec2,
+    mode: Mode,
+    /// The standing COG target (moved to the new polygon's centre after a step).
+    pub stand_com: Vec3,
+    pub steps: Vec<StepRecord>,
+    data: Data,
+    /// Last measured quantities (for logs).
+    pub xi: Vec2,
+    pub com: Vec3,
+    pub com_vel: Vec3,
+}
+
+impl SteppingLaw {
+    /// The law for `model` standing at `q0` with COG target `com0` and gravity `g` (m/s², positive).
+    pub fn new(model: &Model, q0: &[f64], com0: Vec3, g: f64, params: SteppingParams) -> Result<SteppingLaw, ModelError> {
+        params.validate()?;
+        let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
+        let geom = model.geometries.iter().find(|g| g.name == "l_sole").ok_or_else(|| ModelError::Invalid("no l_sole shape".into()))?;
+        let Shape::Box { half_extents } = geom.shape else { return Err(ModelError::Invalid("l_sole is not a box".into())) };
+        let sole = &model.frames[soles[0]];
+        let in_sole = sole.placement.inverse().compose(&geom.placement);
+        let data = Data::new(model);
+        let _ = q0;
+        let omega = (g / com0.z.max(1e-3)).sqrt();
+        Ok(SteppingLaw {
+            params,
+            omega,
+            com_height: com0.z,
+            soles,
+            box_offset: Vec3::new(in_sole.trans.x, in_sole.trans.y, 0.0),
+            half: Vec2::new(half_extents.x, half_extents.y),
+            mode: Mode::Stand,
+            stand_com: com0,
+            steps: Vec::new(),
+            data,
+            xi: Vec2::zeros(),
+            com: com0,
+            com_vel: Vec3::zeros(),
+        })
+    }
+
+    /// Whether a step is in its swing.
+    pub fn swinging(&self) -> Option<usize> {
+        match self.mode {
+            Mode::Swing { swing, .. } => Some(swing),
+            _ => None,
+        }
+    }
+
+    /// The sole frames (left, right).
+    pub fn sole_frames(&self) -> [usize; 2] {
+        self.soles
+    }
+
+    /// The footprint (4 corners, CCW) of a sole at pose `m`, shrunk by `shrink`.
+    pub fn footprint(&self, m: &SE3, shrink: f64) -> Vec<Vec2> {
+        let (hx, hy) = (self.half.x - shrink, self.half.y - shrink);
+        [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
+            .iter()
+            .map(|&(x, y)| {
+                let w = m.act_point(&(self.box_offset + Vec3::new(x, y, 0.0)));
+                Vec2::new(w.x, w.y)
+            })
+            .collect()
+    }
+
+    /// The sole box's centre (world, horizontal) at pose `m`.
+    pub fn sole_centre(&self, m: &SE3) -> Vec2 {
+        let w = m.act_point(&self.box_offset);
+        Vec2::new(w.x, w.y)
+    }
+
+    /// Measured sole poses (left, right) at `q`.
+    pub fn sole_poses(&mut self, model: &Model, q: &[f64]) -> [SE3; 2] {
+        forward_kinematics(model, &mut self.data, q);
+        update_frame_placements(model, &mut self.data);
+        [self.data.o_m_f[self.soles[0]], self.data.o_m_f[self.soles[1]]]
+    }
+
+    /// The support polygon of the active soles.
+    pub fn support_polygon(&self, poses: &[SE3; 2], active: [bool; 2]) -> Vec<Vec2> {
+        let mut pts = Vec::new();
+        for k in 0..2 {
+            if active[k] {
+                pts.extend(self.footprint(&poses[k], 0.0));
+            }
+        }
+        convex_hull(&pts)
+    }
+
+    /// Plans a step from capture point `xi` with the feet at `poses`: swing foot, stance centre of
+    /// pressure, predicted touchdown capture point, landing sole centre (clamped) and whether it was clamped.
+    pub fn plan(&self, xi: &Vec2, poses: &[SE3; 2]) -> (usize, Vec2, Vec2, Vec2, bool) {
+        let c = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
+        let mid = (c[0] + c[1]) * 0.5;
+        let lat = (c[0] - c[1]).normalize(); // toward the left foot
+        let swing = if (xi - mid).dot(&lat) >= 0.0 { 0 } else { 1 };
+        let stance = 1 - swing;
+        let p = nearest_point(&convex_hull(&self.footprint(&poses[stance], self.params.cop_margin)), xi);
+        let xi_t = predicted_capture_point(xi, &p, self.omega, self.params.swing_time);
+        let dir = (xi_t - p).try_normalize(1e-9).unwrap_or(Vec2::zeros());
+        let want = xi_t + dir * self.params.landing_margin;
+        // Clamp in the stance foot's heading: forward axis f, lateral axis l toward the swing side.
+        let r = level(&poses[stance].rot);
+        let f = Vec2::new(r[(0, 0)], r[(1, 0)]);
+        let side = if swing == 0 { 1.0 } else { -1.0 };
+        let l = Vec2::new(-f.y, f.x) * side;
+        let rel = want - c[stance];
+        let (x, y) = (rel.dot(&f), rel.dot(&l));
+        let xc = x.clamp(-self.params.max_backward, self.params.max_forward);
+        let yc = y.clamp(self.params.min_separation, self.params.max_lateral);
+        let clamped = xc != x || yc != y;
+        (swing, p, xi_t, c[stance] + f * xc + l * yc, clamped)
+    }
+
+    /// Measured COG, its velocity and the capture point at `q, v`.
+    pub fn measure(&mut self, model: &Model, q: &[f64], v: &[f64]) -> (Vec3, Vec3, Vec2) {
+        com_jacobian(model, &mut self.data, q);
+        let c = self.data.com;
+        let cd = &self.data.com_jacobian * nalgebra::DVector::from_column_slice(v);
+        let cd = Vec3::new(cd[0], cd[1], cd[2]);
+        let xi = capture_point(&c, &cd, self.omega);
+        self.com = c;
+        self.com_vel = cd;
+        self.xi = xi;
+        (c, cd, xi)
+    }
+
+    /// One tick at time `t`: the measured state `q, v`, the vertical ground force on each sole (N), and the
+    /// controller (whose IK is re-anchored when a step starts and at touchdown). Returns the targets and
+    /// the contact flags to set before `compute`.
+    pub fn update(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController) -> (BalanceTargets, [bool; 2]) {
+        let (c, cd, xi) = self.measure(model, q, v);
+        let poses = self.sole_poses(model, q);
+        let p = &self.params;
+        // Touchdown.
+        if let Mode::Swing { swing, start, .. } = self.mode {
+            let s = (t - start) / p.swing_time;
+            if s >= 1.0 || (s > 0.6 && sole_force[swing] > p.touchdown_force) {
+                let landed = self.sole_centre(&poses[swing]);
+                if let Some(rec) = self.steps.last_mut() {
+                    rec.touchdown_time = Some(t);
+                    rec.landed = Some(landed);
+                }
+                ctrl.reset(q);
+                let centres = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
+                let goal = (centres[0] + centres[1]) * 0.5;
+                self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal };
+                self.stand_com = Vec3::new(goal.x, goal.y, self.com_height);
+            }
+        }
+        // Trigger.
+        let can_step = match self.mode {
+            Mode::Stand => true,
+            Mode::Settle { start, .. } => t - start >= p.min_double_support,
+            Mode::Swing { .. } => false,
+        };
+        if can_step && self.steps.len() < p.max_steps {
+            let poly = self.support_polygon(&poses, [true, true]);
+            if signed_distance(&poly, &xi) > p.trigger_margin {
+                let (swing, cop, xi_t, target, clamped) = self.plan(&xi, &poses);
+                let from = poses[swing].trans;
+                let rot = level(&poses[swing].rot);
+                // Sole frame target: the box centre at `target`, on the ground height it left from.
+                let off = rot * self.box_offset;
+                let to = Vec3::new(target.x - off.x, target.y - off.y, from.z.min(poses[1 - swing].trans.z));
+                ctrl.reset(q);
+                self.mode = Mode::Swing { swing, start: t, from, to, rot, c0: c.xy(), cd0: cd.xy(), p: cop };
+                self.steps.push(StepRecord { swing, start_time: t, touchdown_time: None, xi0: xi, stance_cop: cop, xi_predicted: xi_t, target, landed: None, clamped });
+            }
+        }
+        let p = &self.params;
+        let mut targets = BalanceTargets { com: self.stand_com, ..Default::default() };
+        let mut flags = [true, true];
+        match self.mode {
+            Mode::Stand => {}
+            Mode::Settle { start, c0, cd0, goal } => {
+                for k in 0..2 {
+                    let (x, vel) = quintic_to_rest(c0[k], cd0[k], goal[k], p.settle_time, t - start);
+                    targets.com[k] = x;
+                    targets.com_vel[k] = vel;
+                }
+            }
+            Mode::Swing { swing, start, from, to, rot, c0, cd0, p: cop } => {
+                flags[swing] = false;
+                if p.anchor_base {
+                    ctrl.ik.q_des[..7].copy_from_slice(&q[..7]);
+                }
+                let tau = (t - start).clamp(0.0, p.swing_time);
+                let (cc, ccd) = lip_com(&c0, &cd0, &cop, self.omega, tau);
+                targets.com = Vec3::new(cc.x, cc.y, self.com_height);
+                targets.com_vel = Vec3::new(ccd.x, ccd.y, 0.0);
+                let mut position = Vec3::zeros();
+                let mut velocity = Vec3::zeros();
+                for a in 0..3 {
+                    let (x, vel, _) = crate::tasks::min_jerk(from[a], to[a], p.swing_time, tau);
+                    position[a] = x;
+                    velocity[a] = vel;
+                }
+                // Lift bump 64 s³(1 − s)³ (apex `lift_height` at mid-swing, at rest at both ends).
+                let s = tau / p.swing_time;
+                let bump = 64.0 * (s * (1.0 - s)).powi(3);
+                let dbump = 64.0 * 3.0 * (s * (1.0 - s)).powi(2) * (1.0 - 2.0 * s) / p.swing_time;
+                position.z += p.lift_height * bump;
+                velocity.z += p.lift_height * dbump;
+                targets.frames.push(FrameRow { frame: self.soles[swing], position, rotation: rot, velocity, angular_velocity: Vec3::zeros(), gain: p.swing_gain });
+            }
+        }
+        (targets, flags)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_capture_point_matches_the_lip() {
+        // Integrate the LIP c̈ = ω² (c − p) and check the capture point formula and the closed form.
+        let (omega, p) = (6.0, Vec2::new(0.05, -0.02));
+        let (mut c, mut cd) = (Vec2::new(0.01, 0.0), Vec2::new(0.3, 0.1));
+        let xi0 = capture_point(&Vec3::new(c.x, c.y, 0.27), &Vec3::new(cd.x, cd.y, 0.0), omega);
+        assert!((xi0 - (c + cd / omega)).norm() < 1e-15);
+        let (c0, cd0) = (c, cd);
+        let h = 1e-5;
+        let steps = 30000;
+        for _ in 0..steps {
+            // Semi-implicit midpoint (RK2).
+            let a = (c - p) * omega * omega;
+            let cm = c + cd * (h / 2.0);
+            let cdm = cd + a * (h / 2.0);
+            c += cdm * h;
+            cd += (cm - p) * omega * omega * h;
+        }
+        let t = steps as f64 * h;
+        let xi = c + cd / omega;
+        let pred = predicted_capture_point(&xi0, &p, omega, t);
+        assert!((xi - pred).norm() < 1e-6, "{xi:?} vs {pred:?}");
+        let (lc, lcd) = lip_com(&c0, &cd0, &p, omega, t);
+        assert!((lc - c).norm() < 1e-6 && (lcd - cd).norm() < 1e-5, "{lc:?} {c:?}");
+        // A capture point on the centre of pressure stays put.
+        assert!((predicted_capture_point(&p, &p, omega, 1.0) - p).norm() < 1e-15);
+    }
+
+    #[test]
+    fn polygon_helpers() {
+        let sq = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0), Vec2::new(0.5, 0.5)]);
+        assert_eq!(sq.len(), 4);
+        assert!((signed_distance(&sq, &Vec2::new(0.5, 0.5)) + 0.5).abs() < 1e-12);
+        assert!((signed_distance(&sq, &Vec2::new(2.0, 0.5)) - 1.0).abs() < 1e-12);
+        assert!((nearest_point(&sq, &Vec2::new(2.0, 2.0)) - Vec2::new(1.0, 1.0)).norm() < 1e-12);
+        let moved: Vec<Vec2> = sq.iter().map(|v| v + Vec2::new(1.01, 0.0)).collect();
+        assert!(!polygons_overlap(&sq, &moved));
+        let near: Vec<Vec2> = sq.iter().map(|v| v + Vec2::new(0.99, 0.5)).collect();
+        assert!(polygons_overlap(&sq, &near));
+    }
+
+    #[test]
+    fn quintic_starts_with_the_given_velocity_and_ends_at_rest() {
+        let (x, v) = quintic_to_rest(0.1, 0.4, 0.3, 0.8, 0.0);
+        assert!((x - 0.1).abs() < 1e-15 && (v - 0.4).abs() < 1e-15);
+        let (x, v) = quintic_to_rest(0.1, 0.4, 0.3, 0.8, 0.8 - 1e-9);
+        assert!((x - 0.3).abs() < 1e-8 && v.abs() < 1e-6);
+        let h = 1e-6;
+        let fd = (quintic_to_rest(0.1, 0.4, 0.3, 0.8, 0.3 + h).0 - quintic_to_rest(0.1, 0.4, 0.3, 0.8, 0.3 - h).0) / (2.0 * h);
+        assert!((fd - quintic_to_rest(0.1, 0.4, 0.3, 0.8, 0.3).1).abs() < 1e-6);
+    }
+}
