@@ -180,6 +180,11 @@ pub struct SteppingParams {
     /// During the swing, the IK's base pose follows the measured one at every tick (the IK plans the
     /// legs from the real trunk).
     pub anchor_base: bool,
+    /// Re-plan the landing point at every tick during the first `replan` fraction of the swing (0: never).
+    pub replan: f64,
+    /// Where the COG settles after touchdown: 1 the new polygon's centre, 0 the touchdown capture point
+    /// (kept 2 cm inside the soles), in between a blend.
+    pub settle_blend: f64,
 }
 
 impl Default for SteppingParams {
@@ -200,6 +205,8 @@ impl Default for SteppingParams {
             touchdown_force: 5.0,
             swing_gain: 40.0,
             anchor_base: false,
+            replan: 0.7,
+            settle_blend: 1.0,
         }
     }
 }
@@ -347,20 +354,28 @@ impl SteppingLaw {
         let swing = if (xi - mid).dot(&lat) >= 0.0 { 0 } else { 1 };
         let stance = 1 - swing;
         let p = nearest_point(&convex_hull(&self.footprint(&poses[stance], self.params.cop_margin)), xi);
-        let xi_t = predicted_capture_point(xi, &p, self.omega, self.params.swing_time);
+        let (xi_t, target, clamped) = self.landing(swing, xi, &p, &poses[stance], self.params.swing_time);
+        (swing, p, xi_t, target, clamped)
+    }
+
+    /// The landing sole centre of `swing` for capture point `xi` with the stance foot at `stance_pose` and
+    /// its centre of pressure at `p`, `remaining` seconds before touchdown: the predicted touchdown capture
+    /// point, the landing point (clamped to the reach and the minimum separation) and whether it was clamped.
+    pub fn landing(&self, swing: usize, xi: &Vec2, p: &Vec2, stance_pose: &SE3, remaining: f64) -> (Vec2, Vec2, bool) {
+        let xi_t = predicted_capture_point(xi, p, self.omega, remaining.max(0.0));
         let dir = (xi_t - p).try_normalize(1e-9).unwrap_or(Vec2::zeros());
         let want = xi_t + dir * self.params.landing_margin;
         // Clamp in the stance foot's heading: forward axis f, lateral axis l toward the swing side.
-        let r = level(&poses[stance].rot);
+        let r = level(&stance_pose.rot);
         let f = Vec2::new(r[(0, 0)], r[(1, 0)]);
         let side = if swing == 0 { 1.0 } else { -1.0 };
         let l = Vec2::new(-f.y, f.x) * side;
-        let rel = want - c[stance];
+        let centre = self.sole_centre(stance_pose);
+        let rel = want - centre;
         let (x, y) = (rel.dot(&f), rel.dot(&l));
         let xc = x.clamp(-self.params.max_backward, self.params.max_forward);
         let yc = y.clamp(self.params.min_separation, self.params.max_lateral);
-        let clamped = xc != x || yc != y;
-        (swing, p, xi_t, c[stance] + f * xc + l * yc, clamped)
+        (xi_t, centre + f * xc + l * yc, xc != x || yc != y)
     }
 
     /// Measured COG, its velocity and the capture point at `q, v`.
@@ -374,6 +389,30 @@ impl SteppingLaw {
         self.com_vel = cd;
         self.xi = xi;
         (c, cd, xi)
+    }
+
+    /// Starts a step of sole `swing` (0 left, 1 right) to land its box centre at `target` (horizontal),
+    /// with the stance foot's centre of pressure assumed at `cop`; re-anchors the IK at the measured `q`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn begin_step(&mut self, t: f64, q: &[f64], poses: &[SE3; 2], ctrl: &mut BalanceController, swing: usize, cop: Vec2, xi_predicted: Vec2, target: Vec2, clamped: bool) {
+        let from = poses[swing].trans;
+        let rot = level(&poses[swing].rot);
+        // Sole frame target: the box centre at `target`, on the ground height it left from.
+        let off = rot * self.box_offset;
+        let to = Vec3::new(target.x - off.x, target.y - off.y, from.z.min(poses[1 - swing].trans.z));
+        ctrl.reset(q);
+        let (c, cd) = (self.com.xy(), self.com_vel.xy());
+        self.mode = Mode::Swing { swing, start: t, from, to, rot, c0: c, cd0: cd, p: cop };
+        self.steps.push(StepRecord { swing, start_time: t, touchdown_time: None, xi0: self.xi, stance_cop: cop, xi_predicted, target, landed: None, clamped });
+    }
+
+    /// Forces a step now (a voluntary step, e.g. in tests): plans it from the capture point as `update`
+    /// does, but with the swing foot and landing point given. Call `measure` at this state first.
+    pub fn force_step(&mut self, model: &Model, t: f64, q: &[f64], ctrl: &mut BalanceController, swing: usize, target: Vec2) {
+        let poses = self.sole_poses(model, q);
+        let cop = nearest_point(&convex_hull(&self.footprint(&poses[1 - swing], self.params.cop_margin)), &self.xi);
+        let xi_t = predicted_capture_point(&self.xi, &cop, self.omega, self.params.swing_time);
+        self.begin_step(t, q, &poses, ctrl, swing, cop, xi_t, target, false);
     }
 
     /// One tick at time `t`: the measured state `q, v`, the vertical ground force on each sole (N), and the
@@ -394,7 +433,12 @@ impl SteppingLaw {
                 }
                 ctrl.reset(q);
                 let centres = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
-                let goal = (centres[0] + centres[1]) * 0.5;
+                let centre = (centres[0] + centres[1]) * 0.5;
+                // Settle toward the polygon's centre, or (settle_blend < 1) part way from where the capture
+                // point is (the COG comes to rest there with no further push on the ground).
+                let inner = convex_hull(&[self.footprint(&poses[0], 0.02), self.footprint(&poses[1], 0.02)].concat());
+                let rest = nearest_point(&inner, &xi);
+                let goal = rest + (centre - rest) * p.settle_blend;
                 self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal };
                 self.stand_com = Vec3::new(goal.x, goal.y, self.com_height);
             }
@@ -409,17 +453,10 @@ impl SteppingLaw {
             let poly = self.support_polygon(&poses, [true, true]);
             if signed_distance(&poly, &xi) > p.trigger_margin {
                 let (swing, cop, xi_t, target, clamped) = self.plan(&xi, &poses);
-                let from = poses[swing].trans;
-                let rot = level(&poses[swing].rot);
-                // Sole frame target: the box centre at `target`, on the ground height it left from.
-                let off = rot * self.box_offset;
-                let to = Vec3::new(target.x - off.x, target.y - off.y, from.z.min(poses[1 - swing].trans.z));
-                ctrl.reset(q);
-                self.mode = Mode::Swing { swing, start: t, from, to, rot, c0: c.xy(), cd0: cd.xy(), p: cop };
-                self.steps.push(StepRecord { swing, start_time: t, touchdown_time: None, xi0: xi, stance_cop: cop, xi_predicted: xi_t, target, landed: None, clamped });
+                self.begin_step(t, q, &poses, ctrl, swing, cop, xi_t, target, clamped);
             }
         }
-        let p = &self.params;
+        let p = self.params;
         let mut targets = BalanceTargets { com: self.stand_com, ..Default::default() };
         let mut flags = [true, true];
         match self.mode {
@@ -433,6 +470,20 @@ impl SteppingLaw {
             }
             Mode::Swing { swing, start, from, to, rot, c0, cd0, p: cop } => {
                 flags[swing] = false;
+                let tau_now = t - start;
+                if p.replan > 0.0 && tau_now < p.replan * p.swing_time {
+                    // Re-plan the landing point from the measured capture point and the time left.
+                    let (xi_t, target, clamped) = self.landing(swing, &xi, &cop, &poses[1 - swing], p.swing_time - tau_now);
+                    let off = rot * self.box_offset;
+                    let to = Vec3::new(target.x - off.x, target.y - off.y, to.z);
+                    self.mode = Mode::Swing { swing, start, from, to, rot, c0, cd0, p: cop };
+                    if let Some(rec) = self.steps.last_mut() {
+                        rec.xi_predicted = xi_t;
+                        rec.target = target;
+                        rec.clamped = clamped;
+                    }
+                }
+                let Mode::Swing { to, .. } = self.mode else { unreachable!() };
                 if p.anchor_base {
                     ctrl.ik.q_des[..7].copy_from_slice(&q[..7]);
                 }

@@ -33,8 +33,8 @@ pub struct PushOutcome {
     pub steps: Vec<StepRecord>,
     /// Whether the feet's footprints ever overlapped (top view).
     pub feet_overlapped: bool,
-    /// Largest horizontal motion (m) of a loaded sole between 30 ms after its touchdown and the next
-    /// step or the end.
+    /// Largest horizontal motion (m) of a landed sole's centre between 30 ms after its touchdown and its
+    /// next lift-off or the end (0 without steps).
     pub landing_slip: f64,
     /// Base (root) linear speed (m/s) 2 s after the last touchdown, if the trial ran that long.
     pub speed_2s_after: Option<f64>,
@@ -119,13 +119,8 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
             }
         }
         for k in 0..2 {
-            if t >= 0.5 && flags[k] {
-                let c = law.sole_centre(&poses[k]);
-                match anchor[k] {
-                    Some(a) => out.landing_slip = out.landing_slip.max((c - a).norm()),
-                    None if law.steps.is_empty() => anchor[k] = Some(c),
-                    None => {}
-                }
+            if let (true, Some(a)) = (flags[k], anchor[k]) {
+                out.landing_slip = out.landing_slip.max((law.sole_centre(&poses[k]) - a).norm());
             }
         }
         if record && tick % 10 == 0 {

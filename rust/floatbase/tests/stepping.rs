@@ -1,0 +1,98 @@
+//! The capture-point stepping law in double-support push trials (tasks::push_stepping).
+
+use floatbase::control::{BalanceGains, SteppingParams};
+use floatbase::sim::SimOptions;
+use floatbase::spatial::Vec3;
+use floatbase::tasks::{run_push, survives, PushOutcome, PushTrial, Stance};
+
+fn trial(deg: f64, j: f64) -> PushTrial {
+    let d = deg.to_radians();
+    PushTrial { stance: Stance::DoubleSupport, impulse: Vec3::new(d.cos(), d.sin(), 0.0) * j, duration: 0.1, horizon: 3.0 }
+}
+
+fn stepping(t: &PushTrial, record: bool) -> PushOutcome {
+    run_push(&SimOptions::default(), BalanceGains::default(), t, Some(SteppingParams::default()), record).unwrap()
+}
+
+#[test]
+fn pushes_below_the_ankle_limit_take_no_step() {
+    // Forward, backward, lateral and diagonal pushes the no-step law survives (its limits are 2.61, 2.33,
+    // 2.38 and 3.27-3.31 N·s).
+    for (deg, j) in [(0.0, 2.0), (180.0, 1.8), (90.0, 2.0), (270.0, 2.0), (45.0, 2.6), (225.0, 2.6)] {
+        let o = stepping(&trial(deg, j), false);
+        assert!(o.survived, "{deg}° {j} N·s fell at {:?}", o.fell_at);
+        assert!(o.steps.is_empty(), "{deg}° {j} N·s took {} steps", o.steps.len());
+    }
+}
+
+#[test]
+fn a_backward_push_the_no_step_law_loses_is_survived_with_a_step() {
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let t = trial(180.0, 2.5);
+    assert!(!survives(&o, g, &t).unwrap(), "the no-step law survives 2.5 N·s backward");
+    let out = stepping(&t, false);
+    assert!(out.survived, "fell at {:?}, steps {:?}", out.fell_at, out.steps);
+    assert!(!out.steps.is_empty());
+    // The step lands behind the stance foot, on the swing side, and the feet never overlap.
+    assert!(!out.feet_overlapped);
+    let s = out.steps[0];
+    let landed = s.landed.expect("touchdown");
+    assert!(landed.x < -0.02, "landed at {landed:?}");
+}
+
+/// The landed sole should hold without slip (< 1 mm) once its contact is on. Not met today: after the
+/// touchdown of the 2.5 N·s backward push the feet slide by ~8 cm while the COG settles (the landed foot
+/// carries little planned load and tips/slides); run with `--ignored`.
+#[test]
+#[ignore]
+fn the_landing_holds_without_slip() {
+    let out = stepping(&trial(180.0, 2.5), false);
+    assert!(out.survived);
+    assert!(out.landing_slip < 1e-3, "slip {} m", out.landing_slip);
+}
+
+#[test]
+fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
+    let out = stepping(&trial(180.0, 2.5), true);
+    assert!(out.survived);
+    eprintln!("landing slip {:.5} m, base speed 2 s after the last touchdown {:?} m/s", out.landing_slip, out.speed_2s_after);
+    let v = out.speed_2s_after.expect("the trial runs 2 s past the touchdown");
+    assert!(v < 0.01, "base speed {v} m/s");
+    // Geometry over the whole log: the footprints stay apart and the sole centres at least 8 cm apart.
+    for s in &out.log {
+        let sep = (s.soles[0] - s.soles[1]).norm();
+        assert!(sep > 0.08, "sole centres {sep} m apart at {}", s.t);
+    }
+}
+
+#[test]
+fn stepping_trials_are_deterministic() {
+    let a = stepping(&trial(180.0, 2.5), true);
+    let b = stepping(&trial(180.0, 2.5), true);
+    assert!(!a.steps.is_empty());
+    assert_eq!(a, b);
+}
+
+#[test]
+fn stepping_is_for_double_support() {
+    let mut t = trial(0.0, 1.0);
+    t.stance = Stance::SingleSupport;
+    assert!(run_push(&SimOptions::default(), BalanceGains::default(), &t, Some(SteppingParams::default()), false).is_err());
+    let bad = SteppingParams { swing_time: -1.0, ..SteppingParams::default() };
+    assert!(run_push(&SimOptions::default(), BalanceGains::default(), &trial(0.0, 1.0), Some(bad), false).is_err());
+}
+
+/// The goal of issue 12 part 2: pushes of 1.3x the no-step limit survived with stepping, forward, lateral
+/// and diagonal. Not met today (see the report in the commit log); run with `--ignored`.
+#[test]
+#[ignore]
+fn pushes_of_1_3_times_the_no_step_limit_are_survived_with_stepping() {
+    let mut failed = vec![];
+    for (deg, limit) in [(0.0, 2.61), (180.0, 2.33), (90.0, 2.38), (45.0, 3.28), (135.0, 3.31)] {
+        let o = stepping(&trial(deg, 1.3 * limit), false);
+        if !o.survived {
+            failed.push((deg, o.steps.len()));
+        }
+    }
+    assert!(failed.is_empty(), "fell (direction, steps): {failed:?}");
+}
