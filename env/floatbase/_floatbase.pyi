@@ -275,11 +275,11 @@ class BalanceTask:
 def run_balance_task(sim: Sim, log_every: int | None = 10, *, reset: bool = True, **params_and_gains) -> dict: ...
 def push_survives(
     stance: Stance, impulse: ArrayLike, duration: float = 0.1, horizon: float = 3.0, *, options: dict | None = None,
-    **gains: float,
+    stepping: bool = False, **gains: float,
 ) -> bool: ...
 def largest_survived_impulse(
     stance: Stance, direction: float, high: float = 4.0, tolerance: float = 0.02, *, options: dict | None = None,
-    **gains: float,
+    stepping: bool = False, **gains: float,
 ) -> float: ...
 
 # Environments (issue 5; rust/floatbase-py/src/envs.rs). `config` dicts take the keys of ENV_CONFIG_KEYS.

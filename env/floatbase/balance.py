@@ -7,7 +7,8 @@ controller (COG inverse kinematics, joint PD, QR inverse dynamics), and writes u
 * ``summary.json``: the run's figures (completed, single-support time per foot, smallest COG margin to the
   support polygon, stance-sole slip, largest torque/limit ratio, COG tracking error, timings), the task's
   parameters and the controller's gains, and with ``--robustness`` the largest torso push survived in 8
-  horizontal directions, in double support and on one foot;
+  horizontal directions, in double support and on one foot (with ``--stepping`` also in double support
+  with the capture-point stepping law, key ``double_stepping``);
 * ``cog_top.png`` (the COG's ground projection against the support polygons, seen from above),
   ``cog_time.png`` (COG x, y, z and their targets over time, the margin, phase bands), ``sole_forces.png``
   (the normal force on each sole), ``torques.png`` (|τ| / limit of each leg joint, limit line at 1) and,
@@ -309,7 +310,10 @@ def plot_robustness(rob: dict, path: str) -> None:
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection="polar")
     d = np.radians(rob["directions_deg"])
-    for key, c, label in (("double", "#1f77b4", "double support"), ("single", "#d62728", "on the left foot")):
+    for key, c, label in (("double", "#1f77b4", "double support"), ("single", "#d62728", "on the left foot"),
+                          ("double_stepping", "#2ca02c", "double support, stepping")):
+        if key not in rob:
+            continue
         j = np.asarray(rob[key])
         ax.plot(np.append(d, d[0]), np.append(j, j[0]), "o-", color=c, label=label)
     ax.set_title(f"Largest torso push survived (N·s, {rob['duration']} s long)\n"
@@ -428,17 +432,24 @@ def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300,
 # ---------------------------------------------------------------------------------------------------------
 
 def measure_robustness(directions: int = 8, high: float = 4.0, tolerance: float = 0.02, workers: int = 2,
-                       progress: Callable[[str], None] = print) -> dict:
+                       progress: Callable[[str], None] = print, stepping: bool = False) -> dict:
     """The largest torso push (N·s, 0.1 s long) survived in ``directions`` horizontal directions, standing
     on both feet and on the left foot in the balance task; trials run in ``workers`` threads (the GIL is
-    released). A value equal to ``high`` means "at least ``high``"."""
+    released). A value equal to ``high`` means "at least ``high``". ``stepping``: also standing on both feet
+    with the capture-point stepping law (key ``double_stepping``)."""
     degs = [360.0 * k / directions for k in range(directions)]
-    jobs = [(stance, k) for stance in ("double", "single") for k in range(directions)]
-    out = {"double": [None] * directions, "single": [None] * directions}
+    keys = ("double", "single") + (("double_stepping",) if stepping else ())
+    jobs = [(key, k) for key in keys for k in range(directions)]
+    out = {key: [None] * directions for key in keys}
+
+    def trial(key: str, k: int) -> float:
+        if key == "double_stepping":
+            return fb.largest_survived_impulse("double", math.radians(degs[k]), high, tolerance, stepping=True)
+        return fb.largest_survived_impulse(key, math.radians(degs[k]), high, tolerance)
+
     t0 = time.time()
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        futs = {pool.submit(fb.largest_survived_impulse, stance, math.radians(degs[k]), high, tolerance):
-                (stance, k) for stance, k in jobs}
+        futs = {pool.submit(trial, stance, k): (stance, k) for stance, k in jobs}
         for done, fut in enumerate(as_completed(futs), 1):
             stance, k = futs[fut]
             out[stance][k] = float(fut.result())
@@ -446,8 +457,7 @@ def measure_robustness(directions: int = 8, high: float = 4.0, tolerance: float 
                      f"{out[stance][k]:.2f} N·s ({time.time() - t0:.0f} s)")
     return {
         "directions_deg": degs,
-        "double": out["double"],
-        "single": out["single"],
+        **out,
         "high": high,
         "tolerance": tolerance,
         "duration": 0.1,
@@ -466,7 +476,7 @@ def measure_robustness(directions: int = 8, high: float = 4.0, tolerance: float 
 def run(out_dir: str = "out/balance", *, quick: bool = False, robustness: bool = False, animation: bool = True,
         frames: int | None = None, fps: int = 25, log_every: int = 10, directions: int = 8,
         workers: int = 2, params: dict | None = None, gains: dict | None = None,
-        progress: Callable[[str], None] | None = None) -> dict:
+        progress: Callable[[str], None] | None = None, stepping: bool = False) -> dict:
     """Runs the balance task in the simulator (default ``Sim`` options, the analytic controller) and writes
     ``summary.json``, the PNG plots and ``balance.gif`` under ``out_dir``; returns the summary.
 
@@ -533,13 +543,14 @@ def run(out_dir: str = "out/balance", *, quick: bool = False, robustness: bool =
     if robustness:
         say(f"robustness: largest torso push survived in {directions} directions, double support and on one "
             f"foot ({workers} threads)...")
-        rob = measure_robustness(directions, workers=workers, progress=say)
+        rob = measure_robustness(directions, workers=workers, progress=say, stepping=stepping)
         summary["robustness"] = rob
         files["robustness"] = os.path.join(out_dir, "robustness.png")
         plot_robustness(rob, files["robustness"])
         say("  direction (deg)  " + " ".join(f"{d:6.0f}" for d in rob["directions_deg"]))
-        for key in ("double", "single"):
-            say(f"  {key:15s}  " + " ".join(f"{j:6.2f}" for j in rob[key]))
+        for key in ("double", "single", "double_stepping"):
+            if key in rob:
+                say(f"  {key:15s}  " + " ".join(f"{j:6.2f}" for j in rob[key]))
     summary["files"] = {k: os.path.basename(v) for k, v in files.items()}
     path = os.path.join(out_dir, "summary.json")
     with open(path, "w", encoding="utf-8") as f:
@@ -556,6 +567,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="short phases (8.6 s) and a 40-frame animation")
     ap.add_argument("--robustness", action="store_true",
                     help="also measure the largest torso push survived in 8 directions (about a minute)")
+    ap.add_argument("--stepping", action="store_true",
+                    help="with --robustness, also the double-support sweep with the capture-point stepping law")
     ap.add_argument("--directions", type=int, default=8, help="push directions for --robustness (default 8)")
     ap.add_argument("--workers", type=int, default=2, help="threads for --robustness (default 2)")
     ap.add_argument("--frames", type=int, default=None, help="animation frames (default 300; 40 with --quick)")
@@ -572,7 +585,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.log_every < 1:
         ap.error("--log-every must be >= 1")
     s = run(a.out, quick=a.quick, robustness=a.robustness, animation=not a.no_animation, frames=a.frames,
-            fps=a.fps, log_every=a.log_every, directions=a.directions, workers=a.workers)
+            fps=a.fps, log_every=a.log_every, directions=a.directions, workers=a.workers, stepping=a.stepping)
     return 0 if s["completed"] else 1
 
 

@@ -1312,13 +1312,22 @@ fn push_setup(py: Python<'_>, callable: &str, options: Option<&Bound<'_, PyAny>>
     Ok((o, g))
 }
 
+/// `stepping=True` is for double support.
+fn stepping_arg(stance: Stance, stepping: bool) -> PyResult<()> {
+    if stepping && stance != Stance::DoubleSupport {
+        return err("stepping=True needs stance=\"double\" (the stepping law starts from double support)");
+    }
+    Ok(())
+}
+
 /// Whether the NAO under the balance controller stays up after a torso push: `impulse` (3,) N·s (world)
 /// spread over `duration` s, then `horizon` s to stay up. `stance="double"`: standing, pushed 1 s in;
 /// `"single"`: on the left foot in the balance task, pushed 2 s into the one-foot balance. `options`: a
-/// dict of `Sim` options (default: the defaults); the other keyword arguments are the controller's gains.
-/// The GIL is released during the trial.
+/// dict of `Sim` options (default: the defaults); `stepping=True` adds the capture-point stepping law
+/// (double support only; a step when the capture point leaves the feet); the other keyword arguments are
+/// the controller's gains. The GIL is released during the trial.
 #[pyfunction]
-#[pyo3(signature = (stance, impulse, duration = 0.1, horizon = 3.0, *, options = None, **gains))]
+#[pyo3(signature = (stance, impulse, duration = 0.1, horizon = 3.0, *, options = None, stepping = false, **gains))]
 fn push_survives(
     py: Python<'_>,
     stance: &Bound<'_, PyAny>,
@@ -1326,6 +1335,7 @@ fn push_survives(
     duration: f64,
     horizon: f64,
     options: Option<&Bound<'_, PyAny>>,
+    stepping: bool,
     gains: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<bool> {
     let stance = stance_arg(stance)?;
@@ -1336,16 +1346,18 @@ fn push_survives(
     if !(horizon.is_finite() && (0.0..=60.0).contains(&horizon)) {
         return err(format!("horizon must be in [0, 60] s, got {}", num(horizon)));
     }
+    stepping_arg(stance, stepping)?;
     let (o, g) = push_setup(py, "push_survives", options, gains)?;
     let trial = PushTrial { stance, impulse: j, duration, horizon };
-    py.detach(|| guard(|| tasks::survives(&o, g, &trial)))?.map_err(|e| PyValueError::new_err(e.to_string()))
+    py.detach(|| guard(|| tasks::survives_with(&o, g, &trial, stepping)))?.map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// The largest torso push impulse (N·s, 0.1 s long) survived along the horizontal direction
 /// `direction` (rad from +x, counter-clockwise), by bisection over `[0, high]` to `tolerance` (3 s to stay
-/// up after each push). `stance`, `options` and the gains as `push_survives`. The GIL is released.
+/// up after each push). `stance`, `options`, `stepping` and the gains as `push_survives`. The GIL is
+/// released.
 #[pyfunction]
-#[pyo3(signature = (stance, direction, high = 4.0, tolerance = 0.02, *, options = None, **gains))]
+#[pyo3(signature = (stance, direction, high = 4.0, tolerance = 0.02, *, options = None, stepping = false, **gains))]
 fn largest_survived_impulse(
     py: Python<'_>,
     stance: &Bound<'_, PyAny>,
@@ -1353,6 +1365,7 @@ fn largest_survived_impulse(
     high: f64,
     tolerance: f64,
     options: Option<&Bound<'_, PyAny>>,
+    stepping: bool,
     gains: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<f64> {
     let stance = stance_arg(stance)?;
@@ -1368,8 +1381,9 @@ fn largest_survived_impulse(
     if high / tolerance > 1e6 {
         return err("tolerance is too small for high (more than 20 bisection steps)");
     }
+    stepping_arg(stance, stepping)?;
     let (o, g) = push_setup(py, "largest_survived_impulse", options, gains)?;
-    py.detach(|| guard(|| tasks::largest_survived_impulse(&o, g, stance, direction, high, tolerance)))?.map_err(|e| PyValueError::new_err(e.to_string()))
+    py.detach(|| guard(|| tasks::largest_survived_impulse_with(&o, g, stance, direction, high, tolerance, stepping)))?.map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 // ---------------------------------------------------------------------------------------------------------
