@@ -41,8 +41,9 @@ fn a_backward_push_the_no_step_law_loses_is_survived_with_a_step() {
 }
 
 /// The landed sole should hold without slip (< 1 mm) once its contact is on. Not met today: after the
-/// touchdown of the 2.5 N·s backward push the feet slide by ~8 cm while the COG settles (the landed foot
-/// carries little planned load and tips/slides); run with `--ignored`.
+/// touchdown of the 2.5 N·s backward push the feet slide by ~2 cm while the COG settles (8 cm without
+/// the softer PD after touchdown; 0.1 mm with it when the standing PD is not softened by the rocking
+/// feet before the step); run with `--ignored`.
 #[test]
 #[ignore]
 fn the_landing_holds_without_slip() {
@@ -62,6 +63,20 @@ fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
     for s in &out.log {
         let sep = (s.soles[0] - s.soles[1]).norm();
         assert!(sep > 0.08, "sole centres {sep} m apart at {}", s.t);
+    }
+}
+
+#[test]
+fn forward_pushes_the_no_step_law_loses_are_survived_with_the_stepping_law_on() {
+    // 2.8 and 3.0 N·s forward (the no-step limit is 2.61 N·s): the feet rock onto their toes and the
+    // capture point stays inside, so no step is taken; what saves the robot is the softer PD while a sole
+    // rocks (`SteppingParams::rock_*`), which keeps the heels from slamming back and rolling a foot.
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    for j in [2.8, 3.0] {
+        let t = trial(0.0, j);
+        assert!(!survives(&o, g, &t).unwrap(), "the no-step law survives {j} N·s forward");
+        let out = stepping(&t, false);
+        assert!(out.survived, "{j} N·s fell at {:?}", out.fell_at);
     }
 }
 
@@ -88,11 +103,42 @@ fn stepping_is_for_double_support() {
 #[ignore]
 fn pushes_of_1_3_times_the_no_step_limit_are_survived_with_stepping() {
     let mut failed = vec![];
-    for (deg, limit) in [(0.0, 2.61), (180.0, 2.33), (90.0, 2.38), (45.0, 3.28), (135.0, 3.31)] {
+    for (deg, limit) in [(0.0, 2.61), (180.0, 2.33), (90.0, 2.38), (45.0, 3.28), (135.0, 3.31), (270.0, 2.38)] {
         let o = stepping(&trial(deg, 1.3 * limit), false);
         if !o.survived {
             failed.push((deg, o.steps.len()));
         }
     }
     assert!(failed.is_empty(), "fell (direction, steps): {failed:?}");
+}
+
+/// The robustness sweep with and without stepping (8 directions, bisection to 0.02 N·s) and the share of
+/// pushes the no-step law survives (20 per direction up to its limit) that stepping survives without a
+/// step. Run with `cargo test --release -p floatbase --test stepping -- --ignored --nocapture sweep`.
+#[test]
+#[ignore]
+fn sweep_with_and_without_stepping() {
+    use floatbase::tasks::largest_survived_impulse_with;
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let (mut without, mut with) = (vec![], vec![]);
+    for k in 0..8 {
+        let d = k as f64 * std::f64::consts::FRAC_PI_4;
+        without.push(largest_survived_impulse_with(&o, g, Stance::DoubleSupport, d, 8.0, 0.02, false).unwrap());
+        with.push(largest_survived_impulse_with(&o, g, Stance::DoubleSupport, d, 8.0, 0.02, true).unwrap());
+        eprintln!("{:3} deg: no step {:.3} N·s, stepping {:.3} N·s", k * 45, without[k], with[k]);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    eprintln!("mean: no step {:.3}, stepping {:.3}, ratio {:.3}", mean(&without), mean(&with), mean(&with) / mean(&without));
+    let (mut n, mut clean) = (0, 0);
+    for (k, lim) in without.iter().enumerate() {
+        for i in 1..=20 {
+            let t = trial(45.0 * k as f64, lim * i as f64 / 20.0);
+            if survives(&o, g, &t).unwrap() {
+                n += 1;
+                let out = stepping(&t, false);
+                clean += (out.survived && out.steps.is_empty()) as usize;
+            }
+        }
+    }
+    eprintln!("pushes the no-step law survives: {n}, survived with stepping without a step: {clean} ({:.1} %)", 100.0 * clean as f64 / n as f64);
 }

@@ -185,6 +185,14 @@ pub struct SteppingParams {
     /// Where the COG settles after touchdown: 1 the new polygon's centre, 0 the touchdown capture point
     /// (kept 2 cm inside the soles), in between a blend.
     pub settle_blend: f64,
+    /// Bandwidth of the joint PD right after touchdown, as a fraction of the controller's (kp scales by
+    /// its square, kd by it), back to 1 over `settle_time`.
+    pub settle_gain_scale: f64,
+    /// Standing: a sole tilt (rad) above which the joint PD is softened to `rock_gain_scale` of its
+    /// bandwidth, until `rock_hold` s after the soles are flat again (`rock_gain_scale = 1`: off).
+    pub rock_tilt: f64,
+    pub rock_gain_scale: f64,
+    pub rock_hold: f64,
 }
 
 impl Default for SteppingParams {
@@ -207,6 +215,10 @@ impl Default for SteppingParams {
             anchor_base: false,
             replan: 0.7,
             settle_blend: 1.0,
+            settle_gain_scale: 0.2,
+            rock_tilt: 0.03,
+            rock_gain_scale: 0.5,
+            rock_hold: 0.5,
         }
     }
 }
@@ -214,7 +226,8 @@ impl Default for SteppingParams {
 impl SteppingParams {
     pub fn validate(&self) -> Result<(), ModelError> {
         let pos = [self.swing_time, self.lift_height, self.min_separation, self.max_forward, self.max_lateral, self.settle_time, self.swing_gain];
-        if !pos.iter().all(|x| x.is_finite() && *x > 0.0) || !(self.max_backward >= 0.0) || self.max_lateral < self.min_separation {
+        let scale_ok = [self.settle_gain_scale, self.rock_gain_scale].iter().all(|f| *f > 0.0 && *f <= 1.0) && self.rock_tilt > 0.0 && self.rock_hold >= 0.0;
+        if !pos.iter().all(|x| x.is_finite() && *x > 0.0) || !(self.max_backward >= 0.0) || self.max_lateral < self.min_separation || !scale_ok {
             return Err(ModelError::Invalid(format!("stepping parameters out of range: {self:?}")));
         }
         Ok(())
@@ -235,6 +248,8 @@ pub struct StepRecord {
     /// Planned landing sole centre (after clamping) and where the sole centre actually landed.
     pub target: Vec2,
     pub landed: Option<Vec2>,
+    /// Tilt (rad) of the landing sole from level at touchdown.
+    pub landed_tilt: Option<f64>,
     pub clamped: bool,
 }
 
@@ -242,7 +257,7 @@ pub struct StepRecord {
 enum Mode {
     Stand,
     Swing { swing: usize, start: f64, from: Vec3, to: Vec3, rot: Mat3, c0: Vec2, cd0: Vec2, p: Vec2 },
-    Settle { start: f64, c0: Vec2, cd0: Vec2, goal: Vec2 },
+    Settle { start: f64, c0: Vec2, cd0: Vec2, goal: Vec2, z0: f64, zd0: f64 },
 }
 
 /// The stepping state machine: each tick it reads the measured state, may re-anchor the controller's IK,
@@ -261,6 +276,9 @@ pub struct SteppingLaw {
     pub stand_com: Vec3,
     pub steps: Vec<StepRecord>,
     data: Data,
+    /// The controller's own joint PD gains (kp, kd), read at the first step.
+    gains: Option<(f64, f64)>,
+    soft_until: f64,
     /// Last measured quantities (for logs).
     pub xi: Vec2,
     pub com: Vec3,
@@ -290,6 +308,8 @@ impl SteppingLaw {
             stand_com: com0,
             steps: Vec::new(),
             data,
+            gains: None,
+            soft_until: f64::NEG_INFINITY,
             xi: Vec2::zeros(),
             com: com0,
             com_vel: Vec3::zeros(),
@@ -403,7 +423,7 @@ impl SteppingLaw {
         ctrl.reset(q);
         let (c, cd) = (self.com.xy(), self.com_vel.xy());
         self.mode = Mode::Swing { swing, start: t, from, to, rot, c0: c, cd0: cd, p: cop };
-        self.steps.push(StepRecord { swing, start_time: t, touchdown_time: None, xi0: self.xi, stance_cop: cop, xi_predicted, target, landed: None, clamped });
+        self.steps.push(StepRecord { swing, start_time: t, touchdown_time: None, xi0: self.xi, stance_cop: cop, xi_predicted, target, landed: None, landed_tilt: None, clamped });
     }
 
     /// Forces a step now (a voluntary step, e.g. in tests): plans it from the capture point as `update`
@@ -430,6 +450,7 @@ impl SteppingLaw {
                 if let Some(rec) = self.steps.last_mut() {
                     rec.touchdown_time = Some(t);
                     rec.landed = Some(landed);
+                    rec.landed_tilt = Some(poses[swing].rot[(2, 2)].clamp(-1.0, 1.0).acos());
                 }
                 ctrl.reset(q);
                 let centres = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
@@ -439,7 +460,7 @@ impl SteppingLaw {
                 let inner = convex_hull(&[self.footprint(&poses[0], 0.02), self.footprint(&poses[1], 0.02)].concat());
                 let rest = nearest_point(&inner, &xi);
                 let goal = rest + (centre - rest) * p.settle_blend;
-                self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal };
+                self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal, z0: c.z, zd0: cd.z };
                 self.stand_com = Vec3::new(goal.x, goal.y, self.com_height);
             }
         }
@@ -460,16 +481,44 @@ impl SteppingLaw {
         let mut targets = BalanceTargets { com: self.stand_com, ..Default::default() };
         let mut flags = [true, true];
         match self.mode {
-            Mode::Stand => {}
-            Mode::Settle { start, c0, cd0, goal } => {
+            Mode::Stand => {
+                let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
+                // Pitch of the soles (rocking on the toes or heels; sideways rocking is left to the PD).
+                let tilt = poses.iter().map(|m| m.rot[(0, 2)].abs().min(1.0).asin()).fold(0.0, f64::max);
+                // Standing, a sole rocking on an edge (tilted more than `rock_tilt`) softens the joint PD
+                // (bandwidth × `rock_gain_scale`) until `rock_hold` s after it is flat again: the stiff PD
+                // slams the heel or toe back down and rolls the unloaded foot.
+                if tilt > p.rock_tilt {
+                    self.soft_until = t + p.rock_hold;
+                }
+                let f = if t < self.soft_until { p.rock_gain_scale } else { 1.0 };
+                ctrl.gains.kp = kp * f * f;
+                ctrl.gains.kd = kd * f;
+            }
+            Mode::Settle { start, c0, cd0, goal, z0, zd0 } => {
+                // A softer joint PD right after touchdown (bandwidth scaled by `settle_gain_scale`, back
+                // to the controller's own over the settle time): the stiff PD fighting the landing's
+                // velocity errors asks for more moment than the soles can take and rolls them.
+                let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
+                let w = ((t - start) / p.settle_time).clamp(0.0, 1.0);
+                let f = p.settle_gain_scale + (1.0 - p.settle_gain_scale) * w;
+                ctrl.gains.kp = kp * f * f;
+                ctrl.gains.kd = kd * f;
                 for k in 0..2 {
                     let (x, vel) = quintic_to_rest(c0[k], cd0[k], goal[k], p.settle_time, t - start);
                     targets.com[k] = x;
                     targets.com_vel[k] = vel;
                 }
+                // The height too, from where it is at touchdown back to the standing height.
+                let (z, zd) = quintic_to_rest(z0, zd0, self.com_height, p.settle_time, t - start);
+                targets.com.z = z;
+                targets.com_vel.z = zd;
             }
             Mode::Swing { swing, start, from, to, rot, c0, cd0, p: cop } => {
                 flags[swing] = false;
+                let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
+                ctrl.gains.kp = kp;
+                ctrl.gains.kd = kd;
                 let tau_now = t - start;
                 if p.replan > 0.0 && tau_now < p.replan * p.swing_time {
                     // Re-plan the landing point from the measured capture point and the time left.

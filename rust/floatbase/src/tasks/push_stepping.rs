@@ -22,6 +22,9 @@ pub struct StepSample {
     pub active: [bool; 2],
     /// Sole frame heights (left, right).
     pub sole_z: [f64; 2],
+    /// Sole tilts from level (rad) and the vertical ground force on each sole (N).
+    pub sole_tilt: [f64; 2],
+    pub sole_fz: [f64; 2],
 }
 
 /// What happened in a trial.
@@ -81,15 +84,15 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
             let (_, _, xi) = law.measure(&model, sim.q(), sim.v());
             out.max_xi_outside = out.max_xi_outside.max(crate::control::stepping::signed_distance(&poly0, &xi));
         }
-        let (targets, flags) = if stepping.is_some() {
-            let mut fz = [0.0; 2];
-            for c in sim.contacts() {
-                for k in 0..2 {
-                    if soles[k] == Some(c.contact.geometry) {
-                        fz[k] += c.force.z;
-                    }
+        let mut fz = [0.0; 2];
+        for c in sim.contacts() {
+            for k in 0..2 {
+                if soles[k] == Some(c.contact.geometry) {
+                    fz[k] += c.force.z;
                 }
             }
+        }
+        let (targets, flags) = if stepping.is_some() {
             let q = sim.q().to_vec();
             let v = sim.v().to_vec();
             law.update(&model, t, &q, &v, fz, &mut ctrl)
@@ -126,7 +129,7 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
         if record && tick % 10 == 0 {
             let (c, _, xi) = law.measure(&model, &q, sim.v());
             let [f0, f1] = fp;
-            out.log.push(StepSample { t, com: c, xi, soles: [law.sole_centre(&poses[0]), law.sole_centre(&poses[1])], footprints: [f0, f1], active: flags, sole_z: [poses[0].trans.z, poses[1].trans.z] });
+            out.log.push(StepSample { t, com: c, xi, soles: [law.sole_centre(&poses[0]), law.sole_centre(&poses[1])], footprints: [f0, f1], active: flags, sole_z: [poses[0].trans.z, poses[1].trans.z], sole_tilt: [0, 1].map(|k| poses[k].rot[(2, 2)].clamp(-1.0, 1.0).acos()), sole_fz: fz });
         }
         let speed = Vec3::new(sim.v()[0], sim.v()[1], sim.v()[2]).norm();
         if let Some(td) = last_touchdown {
