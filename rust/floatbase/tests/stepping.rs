@@ -78,6 +78,15 @@ fn forward_pushes_the_no_step_law_loses_are_survived_with_the_stepping_law_on() 
         let out = stepping(&t, false);
         assert!(out.survived, "{j} N·s fell at {:?}", out.fell_at);
     }
+    // 3.2 N·s (1.23x the limit) takes a step forward.
+    let t = trial(0.0, 3.2);
+    assert!(!survives(&o, g, &t).unwrap());
+    let out = stepping(&t, true);
+    assert!(out.survived, "3.2 N·s fell at {:?}, steps {:?}", out.fell_at, out.steps);
+    assert_eq!(out.steps.len(), 1);
+    assert!(out.steps[0].landed.unwrap().x > 0.05, "{:?}", out.steps[0]);
+    assert!(!out.feet_overlapped);
+    assert!(out.speed_2s_after.unwrap() < 0.01);
 }
 
 #[test]

@@ -204,7 +204,7 @@ impl Default for SteppingParams {
             swing_time: 0.3,
             lift_height: 0.02,
             min_separation: 0.10,
-            max_forward: 0.15,
+            max_forward: 0.20,
             max_backward: 0.09,
             max_lateral: 0.20,
             settle_time: 0.8,
