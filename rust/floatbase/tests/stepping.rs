@@ -18,7 +18,7 @@ fn stepping(t: &PushTrial, record: bool) -> PushOutcome {
 fn pushes_below_the_ankle_limit_take_no_step() {
     // Forward, backward, lateral and diagonal pushes the no-step law survives (its limits are 2.61, 2.33,
     // 2.38 and 3.27-3.31 N·s).
-    for (deg, j) in [(0.0, 2.0), (180.0, 1.8), (90.0, 2.0), (270.0, 2.0), (45.0, 2.6), (225.0, 2.6)] {
+    for (deg, j) in [(0.0, 2.0), (180.0, 1.8), (90.0, 2.0), (270.0, 2.2), (45.0, 2.6), (225.0, 2.6), (135.0, 3.0)] {
         let o = stepping(&trial(deg, j), false);
         assert!(o.survived, "{deg}° {j} N·s fell at {:?}", o.fell_at);
         assert!(o.steps.is_empty(), "{deg}° {j} N·s took {} steps", o.steps.len());
@@ -90,6 +90,41 @@ fn forward_pushes_the_no_step_law_loses_are_survived_with_the_stepping_law_on() 
 }
 
 #[test]
+fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
+    // 2.8 N·s to the left (the no-step limit is 2.38 N·s): the right sole unloads and rolls, so it is
+    // stepped back beside the left one (`SteppingParams::unloaded_*`).
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    for deg in [90.0, 270.0] {
+        let t = trial(deg, 2.8);
+        assert!(!survives(&o, g, &t).unwrap());
+        let out = stepping(&t, false);
+        assert!(out.survived, "{deg}° fell at {:?}, steps {:?}", out.fell_at, out.steps);
+        assert!(!out.steps.is_empty());
+        // The stepping foot is the unloaded one, opposite the push.
+        assert_eq!(out.steps[0].swing, if deg == 90.0 { 1 } else { 0 });
+    }
+}
+
+/// Stepping should never lose a push the no-step law survives. Not met today: 2.35 and 2.375 N·s
+/// sideways (at the no-step limit, 2.38 N·s) fall with stepping, while 2.4–3.1 N·s are survived; run with
+/// `--ignored`.
+#[test]
+#[ignore]
+fn stepping_never_loses_a_push_the_no_step_law_survives() {
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let mut lost = vec![];
+    for deg in [90.0, 270.0] {
+        for j in [2.3, 2.35, 2.375] {
+            let t = trial(deg, j);
+            if survives(&o, g, &t).unwrap() && !stepping(&t, false).survived {
+                lost.push((deg, j));
+            }
+        }
+    }
+    assert!(lost.is_empty(), "lost with stepping: {lost:?}");
+}
+
+#[test]
 fn stepping_trials_are_deterministic() {
     let a = stepping(&trial(180.0, 2.5), true);
     let b = stepping(&trial(180.0, 2.5), true);
@@ -107,7 +142,8 @@ fn stepping_is_for_double_support() {
 }
 
 /// The goal of issue 12 part 2: pushes of 1.3x the no-step limit survived with stepping, forward, lateral
-/// and diagonal. Not met today (see the report in the commit log); run with `--ignored`.
+/// and diagonal. Not met today: forward, backward and the backward diagonal fall (sideways is met); run
+/// with `--ignored`.
 #[test]
 #[ignore]
 fn pushes_of_1_3_times_the_no_step_limit_are_survived_with_stepping() {

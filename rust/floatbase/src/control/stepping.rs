@@ -193,6 +193,10 @@ pub struct SteppingParams {
     pub rock_tilt: f64,
     pub rock_gain_scale: f64,
     pub rock_hold: f64,
+    /// A sole with less than `unloaded_force` (N) that rolls sideways more than `unloaded_tilt` (rad)
+    /// while the capture point is over the other sole is stepped back beside it (`unloaded_tilt = 0`: off).
+    pub unloaded_tilt: f64,
+    pub unloaded_force: f64,
 }
 
 impl Default for SteppingParams {
@@ -219,6 +223,8 @@ impl Default for SteppingParams {
             rock_tilt: 0.03,
             rock_gain_scale: 0.5,
             rock_hold: 0.5,
+            unloaded_tilt: 0.3,
+            unloaded_force: 3.0,
         }
     }
 }
@@ -475,6 +481,19 @@ impl SteppingLaw {
             if signed_distance(&poly, &xi) > p.trigger_margin {
                 let (swing, cop, xi_t, target, clamped) = self.plan(&xi, &poses);
                 self.begin_step(t, q, &poses, ctrl, swing, cop, xi_t, target, clamped);
+            } else if p.unloaded_tilt > 0.0 {
+                // A sole that carries (almost) nothing and rolls on an edge while `ξ` is over the other one:
+                // step it back beside the loaded foot (a re-placement step) rather than hold it.
+                for k in 0..2 {
+                    // Sideways roll of the sole (its z axis toward the world's y).
+                    let tilt = poses[k].rot[(1, 2)].abs().min(1.0).asin();
+                    let other = convex_hull(&self.footprint(&poses[1 - k], p.cop_margin));
+                    if sole_force[k] < p.unloaded_force && tilt > p.unloaded_tilt && signed_distance(&other, &xi) < 0.0 {
+                        let (xi_t, target, clamped) = self.landing(k, &xi, &xi, &poses[1 - k], p.swing_time);
+                        self.begin_step(t, q, &poses, ctrl, k, xi, xi_t, target, clamped);
+                        break;
+                    }
+                }
             }
         }
         let p = self.params;
