@@ -231,9 +231,18 @@ impl Default for SteppingParams {
 
 impl SteppingParams {
     pub fn validate(&self) -> Result<(), ModelError> {
-        let pos = [self.swing_time, self.lift_height, self.min_separation, self.max_forward, self.max_lateral, self.settle_time, self.swing_gain];
-        let scale_ok = [self.settle_gain_scale, self.rock_gain_scale].iter().all(|f| *f > 0.0 && *f <= 1.0) && self.rock_tilt > 0.0 && self.rock_hold >= 0.0;
-        if !pos.iter().all(|x| x.is_finite() && *x > 0.0) || !(self.max_backward >= 0.0) || self.max_lateral < self.min_separation || !scale_ok {
+        let positive = [self.swing_time, self.lift_height, self.min_separation, self.max_forward, self.max_lateral, self.settle_time, self.swing_gain, self.rock_tilt];
+        let non_negative = [self.max_backward, self.cop_margin, self.min_double_support, self.rock_hold, self.unloaded_tilt, self.unloaded_force, self.touchdown_force];
+        let fractions = [self.replan, self.settle_blend];
+        let scales = [self.settle_gain_scale, self.rock_gain_scale];
+        let ok = positive.iter().all(|x| x.is_finite() && *x > 0.0)
+            && non_negative.iter().all(|x| x.is_finite() && *x >= 0.0)
+            && fractions.iter().all(|x| (0.0..=1.0).contains(x))
+            && scales.iter().all(|x| *x > 0.0 && *x <= 1.0)
+            && self.trigger_margin.is_finite()
+            && self.landing_margin.is_finite()
+            && self.max_lateral >= self.min_separation;
+        if !ok {
             return Err(ModelError::Invalid(format!("stepping parameters out of range: {self:?}")));
         }
         Ok(())
