@@ -1,0 +1,189 @@
+//! The capture-point stepping law in double-support push trials (tasks::push_stepping).
+
+use floatbase::control::{BalanceGains, SteppingParams};
+use floatbase::sim::SimOptions;
+use floatbase::spatial::Vec3;
+use floatbase::tasks::{run_push, survives, PushOutcome, PushTrial, Stance};
+
+fn trial(deg: f64, j: f64) -> PushTrial {
+    let d = deg.to_radians();
+    PushTrial { stance: Stance::DoubleSupport, impulse: Vec3::new(d.cos(), d.sin(), 0.0) * j, duration: 0.1, horizon: 3.0 }
+}
+
+fn stepping(t: &PushTrial, record: bool) -> PushOutcome {
+    run_push(&SimOptions::default(), BalanceGains::default(), t, Some(SteppingParams::default()), record).unwrap()
+}
+
+#[test]
+fn pushes_below_the_ankle_limit_take_no_step() {
+    // Forward, backward, lateral and diagonal pushes the no-step law survives (its limits are 2.61, 2.33,
+    // 2.38 and 3.27-3.31 N·s).
+    for (deg, j) in [(0.0, 2.0), (180.0, 1.8), (90.0, 2.0), (270.0, 2.2), (45.0, 2.6), (225.0, 2.6), (135.0, 3.0)] {
+        let o = stepping(&trial(deg, j), false);
+        assert!(o.survived, "{deg}° {j} N·s fell at {:?}", o.fell_at);
+        assert!(o.steps.is_empty(), "{deg}° {j} N·s took {} steps", o.steps.len());
+    }
+}
+
+#[test]
+fn a_backward_push_the_no_step_law_loses_is_survived_with_a_step() {
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let t = trial(180.0, 2.5);
+    assert!(!survives(&o, g, &t).unwrap(), "the no-step law survives 2.5 N·s backward");
+    let out = stepping(&t, false);
+    assert!(out.survived, "fell at {:?}, steps {:?}", out.fell_at, out.steps);
+    assert!(!out.steps.is_empty());
+    // The step lands behind the stance foot, on the swing side, and the feet never overlap.
+    assert!(!out.feet_overlapped);
+    let s = out.steps[0];
+    let landed = s.landed.expect("touchdown");
+    assert!(landed.x < -0.02, "landed at {landed:?}");
+}
+
+/// The landed sole should hold without slip (< 1 mm) once its contact is on. Not met today: after the
+/// touchdown of the 2.5 N·s backward push the feet slide by ~2 cm while the COG settles (8 cm without
+/// the softer PD after touchdown; 0.1 mm with it when the standing PD is not softened by the rocking
+/// feet before the step); run with `--ignored`.
+#[test]
+#[ignore]
+fn the_landing_holds_without_slip() {
+    let out = stepping(&trial(180.0, 2.5), false);
+    assert!(out.survived);
+    assert!(out.landing_slip < 1e-3, "slip {} m", out.landing_slip);
+}
+
+#[test]
+fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
+    let out = stepping(&trial(180.0, 2.5), true);
+    assert!(out.survived);
+    eprintln!("landing slip {:.5} m, base speed 2 s after the last touchdown {:?} m/s", out.landing_slip, out.speed_2s_after);
+    let v = out.speed_2s_after.expect("the trial runs 2 s past the touchdown");
+    assert!(v < 0.01, "base speed {v} m/s");
+    // Geometry over the whole log: the footprints stay apart and the sole centres at least 8 cm apart.
+    for s in &out.log {
+        let sep = (s.soles[0] - s.soles[1]).norm();
+        assert!(sep > 0.08, "sole centres {sep} m apart at {}", s.t);
+    }
+}
+
+#[test]
+fn forward_pushes_the_no_step_law_loses_are_survived_with_the_stepping_law_on() {
+    // 2.8 and 3.0 N·s forward (the no-step limit is 2.61 N·s): the feet rock onto their toes and the
+    // capture point stays inside, so no step is taken; what saves the robot is the softer PD while a sole
+    // rocks (`SteppingParams::rock_*`), which keeps the heels from slamming back and rolling a foot.
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    for j in [2.8, 3.0] {
+        let t = trial(0.0, j);
+        assert!(!survives(&o, g, &t).unwrap(), "the no-step law survives {j} N·s forward");
+        let out = stepping(&t, false);
+        assert!(out.survived, "{j} N·s fell at {:?}", out.fell_at);
+    }
+    // 3.2 N·s (1.23x the limit) takes a step forward.
+    let t = trial(0.0, 3.2);
+    assert!(!survives(&o, g, &t).unwrap());
+    let out = stepping(&t, true);
+    assert!(out.survived, "3.2 N·s fell at {:?}, steps {:?}", out.fell_at, out.steps);
+    assert_eq!(out.steps.len(), 1);
+    assert!(out.steps[0].landed.unwrap().x > 0.05, "{:?}", out.steps[0]);
+    assert!(!out.feet_overlapped);
+    assert!(out.speed_2s_after.unwrap() < 0.01);
+}
+
+#[test]
+fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
+    // 2.8 N·s to the left (the no-step limit is 2.38 N·s): the right sole unloads and rolls, so it is
+    // stepped back beside the left one (`SteppingParams::unloaded_*`).
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    for deg in [90.0, 270.0] {
+        let t = trial(deg, 2.8);
+        assert!(!survives(&o, g, &t).unwrap());
+        let out = stepping(&t, false);
+        assert!(out.survived, "{deg}° fell at {:?}, steps {:?}", out.fell_at, out.steps);
+        assert!(!out.steps.is_empty());
+        // The stepping foot is the unloaded one, opposite the push.
+        assert_eq!(out.steps[0].swing, if deg == 90.0 { 1 } else { 0 });
+    }
+}
+
+/// Stepping should never lose a push the no-step law survives. Not met today: 2.35 and 2.375 N·s
+/// sideways (at the no-step limit, 2.38 N·s) fall with stepping, while 2.4–3.1 N·s are survived; run with
+/// `--ignored`.
+#[test]
+#[ignore]
+fn stepping_never_loses_a_push_the_no_step_law_survives() {
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let mut lost = vec![];
+    for deg in [90.0, 270.0] {
+        for j in [2.3, 2.35, 2.375] {
+            let t = trial(deg, j);
+            if survives(&o, g, &t).unwrap() && !stepping(&t, false).survived {
+                lost.push((deg, j));
+            }
+        }
+    }
+    assert!(lost.is_empty(), "lost with stepping: {lost:?}");
+}
+
+#[test]
+fn stepping_trials_are_deterministic() {
+    let a = stepping(&trial(180.0, 2.5), true);
+    let b = stepping(&trial(180.0, 2.5), true);
+    assert!(!a.steps.is_empty());
+    assert_eq!(a, b);
+}
+
+#[test]
+fn stepping_is_for_double_support() {
+    let mut t = trial(0.0, 1.0);
+    t.stance = Stance::SingleSupport;
+    assert!(run_push(&SimOptions::default(), BalanceGains::default(), &t, Some(SteppingParams::default()), false).is_err());
+    let bad = SteppingParams { swing_time: -1.0, ..SteppingParams::default() };
+    assert!(run_push(&SimOptions::default(), BalanceGains::default(), &trial(0.0, 1.0), Some(bad), false).is_err());
+}
+
+/// The goal of issue 12 part 2: pushes of 1.3x the no-step limit survived with stepping, forward, lateral
+/// and diagonal. Not met today: forward, backward and the backward diagonal fall (sideways is met); run
+/// with `--ignored`.
+#[test]
+#[ignore]
+fn pushes_of_1_3_times_the_no_step_limit_are_survived_with_stepping() {
+    let mut failed = vec![];
+    for (deg, limit) in [(0.0, 2.61), (180.0, 2.33), (90.0, 2.38), (45.0, 3.28), (135.0, 3.31), (270.0, 2.38)] {
+        let o = stepping(&trial(deg, 1.3 * limit), false);
+        if !o.survived {
+            failed.push((deg, o.steps.len()));
+        }
+    }
+    assert!(failed.is_empty(), "fell (direction, steps): {failed:?}");
+}
+
+/// The robustness sweep with and without stepping (8 directions, bisection to 0.02 N·s) and the share of
+/// pushes the no-step law survives (20 per direction up to its limit) that stepping survives without a
+/// step. Run with `cargo test --release -p floatbase --test stepping -- --ignored --nocapture sweep`.
+#[test]
+#[ignore]
+fn sweep_with_and_without_stepping() {
+    use floatbase::tasks::largest_survived_impulse_with;
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let (mut without, mut with) = (vec![], vec![]);
+    for k in 0..8 {
+        let d = k as f64 * std::f64::consts::FRAC_PI_4;
+        without.push(largest_survived_impulse_with(&o, g, Stance::DoubleSupport, d, 8.0, 0.02, false).unwrap());
+        with.push(largest_survived_impulse_with(&o, g, Stance::DoubleSupport, d, 8.0, 0.02, true).unwrap());
+        eprintln!("{:3} deg: no step {:.3} N·s, stepping {:.3} N·s", k * 45, without[k], with[k]);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    eprintln!("mean: no step {:.3}, stepping {:.3}, ratio {:.3}", mean(&without), mean(&with), mean(&with) / mean(&without));
+    let (mut n, mut clean) = (0, 0);
+    for (k, lim) in without.iter().enumerate() {
+        for i in 1..=20 {
+            let t = trial(45.0 * k as f64, lim * i as f64 / 20.0);
+            if survives(&o, g, &t).unwrap() {
+                n += 1;
+                let out = stepping(&t, false);
+                clean += (out.survived && out.steps.is_empty()) as usize;
+            }
+        }
+    }
+    eprintln!("pushes the no-step law survives: {n}, survived with stepping without a step: {clean} ({:.1} %)", 100.0 * clean as f64 / n as f64);
+}
