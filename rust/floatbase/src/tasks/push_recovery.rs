@@ -44,16 +44,33 @@ pub fn fallen_with_com(sim: &Sim, soles: &[Option<usize>; 2], com: &Vec3) -> boo
     touching || cos_tilt < (0.6f64).cos() || com.z < 0.18
 }
 
-/// Runs one trial from a fresh standing NAO in `options`; true if it stays up.
-pub fn survives(options: &SimOptions, gains: BalanceGains, trial: &PushTrial) -> Result<bool, ModelError> {
+/// What every push trial starts from: the NAO standing at rest in `options`, its balance controller, and
+/// the names a trial needs (the soles' shapes, the torso's joint).
+pub(crate) struct StandingTrial {
+    pub sim: Sim,
+    pub model: Model,
+    pub data: Data,
+    pub soles: [Option<usize>; 2],
+    pub torso: usize,
+    pub dt: f64,
+    pub ctrl: BalanceController,
+}
+
+pub(crate) fn standing_trial(options: &SimOptions, gains: BalanceGains) -> Result<StandingTrial, ModelError> {
     let mut sim = Sim::new(crate::model::nao::nao(), *options).map_err(|e| ModelError::Invalid(e.to_string()))?;
     sim.reset_standing().map_err(|e| ModelError::Invalid(e.to_string()))?;
     let model = sim.model.clone();
-    let mut data = Data::new(&model);
+    let data = Data::new(&model);
     let soles = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
     let torso = model.joint_id("root_joint")?;
     let dt = sim.options.dt;
-    let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+    let ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+    Ok(StandingTrial { sim, model, data, soles, torso, dt, ctrl })
+}
+
+/// Runs one trial from a fresh standing NAO in `options`; true if it stays up.
+pub fn survives(options: &SimOptions, gains: BalanceGains, trial: &PushTrial) -> Result<bool, ModelError> {
+    let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut ctrl } = standing_trial(options, gains)?;
     let params = BalanceTaskParams { sides: vec![Side::Left], ..BalanceTaskParams::default() };
     let mut task = BalanceTask::new(&model, sim.q(), params)?;
     let com0 = task.initial_com();

@@ -3,11 +3,11 @@
 //! on or off, and an outcome that records the steps, the feet's clearance, the landing slip and the
 //! motion after the last touchdown.
 
-use super::push_recovery::{fallen, PushTrial, Stance};
+use super::push_recovery::{fallen, standing_trial, PushTrial, Stance, StandingTrial};
 use crate::control::stepping::{polygons_overlap, SteppingLaw, SteppingParams, StepRecord, Vec2};
-use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet};
-use crate::model::{Data, ModelError};
-use crate::sim::{Sim, SimOptions};
+use crate::control::{BalanceGains, BalanceTargets};
+use crate::model::ModelError;
+use crate::sim::SimOptions;
 use crate::spatial::Vec3;
 
 /// One logged tick (for plots).
@@ -55,14 +55,7 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
     if trial.stance != Stance::DoubleSupport {
         return Err(ModelError::Invalid("stepping push trials are in double support".into()));
     }
-    let mut sim = Sim::new(crate::model::nao::nao(), *options).map_err(|e| ModelError::Invalid(e.to_string()))?;
-    sim.reset_standing().map_err(|e| ModelError::Invalid(e.to_string()))?;
-    let model = sim.model.clone();
-    let mut data = Data::new(&model);
-    let soles = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
-    let torso = model.joint_id("root_joint")?;
-    let dt = sim.options.dt;
-    let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+    let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut ctrl } = standing_trial(options, gains)?;
     let com0 = crate::algorithms::center_of_mass(&model, &mut data, sim.q());
     let g = options.gravity.norm();
     let mut law = SteppingLaw::new(&model, sim.q(), com0, g, stepping.unwrap_or_default())?;
