@@ -263,46 +263,26 @@ pub mod de_helpers {
         d.deserialize_any(LeafVisitor(want))
     }
 
-    /// A real number (int or float, not bool); finiteness is the spec's check.
-    struct Real(f64);
-    impl<'de> serde::Deserialize<'de> for Real {
-        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Real, D::Error> {
-            match leaf(d, Want::Number)? {
-                Leaf::Real(x) => Ok(Real(x)),
-                _ => unreachable!(),
+    /// One newtype per kind of leaf (a real number: int or float, not bool, finiteness being the spec's
+    /// check; a text; an integer; a bool), read through `leaf`, so each can be an `Option`'s or a
+    /// sequence's element.
+    macro_rules! leaf_newtype {
+        ($name:ident($t:ty), $want:ident, $variant:ident) => {
+            struct $name($t);
+            impl<'de> serde::Deserialize<'de> for $name {
+                fn deserialize<D: Deserializer<'de>>(d: D) -> Result<$name, D::Error> {
+                    match leaf(d, Want::$want)? {
+                        Leaf::$variant(x) => Ok($name(x)),
+                        _ => unreachable!(),
+                    }
+                }
             }
-        }
+        };
     }
-
-    struct Text(String);
-    impl<'de> serde::Deserialize<'de> for Text {
-        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Text, D::Error> {
-            match leaf(d, Want::Text)? {
-                Leaf::Text(s) => Ok(Text(s)),
-                _ => unreachable!(),
-            }
-        }
-    }
-
-    struct Int(i128);
-    impl<'de> serde::Deserialize<'de> for Int {
-        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Int, D::Error> {
-            match leaf(d, Want::Integer)? {
-                Leaf::Int(n) => Ok(Int(n)),
-                _ => unreachable!(),
-            }
-        }
-    }
-
-    struct Flag(bool);
-    impl<'de> serde::Deserialize<'de> for Flag {
-        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Flag, D::Error> {
-            match leaf(d, Want::Bool)? {
-                Leaf::Bool(b) => Ok(Flag(b)),
-                _ => unreachable!(),
-            }
-        }
-    }
+    leaf_newtype!(Real(f64), Number, Real);
+    leaf_newtype!(Text(String), Text, Text);
+    leaf_newtype!(Int(i128), Integer, Int);
+    leaf_newtype!(Flag(bool), Bool, Bool);
 
     /// Numbers from a sequence (each a `Real`), or what `one` makes of a single number.
     struct Reals<const N: usize> {
