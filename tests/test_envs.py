@@ -485,9 +485,20 @@ def test_record_video_writes_a_video(tmp_path):
 
 @pytest.mark.parametrize("old,new", [("floatbase/NaoBalance-v0", "floatbase/NaoBalance-v1"),
                                      ("floatbase/NaoOneLeg-v0", "floatbase/NaoOneLeg-v1")])
-def test_the_replaced_version_is_gone_with_gymnasiums_pointer_to_the_new_one(old, new):
-    """v1 changed results (CHANGELOG.md): v0 is not silently the new env; Gymnasium names its successor."""
-    assert old not in gym.registry and new in gym.registry
+def test_the_replaced_version_checks_its_keywords_then_names_the_new_one(old, new):
+    """v1 changed results (CHANGELOG.md): v0 is not silently the new env. Its keywords are checked as any
+    callable's (TypeError for an unknown one, ValueError for a bad value), then DeprecatedEnv names v1."""
+    assert gym.spec(old).entry_point == "floatbase.envs.retired:retired_env" and new in gym.registry
     with pytest.warns(DeprecationWarning), pytest.raises(gym.error.DeprecatedEnv, match=new):
         gym.make(old)
+    with pytest.warns(DeprecationWarning), pytest.raises(TypeError, match="unexpected keyword argument 'zz_unknown'"):
+        gym.make(old, zz_unknown=1)
+    with pytest.warns(DeprecationWarning), pytest.raises(ValueError, match="residual_scale"):
+        gym.make(old, residual_scale=-1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # Gymnasium's "out of date" notice
+        with pytest.raises(TypeError, match="unexpected keyword argument 'zz_unknown'"):
+            gym.make_vec(old, 2, vectorization_mode="vector_entry_point", zz_unknown=1)
+        with pytest.raises(gym.error.DeprecatedEnv, match=new):
+            gym.make_vec(old, 2, vectorization_mode="vector_entry_point")
     assert (Path(__file__).resolve().parents[1] / "CHANGELOG.md").read_text().count(new.split("/")[1]) >= 1

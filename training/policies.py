@@ -105,12 +105,14 @@ class AnalyticPolicy:
 
 
 def current_version(env_id: str) -> str:
-    """The newest registered version of `env_id`'s environment (`floatbase/NaoBalance-v0` ->
-    `floatbase/NaoBalance-v1` once v1 replaced v0); `env_id` itself if it is registered or unknown."""
+    """The version that replaced a retired `env_id` (`floatbase/NaoBalance-v0` -> `floatbase/NaoBalance-v1`),
+    else the newest registered version of its environment; `env_id` itself if it is current or unknown."""
     import gymnasium as gym
 
-    import floatbase  # noqa: F401  (registers the environments)
+    from floatbase.envs import RETIRED  # importing floatbase registers the environments
 
+    if env_id in RETIRED:
+        return RETIRED[env_id]
     if env_id in gym.registry:
         return env_id
     base, _, version = env_id.rpartition("-v")

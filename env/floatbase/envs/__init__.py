@@ -16,11 +16,12 @@ to Stable-Baselines3.
 from __future__ import annotations
 
 from .nao import NaoEnv
+from .retired import RETIRED
 from .vector import NaoVectorEnv
 
 ENV_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1")
 
-__all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "register_envs"]
+__all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "RETIRED", "register_envs"]
 
 
 def register_envs() -> None:
@@ -38,6 +39,12 @@ def register_envs() -> None:
             vector_entry_point="floatbase.envs.vector:NaoVectorEnv",
             kwargs={"task": task},
         )
+    # The retired versions: their keywords are checked as the successor's, then DeprecatedEnv names it.
+    for retired, task in zip(RETIRED, ("balance", "one_leg")):
+        if retired not in gym.registry:
+            gym.register(id=retired, entry_point="floatbase.envs.retired:retired_env",
+                         vector_entry_point="floatbase.envs.retired:retired_vector_env",
+                         kwargs={"task": task, "retired": retired})
 
 
 def __getattr__(name):
