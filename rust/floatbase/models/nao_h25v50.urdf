@@ -8,8 +8,9 @@
 
   Against the published description:
   - the 16 finger and thumb joints are fixed (their links and inertias are kept);
-  - LHipYawPitch and RHipYawPitch are two independent joints (on the robot one motor drives both, and
-    the published description couples them with <mimic>; here nothing couples them);
+  - LHipYawPitch and RHipYawPitch are two joints of the tree with no <mimic> (on the robot one motor
+    drives both; floatbase's Model.nao() declares that coupling in code, and URDF readers that build
+    mimic joints would otherwise change the tree Pinocchio is compared on);
   - no meshes, visuals, Gazebo or transmission elements.
 
   Collision shapes (floatbase's, for contact simulation): a 0.16 x 0.09 x 0.015 m box under each foot

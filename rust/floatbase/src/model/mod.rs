@@ -1,6 +1,7 @@
 //! The constant description of a robot (Pinocchio's `Model`): its kinematic tree, inertias, limits,
 //! frames and collision shapes. Algorithms read it and write into a [`Data`].
 
+mod couplings;
 mod data;
 mod frame;
 mod geometry;
@@ -9,6 +10,7 @@ pub mod nao;
 mod sensors;
 pub mod urdf;
 
+pub use couplings::JointCoupling;
 pub use data::Data;
 pub use frame::{Frame, FrameKind};
 pub use geometry::{Geometry, Shape};

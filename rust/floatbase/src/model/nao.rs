@@ -1,6 +1,8 @@
 //! The built-in NAO H25 V5: 26 joints (head 2, legs 2 × 6, arms 2 × 6) on a free-flyer root, from
 //! floatbase's own model file `models/nao_h25v50.urdf` (the published NAO V5 figures, with floatbase's
 //! collision shapes). Its joints, frames and inertias are those Pinocchio builds from the same file.
+//! As on the robot, `LHipYawPitch` and `RHipYawPitch` are one motor (a declared coupling, 25 actuators);
+//! [`nao_with`]`(false)` keeps them independent (26 actuators), as the URDF alone describes them.
 
 use super::urdf::parse_urdf;
 use super::Model;
@@ -9,11 +11,25 @@ use super::Model;
 pub const NAO_URDF: &str = include_str!("../../models/nao_h25v50.urdf");
 
 /// The NAO H25 V5 with a floating base: `nq = 33`, `nv = 32`, 5.305402 kg, with its sensors declared
-/// (`declare_nao_sensors`).
+/// (`declare_nao_sensors`) and one hip yaw-pitch motor (`declare_nao_hip_yaw_pitch`): 25 actuators.
 pub fn nao() -> Model {
+    nao_with(true)
+}
+
+/// The built-in NAO with (`true`, the robot) or without (`false`: 26 independent joints, 26 actuators)
+/// the shared hip yaw-pitch motor.
+pub fn nao_with(shared_hip_yaw_pitch: bool) -> Model {
     let mut m = parse_urdf(NAO_URDF, true).expect("the built-in NAO model is a valid URDF");
     declare_nao_sensors(&mut m).expect("the built-in NAO has its sensor frames");
+    if shared_hip_yaw_pitch {
+        declare_nao_hip_yaw_pitch(&mut m).expect("the built-in NAO has both hip yaw-pitch joints");
+    }
     m
+}
+
+/// Declares the NAO's one hip yaw-pitch motor: `RHipYawPitch = LHipYawPitch` (`LHipYawPitch` primary).
+pub fn declare_nao_hip_yaw_pitch(m: &mut Model) -> Result<(), super::ModelError> {
+    m.declare_coupling("LHipYawPitch", "RHipYawPitch", 1.0, 0.0)
 }
 
 /// Declares the NAO's sensors and standing posture on a model of the NAO (the built-in one, or one loaded

@@ -28,6 +28,8 @@ pub struct Declarations {
     pub force_pads: Vec<ForcePads>,
     /// The configuration `Sim::reset_standing` lowers onto the ground (`nq`); `None`: the neutral one.
     pub standing: Option<Vec<f64>>,
+    /// Joints driven by one motor (`super::couplings`).
+    pub couplings: Vec<super::JointCoupling>,
 }
 
 impl Model {

@@ -12,6 +12,15 @@
 //!    before the step plus the step's external impulses (gravity, contacts, pushes), which the
 //!    continuous dynamics conserve and the discrete update keeps only to O(dt²).
 //!
+//! Joint couplings the model declares (`q_s = m q_p + o`, the NAO's one hip yaw-pitch motor) are exact
+//! joint-equality constraints, eliminated rather than solved iteratively: with `G` the couplings' rows
+//! (`G v = v_s − m v_p`), `A = M'⁻¹ Gᵀ` and `S = G A`, every velocity update is projected M'-orthogonally
+//! onto `G v⁺ = −φ/dt` (`φ` the couplings' violation), `v ← v − A S⁻¹ (G v + φ/dt)`, and the contact
+//! problem sees the constrained inverse inertia `M'⁻¹ − A S⁻¹ Aᵀ`, i.e. `W − (J A) S⁻¹ (J A)ᵀ`. So
+//! `φ` is zero to rounding after every step, whatever the contacts, stops and pushes do, and the
+//! constraint's impulse is that of an ideal linkage (no work). A coupled pair has one actuator, on the
+//! primary; its armature, damping and friction are the one drive's.
+//!
 //! Why a velocity-level complementarity solve rather than a compliant (spring–damper) contact: it gives
 //! true stiction (a resting contact has zero slip velocity, not a creep set by a spring), contact forces
 //! inside the Coulomb cone by construction, no penetration beyond the stabilization term, and no stiff
@@ -168,6 +177,102 @@ pub struct Sim {
     detected: Vec<Contact>,
     new_contacts: Vec<ContactForce>,
     new_warm: Vec<(usize, u8, [f64; 3])>,
+    couplings: Couplings,
+}
+
+/// Scratch of the couplings' elimination (see the module's documentation); empty without couplings.
+#[derive(Clone, Debug, Default)]
+struct Couplings {
+    /// `(primary dof, secondary dof, multiplier, primary q index, secondary q index, offset)`.
+    pairs: Vec<(usize, usize, f64, usize, usize, f64)>,
+    /// `A = M'⁻¹ Gᵀ`, one column of `nv` per coupling.
+    a: Vec<f64>,
+    /// Cholesky factor of `S = G A` (lower, row-major `k × k`).
+    s: Vec<f64>,
+    /// Per constraint row, `L_S⁻¹ (J A)ᵀ` (`k` entries a row).
+    ja: Vec<f64>,
+    /// `k` scratch values.
+    tmp: Vec<f64>,
+}
+
+impl Couplings {
+    fn new(model: &Model) -> Couplings {
+        let pairs: Vec<_> = model
+            .declarations
+            .couplings
+            .iter()
+            .map(|c| {
+                let ((p, s), (pq, sq)) = (c.dofs(model), c.coordinates(model));
+                (p, s, c.multiplier, pq, sq, c.offset)
+            })
+            .collect();
+        let k = pairs.len();
+        Couplings { a: vec![0.0; k * model.nv], s: vec![0.0; k * k], tmp: vec![0.0; k], ja: Vec::new(), pairs }
+    }
+    fn g_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let (p, s, m, ..) = self.pairs[i];
+        x[s] - m * x[p]
+    }
+    /// `A` and the factor of `S`, from the factored `M'` in `data`.
+    fn prepare(&mut self, model: &Model, data: &Data) {
+        let (k, nv) = (self.pairs.len(), model.nv);
+        for i in 0..k {
+            let (p, s, m, ..) = self.pairs[i];
+            let a = &mut self.a[i * nv..(i + 1) * nv];
+            a.iter_mut().for_each(|x| *x = 0.0);
+            a[s] = 1.0;
+            a[p] = -m;
+            cholesky::solve(model, data, a);
+        }
+        for i in 0..k {
+            for j in 0..=i {
+                let mut x = self.g_dot(i, &self.a[j * nv..(j + 1) * nv]);
+                for l in 0..j {
+                    x -= self.s[i * k + l] * self.s[j * k + l];
+                }
+                self.s[i * k + j] = if i == j { x.max(f64::MIN_POSITIVE).sqrt() } else { x / self.s[j * k + j] };
+            }
+        }
+    }
+    /// `tmp ← L_S⁻¹ tmp`.
+    fn forward(&mut self) {
+        let k = self.pairs.len();
+        for i in 0..k {
+            let mut x = self.tmp[i];
+            for l in 0..i {
+                x -= self.s[i * k + l] * self.tmp[l];
+            }
+            self.tmp[i] = x / self.s[i * k + i];
+        }
+    }
+    /// `x ← x − A S⁻¹ (G x + r)`, `r = φ/dt` (with `phi_dt`) or zero.
+    fn project(&mut self, x: &mut [f64], q_dt: Option<(&[f64], f64)>) {
+        let (k, nv) = (self.pairs.len(), x.len());
+        if k == 0 {
+            return;
+        }
+        for i in 0..k {
+            let mut r = self.g_dot(i, x);
+            if let Some((q, dt)) = q_dt {
+                let (_, _, m, pq, sq, o) = self.pairs[i];
+                r += (q[sq] - m * q[pq] - o) / dt;
+            }
+            self.tmp[i] = r;
+        }
+        self.forward();
+        // tmp ← L_S⁻ᵀ tmp, so that tmp = S⁻¹ (G x + r).
+        for i in (0..k).rev() {
+            let mut y = self.tmp[i];
+            for l in i + 1..k {
+                y -= self.s[l * k + i] * self.tmp[l];
+            }
+            self.tmp[i] = y / self.s[i * k + i];
+        }
+        for i in 0..k {
+            let t = self.tmp[i];
+            x.iter_mut().zip(&self.a[i * nv..(i + 1) * nv]).for_each(|(xk, ak)| *xk -= ak * t);
+        }
+    }
 }
 
 impl Sim {
@@ -193,7 +298,8 @@ impl Sim {
         }
         model.gravity = options.gravity;
         let data = Data::new(&model);
-        let actuated: Vec<usize> = model.joints.iter().filter(|j| !matches!(j.kind, JointKind::FreeFlyer | JointKind::Universe)).flat_map(|j| j.idx_v..j.idx_v + j.nv()).collect();
+        let actuated = model.actuated_dofs();
+        let couplings = Couplings::new(&model);
         // The sensors the model declares (the simulator knows no robot by name).
         let imu_frames = model.declarations.imu.as_ref().map(|i| (i.gyro_frame, i.accelerometer_frame));
         let feet = model.declarations.force_pads.iter().map(|p| sensors::Foot { sole_geometry: p.geometry, fsr_frames: p.frames }).collect();
@@ -235,6 +341,7 @@ impl Sim {
             detected: Vec::new(),
             new_contacts: Vec::new(),
             new_warm: Vec::new(),
+            couplings,
         };
         let q = sim.state.q.clone();
         sim.reset_to(&q, &vec![0.0; nv])?;
@@ -365,6 +472,7 @@ impl Sim {
         }
         self.state.q.copy_from_slice(q);
         self.state.v.copy_from_slice(v);
+        self.model.enforce_couplings(&mut self.state.q, Some(&mut self.state.v));
         self.state.time = 0.0;
         self.state.steps = 0;
         self.state.pushes.clear();
@@ -473,6 +581,11 @@ impl Sim {
         for k in 0..nv {
             self.v_free[k] = st.v[k] + dt * self.work[k];
         }
+        let coupled = !self.couplings.pairs.is_empty();
+        if coupled {
+            self.couplings.prepare(model, data);
+            self.couplings.project(&mut self.v_free, Some((&st.q, dt)));
+        }
 
         // 3. Constraint rows: contacts, then joint stops.
         detect(model, data, &self.options.ground, self.options.contact_margin, &mut self.detected);
@@ -520,7 +633,32 @@ impl Sim {
                 }
                 self.b.push(s);
             }
+            if coupled {
+                // (J A) before the rows turn into Z, for W − (J A) S⁻¹ (J A)ᵀ.
+                let c = &mut self.couplings;
+                let k = c.pairs.len();
+                c.ja.clear();
+                for r in 0..nrows {
+                    for i in 0..k {
+                        c.tmp[i] = self.rows.dot(&self.paths, r, &c.a[i * nv..(i + 1) * nv]);
+                    }
+                    c.forward();
+                    c.ja.extend_from_slice(&c.tmp);
+                }
+            }
             self.rows.delassus(model, data, &self.paths, &mut self.w);
+            if coupled {
+                let (k, ja) = (self.couplings.pairs.len(), &self.couplings.ja);
+                for r in 0..nrows {
+                    for c in 0..=r {
+                        let x: f64 = (0..k).map(|i| ja[r * k + i] * ja[c * k + i]).sum();
+                        self.w[(r, c)] -= x;
+                        if c != r {
+                            self.w[(c, r)] -= x;
+                        }
+                    }
+                }
+            }
             // Warm start from the last step's impulses at the same points.
             self.lambda.clear();
             self.lambda.resize(nrows, 0.0);
@@ -535,6 +673,7 @@ impl Sim {
             // v⁺ = v_f + L⁻¹ D⁻¹ Z λ.
             self.rows.scaled_impulse(&self.paths, &self.lambda, &mut self.work);
             cholesky::solve_l(model, data, &mut self.work);
+            self.couplings.project(&mut self.work, None);
             for k in 0..nv {
                 self.v_free[k] += self.work[k];
             }
