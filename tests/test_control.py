@@ -68,39 +68,63 @@ def rel(a, b) -> float:
 # Floating-base inverse dynamics
 # ---------------------------------------------------------------------------------------------------------
 
+def actuation(m):
+    """`B` (nv x nu: the unit columns of the actuated coordinates) and `G` (nv x nr: the coupled
+    velocities, q̇ = G ν, each secondary following its primary) of a model."""
+    iv = fb.Sim(m).actuated_v_indices
+    B = np.zeros((m.nv, len(iv)))
+    B[iv, range(len(iv))] = 1.0
+    vidx = {n: 6 + i for i, n in enumerate(m.joint_names[1:])}  # joint_names[0] is the free flyer
+    secondary = {vidx[s]: (vidx[p], mult) for p, s, mult, _ in m.couplings}
+    kept = [k for k in range(m.nv) if k not in secondary]
+    G = np.zeros((m.nv, len(kept)))
+    G[kept, range(len(kept))] = 1.0
+    for s, (p, mult) in secondary.items():
+        G[s, kept.index(p)] = mult
+    return B, G
+
+
+@pytest.mark.parametrize("shared", [False, True], ids=["26 actuators", "one hip yaw-pitch motor"])
 @pytest.mark.parametrize("contacts", [SOLES, ("l_sole",), ("r_sole",)])
-def test_qr_law_satisfies_the_equations_of_motion(pinnao, contacts):
+def test_qr_law_satisfies_the_equations_of_motion(pinnao, contacts, shared):
     pm, pd = pinnao
-    m = fb.Model.nao()
+    m = fb.Model.nao(shared_hip_yaw_pitch=shared)
+    B, G = actuation(m)
+    assert B.shape == (32, 25 if shared else 26)
     for q, v, rng in random_states(6, seed=len(contacts) * 7 + ord(contacts[0][0])):
+        v = G @ np.linalg.lstsq(G, v, rcond=None)[0]           # a velocity the coupling allows
         M, h, Jc, drift = pin_terms(pm, pd, q, v, contacts)
         assert rel(fb.contact_jacobian(m, q, contacts), Jc) < 1e-10
         assert rel(fb.contact_drift(m, q, v, contacts), drift) < 1e-10
-        qdd = fb.project_consistent(m, q, v, rng.normal(0, 2, m.nv), contacts)
+        qdd = fb.project_consistent(m, q, v, G @ rng.normal(0, 2, G.shape[1]), contacts)
         assert np.max(np.abs(Jc @ qdd + drift)) < 1e-9          # consistent: J_c q̈ + J̇_c v = 0
+        assert np.max(np.abs(qdd - G @ np.linalg.lstsq(G, qdd, rcond=None)[0])) < 1e-12  # and coupled
         r = fb.qr_law(m, q, v, qdd, contacts)
         tau, lam = r["tau"], r["lambda"]
-        assert tau.shape == (m.nv - 6,) and lam.shape == (6 * len(contacts),)
-        st_tau = np.concatenate([np.zeros(6), tau])
-        residual = M @ qdd + h - st_tau - Jc.T @ lam               # M q̈ + h = Sᵀτ + J_cᵀλ
+        assert tau.shape == (m.nu,) and lam.shape == (6 * len(contacts),)
+        # M q̈ + h = B u + J_cᵀλ + gᵀμ: Gᵀ removes the linkage's force μ (G = I, B = Sᵀ without coupling).
+        residual = G.T @ (M @ qdd + h - B @ tau - Jc.T @ lam)
         assert np.max(np.abs(residual)) < 1e-8 * max(1.0, np.max(np.abs(h))), np.max(np.abs(residual))
         # The force-measurement law fed the QR law's forces gives its torques back.
         tau_f = fb.force_law(m, q, v, qdd, lam, contacts)
         assert rel(tau_f, tau) < 1e-8
 
 
-def test_qr_law_with_armature(pinnao):
+@pytest.mark.parametrize("shared", [False, True], ids=["26 actuators", "one hip yaw-pitch motor"])
+def test_qr_law_with_armature(pinnao, shared):
     pm, pd = pinnao
-    m = fb.Model.nao()
+    m = fb.Model.nao(shared_hip_yaw_pitch=shared)
+    B, G = actuation(m)
     arm = 0.005
     for q, v, rng in random_states(3, seed=3):
+        v = G @ np.linalg.lstsq(G, v, rcond=None)[0]
         M, h, Jc, _ = pin_terms(pm, pd, q, v)
-        M[6:, 6:] += arm * np.eye(m.nv - 6)
-        qdd = fb.project_consistent(m, q, v, rng.normal(0, 1, m.nv))
+        M += arm * B @ B.T                                        # rotor inertia on the actuated joints
+        qdd = fb.project_consistent(m, q, v, G @ rng.normal(0, 1, G.shape[1]))
         r = fb.qr_law(m, q, v, qdd, armature=arm)
-        residual = M @ qdd + h - np.concatenate([np.zeros(6), r["tau"]]) - Jc.T @ r["lambda"]
+        residual = G.T @ (M @ qdd + h - B @ r["tau"] - Jc.T @ r["lambda"])
         assert np.max(np.abs(residual)) < 1e-8
-        assert rel(fb.force_law(m, q, v, qdd, r["lambda"], armature=np.full(m.nv - 6, arm)), r["tau"]) < 1e-8
+        assert rel(fb.force_law(m, q, v, qdd, r["lambda"], armature=np.full(m.nu, arm)), r["tau"]) < 1e-8
 
 
 def sole_wrench(sim: fb.Sim, m: fb.Model, q: np.ndarray, sole: str) -> np.ndarray:

@@ -35,7 +35,7 @@ def test_inverse_dynamics_arguments(state):
         (lambda: fb.qr_law(m, q, v, a, ["universe"]), "fixed to the world"),
         (lambda: fb.qr_law(m, q, v, a, [1, 2]), "contacts"),
         (lambda: fb.qr_law(m, q, v, a, armature=-1.0), "armature must be >= 0"),
-        (lambda: fb.qr_law(m, q, v, a, armature=np.zeros(3)), r"armature must have shape \(26,\)"),
+        (lambda: fb.qr_law(m, q, v, a, armature=np.zeros(3)), r"armature must have shape \(25,\)"),
         (lambda: fb.qr_law(m, nan_at(q, 3), v, a), "q"),
         (lambda: fb.force_law(m, q, v, a, np.zeros(6)), r"lambda_ must have shape \(12,\)"),
         (lambda: fb.force_law(m, q, v, a, nan_at(np.zeros(12))), "lambda_ contains NaN"),
@@ -159,7 +159,7 @@ def test_cog_ik_and_balance_controller_arguments(state):
         ctrl.compute(nan_at(q, 10), v, c)
     # A list of active soles works like the dict.
     tau = ctrl.compute(q, v, c, contacts=["r_sole"])
-    assert ctrl.contacts == {"l_sole": False, "r_sole": True} and tau.shape == (26,)
+    assert ctrl.contacts == {"l_sole": False, "r_sole": True} and tau.shape == (25,)
 
 
 def test_task_and_run_arguments(state):

@@ -62,7 +62,7 @@ def test_registered_on_import_with_both_entry_points():
 def test_spaces_dt_names(env_id, residual):
     env = gym.make(env_id, residual=residual)
     u = env.unwrapped
-    nu = 26
+    nu = 25  # one hip yaw-pitch motor
     assert env.action_space == gym.spaces.Box(-1, 1, (nu + (3 if residual == "cog" else 0),), np.float32)
     assert env.observation_space.dtype == np.float32
     assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
@@ -159,7 +159,7 @@ TERMS = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort",
 
 
 def test_info_has_every_reward_term_the_pushes_the_phase_and_diverged():
-    env = gym.make("floatbase/NaoBalance-v1")
+    env = gym.make("floatbase/NaoBalance-v2")
     push = {"time": 0.053, "body": "torso", "impulse": [0.4, -0.2, 0.0], "duration": 0.05}
     env.reset(seed=0, options={"pushes": [push]})
     seen = []
@@ -190,20 +190,20 @@ def test_random_pushes_are_reported_and_scripted_ones_replace_them():
 
 
 def test_the_core_truncates_at_max_episode_steps_once():
-    assert gym.make("floatbase/NaoBalance-v1").unwrapped.config["max_episode_steps"] == 1000
-    assert gym.make("floatbase/NaoOneLeg-v1").unwrapped.config["max_episode_steps"] == 1200
+    assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["max_episode_steps"] == 1000
+    assert gym.make("floatbase/NaoOneLeg-v2").unwrapped.config["max_episode_steps"] == 1200
     # gym.make's own max_episode_steps is Gymnasium's TimeLimit, over the core's limit: it shortens.
-    env = gym.make("floatbase/NaoBalance-v1", max_episode_steps=5)
+    env = gym.make("floatbase/NaoBalance-v2", max_episode_steps=5)
     env.reset(seed=0)
-    assert [env.step(np.zeros(26, np.float32))[3] for _ in range(5)] == [False] * 4 + [True]
+    assert [env.step(np.zeros(25, np.float32))[3] for _ in range(5)] == [False] * 4 + [True]
     env = NaoEnv(max_episode_steps=7)
     env.reset(seed=0)
-    flags = [env.step(np.zeros(26, np.float32))[2:4] for _ in range(7)]
+    flags = [env.step(np.zeros(25, np.float32))[2:4] for _ in range(7)]
     assert flags == [(False, False)] * 6 + [(False, True)]
     with pytest.raises(RuntimeError, match="call reset"):
-        env.step(np.zeros(26, np.float32))
+        env.step(np.zeros(25, np.float32))
     env.reset()
-    assert env.step(np.zeros(26, np.float32))[3] is False
+    assert env.step(np.zeros(25, np.float32))[3] is False
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -211,7 +211,7 @@ def test_the_core_truncates_at_max_episode_steps_once():
 # ---------------------------------------------------------------------------------------------------------
 
 def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
-    env = gym.make("floatbase/NaoOneLeg-v1", residual="cog", push_interval=(0.1, 0.2)).unwrapped
+    env = gym.make("floatbase/NaoOneLeg-v2", residual="cog", push_interval=(0.1, 0.2)).unwrapped
     env.reset(seed=4)
     for a in actions(env, 15):
         env.step(a)
@@ -230,13 +230,13 @@ def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
 
 
 def test_close_twice_and_render_without_a_mode():
-    env = gym.make("floatbase/NaoBalance-v1")
+    env = gym.make("floatbase/NaoBalance-v2")
     env.reset(seed=0)
     env.close()
     env.close()
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.unwrapped.render() is None
-    venv = gym.make_vec("floatbase/NaoBalance-v1", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("floatbase/NaoBalance-v2", num_envs=2, vectorization_mode="vector_entry_point")
     venv.close()
     venv.close()
 
@@ -246,16 +246,16 @@ def test_close_twice_and_render_without_a_mode():
 # ---------------------------------------------------------------------------------------------------------
 
 BAD_ACTIONS = [
-    (np.zeros(25, np.float32), r"action must have shape \(26,\), got \(25,\)"),
-    (np.zeros((1, 26), np.float32), r"action must have shape \(26,\), got \(1, 26\)"),
-    (np.float32(0.0), r"action must have shape \(26,\), got \(\)"),
-    ([0.0] * 27, r"action must have shape \(26,\), got \(27,\)"),
-    (np.zeros(26, np.complex64), r"action must be an array of real numbers .*complex64"),
-    (np.array(["a"] * 26), r"action must be an array of real numbers .*<U1"),
-    (np.zeros(26, bool), r"action must be an array of real numbers .*bool"),
-    (np.array([None] * 26), r"action must be an array of real numbers .*object"),
-    (np.r_[np.zeros(3), np.nan, np.zeros(22)].astype(np.float32), r"action contains NaN or inf \(at action\[3\]"),
-    (np.r_[np.zeros(25), np.inf], r"action contains NaN or inf \(at action\[25\]"),
+    (np.zeros(26, np.float32), r"action must have shape \(25,\), got \(26,\)"),
+    (np.zeros((1, 25), np.float32), r"action must have shape \(25,\), got \(1, 25\)"),
+    (np.float32(0.0), r"action must have shape \(25,\), got \(\)"),
+    ([0.0] * 27, r"action must have shape \(25,\), got \(27,\)"),
+    (np.zeros(25, np.complex64), r"action must be an array of real numbers .*complex64"),
+    (np.array(["a"] * 25), r"action must be an array of real numbers .*<U1"),
+    (np.zeros(25, bool), r"action must be an array of real numbers .*bool"),
+    (np.array([None] * 25), r"action must be an array of real numbers .*object"),
+    (np.r_[np.zeros(3), np.nan, np.zeros(21)].astype(np.float32), r"action contains NaN or inf \(at action\[3\]"),
+    (np.r_[np.zeros(24), np.inf], r"action contains NaN or inf \(at action\[24\]"),
     ("no", r"action must be"),
 ]
 
@@ -271,12 +271,12 @@ def test_bad_actions_raise_value_error_and_leave_the_env_unchanged():
             env.step(bad)
     assert env.step(a[1])[0].tobytes() == ref.step(a[1])[0].tobytes()
     # Integer and float64 actions are fine; values beyond [-1, 1] are clipped.
-    assert env.step(np.zeros(26, np.int64))[0].dtype == np.float32
-    x = env.step(np.full(26, 5.0))[0]
-    assert x in env.observation_space and np.all(x[-26:] == 1.0)
+    assert env.step(np.zeros(25, np.int64))[0].dtype == np.float32
+    x = env.step(np.full(25, 5.0))[0]
+    assert x in env.observation_space and np.all(x[-25:] == 1.0)
     # Finite beyond float32's range is still an action outside the space: clipped (once, by the core).
-    x = env.step(np.full(26, -1e300))[0]
-    assert np.all(x[-26:] == -1.0)
+    x = env.step(np.full(25, -1e300))[0]
+    assert np.all(x[-25:] == -1.0)
 
 
 BAD_KWARGS = [
@@ -317,9 +317,9 @@ def test_bad_kwargs_raise_value_error_naming_them(kwargs, message):
         NaoEnv(**kwargs)
     if "max_episode_steps" not in kwargs:  # gym.make takes that name for its own TimeLimit wrapper
         with pytest.raises(ValueError, match=message):
-            gym.make("floatbase/NaoBalance-v1", **kwargs)
+            gym.make("floatbase/NaoBalance-v2", **kwargs)
     with pytest.raises(ValueError, match=message):
-        gym.make_vec("floatbase/NaoOneLeg-v1", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+        gym.make_vec("floatbase/NaoOneLeg-v2", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
 
 
 BAD_OPTIONS = [
@@ -347,7 +347,7 @@ def test_bad_reset_options_raise_value_error_and_leave_the_env_unchanged(options
     with pytest.raises(ValueError, match=message):
         env.reset(seed=5, options=options)
     assert env.step(a[1])[0].tobytes() == ref.step(a[1])[0].tobytes()
-    venv = gym.make_vec("floatbase/NaoBalance-v1", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("floatbase/NaoBalance-v2", num_envs=2, vectorization_mode="vector_entry_point")
     with pytest.raises(ValueError, match=message):
         venv.reset(seed=5, options=options)
 
@@ -384,7 +384,7 @@ def test_zero_residual_reproduces_the_balance_controller_and_simulator_run_direc
 @pytest.mark.parametrize("impulse,survives", [(1.5, True), (3.5, False)])
 def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, survives):
     assert fb.push_survives("double", impulse=(impulse, 0, 0)) is survives
-    env = gym.make("floatbase/NaoBalance-v1", **EXACT)
+    env = gym.make("floatbase/NaoBalance-v2", **EXACT)
     env.reset(seed=0, options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [impulse, 0, 0], "duration": 0.1}]})
     fell = False
     for _ in range(410):
@@ -398,7 +398,7 @@ def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, surv
 
 def test_zero_residual_one_leg_survives_a_push_on_one_foot():
     assert fb.push_survives("single", impulse=(1.0, 0, 0))
-    env = gym.make("floatbase/NaoOneLeg-v1", **EXACT)
+    env = gym.make("floatbase/NaoOneLeg-v2", **EXACT)
     env.reset(seed=0, options={"pushes": [{"time": 6.0, "body": "torso", "impulse": [1.0, 0, 0], "duration": 0.1}]})
     phases = []
     for _ in range(900):
@@ -411,7 +411,7 @@ def test_zero_residual_one_leg_survives_a_push_on_one_foot():
 def test_one_leg_ends_when_the_lifted_foot_comes_down():
     """On one foot, putting the lifted (right) foot down is the task failing, not a recovery: the episode
     terminates while the robot is still upright. Straighten the right leg with the residual at 4.5 s."""
-    env = gym.make("floatbase/NaoOneLeg-v1", **{**EXACT, "residual_scale": 1.0})
+    env = gym.make("floatbase/NaoOneLeg-v2", **{**EXACT, "residual_scale": 1.0})
     names = env.unwrapped.observation_names
     first = names.index("q_HeadYaw")
     down = np.zeros(env.action_space.shape, np.float32)
@@ -431,7 +431,7 @@ def test_one_leg_ends_when_the_lifted_foot_comes_down():
 
 def test_pure_rl_one_leg_observes_the_task_phase():
     """With no analytic law the task's clock still sets the phase in the observation."""
-    env = gym.make("floatbase/NaoOneLeg-v1", base="none")
+    env = gym.make("floatbase/NaoOneLeg-v2", base="none")
     names = env.unwrapped.observation_names
     first, nu = names.index("q_HeadYaw"), env.action_space.shape[0]
     obs, _ = env.reset(seed=0)
@@ -452,11 +452,11 @@ def test_pure_rl_one_leg_observes_the_task_phase():
 # ---------------------------------------------------------------------------------------------------------
 
 def test_rgb_array_frames_follow_the_robot():
-    env = gym.make("floatbase/NaoBalance-v1", render_mode="rgb_array", render_width=160, render_height=120)
+    env = gym.make("floatbase/NaoBalance-v2", render_mode="rgb_array", render_width=160, render_height=120)
     env.reset(seed=0, options={"pushes": [{"time": 0.02, "body": "torso", "impulse": [0, 1.5, 0]}]})
     first = env.render()
     assert first.shape == (120, 160, 3) and first.dtype == np.uint8 and first.std() > 10
-    frames = [env.step(np.zeros(26, np.float32)) and env.render() for _ in range(5)]
+    frames = [env.step(np.zeros(25, np.float32)) and env.render() for _ in range(5)]
     red = lambda f: np.sum((f[..., 0] > 180) & (f[..., 1] < 80) & (f[..., 2] < 80))  # the push rod, COM dot
     assert red(frames[2]) > red(first)
     assert not np.array_equal(frames[-1], first)
@@ -464,7 +464,7 @@ def test_rgb_array_frames_follow_the_robot():
 
 def test_record_video_writes_a_video(tmp_path):
     pytest.importorskip("moviepy")
-    env = gym.make("floatbase/NaoBalance-v1", render_mode="rgb_array", render_width=160, render_height=120,
+    env = gym.make("floatbase/NaoBalance-v2", render_mode="rgb_array", render_width=160, render_height=120,
                    max_episode_steps=20)
     env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
     env.reset(seed=0)
@@ -502,3 +502,31 @@ def test_the_replaced_version_checks_its_keywords_then_names_the_new_one(old, ne
         with pytest.raises(gym.error.DeprecatedEnv, match=new):
             gym.make_vec(old, 2, vectorization_mode="vector_entry_point")
     assert (Path(__file__).resolve().parents[1] / "CHANGELOG.md").read_text().count(new.split("/")[1]) >= 1
+
+
+@pytest.mark.parametrize("task", ["NaoBalance", "NaoOneLeg"])
+def test_v2_has_one_hip_yaw_pitch_motor_and_v1_keeps_the_two_joints_independent(task):
+    """-v2 is the NAO as built (LHipYawPitch and RHipYawPitch one motor: 25 actuators, the simulator holds
+    the two angles equal, through random actions and falls); -v1 stays registered with the two joints
+    independent (26), for the checkpoints trained on it."""
+    v2, v1 = gym.make(f"floatbase/{task}-v2").unwrapped, gym.make(f"floatbase/{task}-v1").unwrapped
+    assert (v2.action_space.shape, v1.action_space.shape) == ((25,), (26,))
+    assert "RHipYawPitch" not in v2.core.actuated_joint_names and "RHipYawPitch" in v1.core.actuated_joint_names
+    names = v2.observation_names
+    assert "q_LHipYawPitch" in names and "q_RHipYawPitch" not in names
+    m = fb.Model.nao()
+    il, ir = (7 + m.joint_names[1:].index(j) for j in ("LHipYawPitch", "RHipYawPitch"))
+    rng = np.random.default_rng(0)
+    worst, moved = 0.0, 0.0
+    for episode in range(3):
+        v2.reset(seed=episode)
+        q0 = v2.core.q[il]
+        while True:
+            _, _, term, trunc, _ = v2.step(rng.uniform(-1, 1, 25).astype(np.float32))
+            q = v2.core.q
+            worst, moved = max(worst, abs(q[il] - q[ir])), max(moved, abs(q[il] - q0))
+            if term or trunc:
+                break
+    assert worst <= 1e-9 and moved > 0.01, (worst, moved)
+    v2.close()
+    v1.close()

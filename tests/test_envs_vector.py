@@ -15,7 +15,7 @@ from floatbase.envs import ENV_IDS, NaoEnv, NaoVectorEnv
 MODES = [(env_id, residual) for env_id in ENV_IDS for residual in ("torque", "cog")]
 
 
-def make_vec(env_id="floatbase/NaoBalance-v1", n=3, **kwargs):
+def make_vec(env_id="floatbase/NaoBalance-v2", n=3, **kwargs):
     return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
 
 
@@ -27,18 +27,18 @@ def test_make_vec_returns_the_native_vector_env():
     single = NaoEnv()
     assert venv.single_action_space == single.action_space
     assert venv.single_observation_space == single.observation_space
-    assert venv.action_space.shape == (4, 26) and venv.observation_space.shape == (4, 111)
+    assert venv.action_space.shape == (4, 25) and venv.observation_space.shape == (4, 108)
     assert venv.dt == pytest.approx(0.01) and venv.observation_names == single.observation_names
     obs, info = venv.reset(seed=0)
-    assert obs.shape == (4, 111) and obs.dtype == np.float32 and obs in venv.observation_space and info == {}
+    assert obs.shape == (4, 108) and obs.dtype == np.float32 and obs in venv.observation_space and info == {}
     obs, rew, term, trunc, info = venv.step(venv.action_space.sample())
     assert rew.dtype == np.float64 and rew.shape == (4,) and term.dtype == bool and trunc.dtype == bool
     assert info["reward_alive"].shape == (4,) and info["_reward_alive"].all() and info["phase"][0] == "pause"
     assert make_vec(n=2).num_threads >= 1  # None: all cores
-    with pytest.raises(ValueError, match="actions must have shape \\(4, 26\\), got \\(26,\\)"):
-        venv.step(np.zeros(26, np.float32))
+    with pytest.raises(ValueError, match="actions must have shape \\(4, 25\\), got \\(25,\\)"):
+        venv.step(np.zeros(25, np.float32))
     with pytest.raises(ValueError, match=r"actions contains NaN or inf \(at actions\[1, 2\]"):
-        a = np.zeros((4, 26), np.float32)
+        a = np.zeros((4, 25), np.float32)
         a[1, 2] = np.nan
         venv.step(a)
     with pytest.raises(ValueError, match="num_envs must be a positive integer"):
@@ -90,7 +90,7 @@ def test_seed_lists_and_scripted_pushes_in_the_vector_env():
     assert obs[1].tobytes() == NaoEnv().reset(seed=3)[0].tobytes()
     push = {"time": 0.0, "body": "Head", "impulse": [0.0, 0.3, 0.0], "duration": 0.02}
     venv.reset(seed=0, options={"pushes": [push]})
-    _, _, _, _, info = venv.step(np.zeros((2, 26), np.float32))
+    _, _, _, _, info = venv.step(np.zeros((2, 25), np.float32))
     assert [len(p) for p in info["pushes"]] == [1, 1] and info["pushes"][1][0]["body"] == "Head"
 
 
@@ -100,7 +100,7 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
     total, t0 = 0, time.perf_counter()
     ends = 0
     rng = np.random.default_rng(0)
-    for k, (env_id, residual) in enumerate(MODES + [("floatbase/NaoBalance-v1", "torque")]):
+    for k, (env_id, residual) in enumerate(MODES + [("floatbase/NaoBalance-v2", "torque")]):
         extra = dict(base="none") if k == len(MODES) else {}
         steps = 1000 if extra else 25_000 // 8
         venv = make_vec(env_id, 8, residual=residual, num_threads=2, **extra)
@@ -140,7 +140,7 @@ def test_sb3_adapter_autoresets_in_the_same_step_with_terminal_observations():
     from floatbase.envs import SB3VecEnv
 
     n, seed, length = 2, 9, 6
-    sb3 = SB3VecEnv("floatbase/NaoBalance-v1", num_envs=n, max_episode_steps=length)
+    sb3 = SB3VecEnv("floatbase/NaoBalance-v2", num_envs=n, max_episode_steps=length)
     native = make_vec(n=n, max_episode_steps=length)
     sb3.seed(seed)
     obs = sb3.reset()
@@ -148,7 +148,7 @@ def test_sb3_adapter_autoresets_in_the_same_step_with_terminal_observations():
     assert obs.tobytes() == nobs.tobytes()
     rng = np.random.default_rng(0)
     for step in range(1, 3 * length + 1):
-        a = rng.uniform(-1, 1, (n, 26)).astype(np.float32)
+        a = rng.uniform(-1, 1, (n, 25)).astype(np.float32)
         obs, rew, done, infos = sb3.step(a)
         nobs, nrew, nterm, ntrunc, _ = native.step(a)
         assert rew.dtype == np.float32 and np.allclose(rew, nrew)
@@ -173,15 +173,15 @@ def test_sb3_ppo_and_sac_train_on_the_adapter():
 
     from floatbase.envs import SB3VecEnv
 
-    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v1", num_envs=4, num_threads=2, max_episode_steps=50,
+    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v2", num_envs=4, num_threads=2, max_episode_steps=50,
                                 residual="cog"))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu", verbose=0)
     model.learn(total_timesteps=1024)
     assert model.num_timesteps >= 1024 and len(model.ep_info_buffer) >= 4
     assert all(ep["l"] <= 50 for ep in model.ep_info_buffer)
     act, _ = model.predict(venv.reset(), deterministic=True)
-    assert act.shape == (4, 29)
-    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v1", num_envs=2, max_episode_steps=40), learning_starts=64,
+    assert act.shape == (4, 28)
+    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v2", num_envs=2, max_episode_steps=40), learning_starts=64,
               batch_size=64, buffer_size=2000, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu")
     sac.learn(total_timesteps=256)
     assert sac.num_timesteps >= 256
@@ -221,7 +221,7 @@ def test_steps_release_the_gil():
     th.start()
     try:
         fractions = []
-        for call in (lambda: single.step(np.zeros(26, np.float32)), lambda: vec.step(np.zeros((24, 26), np.float32))):
+        for call in (lambda: single.step(np.zeros(25, np.float32)), lambda: vec.step(np.zeros((24, 25), np.float32))):
             c0, t0 = count[0], time.perf_counter()
             time.sleep(0.05)  # the counting rate with the GIL free
             idle = (count[0] - c0) / (time.perf_counter() - t0)

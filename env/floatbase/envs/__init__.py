@@ -1,12 +1,15 @@
 """Gymnasium environments of the NAO (issue 5), registered when ``floatbase`` is imported:
 
-- ``floatbase/NaoBalance-v1``: standing on both feet while random pushes hit the torso;
-- ``floatbase/NaoOneLeg-v1``: the balance task's sequence (COG shift, lift, one-foot balance), with
-  smaller random pushes.
+- ``floatbase/NaoBalance-v2``: standing on both feet while random pushes hit the torso;
+- ``floatbase/NaoOneLeg-v2``: the balance task's sequence (COG shift, lift, one-foot balance), with
+  smaller random pushes;
+- ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: the same on the previous robot, whose two hip
+  yaw-pitch joints are independent (26 actuators; the v2 NAO has one motor for both, 25), kept for the
+  checkpoints trained on it.
 
 >>> import gymnasium as gym, floatbase
->>> env = gym.make("floatbase/NaoBalance-v1", residual="cog")
->>> venv = gym.make_vec("floatbase/NaoBalance-v1", num_envs=8, vectorization_mode="vector_entry_point")
+>>> env = gym.make("floatbase/NaoBalance-v2", residual="cog")
+>>> venv = gym.make_vec("floatbase/NaoBalance-v2", num_envs=8, vectorization_mode="vector_entry_point")
 
 :class:`NaoEnv` is the single environment, :class:`NaoVectorEnv` the native vector environment (Rust,
 thread pool) and ``SB3VecEnv`` (imported on first use: it needs ``stable-baselines3``) an adapter of it
@@ -19,26 +22,30 @@ from .nao import NaoEnv
 from .retired import RETIRED
 from .vector import NaoVectorEnv
 
-ENV_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1")
+ENV_IDS = ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v2")
+# The previous robot, kept registered because the shipped checkpoints were trained on it: the two hip
+# yaw-pitch joints independent (26 actuators); everything else as -v2 (CHANGELOG.md).
+LEGACY_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1")
 
-__all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "RETIRED", "register_envs"]
+__all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]
 
 
 def register_envs() -> None:
     """Registers the environments with Gymnasium (idempotent)."""
     import gymnasium as gym
 
-    for env_id, task in zip(ENV_IDS, ("balance", "one_leg")):
-        if env_id in gym.registry:
-            continue
-        # No `max_episode_steps` here: the core truncates episodes itself (`max_episode_steps` keyword),
-        # so Gymnasium adds no TimeLimit (which would count the same limit twice).
-        gym.register(
-            id=env_id,
-            entry_point="floatbase.envs.nao:NaoEnv",
-            vector_entry_point="floatbase.envs.vector:NaoVectorEnv",
-            kwargs={"task": task},
-        )
+    for ids, extra in ((ENV_IDS, {}), (LEGACY_IDS, {"shared_hip_yaw_pitch": False})):
+        for env_id, task in zip(ids, ("balance", "one_leg")):
+            if env_id in gym.registry:
+                continue
+            # No `max_episode_steps` here: the core truncates episodes itself (`max_episode_steps`
+            # keyword), so Gymnasium adds no TimeLimit (which would count the same limit twice).
+            gym.register(
+                id=env_id,
+                entry_point="floatbase.envs.nao:NaoEnv",
+                vector_entry_point="floatbase.envs.vector:NaoVectorEnv",
+                kwargs={"task": task, **extra},
+            )
     # The retired versions: their keywords are checked as the successor's, then DeprecatedEnv names it.
     for retired, task in zip(RETIRED, ("balance", "one_leg")):
         if retired not in gym.registry:

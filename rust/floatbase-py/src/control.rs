@@ -235,9 +235,8 @@ fn dynamics(m: &mut Model, q: &[f64], v: &[f64], contacts: &ContactSet, armature
     m.guarded(|model, data| {
         compute_all_terms(model, data, q, v);
         let mut mm = data.mass_matrix.clone();
-        let nb = model.nv - armature.len();
-        for (i, a) in armature.iter().enumerate() {
-            mm[(nb + i, nb + i)] += a;
+        for (&k, a) in model.actuated_dofs().iter().zip(armature) {
+            mm[(k, k)] += a;
         }
         let h = DVector::from_column_slice(&data.tau);
         let mut jc = DMatrix::zeros(0, model.nv);
@@ -322,7 +321,8 @@ fn project_consistent<'py>(
         (jc, drift)
     })?;
     let mut x = DVector::from_column_slice(a.slice());
-    guard(|| ctl::project_consistent(&jc, &drift, &mut x))?;
+    let core = &model.model;
+    guard(|| ctl::project_keeping_couplings(core, &jc, &drift, &mut x))?;
     Ok(PyArray1::from_slice(py, x.as_slice()))
 }
 
@@ -397,16 +397,16 @@ fn task_rows(obj: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
 }
 
 /// A per-coordinate drive parameter (`armature`, `damping`): a number for the actuated coordinates (the
-/// free flyer's six get 0), or `(nv,)`.
+/// free flyer's six and the couplings' secondaries get 0), or `(nv,)`.
 fn drive_param(model: &floatbase::Model, obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vec<f64>> {
     let nv = model.nv;
-    let nb = nv - actuated(model);
+    let actuated = model.actuated_dofs();
     let out = match obj {
         None => vec![0.0; nv],
         Some(o) if o.is_none() => vec![0.0; nv],
         Some(o) if is_number(o) => {
             let x = real(o, name)?;
-            (0..nv).map(|k| if k < nb { 0.0 } else { x }).collect()
+            (0..nv).map(|k| if actuated.contains(&k) { x } else { 0.0 }).collect()
         }
         Some(o) => vector(o, name, nv)?.slice().to_vec(),
     };

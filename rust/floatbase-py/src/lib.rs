@@ -286,7 +286,8 @@ fn homogeneous_out<'py>(py: Python<'py>, m: &SE3) -> Bound<'py, PyArray2<f64>> {
 /// Where a model came from, so that it can be pickled (and rebuilt in another process).
 #[derive(Clone, Debug)]
 enum Source {
-    Nao,
+    /// `Model.nao(shared_hip_yaw_pitch=...)`.
+    Nao(bool),
     /// A URDF and the declarations made on it since (replayed when unpickled).
     Urdf { xml: String, floating_base: bool, declared: Vec<Declared> },
 }
@@ -298,6 +299,7 @@ enum Declared {
     ForcePads(String, String, [String; 4]),
     Standing(Vec<f64>),
     Nao,
+    Coupling(String, String, f64, f64),
 }
 
 /// A robot model with its scratch data: Pinocchio's `Model` and `Data` in one object.
@@ -320,7 +322,14 @@ impl Model {
             Source::Urdf { declared, .. } => declared.push(d),
             // The built-in NAO rebuilds as Model.nao(): keep what was declared on it by turning it into its
             // URDF with the NAO's declarations and this one.
-            Source::Nao => self.source = Source::Urdf { xml: nao::NAO_URDF.to_string(), floating_base: true, declared: vec![Declared::Nao, d] },
+            Source::Nao(shared) => {
+                let mut declared = vec![Declared::Nao];
+                if *shared {
+                    declared.push(Declared::Coupling("LHipYawPitch".into(), "RHipYawPitch".into(), 1.0, 0.0));
+                }
+                declared.push(d);
+                self.source = Source::Urdf { xml: nao::NAO_URDF.to_string(), floating_base: true, declared }
+            }
         }
     }
 
@@ -406,13 +415,22 @@ impl Model {
 
 #[pymethods]
 impl Model {
-    /// The built-in NAO H25 V5 (26 joints) with a free-flyer base.
+    /// The built-in NAO H25 V5 (26 joints) with a free-flyer base. As on the robot, `LHipYawPitch` and
+    /// `RHipYawPitch` are one motor (a declared coupling: 25 actuators); `shared_hip_yaw_pitch=False`
+    /// keeps them independent (26 actuators), as the URDF alone describes them.
     #[staticmethod]
-    fn nao() -> PyResult<Model> {
-        let m = catch_unwind(nao::nao).map_err(|p| {
+    #[pyo3(signature = (*, shared_hip_yaw_pitch = true))]
+    fn nao(shared_hip_yaw_pitch: bool) -> PyResult<Model> {
+        let m = catch_unwind(|| nao::nao_with(shared_hip_yaw_pitch)).map_err(|p| {
             PyRuntimeError::new_err(format!("floatbase internal error: {}", panic_message(p)))
         })?;
-        Ok(Model::build(m, Source::Nao))
+        Ok(Model::build(m, Source::Nao(shared_hip_yaw_pitch)))
+    }
+
+    /// Pickling's constructor of the built-in NAO.
+    #[staticmethod]
+    fn _nao(shared_hip_yaw_pitch: bool) -> PyResult<Model> {
+        Model::nao(shared_hip_yaw_pitch)
     }
 
     /// Loads a URDF file; `floating_base=True` puts a free flyer at the root.
@@ -463,7 +481,7 @@ impl Model {
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let cls = py.get_type::<Model>();
         match &self.source {
-            Source::Nao => (cls.getattr("nao")?, PyTuple::empty(py)).into_pyobject(py),
+            Source::Nao(shared) => (cls.getattr("_nao")?, (*shared,)).into_pyobject(py),
             Source::Urdf { xml, floating_base, declared } => {
                 let items = pyo3::types::PyList::empty(py);
                 for d in declared {
@@ -472,6 +490,7 @@ impl Model {
                         Declared::ForcePads(n, g, f) => ("force_pads", n.as_str(), g.as_str(), f.to_vec()).into_pyobject(py)?.into_any(),
                         Declared::Standing(q) => ("standing", q.clone()).into_pyobject(py)?.into_any(),
                         Declared::Nao => ("nao",).into_pyobject(py)?.into_any(),
+                        Declared::Coupling(p, s, m, o) => ("coupling", p.as_str(), s.as_str(), *m, *o).into_pyobject(py)?.into_any(),
                     };
                     items.append(t)?;
                 }
@@ -801,6 +820,7 @@ impl Model {
                     let q: Vec<f64> = d.get_item(1)?.extract()?;
                     m.declare_standing(&numpy::PyArray1::from_vec(py, q).into_any())?
                 }
+                "coupling" => m.declare_coupling(d.get_item(1)?.extract()?, d.get_item(2)?.extract()?, d.get_item(3)?.extract()?, d.get_item(4)?.extract()?)?,
                 _ => m.declare_nao_sensors()?,
             }
         }
@@ -832,6 +852,36 @@ impl Model {
         self.model.declare_standing(&q).map_err(|e| model_error(e, None))?;
         self.record(Declared::Standing(q));
         Ok(())
+    }
+
+    /// Couples joint `secondary` to joint `primary`, `q_s = multiplier · q_p + offset`: one motor drives
+    /// both (the simulator holds the equality exactly, the controllers keep it, the pair has one
+    /// actuator, on the primary).
+    #[pyo3(signature = (primary, secondary, multiplier = 1.0, offset = 0.0))]
+    fn declare_coupling(&mut self, primary: String, secondary: String, multiplier: f64, offset: f64) -> PyResult<()> {
+        self.model.declare_coupling(&primary, &secondary, multiplier, offset).map_err(|e| model_error(e, None))?;
+        self.record(Declared::Coupling(primary, secondary, multiplier, offset));
+        Ok(())
+    }
+
+    /// The declared couplings, `[(primary, secondary, multiplier, offset)]` by joint name.
+    #[getter]
+    fn couplings(&self) -> Vec<(String, String, f64, f64)> {
+        let m = &self.model;
+        m.declarations.couplings.iter().map(|c| (m.joints[c.primary].name.clone(), m.joints[c.secondary].name.clone(), c.multiplier, c.offset)).collect()
+    }
+
+    /// Number of actuators: the coordinates but a free flyer's six and the couplings' secondaries.
+    #[getter]
+    fn nu(&self) -> usize {
+        self.model.nu()
+    }
+
+    /// Names of the actuated joints (one per actuator, the couplings' primaries standing for their pair).
+    #[getter]
+    fn actuated_joint_names(&self) -> Vec<String> {
+        let m = &self.model;
+        m.actuated_dofs().iter().map(|&k| m.joints[m.dof_joint[k]].name.clone()).collect()
     }
 
     /// Declares the NAO's IMU, foot force sensors and standing posture on a model loaded from a NAO URDF

@@ -2,7 +2,10 @@
 //! PD turns them into `q̈_ref = q̈_des + K_d (v_des − v) + K_p (q_des ⊖ q)`, projected to be consistent with
 //! the active contacts, and the QR law turns `q̈_ref` into torques, at every servo tick. The IK state is the
 //! whole desired configuration, base included; the PD on the base error acts through the contacts.
+//! With joint couplings (the NAO's one hip yaw-pitch motor) the projection and the law run in the coupled
+//! coordinates (`actuation`): the torques are the `nu` motor commands, `τ = B u`.
 
+use super::actuation::Reduction;
 use super::cog_ik::{CogIk, FrameRow, JointRow};
 use super::inverse_dynamics::{ContactQr, ForceLaw, IdSolution, InternalForces};
 use super::workspace::{Mat, Vector};
@@ -86,6 +89,14 @@ pub struct BalanceController {
     /// holds as a contact never carries zero planned load, where any torque error would tilt it on its edge.
     pub min_load_share: f64,
     qr: ContactQr,
+    /// The couplings' `G` and the law's matrices in the coupled coordinates (`M_r, h_r, J_r, ν̈_ref`;
+    /// unused without couplings).
+    reduction: Reduction,
+    actuated: Vec<usize>,
+    m_r: DMatrix<f64>,
+    h_r: DVector<f64>,
+    jc_r: Mat,
+    qdd_r: DVector<f64>,
     pub law: InverseDynamicsLaw,
     /// Measured wrenches of the active contacts (`6 k`), read by the force-measurement law.
     pub measured: DVector<f64>,
@@ -116,7 +127,7 @@ impl BalanceController {
             force: ForceLaw::default(),
             desired: DVector::zeros(12),
             weights: DVector::zeros(12),
-            last: IdSolution { tau: DVector::zeros(nv - 6), lambda: DVector::zeros(0) },
+            last: IdSolution { tau: DVector::zeros(model.nu()), lambda: DVector::zeros(0) },
             qdd_ref: DVector::zeros(nv),
             sole_centre: Vec3::new(0.02, 0.0, 0.0),
             last_active: contacts.active.clone(),
@@ -124,6 +135,12 @@ impl BalanceController {
             last_frame_rows: Vec::with_capacity(8),
             min_load_share: 0.15,
             qr: ContactQr::default(),
+            reduction: Reduction::new(&model),
+            actuated: model.actuated_dofs(),
+            m_r: DMatrix::zeros(nv - model.declarations.couplings.len(), nv - model.declarations.couplings.len()),
+            h_r: DVector::zeros(nv - model.declarations.couplings.len()),
+            jc_r: Mat::default(),
+            qdd_r: DVector::zeros(nv - model.declarations.couplings.len()),
             law: InverseDynamicsLaw::Qr,
             measured: DVector::zeros(0),
             posture_nominal: q0.to_vec(),
@@ -222,7 +239,8 @@ impl BalanceController {
             weights.rows_mut(6 * k, 3).fill(1.0);
             weights.rows_mut(6 * k + 3, 3).fill(400.0); // (1 / 5 cm)²: a moment is a force at a lever arm
         }
-        self.internal.distribute_with_basis(model, &self.jc.m, self.qr.null_basis(), desired, weights, &mut self.last);
+        let jc = if self.reduction.is_identity() { &self.jc.m } else { &self.jc_r.m };
+        self.internal.distribute_with_basis(model, jc, self.qr.null_basis(), desired, weights, &mut self.last);
     }
 
     /// Joint torques for the measured state `q, v` at one tick of `dt`.
@@ -262,27 +280,40 @@ impl BalanceController {
         }
         compute_all_terms_with_drift(model, &mut self.data, q, v);
         self.m.copy_from(&self.data.mass_matrix);
-        for k in 6..nv {
+        for &k in &self.actuated {
             self.m[(k, k)] += self.gains.armature;
         }
         self.h.copy_from_slice(&self.data.tau);
         let k = self.contacts.rows();
         self.contacts.jacobian_in_place(model, &mut self.data, self.jc.shaped(k, nv));
         self.contacts.drift_from_data(model, &mut self.data, self.drift.sized(k));
-        let jc = &self.jc.m;
+        // The law's matrices: the robot's, or those of the coupled coordinates.
+        let coupled = !self.reduction.is_identity();
+        if coupled {
+            let red = &self.reduction;
+            red.reduce_matrix(&self.m, &mut self.m_r);
+            red.reduce_force(self.h.as_slice(), self.h_r.as_mut_slice());
+            red.reduce_columns(&self.jc.m, self.jc_r.shaped(k, red.nr()));
+            red.reduce_motion(qdd.as_slice(), self.qdd_r.as_mut_slice());
+        }
+        let (m, h, jc, qdd) = if coupled { (&self.m_r, &self.h_r, &self.jc_r.m, &mut self.qdd_r) } else { (&self.m, &self.h, &self.jc.m, qdd) };
         self.qr.factor(jc);
         self.qr.project_in_place(jc, &self.drift.v, qdd);
-        self.qr.solve_into(model, &self.m, &self.h, qdd, &mut self.last);
-        if jc.nrows() > 6 {
+        self.qr.solve_into(model, m, h, qdd, &mut self.last);
+        if coupled {
+            self.reduction.expand_motion(self.qdd_r.as_slice(), self.qdd_ref.as_mut_slice());
+        }
+        if k > 6 {
             self.distribute();
         }
-        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.m.nrows() {
-            self.force.solve(&self.model, &self.m, &self.h, &self.jc.m, &self.measured, &self.qdd_ref, &mut self.last.tau);
+        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == k {
+            let (m, h, jc, qdd) = if coupled { (&self.m_r, &self.h_r, &self.jc_r.m, &self.qdd_r) } else { (&self.m, &self.h, &self.jc.m, &self.qdd_ref) };
+            self.force.solve(&self.model, m, h, jc, &self.measured, qdd, &mut self.last.tau);
             self.last.lambda.copy_from(&self.measured);
         }
         // Friction compensation: the drives' viscous and (regularized) Coulomb friction at the measured speed.
         for (i, tau) in self.last.tau.iter_mut().enumerate() {
-            let qd = v[6 + i];
+            let qd = v[self.actuated[i]];
             let vs = self.gains.coulomb_velocity.max(1e-9);
             let coulomb = if qd.abs() < vs { self.gains.coulomb * qd / vs } else { self.gains.coulomb * qd.signum() };
             *tau += self.gains.damping * qd + coulomb;

@@ -2,7 +2,8 @@
 //! inverse kinematics"), on the full floating-base velocity `v = [base; joints]`:
 //!
 //! - constraints `J_c v = c` (active soles: `c = 0`, no slipping; joint rows for a leg that follows its
-//!   own trajectory: `c = θ̇_traj`; a foot following a pose trajectory: its twist), with `J_c⁺ = J_cᵀ (J_c J_cᵀ)⁻¹` and `N_c = I − J_c⁺ J_c`;
+//!   own trajectory: `c = θ̇_traj`; a foot following a pose trajectory: its twist; the model's joint
+//!   couplings, one motor for two joints: `v_s − m v_p = 0`), with `J_c⁺ = J_cᵀ (J_c J_cᵀ)⁻¹` and `N_c = I − J_c⁺ J_c`;
 //! - `J_cog,const = J_cog N_c`, `ẋ_cog,ref = k_p (x_cog,des − x_cog) + ẋ_cog,des`;
 //! - `v_des = J_c⁺ c + J_cog,const⁺ (ẋ_cog,ref − J_cog J_c⁺ c) + (N_c − J_cog,const⁺ J_cog,const) v_posture`,
 //!   so `J_c v_des = c` and `J_cog v_des = ẋ_cog,ref` exactly, and a posture velocity (joints toward a
@@ -152,7 +153,8 @@ impl CogIk {
     /// in `data` at `q_des`.)
     fn constraints(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow]) {
         let nf = contacts.rows();
-        let k = nf + joints.len() + 6 * frames.len();
+        let couplings = &model.declarations.couplings;
+        let k = nf + joints.len() + 6 * frames.len() + couplings.len();
         let jc = self.jc.shaped(k, model.nv);
         jc.fill(0.0);
         let mut r = 0;
@@ -177,6 +179,13 @@ impl CogIk {
                 c[r + a] = lin[a];
                 c[r + 3 + a] = ang[a];
             }
+        }
+        // The couplings: `q_des` starts coupled and `v_des` keeps it so (`c = 0`).
+        let r0 = nf + joints.len() + 6 * frames.len();
+        for (i, cp) in couplings.iter().enumerate() {
+            let (p, s) = cp.dofs(model);
+            jc[(r0 + i, s)] = 1.0;
+            jc[(r0 + i, p)] = -cp.multiplier;
         }
     }
 

@@ -12,6 +12,7 @@
 //! freedom) and `λ = R⁻¹ S_c Qᵀ (M q̈_ref + h − Sᵀ τ)`, with no contact force measured. Both need a
 //! consistent `q̈_ref`, `J_c q̈_ref + J̇_c v = 0`; [`project_consistent`] makes one.
 
+use super::actuation::Reduction;
 use super::householder::Householder;
 use super::workspace::{cholesky_in_place, cholesky_solve_vec, resize_vector, Mat, Vector};
 use crate::model::Model;
@@ -155,7 +156,7 @@ impl ContactQr {
     /// `S_u Qᵀ Sᵀ = Q_uᵀ Sᵀ` has Gram matrix `Q_uᵀ Sᵀ S Q_u = I − Bᵀ B` (`B`: the base rows of `Q_u`, as
     /// `Q_uᵀ Q_u = I`), so `τ = (Q_uᵀ Sᵀ)⁺ Q_uᵀ b = S Q_u (I − BᵀB)⁻¹ Q_uᵀ b` without forming `Q_uᵀ Sᵀ`.
     pub fn solve(&self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
-        let mut out = IdSolution { tau: DVector::zeros(actuated(model)), lambda: DVector::zeros(self.k) };
+        let mut out = IdSolution { tau: DVector::zeros(m.nrows() - base_dofs(model)), lambda: DVector::zeros(self.k) };
         self.clone().solve_into(model, m, h, qdd_ref, &mut out);
         out
     }
@@ -170,8 +171,8 @@ impl ContactQr {
     /// `G = J_c,jᵀ N` and `GᵀG y = Gᵀ r₀`. The Householder form above is the fallback (no contact, fewer
     /// contact rows than base coordinates, or a singular factor).
     pub fn solve_into(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, qdd_ref: &DVector<f64>, out: &mut IdSolution) {
-        let nv = model.nv;
-        let nb = nv - actuated(model);
+        let nv = m.nrows();
+        let nb = base_dofs(model);
         let n = nv - nb;
         let k = self.k;
         if out.tau.len() != n {
@@ -259,8 +260,8 @@ impl ContactQr {
     /// The QR law from the Householder QR of `J_cᵀ`, `b` in `self.b`.
     fn solve_householder_into(&mut self, model: &Model, out: &mut IdSolution) {
         self.ensure_householder();
-        let nv = model.nv;
-        let nb = nv - actuated(model);
+        let nv = self.nv;
+        let nb = base_dofs(model);
         let k = self.k;
         self.qt_b.copy_from(&self.b);
         Self::qt(&self.h, k, &mut self.qt_b);
@@ -332,8 +333,8 @@ impl ContactQr {
     /// The law with `Q_uᵀ Sᵀ` formed, for what the Gram shortcut does not cover (no contact: more
     /// λ-free rows than joints, least squares; or a rank-deficient contact set). Allocates.
     fn solve_dense(&mut self, model: &Model) -> IdSolution {
-        let nv = model.nv;
-        let nb = nv - actuated(model);
+        let nv = self.nv;
+        let nb = base_dofs(model);
         let k = self.k;
         let mut qt_st = DMatrix::zeros(nv, nv - nb);
         let mut col = DVector::zeros(nv);
@@ -362,16 +363,63 @@ fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
     solved.unwrap_or_else(|| a.clone().svd(true, true).solve(b, 1e-10).unwrap_or_else(|_| DVector::zeros(a.ncols())))
 }
 
-/// The QR law: torques from `M`, `h`, the contact Jacobian `J_c` (`k × nv`) and a consistent `q̈_ref`.
+/// The QR law: motor commands `u` (`nu`) from `M`, `h`, the contact Jacobian `J_c` (`k × nv`) and a
+/// consistent `q̈_ref` (that keeps the model's couplings too; `project_keeping_couplings`). With couplings
+/// it runs in the coupled coordinates (`actuation`): `τ = B u`.
 pub fn qr_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, qdd_ref: &DVector<f64>) -> IdSolution {
-    ContactQr::new(jc).solve(model, m, h, qdd_ref)
+    let red = Reduction::new(model);
+    if red.is_identity() {
+        return ContactQr::new(jc).solve(model, m, h, qdd_ref);
+    }
+    let r = Reduced::of(&red, m, h, jc, qdd_ref);
+    ContactQr::new(&r.jc).solve(model, &r.m, &r.h, &r.qdd)
 }
 
-/// The force-measurement law: torques from `M`, `h`, `J_c`, the measured contact wrenches `λ` and `q̈_ref`.
+/// The force-measurement law: motor commands `u` from `M`, `h`, `J_c`, the measured contact wrenches `λ`
+/// and `q̈_ref` (in the coupled coordinates when the model has couplings).
 pub fn force_law(model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>) -> DVector<f64> {
     let mut tau = DVector::zeros(actuated(model));
-    ForceLaw::default().solve(model, m, h, jc, lambda, qdd_ref, &mut tau);
+    let red = Reduction::new(model);
+    if red.is_identity() {
+        ForceLaw::default().solve(model, m, h, jc, lambda, qdd_ref, &mut tau);
+    } else {
+        let r = Reduced::of(&red, m, h, jc, qdd_ref);
+        ForceLaw::default().solve(model, &r.m, &r.h, &r.jc, lambda, &r.qdd, &mut tau);
+    }
     tau
+}
+
+/// [`project_consistent`] that also keeps the model's couplings (`g q̈ = 0`): the nearest acceleration in
+/// the coupled coordinates `ν` (Euclidean there) with `J_c G ν̈ + J̇_c v = 0`, returned as `G ν̈`.
+/// `qdd` must keep the couplings already (the projection moves it within them).
+pub fn project_keeping_couplings(model: &Model, jc: &DMatrix<f64>, drift: &DVector<f64>, qdd: &mut DVector<f64>) {
+    let red = Reduction::new(model);
+    if red.is_identity() {
+        return project_consistent(jc, drift, qdd);
+    }
+    let mut r = Reduced::of(&red, &DMatrix::zeros(model.nv, model.nv), &DVector::zeros(model.nv), jc, qdd);
+    project_consistent(&r.jc, drift, &mut r.qdd);
+    red.expand_motion(r.qdd.as_slice(), qdd.as_mut_slice());
+}
+
+/// `M_r, h_r, J_r, ν̈` of the coupled coordinates (allocating; the controllers keep buffers instead).
+struct Reduced {
+    m: DMatrix<f64>,
+    h: DVector<f64>,
+    jc: DMatrix<f64>,
+    qdd: DVector<f64>,
+}
+
+impl Reduced {
+    fn of(red: &Reduction, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, qdd: &DVector<f64>) -> Reduced {
+        let nr = red.nr();
+        let mut out = Reduced { m: DMatrix::zeros(nr, nr), h: DVector::zeros(nr), jc: DMatrix::zeros(jc.nrows(), nr), qdd: DVector::zeros(nr) };
+        red.reduce_matrix(m, &mut out.m);
+        red.reduce_force(h.as_slice(), out.h.as_mut_slice());
+        red.reduce_columns(jc, &mut out.jc);
+        red.reduce_motion(qdd.as_slice(), out.qdd.as_mut_slice());
+        out
+    }
 }
 
 /// The force-measurement law with its scratch space (no allocation once sized).
@@ -391,9 +439,9 @@ pub(crate) struct ForceLaw {
 impl ForceLaw {
     #[allow(clippy::too_many_arguments)]
     pub fn solve(&mut self, model: &Model, m: &DMatrix<f64>, h: &DVector<f64>, jc: &DMatrix<f64>, lambda: &DVector<f64>, qdd_ref: &DVector<f64>, tau: &mut DVector<f64>) {
-        let nv = model.nv;
-        let n = actuated(model);
-        let nb = nv - n;
+        let nv = m.nrows();
+        let nb = base_dofs(model);
+        let n = nv - nb;
         if self.bias.len() != nv {
             self.bias = DVector::zeros(nv);
             self.a = DMatrix::zeros(nb, nb);
@@ -422,12 +470,18 @@ impl ForceLaw {
     }
 }
 
-/// Number of actuated coordinates (all but a free-flyer root's six).
+/// Number of actuators (`Model::nu`: all coordinates but a free-flyer root's six and the couplings'
+/// secondaries).
 pub fn actuated(model: &Model) -> usize {
+    model.nu()
+}
+
+/// Number of unactuated base coordinates (a free-flyer root's six, else none).
+pub fn base_dofs(model: &Model) -> usize {
     if model.has_floating_base() {
-        model.nv - 6
+        6
     } else {
-        model.nv
+        0
     }
 }
 
@@ -453,9 +507,25 @@ mod tests {
         DVector::from_fn(nv, |_, _| rng.range(-scale, scale))
     }
 
+    /// A random acceleration that keeps the model's couplings (`G ν̈`).
+    fn coupled_qdd(rng: &mut Rng, red: &Reduction, scale: f64) -> DVector<f64> {
+        let nu = random_qdd(rng, red.nr(), scale);
+        let mut x = DVector::zeros(red.nv);
+        red.expand_motion(nu.as_slice(), x.as_mut_slice());
+        x
+    }
+
+    /// The NAO as the URDF describes it (26 independent joints, `B = Sᵀ`) and as the robot is (one hip
+    /// yaw-pitch motor, 25 actuators).
+    fn both_naos() -> [Model; 2] {
+        [crate::model::nao::nao_with(false), nao()]
+    }
+
     #[test]
     fn qr_law_satisfies_the_equations_of_motion_and_matches_the_force_law() {
-        let model = nao();
+        for model in both_naos() {
+        let (red, b) = (Reduction::new(&model), Reduction::actuation_matrix(&model));
+        let g = red.matrix();
         let mut data = Data::new(&model);
         let mut rng = Rng::new(1);
         let mut feet = ContactSet::nao_feet(&model).unwrap();
@@ -472,14 +542,15 @@ mod tests {
                 let mut drift = DVector::zeros(0);
                 feet.jacobian(&model, &mut data, &q, &mut jc);
                 feet.drift(&model, &mut data, &q, &v, &mut drift);
-                let mut qdd = random_qdd(&mut rng, model.nv, 2.0);
-                project_consistent(&jc, &drift, &mut qdd);
+                let mut qdd = coupled_qdd(&mut rng, &red, 2.0);
+                project_keeping_couplings(&model, &jc, &drift, &mut qdd);
                 assert!((&jc * &qdd + &drift).amax() < 1e-9);
+                assert!(red.violation(qdd.as_slice()) < 1e-15);
                 let sol = qr_law(&model, &m, &h, &jc, &qdd);
-                // M q̈ + h = Sᵀ τ + J_cᵀ λ, every row.
-                let mut st_tau = DVector::zeros(model.nv);
-                st_tau.rows_mut(6, model.nv - 6).copy_from(&sol.tau);
-                let residual = &m * &qdd + &h - st_tau - jc.transpose() * &sol.lambda;
+                assert_eq!(sol.tau.len(), model.nu());
+                // M q̈ + h = B u + J_cᵀ λ + gᵀ μ: every row along the coupled motions (Gᵀ removes the
+                // linkage's μ; G = I without couplings).
+                let residual = g.transpose() * (&m * &qdd + &h - &b * &sol.tau - jc.transpose() * &sol.lambda);
                 assert!(residual.amax() < 1e-9, "{}", residual.amax());
                 let tau_f = force_law(&model, &m, &h, &jc, &sol.lambda, &qdd);
                 assert!((&tau_f - &sol.tau).amax() < 1e-8, "{}", (&tau_f - &sol.tau).amax());
@@ -488,23 +559,24 @@ mod tests {
                 let weights = DVector::from_element(jc.nrows(), 1.0);
                 let mut moved = sol.clone();
                 distribute_internal_forces(&model, &jc, &desired, &weights, &mut moved);
-                let mut st_tau = DVector::zeros(model.nv);
-                st_tau.rows_mut(6, model.nv - 6).copy_from(&moved.tau);
-                let residual = &m * &qdd + &h - st_tau - jc.transpose() * &moved.lambda;
+                let residual = g.transpose() * (&m * &qdd + &h - &b * &moved.tau - jc.transpose() * &moved.lambda);
                 assert!(residual.amax() < 1e-9, "{}", residual.amax());
                 assert!((&moved.lambda - &desired).norm() <= (&sol.lambda - &desired).norm() + 1e-12);
             }
+        }
         }
     }
 
     #[test]
     fn the_schur_force_law_equals_the_dense_inverse_one() {
-        // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)] with M⁻¹ formed, the law as first written.
-        let model = nao();
+        // τ = (S M⁻¹ Sᵀ)⁻¹ [S q̈ + S M⁻¹ (h − J_cᵀ λ)] with M⁻¹ formed, the law as first written (in the
+        // coupled coordinates, M_r = Gᵀ M G etc., for the coupled NAO).
+        for model in both_naos() {
+        let g = Reduction::new(&model).matrix();
         let mut data = Data::new(&model);
         let mut rng = Rng::new(3);
         let feet = ContactSet::nao_feet(&model).unwrap();
-        let n = model.nv - 6;
+        let n = model.nu();
         let mut worst: f64 = 0.0;
         for _ in 0..20 {
             let mut q = crate::model::nao::standing_configuration(&model);
@@ -513,22 +585,27 @@ mod tests {
             }
             let v: Vec<f64> = (0..model.nv).map(|_| rng.range(-0.5, 0.5)).collect();
             let (mut m, h) = dynamics(&model, &mut data, &q, &v);
-            for k in 6..model.nv {
+            for k in model.actuated_dofs() {
                 m[(k, k)] += 0.005;
             }
             let mut jc = DMatrix::zeros(0, 0);
             feet.jacobian(&model, &mut data, &q, &mut jc);
             let lambda = DVector::from_fn(12, |_, _| rng.range(-20.0, 20.0));
-            let qdd = random_qdd(&mut rng, model.nv, 2.0);
-            let minv = m.clone().cholesky().unwrap().inverse();
+            let qdd = coupled_qdd(&mut rng, &Reduction::new(&model), 2.0);
+            let (mr, hr, jr) = (g.transpose() * &m * &g, g.transpose() * &h, &jc * &g);
+            // ν̈: q̈ = G ν̈, so ν̈ = (GᵀG)⁻¹ Gᵀ q̈.
+            let gtg = g.transpose() * &g;
+            let qdd_r = gtg.cholesky().unwrap().solve(&(g.transpose() * &qdd));
+            let minv = mr.clone().cholesky().unwrap().inverse();
             let smst = minv.view((6, 6), (n, n)).into_owned();
-            let rhs = qdd.rows(6, n) + minv.rows(6, n) * (&h - jc.transpose() * &lambda);
+            let rhs = qdd_r.rows(6, n) + minv.rows(6, n) * (&hr - jr.transpose() * &lambda);
             let dense = smst.cholesky().unwrap().solve(&rhs);
             let tau = force_law(&model, &m, &h, &jc, &lambda, &qdd);
             worst = worst.max((&tau - &dense).amax() / dense.amax());
         }
-        eprintln!("Schur vs dense force law: relative difference {worst:.2e}");
+        eprintln!("{} actuators: Schur vs dense force law: relative difference {worst:.2e}", model.nu());
         assert!(worst < 1e-10, "{worst}");
+        }
     }
 
     /// The wrench `[f; n]` the ground exerts on a sole, moments about the sole frame origin.
@@ -547,7 +624,8 @@ mod tests {
         // Passive drive effects off so the simulator's dynamics are exactly M q̈ + h = Sᵀτ + J_cᵀλ.
         let actuators = ActuatorOptions { damping: 0.0, coulomb: 0.0, armature: 0.0, torque_limits: false, ..ActuatorOptions::default() };
         let options = SimOptions { actuators, joint_stops: false, ..SimOptions::default() };
-        let mut sim = Sim::new(nao(), options).unwrap();
+        for nao in both_naos() {
+        let mut sim = Sim::new(nao, options).unwrap();
         let model = sim.model.clone();
         let mut data = Data::new(&model);
         let feet = ContactSet::nao_feet(&model).unwrap();
@@ -574,8 +652,8 @@ mod tests {
             let mut drift = DVector::zeros(0);
             feet.jacobian(&model, &mut data, &q, &mut jc);
             feet.drift(&model, &mut data, &q, &v, &mut drift);
-            let mut qdd = random_qdd(&mut rng, model.nv, 1.0);
-            project_consistent(&jc, &drift, &mut qdd);
+            let mut qdd = coupled_qdd(&mut rng, &Reduction::new(&model), 1.0);
+            project_keeping_couplings(&model, &jc, &drift, &mut qdd);
             let sol = qr_law(&model, &m, &h, &jc, &qdd);
             sim.step(sol.tau.as_slice()).unwrap();
             let qdd_sim = (DVector::from_column_slice(sim.v()) - DVector::from_column_slice(&v)) / sim.options.dt;
@@ -589,8 +667,9 @@ mod tests {
             let tau_f = force_law(&model, &m, &h, &jc, &wrench, &qdd);
             assert!((&tau_f - &sol.tau).amax() < 1e-3 * sol.tau.amax().max(1.0), "{}", (&tau_f - &sol.tau).amax());
         }
-        eprintln!("qdd relative error {:.2e}, contact wrench relative error {:.2e}", worst.0, worst.1);
+        eprintln!("{} actuators: qdd relative error {:.2e}, contact wrench relative error {:.2e}", model.nu(), worst.0, worst.1);
         assert!(worst.0 < 1e-3 && worst.1 < 1e-3);
+        }
     }
 }
 
@@ -603,7 +682,13 @@ mod tests {
 /// `Δλ = B y`, `y = argmin ‖W^½ (λ + B y − λ_des)‖²` (Righetti, Buchli, Mistry & Schaal, ICRA 2011,
 /// optimize the same freedom).
 pub fn distribute_internal_forces(model: &Model, jc: &DMatrix<f64>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
-    InternalForces::default().distribute(model, jc, desired, weights, sol);
+    let red = Reduction::new(model);
+    if red.is_identity() {
+        return InternalForces::default().distribute(model, jc, desired, weights, sol);
+    }
+    let mut jr = DMatrix::zeros(jc.nrows(), red.nr());
+    red.reduce_columns(jc, &mut jr);
+    InternalForces::default().distribute(model, &jr, desired, weights, sol);
 }
 
 /// [`distribute_internal_forces`] with its scratch space (no allocation once sized).
@@ -629,8 +714,8 @@ impl InternalForces {
     /// computed the same way: the same bits).
     pub fn distribute_with_basis(&mut self, model: &Model, jc: &DMatrix<f64>, known: Option<&DMatrix<f64>>, desired: &DVector<f64>, weights: &DVector<f64>, sol: &mut IdSolution) {
         let k = jc.nrows();
-        let nv = model.nv;
-        let nb = nv - actuated(model);
+        let nv = jc.ncols();
+        let nb = base_dofs(model);
         if k <= nb || nb == 0 {
             return;
         }

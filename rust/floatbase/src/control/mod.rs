@@ -3,6 +3,7 @@
 //! operational space control, floating-base inverse dynamics (the force-measurement law and the QR law
 //! of Mistry, Buchli & Schaal, ICRA 2010), COG inverse kinematics, and the balance controller.
 
+pub mod actuation;
 pub mod balance;
 pub mod cog_ik;
 pub mod contacts;
@@ -14,6 +15,7 @@ pub(crate) mod workspace;
 pub use balance::{BalanceController, BalanceGains, BalanceTargets, InverseDynamicsLaw};
 pub use cog_ik::{CogIk, FrameRow, JointRow};
 pub use contacts::ContactSet;
-pub use inverse_dynamics::{distribute_internal_forces, force_law, project_consistent, qr_law, ContactQr, IdSolution};
+pub use actuation::Reduction;
+pub use inverse_dynamics::{distribute_internal_forces, force_law, project_consistent, project_keeping_couplings, qr_law, ContactQr, IdSolution};
 pub mod stepping;
 pub use stepping::{SteppingLaw, SteppingParams, StepRecord};

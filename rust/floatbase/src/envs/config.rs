@@ -115,6 +115,9 @@ pub struct EnvConfig {
     pub pushes: PushConfig,
     pub randomization: Randomization,
     pub noise: SensorNoise,
+    /// The robot: one hip yaw-pitch motor for both legs, as the NAO has (25 actuators, `-v2`), or the two
+    /// joints independent (26 actuators, `-v1`).
+    pub shared_hip_yaw_pitch: bool,
 }
 
 impl EnvConfig {
@@ -131,6 +134,7 @@ impl EnvConfig {
             pushes: PushConfig { impulse: (0.5, 2.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()] },
             randomization: Randomization { mass: 0.1, com_offset: 0.005, friction: (0.6, 1.0), motor_strength: (0.9, 1.1), latency: 2 },
             noise: SensorNoise { gyro: 0.01, accelerometer: 0.05, encoder: 0.001, encoder_velocity: 0.02, fsr: 0.2 },
+            shared_hip_yaw_pitch: true,
         }
     }
 
@@ -258,6 +262,9 @@ pub struct EnvKwargs {
     /// In [1, 1e9].
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::int")]
     pub max_episode_steps: Option<i64>,
+    /// True (the default, the robot: 25 actuators) or False (26 independent joints, as `-v1`).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
+    pub shared_hip_yaw_pitch: Option<bool>,
 }
 
 impl EnvKwargs {
@@ -343,6 +350,9 @@ impl EnvConfig {
         if let Some(n) = k.max_episode_steps {
             c.max_episode_steps = spec::integer("max_episode_steps", n, 1, 1_000_000_000)? as usize;
         }
+        if let Some(b) = k.shared_hip_yaw_pitch {
+            c.shared_hip_yaw_pitch = b;
+        }
         c.validate().map_err(|message| SpecError { keyword: message.split(' ').next().unwrap_or("").to_string(), message })?;
         Ok(c)
     }
@@ -372,6 +382,7 @@ impl EnvConfig {
             control_hz: Some(self.control_hz),
             sim_dt: Some(self.sim_dt),
             max_episode_steps: Some(self.max_episode_steps as i64),
+            shared_hip_yaw_pitch: Some(self.shared_hip_yaw_pitch),
         }
     }
 }
@@ -481,8 +492,9 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 21);
+        assert_eq!(names.len(), 22);
         assert_eq!(names[0], "task");
         assert_eq!(names[20], "max_episode_steps");
+        assert_eq!(names[21], "shared_hip_yaw_pitch");
     }
 }

@@ -3,7 +3,7 @@
 use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind};
 use crate::algorithms::{center_of_mass, forward_kinematics};
 use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, InverseDynamicsLaw};
-use crate::model::nao::nao;
+use crate::model::nao::nao_with;
 use crate::model::{Data, Model};
 use crate::rng::Rng;
 use crate::sim::{Sim, SimError, SimOptions};
@@ -106,7 +106,7 @@ impl NaoEnv {
         if config.base == BaseLaw::None && config.residual == ResidualMode::Cog {
             return Err("residual='cog' needs an analytic base law (base='qr' or 'force'), not base='none'".into());
         }
-        let nominal = nao();
+        let nominal = nao_with(config.shared_hip_yaw_pitch);
         let options = SimOptions { dt: config.sim_dt, ..SimOptions::default() };
         let sim = Sim::new(nominal.clone(), options).map_err(|e| e.to_string())?;
         let mut push_joints = Vec::new();
@@ -535,6 +535,7 @@ mod tests {
     use super::*;
     use crate::envs::VecEnv;
     use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
+    use crate::model::nao::nao;
 
     fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> Vec<f32> {
         let mut rng = Rng::new(seed);

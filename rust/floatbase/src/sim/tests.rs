@@ -106,6 +106,8 @@ fn momentum_is_conserved_in_free_flight_without_gravity() {
     q[2] = 10.0; // far above the ground
     let v: Vec<f64> = (0..sim.model.nv).map(|_| rng.range(-1.0, 1.0)).collect();
     sim.reset_to(&q, &v).unwrap();
+    // (reset_to makes the velocities keep the hip yaw-pitch coupling)
+    let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
     let h0 = world_momentum(&sim.model, &mut sim.data, &q, &v).0.to_vec6();
     for _ in 0..1000 {
         let tau: Vec<f64> = (0..sim.nu()).map(|_| rng.range(-0.5, 0.5)).collect();
