@@ -34,12 +34,15 @@ def still_works(sim: fb.Sim):
 
 
 def test_properties(nao, sim):
-    assert (sim.nq, sim.nv, sim.nu) == (nao.nq, nao.nv, nao.nv - 6)
+    # One motor drives LHipYawPitch and RHipYawPitch: 25 actuators, RHipYawPitch follows LHipYawPitch.
+    assert (sim.nq, sim.nv, sim.nu) == (nao.nq, nao.nv, nao.nv - 7) and nao.nu == 25
+    assert nao.couplings == [("LHipYawPitch", "RHipYawPitch", 1.0, 0.0)]
     assert sim.dt == 0.001 and sim.friction == 0.8 and sim.time == 0.0 and sim.steps == 0
     assert sim.model is nao
-    assert sim.actuated_joint_names == nao.joint_names[1:]
-    assert sim.actuated_v_indices == list(range(6, nao.nv))
-    assert sim.actuated_q_indices == list(range(7, nao.nq))
+    r = nao.joint_names.index("RHipYawPitch") - 1
+    assert sim.actuated_joint_names == [n for n in nao.joint_names[1:] if n != "RHipYawPitch"] == nao.actuated_joint_names
+    assert sim.actuated_v_indices == [k for k in range(6, nao.nv) if k != 6 + r]
+    assert sim.actuated_q_indices == [k for k in range(7, nao.nq) if k != 7 + r]
     np.testing.assert_array_equal(sim.gravity, [0.0, 0.0, -9.81])
     np.testing.assert_array_equal(sim.ground_normal, [0.0, 0.0, 1.0])
     for a, n in ((sim.q, nao.nq), (sim.v, nao.nv), (sim.targets, sim.nu)):
@@ -61,7 +64,7 @@ def test_reset_standing_is_on_the_ground_at_rest(nao, sim):
     for s in ("l_sole", "r_sole"):
         m = nao.frame_placement(q, s)
         assert abs(m[2, 3]) < 1e-3 and m[2, 2] > 0.9999
-    np.testing.assert_array_equal(sim.targets, q[7:])  # the servo targets follow the reset
+    np.testing.assert_array_equal(sim.targets, q[sim.actuated_q_indices])  # the servo targets follow the reset
 
 
 def test_reset_to_a_state_and_options_round_trip(nao):
@@ -78,6 +81,10 @@ def test_reset_to_a_state_and_options_round_trip(nao):
     v = np.linspace(-1, 1, nao.nv)
     sim.reset(q=q, v=v)
     np.testing.assert_array_equal(sim.q, q)
+    # The coupled joint's velocity follows its primary (LHipYawPitch wins, as on the robot).
+    il, ir = (6 + nao.joint_names.index(j) - 1 for j in ("LHipYawPitch", "RHipYawPitch"))
+    assert v[ir] != v[il] and sim.v[ir] == v[il]
+    v[ir] = v[il]
     np.testing.assert_array_equal(sim.v, v)
     sim.reset(q=q)
     assert np.all(sim.v == 0)
@@ -124,7 +131,7 @@ def test_torques_are_clipped_to_the_limits(nao):
     a, b = fb.Sim(nao), fb.Sim(nao)
     a.reset()
     b.reset()
-    eff = nao.effort_limits[6:]
+    eff = nao.effort_limits[a.actuated_v_indices]
     sign = np.where(np.arange(a.nu) % 2 == 0, 1.0, -1.0)
     for _ in range(50):
         a.step(1e3 * sign)

@@ -131,6 +131,9 @@ def test_sensors_are_declared_with_the_model_not_known_by_the_simulator(nao):
     with pytest.raises(ValueError, match="IMU"):
         sim.imu()
     bare.declare_nao_sensors()
+    assert bare.nu == 26 and bare.couplings == []  # the URDF has no <mimic>: two independent joints
+    bare.declare_coupling("LHipYawPitch", "RHipYawPitch")  # the NAO's one hip yaw-pitch motor
+    assert bare.nu == nao.nu == 25 and bare.couplings == nao.couplings
     s = bare.sensors
     assert s["imu"]["gyro_frame"] == "ImuTorsoGyrometer_frame" and [p["geometry"] for p in s["force_pads"]] == ["l_sole", "r_sole"]
     # Declared, and after a pickle round trip, the URDF NAO simulates exactly as the built-in one.

@@ -281,6 +281,8 @@ def plot_torques(report: dict, path: str) -> None:
     for ax, side, label in ((axes[0], "L", "left leg"), (axes[1], "R", "right leg")):
         _phase_bands(ax, report["phases"])
         for c, j in zip(colours, LEG_JOINTS):
+            if side + j not in names:
+                continue  # RHipYawPitch: one motor with LHipYawPitch, plotted with the left leg
             k = names.index(side + j)
             ax.plot(t, ratio[:, k], lw=1.0, color=c, label=side + j)
         ax.axhline(1.0, color="r", lw=1.2)
@@ -291,7 +293,7 @@ def plot_torques(report: dict, path: str) -> None:
     ax = axes[2]
     _phase_bands(ax, report["phases"])
     worst = ratio.max(axis=1)
-    ax.plot(t, worst, color="k", lw=1.0, label="largest over all 26 joints")
+    ax.plot(t, worst, color="k", lw=1.0, label=f"largest over all {len(names)} motors")
     ax.axhline(1.0, color="r", lw=1.2, label="limit")
     ax.set_ylim(0, 1.1)
     ax.set_ylabel("max |τ| / limit")
