@@ -1228,7 +1228,7 @@ fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every
     let (params, gains) = parse_kwargs(py, "run_balance_task", kwargs, true, true)?;
     {
         let core = sim.core_mut();
-        let model = &core.model;
+        let model = core.model();
         for f in ["l_sole", "r_sole", "LFsrFL_frame", "RFsrFL_frame"] {
             if model.frame_id(f).is_err() {
                 return err(format!("the balance task needs the NAO (its soles and foot force sensors): the model has no frame '{f}'"));
@@ -1248,7 +1248,7 @@ fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every
         })?
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let core = sim.core_mut();
-    let model = &core.model;
+    let model = core.model();
     let acts: Vec<usize> = core.actuated_dofs().to_vec();
     let out = PyDict::new(py);
     out.set_item("completed", report.completed)?;
@@ -1262,7 +1262,7 @@ fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every
     out.set_item("params", params_dict(py, &params)?)?;
     out.set_item("gains", gains_dict(py, &gains)?)?;
     out.set_item("phases", segments_list(py, &params)?)?;
-    out.set_item("dt", core.options.dt)?;
+    out.set_item("dt", core.options().dt)?;
     out.set_item("log_every", every)?;
     out.set_item("joint_names", acts.iter().map(|&k| joint_name_of_dof(model, k)).collect::<Vec<_>>())?;
     out.set_item("effort_limits", PyArray1::from_vec(py, acts.iter().map(|&k| model.effort_limit[k]).collect()))?;

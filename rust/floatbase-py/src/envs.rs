@@ -96,7 +96,7 @@ fn parse_pushes(obj: Option<&Bound<'_, PyAny>>, env: &NaoEnv) -> PyResult<Option
         let d = p.cast::<PyDict>().map_err(|_| PyValueError::new_err(format!("pushes[{i}] must be a dict {{time, body, impulse, duration}}, got {}", type_name(&p))))?;
         let name = format!("pushes[{i}]");
         let k: PushKwargs = entries(obj.py(), &name, d)?;
-        out.push(ScriptedPush::from_kwargs(&k, &name, &env.sim().model, env.config.pushes.duration).map_err(spec_error)?);
+        out.push(ScriptedPush::from_kwargs(&k, &name, &env.sim().model(), env.config.pushes.duration).map_err(spec_error)?);
     }
     Ok(Some(out))
 }
@@ -108,7 +108,7 @@ fn parse_pushes(obj: Option<&Bound<'_, PyAny>>, env: &NaoEnv) -> PyResult<Option
 /// Bounds of each observation entry (float32), by name: sensor ranges wide enough for anything short of a
 /// violent fall (the observation is clipped to them).
 fn observation_bounds(env: &NaoEnv) -> (Vec<f32>, Vec<f32>) {
-    let model = &env.sim().model;
+    let model = env.sim().model();
     let names = env.observation_names();
     let mut lo = Vec::with_capacity(names.len());
     let mut hi = Vec::with_capacity(names.len());
@@ -238,7 +238,7 @@ fn render_state<'py>(py: Python<'py>, env: &NaoEnv, data: &mut Data) -> PyResult
     let sim = env.sim();
     let d = PyDict::new(py);
     d.set_item("q", PyArray1::from_slice(py, sim.q()))?;
-    let com = guarded(|| Ok(center_of_mass(&sim.model, data, sim.q())))?;
+    let com = guarded(|| Ok(center_of_mass(&sim.model(), data, sim.q())))?;
     d.set_item("com", PyArray1::from_slice(py, com.as_slice()))?;
     let pts: Vec<f64> = sim
         .contacts()
@@ -279,7 +279,7 @@ impl NaoEnvCore {
     fn build(config: EnvConfig) -> PyResult<NaoEnvCore> {
         let env = guarded(|| NaoEnv::new(config))?;
         let (low, high) = observation_bounds(&env);
-        let data = Data::new(&env.sim().model);
+        let data = Data::new(&env.sim().model());
         Ok(NaoEnvCore { env, low, high, data })
     }
 
@@ -407,7 +407,7 @@ impl NaoEnvCore {
 
     #[getter]
     fn actuated_joint_names(&self) -> Vec<String> {
-        let m = &self.env.sim().model;
+        let m = self.env.sim().model();
         self.env.sim().actuated_dofs().iter().map(|&k| m.joints[m.dof_joint[k]].name.clone()).collect()
     }
 
@@ -494,7 +494,7 @@ impl VecEnvCore {
         };
         let vec = py.detach(|| catch_unwind(AssertUnwindSafe(|| VecEnv::new(cfg, n, threads)))).map_err(internal)?.map_err(PyValueError::new_err)?;
         let (low, high) = observation_bounds(&vec.envs[0]);
-        let data = Data::new(&vec.envs[0].sim().model);
+        let data = Data::new(&vec.envs[0].sim().model());
         Ok(VecEnvCore { vec, low, high, buffer: Vec::new(), data, threads_asked: threads })
     }
 

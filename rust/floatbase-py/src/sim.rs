@@ -162,7 +162,7 @@ impl Sim {
     fn build(py: Python<'_>, model: Py<Model>, config: Config) -> PyResult<Sim> {
         let m = model.borrow(py).model.clone();
         let sim = guarded(|| core::Sim::new(m, config.options))?;
-        let mm = &sim.model;
+        let mm = sim.model();
         let act_q = sim.actuated_dofs().iter().map(|&k| mm.joints[mm.dof_joint[k]].idx_q + (k - mm.joints[mm.dof_joint[k]].idx_v)).collect();
         let body_names = (0..mm.njoints())
             .map(|j| {
@@ -183,7 +183,7 @@ impl Sim {
     }
 
     fn config_vector<'py>(&self, obj: &Bound<'py, PyAny>, name: &str) -> PyResult<super::Vector<'py>> {
-        let q = vector(obj, name, self.sim.model.nq)?;
+        let q = vector(obj, name, self.sim.model().nq)?;
         let s = q.slice();
         for b in &self.units {
             let n = s[b.start..b.start + b.len].iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -197,7 +197,7 @@ impl Sim {
     /// Checks a snapshot against this simulator's model, so that restoring it cannot make a step index
     /// out of bounds.
     fn check_state(&self, s: &core::SimState) -> PyResult<()> {
-        let m = &self.sim.model;
+        let m = self.sim.model();
         let bad = |what: String| Err(PyValueError::new_err(format!("the state does not belong to this simulator's model: {what}")));
         if s.q.len() != m.nq || s.v.len() != m.nv {
             return bad(format!("q and v have {} and {} entries, the model {} and {}", s.q.len(), s.v.len(), m.nq, m.nv));
@@ -293,9 +293,9 @@ impl Sim {
     fn __repr__(&self) -> String {
         format!(
             "floatbase.Sim(model='{}', dt={}, friction={}, time={}, contacts={})",
-            self.sim.model.name,
-            num(self.sim.options.dt),
-            num(self.sim.options.friction),
+            self.sim.model().name,
+            num(self.sim.options().dt),
+            num(self.sim.options().friction),
             num(self.sim.time()),
             self.sim.contacts().len()
         )
@@ -307,7 +307,7 @@ impl Sim {
     #[pyo3(signature = (q = None, v = None, *, seed = None))]
     fn reset(&mut self, q: Option<&Bound<'_, PyAny>>, v: Option<&Bound<'_, PyAny>>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let seed = seed.map(args::seed).transpose()?;
-        let nv = self.sim.model.nv;
+        let nv = self.sim.model().nv;
         let v = match v {
             Some(v) => Some(vector(v, "v", nv)?.slice().to_vec()),
             None => None,
@@ -382,7 +382,7 @@ impl Sim {
             .cast::<PyString>()
             .map_err(|_| PyValueError::new_err("body must be a link or frame name (str)"))?
             .to_str()?;
-        let m = &self.sim.model;
+        let m = self.sim.model();
         let fid = m.frame_id(name).map_err(|_| PyValueError::new_err(format!("unknown body '{name}': not a frame of the model")))?;
         let joint = m.frames[fid].parent_joint;
         if joint == 0 {
@@ -401,6 +401,24 @@ impl Sim {
         let t = vector(q_targets, "q_targets", self.sim.nu())?;
         let sim = &mut self.sim;
         guarded(|| sim.set_targets(t.slice()))
+    }
+
+    /// Changes options after construction, validated as `Sim(model, **options)` validates them: the
+    /// given keywords replace theirs, the others keep their values (`None`: the default). On an error
+    /// (`TypeError` for an unknown keyword, `ValueError` naming a bad value) nothing changes. Gravity
+    /// applies to the simulated model at once; a changed `seed` restarts the sensor noise.
+    #[pyo3(signature = (**options))]
+    fn set_options(&mut self, py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let _: SimKwargs = kwargs(py, "Sim.set_options", options, &[])?;
+        let merged = self.config.to_dict(py)?;
+        if let Some(o) = options {
+            merged.update(o.as_mapping())?;
+        }
+        let config = Config::parse(py, Some(&merged))?;
+        let sim = &mut self.sim;
+        guarded(|| sim.set_options(config.options))?;
+        self.config = config;
+        Ok(())
     }
 
     /// Restarts the sensor-noise stream from `seed`.
@@ -429,7 +447,7 @@ impl Sim {
     /// the world force of the ground on the robot (N), `distance` (m, negative when penetrating).
     /// Speculative contacts (within `contact_margin` above the ground) are listed with zero force.
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let m = &self.sim.model;
+        let m = self.sim.model();
         let out = PyList::empty(py);
         for c in self.sim.contacts() {
             let d = PyDict::new(py);
@@ -513,38 +531,38 @@ impl Sim {
     }
     #[getter]
     fn nq(&self) -> usize {
-        self.sim.model.nq
+        self.sim.model().nq
     }
     #[getter]
     fn nv(&self) -> usize {
-        self.sim.model.nv
+        self.sim.model().nv
     }
     /// Time step (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.sim.options.dt
+        self.sim.options().dt
     }
     /// Coulomb friction coefficient with the ground.
     #[getter]
     fn friction(&self) -> f64 {
-        self.sim.options.friction
+        self.sim.options().friction
     }
     /// Gravity (3,).
     #[getter]
     fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        Self::vec3_out(py, &self.sim.options.gravity)
+        Self::vec3_out(py, &self.sim.options().gravity)
     }
     /// The ground's unit normal (3,) (pointing out of the ground).
     #[getter]
     fn ground_normal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        Self::vec3_out(py, &self.sim.options.ground.normal)
+        Self::vec3_out(py, &self.sim.options().ground.normal)
     }
     /// The `Model` the simulator was built from (the simulator steps its own copy of it).
     #[getter]
     fn model(&self, py: Python<'_>) -> Py<Model> {
         self.model.clone_ref(py)
     }
-    /// Every option as the keyword arguments of `Sim(model, **sim.options)`.
+    /// Every option as the keyword arguments of `Sim(model, **sim.options())`.
     #[getter]
     fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.config.to_dict(py)
@@ -552,7 +570,7 @@ impl Sim {
     /// The joint of each entry of `tau` (`nu` names).
     #[getter]
     fn actuated_joint_names(&self) -> Vec<String> {
-        let m = &self.sim.model;
+        let m = self.sim.model();
         self.sim.actuated_dofs().iter().map(|&k| m.joints[m.dof_joint[k]].name.clone()).collect()
     }
     /// The `v` index of each entry of `tau`, (nu,).

@@ -10,7 +10,7 @@ use floatbase::tasks::BalanceTask;
 fn tick(c: &mut Criterion) {
     let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
     sim.reset_standing().unwrap();
-    let model = sim.model.clone();
+    let model = sim.model().clone();
     let mut task = BalanceTask::new(&model, sim.q(), Default::default()).unwrap();
     let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), sim.q(), BalanceGains::default());
     let (q, v) = (sim.q().to_vec(), sim.v().to_vec());

@@ -8,8 +8,8 @@ use floatbase::sim::{Sim, SimOptions};
 fn step(c: &mut Criterion) {
     let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
     sim.reset_standing().unwrap();
-    let target = standing_configuration(&sim.model);
-    let dofs: Vec<(usize, usize)> = sim.actuated_dofs().iter().map(|&k| (k, sim.model.joints[sim.model.dof_joint[k]].idx_q)).collect();
+    let target = standing_configuration(&sim.model());
+    let dofs: Vec<(usize, usize)> = sim.actuated_dofs().iter().map(|&k| (k, sim.model().joints[sim.model().dof_joint[k]].idx_q)).collect();
     let mut tau = vec![0.0; sim.nu()];
     for _ in 0..500 {
         sim.step(&tau).unwrap();

@@ -66,7 +66,7 @@ fn the_controller_tick_does_not_allocate() {
     let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
     sim.reset_standing().unwrap();
-    let model = sim.model.clone();
+    let model = sim.model().clone();
     let mut task = BalanceTask::new(&model, sim.q(), Default::default()).unwrap();
     let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), sim.q(), BalanceGains::default());
     // Targets of double support (t = 1 s, the COG shift) and of one foot (t = 3 s, the lift: joint rows).

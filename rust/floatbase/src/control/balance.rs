@@ -300,7 +300,7 @@ mod tests {
     fn standing() -> (Sim, BalanceController) {
         let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
         sim.reset_standing().unwrap();
-        let model = sim.model.clone();
+        let model = sim.model().clone();
         let contacts = ContactSet::nao_feet(&model).unwrap();
         let ctrl = BalanceController::new(model, contacts, sim.q(), BalanceGains::default());
         (sim, ctrl)
@@ -312,7 +312,7 @@ mod tests {
     #[test]
     fn the_torques_are_invariant_under_a_yaw_of_the_whole_robot() {
         let (sim, _) = standing();
-        let model = sim.model.clone();
+        let model = sim.model().clone();
         let q = sim.q().to_vec();
         let mut data = Data::new(&model);
         let com = crate::algorithms::center_of_mass(&model, &mut data, &q);

@@ -533,7 +533,7 @@ mod tests {
 
     /// The wrench `[f; n]` the ground exerts on a sole, moments about the sole frame origin.
     fn sole_wrench(sim: &Sim, geometry: &str, origin: &Vec3) -> DVector<f64> {
-        let g = sim.model.geometries.iter().position(|x| x.name == geometry).unwrap();
+        let g = sim.model().geometries.iter().position(|x| x.name == geometry).unwrap();
         let (mut f, mut n) = (Vec3::zeros(), Vec3::zeros());
         for c in sim.contacts().iter().filter(|c| c.contact.geometry == g) {
             f += c.force;
@@ -548,7 +548,7 @@ mod tests {
         let actuators = ActuatorOptions { damping: 0.0, coulomb: 0.0, armature: 0.0, torque_limits: false, ..ActuatorOptions::default() };
         let options = SimOptions { actuators, joint_stops: false, ..SimOptions::default() };
         let mut sim = Sim::new(nao(), options).unwrap();
-        let model = sim.model.clone();
+        let model = sim.model().clone();
         let mut data = Data::new(&model);
         let feet = ContactSet::nao_feet(&model).unwrap();
         let mut rng = Rng::new(2);
@@ -578,7 +578,7 @@ mod tests {
             project_consistent(&jc, &drift, &mut qdd);
             let sol = qr_law(&model, &m, &h, &jc, &qdd);
             sim.step(sol.tau.as_slice()).unwrap();
-            let qdd_sim = (DVector::from_column_slice(sim.v()) - DVector::from_column_slice(&v)) / sim.options.dt;
+            let qdd_sim = (DVector::from_column_slice(sim.v()) - DVector::from_column_slice(&v)) / sim.options().dt;
             let err = (&qdd_sim - &qdd).amax() / qdd.amax();
             let origins: Vec<Vec3> = feet.frames.iter().map(|&f| crate::algorithms::frame_placement(&model, &mut data, &q, f).trans).collect();
             let mut wrench = sole_wrench(&sim, "l_sole", &origins[0]);

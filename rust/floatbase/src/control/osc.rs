@@ -553,17 +553,17 @@ mod tests {
 
     fn fixed_nao_sim_with(options: SimOptions) -> Sim {
         let mut sim = Sim::new(fixed_nao(), options).unwrap();
-        let q0 = arm_posture(&sim.model);
-        sim.reset_to(&q0, &vec![0.0; sim.model.nv]).unwrap();
+        let q0 = arm_posture(&sim.model());
+        sim.reset_to(&q0, &vec![0.0; sim.model().nv]).unwrap();
         sim
     }
 
     /// An OSC of `frame` with the simulator's drive model.
     fn osc_for(sim: &Sim, frame: &str, rows: &[usize]) -> OperationalSpace {
-        let mut osc = OperationalSpace::for_frame(&sim.model, frame, rows).unwrap();
+        let mut osc = OperationalSpace::for_frame(&sim.model(), frame, rows).unwrap();
         for &k in sim.actuated_dofs() {
-            osc.armature[k] = sim.options.actuators.armature;
-            osc.damping[k] = sim.options.actuators.damping;
+            osc.armature[k] = sim.options().actuators.armature;
+            osc.damping[k] = sim.options().actuators.damping;
         }
         osc
     }
@@ -592,7 +592,7 @@ mod tests {
     /// with or without the posture torque in the null space.
     fn track_circle(with_posture: bool, options: SimOptions) -> Run {
         let mut sim = fixed_nao_sim_with(options);
-        let model = sim.model.clone();
+        let model = sim.model().clone();
         let nv = model.nv;
         let mut data = Data::new(&model);
         let mut osc = osc_for(&sim, "l_gripper", &POSITION);
@@ -628,7 +628,7 @@ mod tests {
         };
         let start = (posture_rms(&q0, false), posture_rms(&q0, true));
 
-        let dt = sim.options.dt;
+        let dt = sim.options().dt;
         let steps = ((SETTLE + PERIODS / FREQ) / dt).round() as usize;
         let (mut errors, mut torque_ratio, mut saturated, mut regularized) = (Vec::new(), 0.0f64, 0, 0);
         let (mut q, mut v, mut dq, mut t_null, mut u) = (vec![0.0; model.nq], vec![0.0; nv], vec![0.0; nv], vec![0.0; nv], vec![0.0; sim.nu()]);
@@ -655,7 +655,7 @@ mod tests {
             for (i, &k) in sim.actuated_dofs().iter().enumerate() {
                 u[i] = tau[k];
                 torque_ratio = torque_ratio.max(tau[k].abs() / model.effort_limit[k]);
-                saturated += (sim.options.actuators.saturate(&model, k, tau[k], v[k]) != tau[k]) as usize;
+                saturated += (sim.options().actuators.saturate(&model, k, tau[k], v[k]) != tau[k]) as usize;
             }
             sim.step(&u).unwrap();
         }
@@ -668,7 +668,7 @@ mod tests {
 
     #[test]
     fn left_hand_tracks_a_circle_and_the_null_space_does_not_disturb_it() {
-        let options = fixed_nao_sim().options;
+        let options = *fixed_nao_sim().options();
         let a = track_circle(false, options);
         let b = track_circle(true, options);
         let diff = a.errors.iter().zip(&b.errors).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
@@ -710,7 +710,7 @@ mod tests {
     #[test]
     fn hand_orientation_converges() {
         let mut sim = fixed_nao_sim();
-        let model = sim.model.clone();
+        let model = sim.model().clone();
         let mut data = Data::new(&model);
         let mut osc = osc_for(&sim, "l_gripper", &ORIENTATION);
         let q0 = sim.q().to_vec();

@@ -247,15 +247,18 @@ impl NaoEnv {
             let offset = Vec3::new(self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0), self.rng.range(-1.0, 1.0)) * r.com_offset;
             // Unchanged bodies keep the nominal inertia itself: rebuilding it from its COM would change
             // its last bits.
-            self.sim.model.inertias[i] = if scale == 1.0 && offset == Vec3::zeros() { y } else { Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale) };
+            let inertia = if scale == 1.0 && offset == Vec3::zeros() { y } else { Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale) };
+            self.sim.set_inertia(i, inertia).map_err(|e| e.to_string())?;
         }
-        self.sim.options.friction = self.rng.range(r.friction.0, r.friction.1);
+        let mut options = *self.sim.options();
+        options.friction = self.rng.range(r.friction.0, r.friction.1);
         self.strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
         self.latency = if r.latency > 0 { (self.rng.next_u64() % (r.latency as u64 + 1)) as usize } else { 0 };
-        let noise = self.config.noise.clone();
-        self.sim.options.gyro_noise = noise.gyro;
-        self.sim.options.accelerometer_noise = noise.accelerometer;
-        self.sim.options.fsr_noise = noise.fsr;
+        let noise = &self.config.noise;
+        options.gyro_noise = noise.gyro;
+        options.accelerometer_noise = noise.accelerometer;
+        options.fsr_noise = noise.fsr;
+        self.sim.set_options(options).map_err(|e| e.to_string())?;
         self.sim.seed(self.rng.next_u64());
         self.sim.reset_standing().map_err(|e| e.to_string())?;
         let q = self.sim.q().to_vec();
@@ -473,7 +476,7 @@ impl NaoEnv {
         self.points.extend(self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]));
         let q = self.sim.q();
         // The simulator's scratch holds the placements of q (the observation's sensor pass).
-        let com = crate::algorithms::com::center_of_mass_from_placements(&self.sim.model, self.sim.data());
+        let com = crate::algorithms::com::center_of_mass_from_placements(&self.sim.model(), self.sim.data());
         convex_hull_into(&mut self.points, &mut self.hull);
         let margin = if self.hull.len() >= 3 { polygon_margin(&self.hull, [com.x, com.y]) } else { -1.0 };
         let (x, y) = (q[3], q[4]);
@@ -581,10 +584,10 @@ mod tests {
         let mut env = NaoEnv::new(nominal(EnvConfig::balance())).unwrap();
         env.reset(Some(4), Some(vec![])).unwrap();
         let model = nao();
-        for (i, (a, b)) in env.sim().model.inertias.iter().zip(&model.inertias).enumerate() {
+        for (i, (a, b)) in env.sim().model().inertias.iter().zip(&model.inertias).enumerate() {
             assert!(a.mass.to_bits() == b.mass.to_bits() && a.h == b.h && a.rot_com() == b.rot_com(), "body {i}: {a:?} vs {b:?}");
         }
-        assert_eq!(env.sim().options.friction.to_bits(), SimOptions::default().friction.to_bits());
+        assert_eq!(env.sim().options().friction.to_bits(), SimOptions::default().friction.to_bits());
     }
 
     #[test]

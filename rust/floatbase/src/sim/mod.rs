@@ -33,7 +33,7 @@ use crate::contact::solver::{self, Block, Settings};
 use crate::contact::{detect, Contact, Ground};
 use crate::model::{Data, JointKind, Model, ModelError};
 use crate::rng::Rng;
-use crate::spatial::{Force, Mat3, Motion, Vec3, SE3};
+use crate::spatial::{Force, Inertia, Mat3, Motion, Vec3, SE3};
 use std::fmt;
 
 /// Simulation settings.
@@ -78,6 +78,51 @@ impl Default for SimOptions {
             fsr_noise: 0.0,
             seed: 0,
         }
+    }
+}
+
+impl SimOptions {
+    /// Checks every value: what [`Sim::new`] and [`Sim::set_options`] accept (an error naming the option).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |m: String| Err(SimError::Invalid(m));
+        if !(self.dt > 0.0 && self.dt.is_finite()) {
+            return bad(format!("dt must be positive and finite, got {}", self.dt));
+        }
+        let a = &self.actuators;
+        for (name, x) in [
+            ("friction", self.friction),
+            ("contact_margin", self.contact_margin),
+            ("damping", a.damping),
+            ("coulomb", a.coulomb),
+            ("armature", a.armature),
+            ("kp", a.kp),
+            ("kd", a.kd),
+            ("gyro_noise", self.gyro_noise),
+            ("accelerometer_noise", self.accelerometer_noise),
+            ("fsr_noise", self.fsr_noise),
+            ("solver_tolerance", self.solver.tolerance),
+        ] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return bad(format!("{name} must be a finite number >= 0, got {x}"));
+            }
+        }
+        if !(a.coulomb_velocity > 0.0 && a.coulomb_velocity.is_finite()) {
+            return bad(format!("coulomb_velocity must be positive and finite, got {}", a.coulomb_velocity));
+        }
+        if !(0.0..=1.0).contains(&self.stabilization) {
+            return bad(format!("stabilization must be in [0, 1], got {}", self.stabilization));
+        }
+        if self.solver.max_iterations == 0 {
+            return bad("solver_iterations must be at least 1".into());
+        }
+        if !self.gravity.iter().all(|x| x.is_finite()) {
+            return bad("gravity must be finite".into());
+        }
+        let nrm = self.ground.normal.norm();
+        if !((nrm - 1.0).abs() < 1e-9) || !self.ground.offset.is_finite() {
+            return bad(format!("the ground normal must be a unit vector and its offset finite, got norm {nrm}, offset {}", self.ground.offset));
+        }
+        Ok(())
     }
 }
 
@@ -144,8 +189,10 @@ pub struct SimState {
 /// A model on the ground with its state and all scratch space.
 #[derive(Clone, Debug)]
 pub struct Sim {
-    pub model: Model,
-    pub options: SimOptions,
+    /// Private: set through [`Sim::set_options`] and [`Sim::set_inertia`], which validate and keep the
+    /// model's gravity the options'.
+    model: Model,
+    options: SimOptions,
     data: Data,
     state: SimState,
     actuated: Vec<usize>,
@@ -173,24 +220,7 @@ pub struct Sim {
 impl Sim {
     /// A simulator of `model` at rest in its neutral configuration.
     pub fn new(mut model: Model, options: SimOptions) -> Result<Sim, SimError> {
-        if !(options.dt > 0.0 && options.dt.is_finite()) {
-            return Err(SimError::Invalid(format!("dt must be positive and finite, got {}", options.dt)));
-        }
-        if !(options.friction >= 0.0 && options.friction.is_finite()) {
-            return Err(SimError::Invalid(format!("friction must be a finite number >= 0, got {}", options.friction)));
-        }
-        if !(0.0..=1.0).contains(&options.stabilization) {
-            return Err(SimError::Invalid(format!("stabilization must be in [0, 1], got {}", options.stabilization)));
-        }
-        for (name, x) in [("gyro_noise", options.gyro_noise), ("accelerometer_noise", options.accelerometer_noise), ("fsr_noise", options.fsr_noise)] {
-            if !(x >= 0.0 && x.is_finite()) {
-                return Err(SimError::Invalid(format!("{name} must be a finite number >= 0, got {x}")));
-            }
-        }
-        let nrm = options.ground.normal.norm();
-        if !((nrm - 1.0).abs() < 1e-9) {
-            return Err(SimError::Invalid(format!("the ground normal must be a unit vector, got norm {nrm}")));
-        }
+        options.validate()?;
         model.gravity = options.gravity;
         let data = Data::new(&model);
         let actuated: Vec<usize> = model.joints.iter().filter(|j| !matches!(j.kind, JointKind::FreeFlyer | JointKind::Universe)).flat_map(|j| j.idx_v..j.idx_v + j.nv()).collect();
@@ -247,6 +277,46 @@ impl Sim {
     }
     pub fn actuated_dofs(&self) -> &[usize] {
         &self.actuated
+    }
+    /// The simulated model (with the options' gravity).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    pub fn options(&self) -> &SimOptions {
+        &self.options
+    }
+    /// Replaces the options, checked as [`Sim::new`] checks them (on an error nothing changes); the
+    /// model's gravity becomes the new options', and a changed `seed` restarts the sensor noise as
+    /// [`Sim::seed`] does. The state is kept.
+    pub fn set_options(&mut self, options: SimOptions) -> Result<(), SimError> {
+        options.validate()?;
+        let reseed = options.seed != self.options.seed;
+        self.options = options;
+        self.model.gravity = options.gravity;
+        if reseed {
+            self.seed(options.seed);
+        }
+        Ok(())
+    }
+    /// Sets the inertia of the body of joint `joint` (in that joint's frame), e.g. to randomize masses:
+    /// a finite mass > 0 with a finite centre of mass and a rotational inertia about it that is
+    /// symmetric and positive semi-definite (on an error nothing changes).
+    pub fn set_inertia(&mut self, joint: usize, inertia: Inertia) -> Result<(), SimError> {
+        if joint == 0 || joint >= self.model.njoints() {
+            return Err(SimError::Invalid(format!("no body of joint {joint} (joints 1 to {})", self.model.njoints() - 1)));
+        }
+        let i = inertia.rot_com();
+        let finite = inertia.mass.is_finite() && inertia.h.iter().chain(inertia.rot_o.iter()).all(|x| x.is_finite());
+        let symmetric = (i - i.transpose()).amax() <= 1e-12 * i.amax().max(f64::MIN_POSITIVE);
+        let psd = symmetric && i.symmetric_eigenvalues().min() >= -1e-12 * i.trace().abs();
+        if !(finite && inertia.mass > 0.0 && psd) {
+            return Err(SimError::Invalid(format!(
+                "the inertia of joint {joint}'s body must have a finite mass > 0 and a symmetric positive semi-definite rotational inertia, got mass {}",
+                inertia.mass
+            )));
+        }
+        self.model.inertias[joint] = inertia;
+        Ok(())
     }
     pub fn q(&self) -> &[f64] {
         &self.state.q

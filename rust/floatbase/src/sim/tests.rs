@@ -143,3 +143,53 @@ fn state_snapshots_replay_bit_for_bit() {
     let b = run(&mut sim);
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
+
+// --- options and the model through their setters ---------------------------------------------------------
+
+#[test]
+fn gravity_set_through_the_options_moves_the_dynamics_and_the_imu_together() {
+    let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
+    let mut q = standing_configuration(sim.model());
+    q[2] = 10.0; // in the air
+    let nv = sim.model().nv;
+    let moon = Vec3::new(0.0, 0.0, -1.62);
+    sim.set_options(SimOptions { gravity: moon, ..*sim.options() }).unwrap();
+    assert_eq!(sim.model().gravity, moon);
+    sim.reset_to(&q, &vec![0.0; nv]).unwrap();
+    let nu = sim.nu();
+    sim.step(&vec![0.0; nu]).unwrap();
+    // Free fall from rest: the base falls at the new g (its velocity, in the base frame, is upright).
+    assert!((sim.v()[2] - moon.z * sim.options().dt).abs() < 1e-9, "{}", sim.v()[2]);
+    // A falling IMU reads no specific force.
+    let acc = sim.imu().unwrap().accelerometer;
+    assert!(acc.norm() < 1e-6, "{acc:?}");
+}
+
+#[test]
+fn invalid_options_and_inertias_are_refused_and_change_nothing() {
+    let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
+    let before = *sim.options();
+    for bad in [
+        SimOptions { friction: -0.1, ..before },
+        SimOptions { friction: f64::NAN, ..before },
+        SimOptions { dt: 0.0, ..before },
+        SimOptions { gravity: Vec3::new(0.0, 0.0, f64::INFINITY), ..before },
+        SimOptions { actuators: ActuatorOptions { kp: -1.0, ..before.actuators }, ..before },
+        SimOptions { actuators: ActuatorOptions { coulomb_velocity: 0.0, ..before.actuators }, ..before },
+    ] {
+        let e = sim.set_options(bad).unwrap_err();
+        assert!(matches!(e, SimError::Invalid(_)));
+        assert!(Sim::new(nao(), bad).is_err());
+    }
+    assert_eq!(sim.set_options(SimOptions { friction: -0.1, ..before }).unwrap_err().to_string(), "friction must be a finite number >= 0, got -0.1");
+    assert_eq!(*sim.options(), before);
+    let y = sim.model().inertias[3];
+    let nj = sim.model().njoints();
+    for (j, bad) in [(3, Inertia { mass: -1.0, ..y }), (3, Inertia { mass: f64::NAN, ..y }), (3, Inertia::from_com(1.0, Vec3::zeros(), -Mat3::identity())), (0, y), (nj, y)] {
+        assert!(sim.set_inertia(j, bad).is_err());
+    }
+    assert_eq!(sim.model().inertias[3], y);
+    let heavier = Inertia::from_com(2.0 * y.mass, y.com(), 2.0 * y.rot_com());
+    sim.set_inertia(3, heavier).unwrap();
+    assert_eq!(sim.model().inertias[3], heavier);
+}

@@ -95,13 +95,13 @@ pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
 
 /// Runs the task from the simulator's current (standing) state; a sample every `log_every` ticks.
 pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: BalanceGains, log_every: usize) -> Result<BalanceReport, ModelError> {
-    let model = sim.model.clone();
+    let model = sim.model().clone();
     let mut task = BalanceTask::new(&model, sim.q(), params)?;
     let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
     let mut data = Data::new(&model);
     let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
     let sole_geoms = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
-    let dt = sim.options.dt;
+    let dt = sim.options().dt;
     let limits: Vec<f64> = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
     let mut report = BalanceReport {
         completed: false,

@@ -59,11 +59,11 @@ pub(crate) struct StandingTrial {
 pub(crate) fn standing_trial(options: &SimOptions, gains: BalanceGains) -> Result<StandingTrial, ModelError> {
     let mut sim = Sim::new(crate::model::nao::nao(), *options).map_err(|e| ModelError::Invalid(e.to_string()))?;
     sim.reset_standing().map_err(|e| ModelError::Invalid(e.to_string()))?;
-    let model = sim.model.clone();
+    let model = sim.model().clone();
     let data = Data::new(&model);
     let soles = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
     let torso = model.joint_id("root_joint")?;
-    let dt = sim.options.dt;
+    let dt = sim.options().dt;
     let ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
     Ok(StandingTrial { sim, model, data, soles, torso, dt, ctrl })
 }
