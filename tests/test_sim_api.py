@@ -50,7 +50,8 @@ def test_properties(nao, sim):
     assert "floatbase.Sim" in repr(sim) and "SimState" in repr(sim.get_state())
     o = sim.options
     assert o["dt"] == 0.001 and o["friction"] == 0.8 and o["seed"] == 0 and o["joint_stops"] is True
-    assert o["damping"] > 0 and o["armature"] > 0 and o["kp"] == 0.0 and o["kd"] == 0.0
+    assert o["damping"] > 0 and o["armature"] > 0 and o["drive"] == "torque" and o["kp"] == 21.1 and o["kd"] == 1.0
+    assert sim.drive == "torque" and sim.stiffness.shape == (sim.nu,)
 
 
 def test_reset_standing_is_on_the_ground_at_rest(nao, sim):
@@ -61,7 +62,7 @@ def test_reset_standing_is_on_the_ground_at_rest(nao, sim):
     for s in ("l_sole", "r_sole"):
         m = nao.frame_placement(q, s)
         assert abs(m[2, 3]) < 1e-3 and m[2, 2] > 0.9999
-    np.testing.assert_array_equal(sim.targets, q[7:])  # the servo targets follow the reset
+    np.testing.assert_array_equal(sim.targets, q[7:])  # the position drive's targets follow the reset
 
 
 def test_reset_to_a_state_and_options_round_trip(nao):
@@ -99,18 +100,17 @@ def test_contacts_are_dicts_of_world_quantities(sim):
     np.testing.assert_array_equal(f, [c["force"] for c in cs])
 
 
-def test_servo_targets_hold_the_posture(nao):
-    """With the drive servo (kp, kd) and zero torque the NAO stands at its targets."""
-    sim = fb.Sim(nao, kp=20.0, kd=0.5)
+def test_position_targets_hold_the_posture(nao):
+    """With the position drive (kp, kd) the NAO stands at its held targets (the reset posture)."""
+    sim = fb.Sim(nao, drive="position", kp=20.0, kd=0.5)
     sim.reset()
     q0 = sim.q
-    sim.step(np.zeros(sim.nu), n=2000)
+    sim.step(n=2000)
     assert np.abs(sim.q[7:] - q0[7:]).max() < 0.05 and np.linalg.norm(sim.q[:3] - q0[:3]) < 5e-3
     # New targets move the joints there.
     t = sim.targets
     t[sim.actuated_joint_names.index("HeadYaw")] = 0.5
-    sim.set_targets(t)
-    sim.step(np.zeros(sim.nu), n=1000)
+    sim.step(t, n=1000)
     assert sim.q[7 + sim.actuated_joint_names.index("HeadYaw")] == pytest.approx(0.5, abs=0.02)
     # Without gains the targets do nothing: it collapses.
     limp = fb.Sim(nao)
@@ -229,10 +229,15 @@ def test_bad_reset_and_targets(nao, sim):
         sim.reset(q=q, v=np.full(nao.nv, np.nan))
     with pytest.raises(ValueError, match="^seed must be an integer in"):
         sim.reset(seed=-3)
-    with pytest.raises(ValueError, match=rf"^q_targets must have shape \({sim.nu},\)"):
-        sim.set_targets(np.zeros(3))
-    with pytest.raises(ValueError, match="^q_targets contains NaN or inf"):
-        sim.set_targets(np.full(sim.nu, np.inf))
+    pos = fb.Sim(nao, drive="position")
+    with pytest.raises(ValueError, match=rf"^targets must have shape \({sim.nu},\)"):
+        pos.step(np.zeros(3))
+    with pytest.raises(ValueError, match="^targets contains NaN or inf"):
+        pos.step(np.full(sim.nu, np.inf))
+    with pytest.raises(ValueError, match="^stiffness must be in"):
+        pos.set_stiffness(1.5)
+    with pytest.raises(ValueError, match="^the stiffness is the position drive's"):
+        sim.set_stiffness(0.5)
     with pytest.raises(ValueError, match=r"^q: the base quaternion"):
         sim.on_ground(bad)
     assert sim.steps == 0 and sim.q[2] > 0.3  # untouched: still standing
@@ -276,7 +281,7 @@ def test_random_garbage_never_crashes(nao):
     """Junk of every kind through every method: only ValueError/TypeError, no panic, no crash."""
     code = r"""
 import sys, numpy as np, floatbase as fb
-m = fb.Model.nao(); sim = fb.Sim(m); sim.reset()
+m = fb.Model.nao(); sim = fb.Sim(m); sim.reset(); pos = fb.Sim(m, drive="position")
 rng = np.random.default_rng(int(sys.argv[1]))
 def junk(n):
     k = rng.integers(9)
@@ -289,7 +294,7 @@ def junk(n):
     if k == 6: return float(rng.normal())
     if k == 7: return [1.0] * n
     return object()
-names = ["step", "reset", "push", "set_targets", "on_ground", "set_state", "from_bytes"]
+names = ["step", "reset", "push", "set_stiffness", "on_ground", "set_state", "from_bytes"]
 ok = err = 0
 for it in range(1500):
     name = names[rng.integers(len(names))]
@@ -297,7 +302,7 @@ for it in range(1500):
         if name == "step": sim.step(junk(sim.nu), n=int(rng.integers(-1, 3)))
         elif name == "reset": sim.reset(q=junk(m.nq), v=junk(m.nv))
         elif name == "push": sim.push(["torso", "nope", 1, None][rng.integers(4)], junk(3), junk(1))
-        elif name == "set_targets": sim.set_targets(junk(sim.nu))
+        elif name == "set_stiffness": pos.set_stiffness(junk(sim.nu)); pos.step(junk(sim.nu))
         elif name == "on_ground": sim.on_ground(junk(m.nq))
         elif name == "set_state": sim.set_state(junk(3))
         else: fb.SimState.from_bytes(bytes(rng.integers(0, 256, rng.integers(0, 64), dtype=np.uint8)))

@@ -5,8 +5,8 @@ a position servo, stepped from a Python loop one step per call, as a Gymnasium e
 
 * MuJoCo: the NAO of ``../shared/tools/mjnao/mjnao.py`` (the same NAO V5 URDF, box soles, a floor, a
   position servo kp = 20, kv = 0.5 per joint at the zero pose, implicit-fast integrator), ``mj_step``;
-* floatbase: ``Sim(Model.nao(), kp=20, kd=0.5)`` (its drive servo, the same gains) standing from
-  ``sim.reset()`` with the targets at the standing pose, ``sim.step(zeros)``.
+* floatbase: ``Sim(Model.nao(), drive="position", kp=20, kd=0.5)`` (its position drive, the same gains)
+  standing from ``sim.reset()``, ``sim.step(targets)`` with the targets at the standing pose.
 
 Reported: microseconds per step, the real-time factor (simulated seconds per wall second) and the ratio
 floatbase RTF / MuJoCo RTF (above 1: floatbase is faster); also floatbase's batched call
@@ -51,23 +51,22 @@ def load_mjnao():
 def time_floatbase(sim: fb.Sim, steps: int) -> float:
     """Wall seconds for `steps` single-step calls from standing."""
     sim.reset()
-    sim.set_targets(sim.q[sim.actuated_q_indices])
-    zero = np.zeros(sim.nu)
+    targets = sim.targets  # the reset posture
     step = sim.step
     t = time.perf_counter()
     for _ in range(steps):
-        step(zero)
+        step(targets)
     return time.perf_counter() - t
 
 
 def time_floatbase_batched(sim: fb.Sim, steps: int, batch: int = 1000) -> float:
     sim.reset()
-    zero = np.zeros(sim.nu)
+    targets = sim.targets
     t = time.perf_counter()
     done = 0
     while done < steps:
         n = min(batch, steps - done)
-        sim.step(zero, n=n)
+        sim.step(targets, n=n)
         done += n
     return time.perf_counter() - t
 
@@ -94,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         args.seconds, args.repeat = 0.2, 1
     steps = max(1, round(args.seconds / args.dt))
 
-    sim = fb.Sim(fb.Model.nao(), dt=args.dt, kp=20.0, kd=0.5)
+    sim = fb.Sim(fb.Model.nao(), dt=args.dt, drive="position", kp=20.0, kd=0.5)
     mj, why = load_mjnao()
     if mj is not None:
         import mujoco

@@ -8,13 +8,13 @@
 
 use crate::args::{self, internal, kwargs, kwargs_dict, spec_error};
 use super::{num, unit_blocks, vector, Model, UnitBlock, UNIT_TOL};
-use floatbase::sim::{self as core, SimError, SimKwargs, SimOptions};
+use floatbase::sim::{self as core, Drive, SimError, SimKwargs, SimOptions};
 use floatbase::spatial::Vec3;
 use floatbase::model::FrameKind;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString, PyTuple};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 pyo3::create_exception!(
@@ -75,7 +75,7 @@ fn decode(data: &[u8]) -> PyResult<core::SimState> {
 
 /// An exact snapshot of a simulation (`Sim.get_state()`): configuration, velocity, time, pending pushes,
 /// the last step's contacts (the next step's warm start), the IMU's memory, the noise generator and the
-/// servo targets. `Sim.set_state(state)` replays bit for bit. Picklable; `to_bytes()`/`from_bytes()`.
+/// position drive's targets and stiffness. `Sim.set_state(state)` replays bit for bit. Picklable; `to_bytes()`/`from_bytes()`.
 #[pyclass(module = "floatbase._floatbase", name = "SimState", eq)]
 #[derive(Clone, PartialEq)]
 pub struct SimState {
@@ -202,8 +202,11 @@ impl Sim {
         if s.q.len() != m.nq || s.v.len() != m.nv {
             return bad(format!("q and v have {} and {} entries, the model {} and {}", s.q.len(), s.v.len(), m.nq, m.nv));
         }
-        if !s.targets.is_empty() && s.targets.len() != self.sim.nu() {
-            return bad(format!("{} servo targets for {} actuated coordinates", s.targets.len(), self.sim.nu()));
+        if s.targets.len() != self.sim.nu() || s.stiffness.len() != self.sim.nu() {
+            return bad(format!("{} targets and {} stiffnesses for {} actuators", s.targets.len(), s.stiffness.len(), self.sim.nu()));
+        }
+        if !s.stiffness.iter().all(|x| (0.0..=1.0).contains(x)) {
+            return bad("a stiffness outside [0, 1]".into());
         }
         if s.pushes.iter().any(|p| p.joint == 0 || p.joint >= m.njoints() || p.steps_left == 0) {
             return bad("a push on a body it does not have".into());
@@ -292,8 +295,9 @@ impl Sim {
 
     fn __repr__(&self) -> String {
         format!(
-            "floatbase.Sim(model='{}', dt={}, friction={}, time={}, contacts={})",
+            "floatbase.Sim(model='{}', drive='{}', dt={}, friction={}, time={}, contacts={})",
             self.sim.model().name,
+            self.sim.options().actuators.drive.name(),
             num(self.sim.options().dt),
             num(self.sim.options().friction),
             num(self.sim.time()),
@@ -303,7 +307,8 @@ impl Sim {
 
     /// Puts the robot at `q, v` (`v` defaults to zeros) at time 0, with no contacts and no pushes;
     /// without `q`, standing at rest (the NAO's standing posture, the lowest points on the ground).
-    /// The servo targets become the new posture. `seed` (optional) restarts the sensor noise.
+    /// The position drive's targets become the new posture (the stiffness is kept). `seed` (optional)
+    /// restarts the sensor noise.
     #[pyo3(signature = (q = None, v = None, *, seed = None))]
     fn reset(&mut self, q: Option<&Bound<'_, PyAny>>, v: Option<&Bound<'_, PyAny>>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let seed = seed.map(args::seed).transpose()?;
@@ -335,33 +340,34 @@ impl Sim {
         })
     }
 
-    /// Steps `n` times (default 1) with the actuator torques `tau` (`nu`,) — zeros when omitted — clipped
-    /// to the torque limits inside. Raises `SimulationDiverged` if a step diverges (the state stays at
-    /// the last finite one). With `n > 1` the GIL is released during the batch.
+    /// Steps `n` times (default 1) with the actuator command `tau` (`nu`,), the same for every step:
+    /// with `drive="torque"` joint torques (N·m), zeros when omitted, clipped to the torque limits inside;
+    /// with `drive="position"` joint position targets (rad), the held `targets` when omitted (after a reset
+    /// the reset posture). Raises `SimulationDiverged` if a step diverges (the state stays at the last
+    /// finite one). With `n > 1` the GIL is released during the batch.
     #[pyo3(signature = (tau = None, n = 1))]
     fn step(&mut self, py: Python<'_>, tau: Option<&Bound<'_, PyAny>>, n: i64) -> PyResult<()> {
         if n < 0 {
             return Err(PyValueError::new_err(format!("n must be >= 0, got {n}")));
         }
         let nu = self.sim.nu();
+        let position = self.sim.options().actuators.drive == Drive::Position;
         let sim = &mut self.sim;
-        match tau {
+        let u = match tau {
             Some(t) => {
-                let t = vector(t, "tau", nu)?;
+                let t = vector(t, if position { "targets" } else { "tau" }, nu)?;
                 if n == 1 {
                     return guarded(|| sim.step(t.slice()));
                 }
-                let t = t.slice().to_vec();
-                py.detach(|| guarded(|| (0..n).try_for_each(|_| sim.step(&t))))
+                t.slice().to_vec()
             }
-            None => {
-                let t = vec![0.0; nu];
-                if n == 1 {
-                    return guarded(|| sim.step(&t));
-                }
-                py.detach(|| guarded(|| (0..n).try_for_each(|_| sim.step(&t))))
-            }
+            None if position => sim.targets().to_vec(),
+            None => vec![0.0; nu],
+        };
+        if n == 1 {
+            return guarded(|| sim.step(&u));
         }
+        py.detach(|| guarded(|| (0..n).try_for_each(|_| sim.step(&u))))
     }
 
     /// `q` lowered or raised along the ground normal so that its lowest collision point touches the
@@ -395,12 +401,23 @@ impl Sim {
         guarded(|| sim.push(joint, j, duration))
     }
 
-    /// Sets the position-servo targets (`nu`,), in `actuated_joint_names` order, used when `kp` or `kd`
-    /// is non-zero; `reset` sets them to the reset posture.
-    fn set_targets(&mut self, q_targets: &Bound<'_, PyAny>) -> PyResult<()> {
-        let t = vector(q_targets, "q_targets", self.sim.nu())?;
+    /// Sets the position drive's stiffness (`drive="position"` only): one number in [0, 1] for every
+    /// actuator, or (`nu`,) of them in `actuated_joint_names` order — the fraction of each joint's effort
+    /// limit its PD may use, as the NAO's stiffness. Held until changed (resets keep it); part of the
+    /// state. 1 by default.
+    fn set_stiffness(&mut self, stiffness: &Bound<'_, PyAny>) -> PyResult<()> {
+        let nu = self.sim.nu();
+        // A number (also a numpy scalar or 0-d array) is every actuator's.
+        let s = if stiffness.is_instance_of::<PyBool>() || stiffness.extract::<f64>().is_ok() {
+            vec![args::real(stiffness, "stiffness")?; nu]
+        } else {
+            vector(stiffness, "stiffness", nu)?.slice().to_vec()
+        };
+        if let Some(x) = s.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(PyValueError::new_err(format!("stiffness must be in [0, 1], got {}", num(*x))));
+        }
         let sim = &mut self.sim;
-        guarded(|| sim.set_targets(t.slice()))
+        guarded(|| sim.set_stiffness(&s))
     }
 
     /// Changes options after construction, validated as `Sim(model, **options)` validates them: the
@@ -583,10 +600,21 @@ impl Sim {
     fn actuated_q_indices(&self) -> Vec<usize> {
         self.act_q.clone()
     }
-    /// The current servo targets, (nu,).
+    /// The position drive's targets, (nu,) (a copy): the last targets stepped with `drive="position"`,
+    /// the reset posture after a reset.
     #[getter]
     fn targets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.sim.get_state().targets)
+        PyArray1::from_slice(py, self.sim.targets())
+    }
+    /// The position drive's stiffness per actuator, (nu,) (a copy), each in [0, 1].
+    #[getter]
+    fn stiffness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.sim.stiffness())
+    }
+    /// What `step` takes: `"torque"` (joint torques) or `"position"` (joint position targets).
+    #[getter]
+    fn drive(&self) -> &'static str {
+        self.sim.options().actuators.drive.name()
     }
     /// Names of the `fsr()` readings.
     #[getter]

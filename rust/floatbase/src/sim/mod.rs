@@ -24,7 +24,7 @@ mod constraints;
 pub mod sensors;
 mod spec;
 
-pub use actuators::ActuatorOptions;
+pub use actuators::{ActuatorOptions, Drive};
 pub use spec::SimKwargs;
 
 use crate::algorithms::momentum::momentum_from_composites;
@@ -182,8 +182,12 @@ pub struct SimState {
     pub warm: Vec<(usize, u8, [f64; 3])>,
     pub imu: sensors::ImuState,
     pub rng: Rng,
-    /// Position-servo targets of the actuated coordinates (`nu`).
+    /// The position drive's targets (`nu`, in `actuated_dofs` order): the last command of a step with
+    /// [`Drive::Position`], the reset posture after a reset.
     pub targets: Vec<f64>,
+    /// The position drive's stiffness per actuator (`nu`, each in [0, 1]; 1 by default), set with
+    /// [`Sim::set_stiffness`] and held until changed (a reset keeps it).
+    pub stiffness: Vec<f64>,
 }
 
 /// A model on the ground with its state and all scratch space.
@@ -240,6 +244,7 @@ impl Sim {
             imu: sensors::ImuState::default(),
             rng: Rng::new(options.seed),
             targets: Vec::new(),
+            stiffness: vec![1.0; actuated.len()],
         };
         let mut sim = Sim {
             model,
@@ -275,6 +280,7 @@ impl Sim {
     pub fn nu(&self) -> usize {
         self.actuated.len()
     }
+    /// The coordinate (`v` index) of each actuator: actuator `i` drives coordinate `actuated_dofs()[i]`.
     pub fn actuated_dofs(&self) -> &[usize] {
         &self.actuated
     }
@@ -318,6 +324,30 @@ impl Sim {
         self.model.inertias[joint] = inertia;
         Ok(())
     }
+    /// The position drive's targets (see [`SimState::targets`]): `step(sim.targets().to_vec())` holds them.
+    pub fn targets(&self) -> &[f64] {
+        &self.state.targets
+    }
+    /// The position drive's stiffness per actuator, in [0, 1].
+    pub fn stiffness(&self) -> &[f64] {
+        &self.state.stiffness
+    }
+    /// Sets the position drive's stiffness per actuator (`nu` numbers in [0, 1], in `actuated_dofs`
+    /// order): the fraction of each joint's effort limit its PD may use, as the NAO's stiffness is. Held
+    /// until changed, resets included; part of the state. Only with [`Drive::Position`].
+    pub fn set_stiffness(&mut self, stiffness: &[f64]) -> Result<(), SimError> {
+        if self.options.actuators.drive != Drive::Position {
+            return Err(SimError::Invalid("the stiffness is the position drive's: this simulator has drive='torque'".into()));
+        }
+        if stiffness.len() != self.actuated.len() {
+            return Err(SimError::Invalid(format!("stiffness must have {} entries, got {}", self.actuated.len(), stiffness.len())));
+        }
+        if let Some(x) = stiffness.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(SimError::Invalid(format!("stiffness must be in [0, 1], got {x}")));
+        }
+        self.state.stiffness.copy_from_slice(stiffness);
+        Ok(())
+    }
     pub fn q(&self) -> &[f64] {
         &self.state.q
     }
@@ -340,6 +370,13 @@ impl Sim {
     pub fn set_state(&mut self, state: &SimState) -> Result<(), SimError> {
         if state.q.len() != self.model.nq || state.v.len() != self.model.nv {
             return Err(SimError::Invalid("the state belongs to another model".into()));
+        }
+        let nu = self.actuated.len();
+        if state.targets.len() != nu || state.stiffness.len() != nu {
+            return Err(SimError::Invalid(format!("the state has {} targets and {} stiffnesses for {nu} actuators", state.targets.len(), state.stiffness.len())));
+        }
+        if !state.targets.iter().all(|x| x.is_finite()) || !state.stiffness.iter().all(|x| (0.0..=1.0).contains(x)) {
+            return Err(SimError::Invalid("the state's targets must be finite and its stiffnesses in [0, 1]".into()));
         }
         self.state.clone_from(state);
         Ok(())
@@ -412,16 +449,6 @@ impl Sim {
         }
     }
 
-    /// Sets the position-servo targets (`nu` angles, in `actuated_dofs` order); see `ActuatorOptions::kp`.
-    pub fn set_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
-        if targets.len() != self.actuated.len() || targets.iter().any(|x| !x.is_finite()) {
-            return Err(SimError::Invalid(format!("targets must be {} finite numbers", self.actuated.len())));
-        }
-        self.state.targets.clear();
-        self.state.targets.extend_from_slice(targets);
-        Ok(())
-    }
-
     /// Restarts the sensor-noise stream from `seed`.
     pub fn seed(&mut self, seed: u64) {
         self.options.seed = seed;
@@ -447,7 +474,7 @@ impl Sim {
         self.state.imu.initialized = false;
         self.state.targets.clear();
         for &k in &self.actuated {
-            self.state.targets.push(q[self.model.joints[self.model.dof_joint[k]].idx_q]);
+            self.state.targets.push(coordinate_position(&self.model, q, k));
         }
         Ok(())
     }
@@ -495,13 +522,17 @@ impl Sim {
         Ok(())
     }
 
-    /// One time step with actuator commands `tau` (`nu` entries, in `actuated_dofs` order).
-    pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
-        if tau.len() != self.actuated.len() {
-            return Err(SimError::Invalid(format!("tau must have {} entries, got {}", self.actuated.len(), tau.len())));
+    /// One time step with the actuator command `u` (`nu` entries, in `actuated_dofs` order): joint torques
+    /// (N·m) with [`Drive::Torque`], joint position targets (rad) with [`Drive::Position`] — kept as
+    /// [`Sim::targets`], so a caller holds them between control updates by passing them again.
+    pub fn step(&mut self, u: &[f64]) -> Result<(), SimError> {
+        let position = self.options.actuators.drive == Drive::Position;
+        let name = if position { "targets" } else { "tau" };
+        if u.len() != self.actuated.len() {
+            return Err(SimError::Invalid(format!("{name} must have {} entries, got {}", self.actuated.len(), u.len())));
         }
-        if let Some(k) = tau.iter().position(|x| !x.is_finite()) {
-            return Err(SimError::Invalid(format!("tau[{k}] is not finite")));
+        if let Some(k) = u.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::Invalid(format!("{name}[{k}] is not finite")));
         }
         let dt = self.options.dt;
         let nv = self.model.nv;
@@ -516,16 +547,19 @@ impl Sim {
         let h_before = if floating { momentum_from_composites(model, data, &st.v) } else { Force::zero() };
         data.mass_factor.copy_from(&data.mass_matrix);
         self.tau_full.iter_mut().for_each(|x| *x = 0.0);
-        let servo = (act.kp != 0.0 || act.kd != 0.0) && st.targets.len() == tau.len();
+        // Actuator i drives coordinate k = actuated[i]: its torque, and the slopes in q̇ (passive, and the
+        // position drive's while unsaturated) that the step treats implicitly on M's diagonal.
         for (i, &k) in self.actuated.iter().enumerate() {
             let qd = st.v[k];
             let (passive, slope) = act.passive(qd);
-            let mut command = tau[i];
-            if servo {
-                command += act.kp * (st.targets[i] - st.q[model.joints[model.dof_joint[k]].idx_q]) - act.kd * qd;
-            }
-            self.tau_full[k] = act.saturate(model, k, command, qd) + passive;
-            data.mass_factor[(k, k)] += act.armature + dt * slope;
+            let (tau, drive_slope) = if position {
+                let error = coordinate_error(model, &st.q, k, u[i]);
+                act.position_drive(model, k, dt, error, qd, st.stiffness[i])
+            } else {
+                (act.saturate(model, k, u[i], qd), 0.0)
+            };
+            self.tau_full[k] = tau + passive;
+            data.mass_factor[(k, k)] += act.armature + dt * (slope + drive_slope);
         }
         cholesky::factor(model, &mut data.mass_factor);
 
@@ -655,6 +689,9 @@ impl Sim {
         }
         st.q.copy_from_slice(&self.q_next);
         st.v.copy_from_slice(&self.v_free);
+        if position {
+            st.targets.copy_from_slice(u);
+        }
         std::mem::swap(&mut st.warm, &mut self.new_warm);
         std::mem::swap(&mut st.contacts, &mut self.new_contacts);
         st.time = (st.steps + 1) as f64 * dt;
@@ -672,6 +709,28 @@ impl Sim {
             st.imu.update(vp, dt);
         }
         Ok(())
+    }
+}
+
+/// The position of coordinate `k` in `q`: the joint angle or displacement (a continuous joint's angle
+/// in (−π, π], from its `[cos θ, sin θ]`).
+fn coordinate_position(model: &Model, q: &[f64], k: usize) -> f64 {
+    let j = &model.joints[model.dof_joint[k]];
+    match j.kind {
+        JointKind::RevoluteUnbounded(_) => q[j.idx_q + 1].atan2(q[j.idx_q]),
+        _ => q[j.idx_q + (k - j.idx_v)],
+    }
+}
+
+/// `target − position` of coordinate `k`, the shorter way round for a continuous joint.
+fn coordinate_error(model: &Model, q: &[f64], k: usize, target: f64) -> f64 {
+    let e = target - coordinate_position(model, q, k);
+    match model.joints[model.dof_joint[k]].kind {
+        JointKind::RevoluteUnbounded(_) => {
+            let tau = std::f64::consts::TAU;
+            e - tau * (e / tau).round()
+        }
+        _ => e,
     }
 }
 

@@ -2,7 +2,7 @@
 //! defaults of [`SimOptions::default`] and the bounds of [`SimOptions::from_kwargs`]) and the byte format of
 //! [`SimState`].
 
-use super::{SimOptions, SimState};
+use super::{Drive, SimOptions, SimState};
 use crate::contact::Ground;
 use crate::spec::{self, de_helpers as de, SpecError};
 use serde::{Deserialize, Serialize};
@@ -48,6 +48,11 @@ pub struct SimKwargs {
     pub torque_limits: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
     pub speed_torque: Option<bool>,
+    /// `"torque"` (the default: `step` takes joint torques) or `"position"` (joint position targets,
+    /// followed by the stiffness-limited PD of the NAO's motor boards).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
+    pub drive: Option<String>,
+    /// The position drive's gains (N·m/rad, N·m·s/rad), >= 0; unused with `drive="torque"`.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub kp: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
@@ -120,6 +125,9 @@ impl SimOptions {
             a.coulomb_velocity = spec::positive("coulomb_velocity", x)?;
         }
         non_negative("armature", k.armature, &mut a.armature)?;
+        if let Some(d) = &k.drive {
+            a.drive = [Drive::Torque, Drive::Position][spec::choice("drive", d, &Drive::NAMES)?];
+        }
         non_negative("kp", k.kp, &mut a.kp)?;
         non_negative("kd", k.kd, &mut a.kd)?;
         non_negative("gyro_noise", k.gyro_noise, &mut o.gyro_noise)?;
@@ -155,6 +163,7 @@ impl SimOptions {
             armature: Some(a.armature),
             torque_limits: Some(a.torque_limits),
             speed_torque: Some(a.speed_torque),
+            drive: Some(a.drive.name().to_string()),
             kp: Some(a.kp),
             kd: Some(a.kd),
             gyro_noise: Some(self.gyro_noise),
@@ -167,7 +176,7 @@ impl SimOptions {
 }
 
 /// The header of [`SimState::to_bytes`]: the format's name and version.
-const MAGIC: &[u8; 8] = b"FBSIMST2";
+const MAGIC: &[u8; 8] = b"FBSIMST3";
 
 impl SimState {
     /// The state as bytes: a header, then the state in postcard's serde format (floats as their bits).
@@ -196,14 +205,17 @@ mod tests {
     #[test]
     fn options_round_trip_and_bad_values_name_their_keyword() {
         assert_eq!(SimOptions::from_kwargs(&SimKwargs::default()).unwrap(), SimOptions::default());
-        let k = SimKwargs { ground_tilt: Some(0.1), ground_offset: Some(0.02), kp: Some(5.0), seed: Some(7), ..Default::default() };
+        let k = SimKwargs { ground_tilt: Some(0.1), ground_offset: Some(0.02), drive: Some("position".into()), kp: Some(5.0), seed: Some(7), ..Default::default() };
         let o = SimOptions::from_kwargs(&k).unwrap();
         assert_eq!(SimOptions::from_kwargs(&o.to_kwargs(0.1)).unwrap(), o);
         let e = SimOptions::from_kwargs(&SimKwargs { coulomb_velocity: Some(0.0), ..Default::default() }).unwrap_err();
         assert_eq!((e.keyword.as_str(), e.message.as_str()), ("coulomb_velocity", "coulomb_velocity must be > 0, got 0"));
         let e = SimOptions::from_kwargs(&SimKwargs { dt: Some(f64::NAN), ..Default::default() }).unwrap_err();
         assert_eq!(e.message, "dt must be finite, got NaN");
-        assert_eq!(SimKwargs::names().len(), 22);
+        assert_eq!(o.actuators.drive, Drive::Position);
+        let e = SimOptions::from_kwargs(&SimKwargs { drive: Some("velocity".into()), ..Default::default() }).unwrap_err();
+        assert_eq!((e.keyword.as_str(), e.message.as_str()), ("drive", "drive must be one of 'torque', 'position', got 'velocity'"));
+        assert_eq!(SimKwargs::names().len(), 23);
     }
 
     #[test]
@@ -225,7 +237,7 @@ mod tests {
         assert_eq!(back.v[0].to_bits(), s.v[0].to_bits());
         assert_eq!(back.to_bytes(), b);
         assert!(!back.contacts.is_empty() && !back.pushes.is_empty());
-        for junk in [&b[..3], &b[..b.len() - 3], b"FBSIMST2"] {
+        for junk in [&b[..3], &b[..b.len() - 3], b"FBSIMST3"] {
             assert!(SimState::from_bytes(junk).unwrap_err().starts_with("not a floatbase SimState"));
         }
         let mut longer = b.clone();

@@ -144,6 +144,198 @@ fn state_snapshots_replay_bit_for_bit() {
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
 
+// --- the position drive -----------------------------------------------------------------------------------
+
+/// One revolute joint about z on a fixed base, its link's COM on the axis (no gravity torque), with
+/// rotational inertia `izz` about the axis; effort limit 5 N·m, velocity limit 100 rad/s.
+fn turntable(izz: f64) -> Model {
+    let urdf = format!(
+        r#"<robot name="turntable"><link name="base"/>
+        <joint name="spin" type="revolute"><parent link="base"/><child link="disc"/><axis xyz="0 0 1"/>
+        <limit lower="-3" upper="3" effort="5" velocity="100"/></joint>
+        <link name="disc"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>"#
+    );
+    Model::from_urdf_str(&urdf, false).unwrap()
+}
+
+fn position_options() -> SimOptions {
+    let mut o = SimOptions { gravity: Vec3::zeros(), ..SimOptions::default() };
+    o.actuators.drive = Drive::Position;
+    o.actuators.coulomb = 0.0; // linear: the analytic response holds
+    o
+}
+
+/// The step response of `I ẍ + c ẋ + kp x = kp` from rest (underdamped, ζ < 1).
+fn second_order_step(kp: f64, c: f64, inertia: f64, t: f64) -> f64 {
+    let wn = (kp / inertia).sqrt();
+    let z = c / (2.0 * (kp * inertia).sqrt());
+    let wd = wn * (1.0 - z * z).sqrt();
+    1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin())
+}
+
+/// The 10 %–90 % rise time, the overshoot (fraction of the step) and the final value of a unit step
+/// response sampled every `dt` (samples at `dt, 2 dt, …`).
+fn step_metrics(x: &[f64], dt: f64) -> (f64, f64, f64) {
+    let first = |level: f64| x.iter().position(|&v| v >= level).unwrap() as f64 * dt;
+    let peak = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    (first(0.9) - first(0.1), peak - 1.0, *x.last().unwrap())
+}
+
+#[test]
+fn a_position_step_follows_the_second_order_response_of_the_gains() {
+    // A heavy disc (0.1 kg·m², e.g. an arm with a load) under the default gains: I = 0.105 kg·m² with the
+    // armature, c = kd + damping = 1.05 N·m·s/rad, kp = 21.1 N·m/rad: ωn = 14.2 rad/s, ζ = 0.35.
+    let izz = 0.1;
+    let o = position_options();
+    let mut sim = Sim::new(turntable(izz), o).unwrap();
+    let a = o.actuators;
+    let (inertia, c) = (izz + a.armature, a.kd + a.damping);
+    let step = 0.1; // kp · 0.1 = 2.1 N·m < 5 N·m, and |q̇| < 2 rad/s: neither limit is reached
+    let n = 2000;
+    let x: Vec<f64> = (0..n).map(|_| { sim.step(&[step]).unwrap(); sim.q()[0] / step }).collect();
+    let theory: Vec<f64> = (1..=n).map(|k| second_order_step(a.kp, c, inertia, k as f64 * o.dt)).collect();
+    let worst = x.iter().zip(&theory).map(|(s, t)| (s - t).abs()).fold(0.0, f64::max);
+    let (rise, overshoot, end) = step_metrics(&x, o.dt);
+    let (rise_t, overshoot_t, end_t) = step_metrics(&theory, o.dt);
+    let (wn, z) = ((a.kp / inertia).sqrt(), c / (2.0 * (a.kp * inertia).sqrt()));
+    assert!((overshoot_t - (-std::f64::consts::PI * z / (1.0 - z * z).sqrt()).exp()).abs() < 1e-3);
+    eprintln!("ζ {z:.3} ωn {wn:.2}: worst {worst:.2e}, rise {rise:.4} s (theory {rise_t:.4}), overshoot {overshoot:.4} ({overshoot_t:.4}), end {end:.6} ({end_t:.6})");
+    // The scheme is first order: the implicit PD adds ≈ ωn dt / 4 = 0.0035 to ζ, which moves the
+    // overshoot by |d overshoot / dζ| · 0.0035 ≈ 1.2 · 0.0035 ≈ 0.004; allow twice that, and 1 % of the
+    // step along the whole response. Without gravity or Coulomb friction it settles on the target.
+    let tol_z = wn * o.dt / 4.0;
+    let slope = overshoot_t * std::f64::consts::PI / (1.0 - z * z).powf(1.5);
+    assert!(worst < 0.01, "{worst}");
+    assert!((overshoot - overshoot_t).abs() < 2.0 * slope * tol_z, "{overshoot} vs {overshoot_t}");
+    assert!((rise - rise_t).abs() < 0.02 * rise_t, "{rise} vs {rise_t}");
+    assert!((end - 1.0).abs() < 1e-4 && (end_t - 1.0).abs() < 1e-4);
+}
+
+/// From rest (no damping, no friction, so no passive torque), the torque the drive delivered in one step:
+/// `τ = I Δq̇ / dt`.
+fn delivered_torque(sim: &mut Sim, izz: f64, target: f64) -> f64 {
+    sim.reset_to(&[0.0], &[0.0]).unwrap();
+    sim.step(&[target]).unwrap();
+    sim.v()[0] * (izz + sim.options().actuators.armature) / sim.options().dt
+}
+
+#[test]
+fn the_stiffness_caps_the_drive_torque_at_its_fraction_of_the_effort_limit() {
+    let izz = 0.1;
+    let mut o = position_options();
+    o.actuators.damping = 0.0;
+    let mut sim = Sim::new(turntable(izz), o).unwrap();
+    assert_eq!(sim.stiffness(), &[1.0]);
+    // A large error: kp · 2 = 42 N·m is capped at 5 N·m (stiffness 1), 2.5 N·m (0.5), 0 (0).
+    for (s, cap) in [(1.0, 5.0), (0.5, 2.5), (0.0, 0.0), (1.0, 5.0)] {
+        sim.set_stiffness(&[s]).unwrap();
+        let tau = delivered_torque(&mut sim, izz, 2.0);
+        assert!((tau - cap).abs() < 1e-12, "stiffness {s}: {tau}");
+        assert!((delivered_torque(&mut sim, izz, -2.0) + cap).abs() < 1e-12);
+    }
+    // A small error stays below the cap: from rest the implicit PD gives kp e / (1 + dt (kd + dt kp / 2) / I).
+    sim.set_stiffness(&[0.5]).unwrap();
+    let a = o.actuators;
+    let expected = a.kp * 0.05 / (1.0 + o.dt * (a.kd + 0.5 * o.dt * a.kp) / (izz + a.armature));
+    assert!((delivered_torque(&mut sim, izz, 0.05) - expected).abs() < 1e-12);
+    // Bad values change nothing.
+    assert!(sim.set_stiffness(&[1.5]).is_err() && sim.set_stiffness(&[f64::NAN]).is_err() && sim.set_stiffness(&[0.5, 0.5]).is_err());
+    assert_eq!(sim.stiffness(), &[0.5]);
+    let mut torque = Sim::new(turntable(izz), SimOptions::default()).unwrap();
+    assert!(torque.set_stiffness(&[0.5]).is_err());
+}
+
+#[test]
+fn a_continuous_joint_turns_to_its_target_the_shorter_way() {
+    let urdf = r#"<robot name="wheel"><link name="base"/>
+        <joint name="spin" type="continuous"><parent link="base"/><child link="disc"/><axis xyz="0 0 1"/><limit effort="5" velocity="100"/></joint>
+        <link name="disc"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>"#;
+    let mut sim = Sim::new(Model::from_urdf_str(urdf, false).unwrap(), position_options()).unwrap();
+    sim.reset_to(&[3.0f64.cos(), 3.0f64.sin()], &[0.0]).unwrap();
+    assert!((sim.targets()[0] - 3.0).abs() < 1e-12);
+    sim.step(&[-3.0]).unwrap();
+    assert!(sim.v()[0] > 0.0); // through π, 0.28 rad, not back through 0, 6 rad
+    for _ in 0..1000 {
+        sim.step(&[-3.0]).unwrap();
+    }
+    let angle = sim.q()[1].atan2(sim.q()[0]);
+    assert!((angle + 3.0).abs() < 1e-3, "{angle}");
+}
+
+#[test]
+fn stiffness_zero_leaves_the_joints_free_as_zero_torque_does() {
+    let mut o = SimOptions::default();
+    let mut limp = Sim::new(nao(), o).unwrap();
+    o.actuators.drive = Drive::Position;
+    let mut free = Sim::new(nao(), o).unwrap();
+    for sim in [&mut limp, &mut free] {
+        sim.reset_standing().unwrap();
+    }
+    free.set_stiffness(&vec![0.0; free.nu()]).unwrap();
+    let mut rng = Rng::new(5);
+    for _ in 0..1500 {
+        let targets: Vec<f64> = (0..free.nu()).map(|_| rng.range(-1.0, 1.0)).collect();
+        free.step(&targets).unwrap();
+        limp.step(&vec![0.0; limp.nu()]).unwrap();
+        assert!(free.q().iter().zip(limp.q()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+    assert!(free.q()[2] < 0.2, "it fell: base height {}", free.q()[2]);
+}
+
+#[test]
+fn position_drive_runs_replay_bit_for_bit_with_their_stiffness() {
+    let o = SimOptions { actuators: ActuatorOptions { drive: Drive::Position, ..ActuatorOptions::default() }, fsr_noise: 0.1, ..SimOptions::default() };
+    let run = |sim: &mut Sim, seed: u64| -> Vec<f64> {
+        let mut rng = Rng::new(seed);
+        let base = sim.targets().to_vec();
+        let mut out = Vec::new();
+        for k in 0..400 {
+            if k % 10 == 0 {
+                // A DCM cycle: new targets and stiffness every 10 ms, held in between.
+                let s: Vec<f64> = (0..sim.nu()).map(|_| rng.range(0.3, 1.0)).collect();
+                sim.set_stiffness(&s).unwrap();
+            }
+            let t: Vec<f64> = base.iter().map(|b| b + 0.05 * (k / 10) as f64 * 0.01).collect();
+            sim.step(&t).unwrap();
+            out.extend_from_slice(sim.q());
+            out.extend(sim.fsr());
+        }
+        out
+    };
+    let mut a = Sim::new(nao(), o).unwrap();
+    let mut b = Sim::new(nao(), o).unwrap();
+    a.reset_standing().unwrap();
+    b.reset_standing().unwrap();
+    assert_eq!(run(&mut a, 1), run(&mut b, 1));
+    let snapshot = a.get_state();
+    let first = run(&mut a, 2);
+    a.set_stiffness(&vec![0.1; a.nu()]).unwrap();
+    a.set_state(&snapshot).unwrap();
+    assert_eq!(a.stiffness(), snapshot.stiffness.as_slice());
+    let again = run(&mut a, 2);
+    assert!(first.iter().zip(&again).all(|(x, y)| x.to_bits() == y.to_bits()));
+    let mut bad = snapshot.clone();
+    bad.stiffness[0] = 2.0;
+    assert!(a.set_state(&bad).is_err());
+    bad.stiffness.pop();
+    assert!(a.set_state(&bad).is_err());
+}
+
+#[test]
+fn the_standing_nao_holds_its_posture_under_the_position_drive() {
+    let o = SimOptions { actuators: ActuatorOptions { drive: Drive::Position, ..ActuatorOptions::default() }, ..SimOptions::default() };
+    let mut sim = Sim::new(nao(), o).unwrap();
+    sim.reset_standing().unwrap();
+    let (q0, targets) = (sim.q().to_vec(), sim.targets().to_vec());
+    for _ in 0..5000 {
+        sim.step(&targets).unwrap();
+    }
+    let sag = q0[2] - sim.q()[2];
+    let worst = sim.actuated_dofs().iter().zip(&targets).map(|(&k, t)| (sim.q()[k + 1] - t).abs()).fold(0.0, f64::max);
+    eprintln!("after 5 s: base {sag:.4} m lower, worst joint error {worst:.4} rad, {} contacts", sim.contacts().len());
+    assert!(sag.abs() < 0.02 && worst < 0.15 && sim.contacts().len() >= 8);
+}
+
 // --- options and the model through their setters ---------------------------------------------------------
 
 #[test]

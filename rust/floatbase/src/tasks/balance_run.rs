@@ -95,6 +95,9 @@ pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
 
 /// Runs the task from the simulator's current (standing) state; a sample every `log_every` ticks.
 pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: BalanceGains, log_every: usize) -> Result<BalanceReport, ModelError> {
+    if sim.options().actuators.drive != crate::sim::Drive::Torque {
+        return Err(ModelError::Invalid("the balance controller commands joint torques: it needs a simulator with drive='torque'".into()));
+    }
     let model = sim.model().clone();
     let mut task = BalanceTask::new(&model, sim.q(), params)?;
     let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
