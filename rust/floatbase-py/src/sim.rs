@@ -8,13 +8,13 @@
 
 use crate::args::{self, internal, kwargs, kwargs_dict, spec_error};
 use super::{num, unit_blocks, vector, Model, UnitBlock, UNIT_TOL};
-use floatbase::sim::{self as core, SimError, SimKwargs, SimOptions};
+use floatbase::sim::{self as core, Drive, SimError, SimKwargs, SimOptions};
 use floatbase::spatial::Vec3;
 use floatbase::model::FrameKind;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyList, PyString, PyTuple};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 pyo3::create_exception!(
@@ -75,7 +75,7 @@ fn decode(data: &[u8]) -> PyResult<core::SimState> {
 
 /// An exact snapshot of a simulation (`Sim.get_state()`): configuration, velocity, time, pending pushes,
 /// the last step's contacts (the next step's warm start), the IMU's memory, the noise generator and the
-/// servo targets. `Sim.set_state(state)` replays bit for bit. Picklable; `to_bytes()`/`from_bytes()`.
+/// position drive's targets and stiffness. `Sim.set_state(state)` replays bit for bit. Picklable; `to_bytes()`/`from_bytes()`.
 #[pyclass(module = "floatbase._floatbase", name = "SimState", eq)]
 #[derive(Clone, PartialEq)]
 pub struct SimState {
@@ -162,7 +162,7 @@ impl Sim {
     fn build(py: Python<'_>, model: Py<Model>, config: Config) -> PyResult<Sim> {
         let m = model.borrow(py).model.clone();
         let sim = guarded(|| core::Sim::new(m, config.options))?;
-        let mm = &sim.model;
+        let mm = sim.model();
         let act_q = sim.actuated_dofs().iter().map(|&k| mm.joints[mm.dof_joint[k]].idx_q + (k - mm.joints[mm.dof_joint[k]].idx_v)).collect();
         let body_names = (0..mm.njoints())
             .map(|j| {
@@ -183,7 +183,7 @@ impl Sim {
     }
 
     fn config_vector<'py>(&self, obj: &Bound<'py, PyAny>, name: &str) -> PyResult<super::Vector<'py>> {
-        let q = vector(obj, name, self.sim.model.nq)?;
+        let q = vector(obj, name, self.sim.model().nq)?;
         let s = q.slice();
         for b in &self.units {
             let n = s[b.start..b.start + b.len].iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -197,13 +197,16 @@ impl Sim {
     /// Checks a snapshot against this simulator's model, so that restoring it cannot make a step index
     /// out of bounds.
     fn check_state(&self, s: &core::SimState) -> PyResult<()> {
-        let m = &self.sim.model;
+        let m = self.sim.model();
         let bad = |what: String| Err(PyValueError::new_err(format!("the state does not belong to this simulator's model: {what}")));
         if s.q.len() != m.nq || s.v.len() != m.nv {
             return bad(format!("q and v have {} and {} entries, the model {} and {}", s.q.len(), s.v.len(), m.nq, m.nv));
         }
-        if !s.targets.is_empty() && s.targets.len() != self.sim.nu() {
-            return bad(format!("{} servo targets for {} actuated coordinates", s.targets.len(), self.sim.nu()));
+        if s.targets.len() != self.sim.nu() || s.stiffness.len() != self.sim.nu() {
+            return bad(format!("{} targets and {} stiffnesses for {} actuators", s.targets.len(), s.stiffness.len(), self.sim.nu()));
+        }
+        if !s.stiffness.iter().all(|x| (0.0..=1.0).contains(x)) {
+            return bad("a stiffness outside [0, 1]".into());
         }
         if s.pushes.iter().any(|p| p.joint == 0 || p.joint >= m.njoints() || p.steps_left == 0) {
             return bad("a push on a body it does not have".into());
@@ -292,10 +295,11 @@ impl Sim {
 
     fn __repr__(&self) -> String {
         format!(
-            "floatbase.Sim(model='{}', dt={}, friction={}, time={}, contacts={})",
-            self.sim.model.name,
-            num(self.sim.options.dt),
-            num(self.sim.options.friction),
+            "floatbase.Sim(model='{}', drive='{}', dt={}, friction={}, time={}, contacts={})",
+            self.sim.model().name,
+            self.sim.options().actuators.drive.name(),
+            num(self.sim.options().dt),
+            num(self.sim.options().friction),
             num(self.sim.time()),
             self.sim.contacts().len()
         )
@@ -303,11 +307,12 @@ impl Sim {
 
     /// Puts the robot at `q, v` (`v` defaults to zeros) at time 0, with no contacts and no pushes;
     /// without `q`, standing at rest (the NAO's standing posture, the lowest points on the ground).
-    /// The servo targets become the new posture. `seed` (optional) restarts the sensor noise.
+    /// The position drive's targets become the new posture (the stiffness is kept). `seed` (optional)
+    /// restarts the sensor noise.
     #[pyo3(signature = (q = None, v = None, *, seed = None))]
     fn reset(&mut self, q: Option<&Bound<'_, PyAny>>, v: Option<&Bound<'_, PyAny>>, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let seed = seed.map(args::seed).transpose()?;
-        let nv = self.sim.model.nv;
+        let nv = self.sim.model().nv;
         let v = match v {
             Some(v) => Some(vector(v, "v", nv)?.slice().to_vec()),
             None => None,
@@ -335,33 +340,34 @@ impl Sim {
         })
     }
 
-    /// Steps `n` times (default 1) with the actuator torques `tau` (`nu`,) — zeros when omitted — clipped
-    /// to the torque limits inside. Raises `SimulationDiverged` if a step diverges (the state stays at
-    /// the last finite one). With `n > 1` the GIL is released during the batch.
+    /// Steps `n` times (default 1) with the actuator command `tau` (`nu`,), the same for every step:
+    /// with `drive="torque"` joint torques (N·m), zeros when omitted, clipped to the torque limits inside;
+    /// with `drive="position"` joint position targets (rad), the held `targets` when omitted (after a reset
+    /// the reset posture). Raises `SimulationDiverged` if a step diverges (the state stays at the last
+    /// finite one). With `n > 1` the GIL is released during the batch.
     #[pyo3(signature = (tau = None, n = 1))]
     fn step(&mut self, py: Python<'_>, tau: Option<&Bound<'_, PyAny>>, n: i64) -> PyResult<()> {
         if n < 0 {
             return Err(PyValueError::new_err(format!("n must be >= 0, got {n}")));
         }
         let nu = self.sim.nu();
+        let position = self.sim.options().actuators.drive == Drive::Position;
         let sim = &mut self.sim;
-        match tau {
+        let u = match tau {
             Some(t) => {
-                let t = vector(t, "tau", nu)?;
+                let t = vector(t, if position { "targets" } else { "tau" }, nu)?;
                 if n == 1 {
                     return guarded(|| sim.step(t.slice()));
                 }
-                let t = t.slice().to_vec();
-                py.detach(|| guarded(|| (0..n).try_for_each(|_| sim.step(&t))))
+                t.slice().to_vec()
             }
-            None => {
-                let t = vec![0.0; nu];
-                if n == 1 {
-                    return guarded(|| sim.step(&t));
-                }
-                py.detach(|| guarded(|| (0..n).try_for_each(|_| sim.step(&t))))
-            }
+            None if position => sim.targets().to_vec(),
+            None => vec![0.0; nu],
+        };
+        if n == 1 {
+            return guarded(|| sim.step(&u));
         }
+        py.detach(|| guarded(|| (0..n).try_for_each(|_| sim.step(&u))))
     }
 
     /// `q` lowered or raised along the ground normal so that its lowest collision point touches the
@@ -382,7 +388,7 @@ impl Sim {
             .cast::<PyString>()
             .map_err(|_| PyValueError::new_err("body must be a link or frame name (str)"))?
             .to_str()?;
-        let m = &self.sim.model;
+        let m = self.sim.model();
         let fid = m.frame_id(name).map_err(|_| PyValueError::new_err(format!("unknown body '{name}': not a frame of the model")))?;
         let joint = m.frames[fid].parent_joint;
         if joint == 0 {
@@ -395,12 +401,41 @@ impl Sim {
         guarded(|| sim.push(joint, j, duration))
     }
 
-    /// Sets the position-servo targets (`nu`,), in `actuated_joint_names` order, used when `kp` or `kd`
-    /// is non-zero; `reset` sets them to the reset posture.
-    fn set_targets(&mut self, q_targets: &Bound<'_, PyAny>) -> PyResult<()> {
-        let t = vector(q_targets, "q_targets", self.sim.nu())?;
+    /// Sets the position drive's stiffness (`drive="position"` only): one number in [0, 1] for every
+    /// actuator, or (`nu`,) of them in `actuated_joint_names` order — the fraction of each joint's effort
+    /// limit its PD may use, as the NAO's stiffness. Held until changed (resets keep it); part of the
+    /// state. 1 by default.
+    fn set_stiffness(&mut self, stiffness: &Bound<'_, PyAny>) -> PyResult<()> {
+        let nu = self.sim.nu();
+        // A number (also a numpy scalar or 0-d array) is every actuator's.
+        let s = if stiffness.is_instance_of::<PyBool>() || stiffness.extract::<f64>().is_ok() {
+            vec![args::real(stiffness, "stiffness")?; nu]
+        } else {
+            vector(stiffness, "stiffness", nu)?.slice().to_vec()
+        };
+        if let Some(x) = s.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(PyValueError::new_err(format!("stiffness must be in [0, 1], got {}", num(*x))));
+        }
         let sim = &mut self.sim;
-        guarded(|| sim.set_targets(t.slice()))
+        guarded(|| sim.set_stiffness(&s))
+    }
+
+    /// Changes options after construction, validated as `Sim(model, **options)` validates them: the
+    /// given keywords replace theirs, the others keep their values (`None`: the default). On an error
+    /// (`TypeError` for an unknown keyword, `ValueError` naming a bad value) nothing changes. Gravity
+    /// applies to the simulated model at once; a changed `seed` restarts the sensor noise.
+    #[pyo3(signature = (**options))]
+    fn set_options(&mut self, py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let _: SimKwargs = kwargs(py, "Sim.set_options", options, &[])?;
+        let merged = self.config.to_dict(py)?;
+        if let Some(o) = options {
+            merged.update(o.as_mapping())?;
+        }
+        let config = Config::parse(py, Some(&merged))?;
+        let sim = &mut self.sim;
+        guarded(|| sim.set_options(config.options))?;
+        self.config = config;
+        Ok(())
     }
 
     /// Restarts the sensor-noise stream from `seed`.
@@ -429,7 +464,7 @@ impl Sim {
     /// the world force of the ground on the robot (N), `distance` (m, negative when penetrating).
     /// Speculative contacts (within `contact_margin` above the ground) are listed with zero force.
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
-        let m = &self.sim.model;
+        let m = self.sim.model();
         let out = PyList::empty(py);
         for c in self.sim.contacts() {
             let d = PyDict::new(py);
@@ -513,38 +548,38 @@ impl Sim {
     }
     #[getter]
     fn nq(&self) -> usize {
-        self.sim.model.nq
+        self.sim.model().nq
     }
     #[getter]
     fn nv(&self) -> usize {
-        self.sim.model.nv
+        self.sim.model().nv
     }
     /// Time step (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.sim.options.dt
+        self.sim.options().dt
     }
     /// Coulomb friction coefficient with the ground.
     #[getter]
     fn friction(&self) -> f64 {
-        self.sim.options.friction
+        self.sim.options().friction
     }
     /// Gravity (3,).
     #[getter]
     fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        Self::vec3_out(py, &self.sim.options.gravity)
+        Self::vec3_out(py, &self.sim.options().gravity)
     }
     /// The ground's unit normal (3,) (pointing out of the ground).
     #[getter]
     fn ground_normal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        Self::vec3_out(py, &self.sim.options.ground.normal)
+        Self::vec3_out(py, &self.sim.options().ground.normal)
     }
     /// The `Model` the simulator was built from (the simulator steps its own copy of it).
     #[getter]
     fn model(&self, py: Python<'_>) -> Py<Model> {
         self.model.clone_ref(py)
     }
-    /// Every option as the keyword arguments of `Sim(model, **sim.options)`.
+    /// Every option as the keyword arguments of `Sim(model, **sim.options())`.
     #[getter]
     fn options<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.config.to_dict(py)
@@ -552,7 +587,7 @@ impl Sim {
     /// The joint of each entry of `tau` (`nu` names).
     #[getter]
     fn actuated_joint_names(&self) -> Vec<String> {
-        let m = &self.sim.model;
+        let m = self.sim.model();
         self.sim.actuated_dofs().iter().map(|&k| m.joints[m.dof_joint[k]].name.clone()).collect()
     }
     /// The `v` index of each entry of `tau`, (nu,).
@@ -565,10 +600,21 @@ impl Sim {
     fn actuated_q_indices(&self) -> Vec<usize> {
         self.act_q.clone()
     }
-    /// The current servo targets, (nu,).
+    /// The position drive's targets, (nu,) (a copy): the last targets stepped with `drive="position"`,
+    /// the reset posture after a reset.
     #[getter]
     fn targets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_vec(py, self.sim.get_state().targets)
+        PyArray1::from_slice(py, self.sim.targets())
+    }
+    /// The position drive's stiffness per actuator, (nu,) (a copy), each in [0, 1].
+    #[getter]
+    fn stiffness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.sim.stiffness())
+    }
+    /// What `step` takes: `"torque"` (joint torques) or `"position"` (joint position targets).
+    #[getter]
+    fn drive(&self) -> &'static str {
+        self.sim.options().actuators.drive.name()
     }
     /// Names of the `fsr()` readings.
     #[getter]

@@ -33,7 +33,7 @@ mod constraints;
 pub mod sensors;
 mod spec;
 
-pub use actuators::ActuatorOptions;
+pub use actuators::{ActuatorOptions, Drive};
 pub use spec::SimKwargs;
 
 use crate::algorithms::momentum::momentum_from_composites;
@@ -42,7 +42,7 @@ use crate::contact::solver::{self, Block, Settings};
 use crate::contact::{detect, Contact, Ground};
 use crate::model::{Data, JointKind, Model, ModelError};
 use crate::rng::Rng;
-use crate::spatial::{Force, Mat3, Motion, Vec3, SE3};
+use crate::spatial::{Force, Inertia, Mat3, Motion, Vec3, SE3};
 use std::fmt;
 
 /// Simulation settings.
@@ -87,6 +87,51 @@ impl Default for SimOptions {
             fsr_noise: 0.0,
             seed: 0,
         }
+    }
+}
+
+impl SimOptions {
+    /// Checks every value: what [`Sim::new`] and [`Sim::set_options`] accept (an error naming the option).
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |m: String| Err(SimError::Invalid(m));
+        if !(self.dt > 0.0 && self.dt.is_finite()) {
+            return bad(format!("dt must be positive and finite, got {}", self.dt));
+        }
+        let a = &self.actuators;
+        for (name, x) in [
+            ("friction", self.friction),
+            ("contact_margin", self.contact_margin),
+            ("damping", a.damping),
+            ("coulomb", a.coulomb),
+            ("armature", a.armature),
+            ("kp", a.kp),
+            ("kd", a.kd),
+            ("gyro_noise", self.gyro_noise),
+            ("accelerometer_noise", self.accelerometer_noise),
+            ("fsr_noise", self.fsr_noise),
+            ("solver_tolerance", self.solver.tolerance),
+        ] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return bad(format!("{name} must be a finite number >= 0, got {x}"));
+            }
+        }
+        if !(a.coulomb_velocity > 0.0 && a.coulomb_velocity.is_finite()) {
+            return bad(format!("coulomb_velocity must be positive and finite, got {}", a.coulomb_velocity));
+        }
+        if !(0.0..=1.0).contains(&self.stabilization) {
+            return bad(format!("stabilization must be in [0, 1], got {}", self.stabilization));
+        }
+        if self.solver.max_iterations == 0 {
+            return bad("solver_iterations must be at least 1".into());
+        }
+        if !self.gravity.iter().all(|x| x.is_finite()) {
+            return bad("gravity must be finite".into());
+        }
+        let nrm = self.ground.normal.norm();
+        if !((nrm - 1.0).abs() < 1e-9) || !self.ground.offset.is_finite() {
+            return bad(format!("the ground normal must be a unit vector and its offset finite, got norm {nrm}, offset {}", self.ground.offset));
+        }
+        Ok(())
     }
 }
 
@@ -146,15 +191,21 @@ pub struct SimState {
     pub warm: Vec<(usize, u8, [f64; 3])>,
     pub imu: sensors::ImuState,
     pub rng: Rng,
-    /// Position-servo targets of the actuated coordinates (`nu`).
+    /// The position drive's targets (`nu`, in `actuated_dofs` order): the last command of a step with
+    /// [`Drive::Position`], the reset posture after a reset.
     pub targets: Vec<f64>,
+    /// The position drive's stiffness per actuator (`nu`, each in [0, 1]; 1 by default), set with
+    /// [`Sim::set_stiffness`] and held until changed (a reset keeps it).
+    pub stiffness: Vec<f64>,
 }
 
 /// A model on the ground with its state and all scratch space.
 #[derive(Clone, Debug)]
 pub struct Sim {
-    pub model: Model,
-    pub options: SimOptions,
+    /// Private: set through [`Sim::set_options`] and [`Sim::set_inertia`], which validate and keep the
+    /// model's gravity the options'.
+    model: Model,
+    options: SimOptions,
     data: Data,
     state: SimState,
     actuated: Vec<usize>,
@@ -278,24 +329,7 @@ impl Couplings {
 impl Sim {
     /// A simulator of `model` at rest in its neutral configuration.
     pub fn new(mut model: Model, options: SimOptions) -> Result<Sim, SimError> {
-        if !(options.dt > 0.0 && options.dt.is_finite()) {
-            return Err(SimError::Invalid(format!("dt must be positive and finite, got {}", options.dt)));
-        }
-        if !(options.friction >= 0.0 && options.friction.is_finite()) {
-            return Err(SimError::Invalid(format!("friction must be a finite number >= 0, got {}", options.friction)));
-        }
-        if !(0.0..=1.0).contains(&options.stabilization) {
-            return Err(SimError::Invalid(format!("stabilization must be in [0, 1], got {}", options.stabilization)));
-        }
-        for (name, x) in [("gyro_noise", options.gyro_noise), ("accelerometer_noise", options.accelerometer_noise), ("fsr_noise", options.fsr_noise)] {
-            if !(x >= 0.0 && x.is_finite()) {
-                return Err(SimError::Invalid(format!("{name} must be a finite number >= 0, got {x}")));
-            }
-        }
-        let nrm = options.ground.normal.norm();
-        if !((nrm - 1.0).abs() < 1e-9) {
-            return Err(SimError::Invalid(format!("the ground normal must be a unit vector, got norm {nrm}")));
-        }
+        options.validate()?;
         model.gravity = options.gravity;
         let data = Data::new(&model);
         let actuated = model.actuated_dofs();
@@ -316,6 +350,7 @@ impl Sim {
             imu: sensors::ImuState::default(),
             rng: Rng::new(options.seed),
             targets: Vec::new(),
+            stiffness: vec![1.0; actuated.len()],
         };
         let mut sim = Sim {
             model,
@@ -352,8 +387,73 @@ impl Sim {
     pub fn nu(&self) -> usize {
         self.actuated.len()
     }
+    /// The coordinate (`v` index) of each actuator: actuator `i` drives coordinate `actuated_dofs()[i]`.
     pub fn actuated_dofs(&self) -> &[usize] {
         &self.actuated
+    }
+    /// The simulated model (with the options' gravity).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    pub fn options(&self) -> &SimOptions {
+        &self.options
+    }
+    /// Replaces the options, checked as [`Sim::new`] checks them (on an error nothing changes); the
+    /// model's gravity becomes the new options', and a changed `seed` restarts the sensor noise as
+    /// [`Sim::seed`] does. The state is kept.
+    pub fn set_options(&mut self, options: SimOptions) -> Result<(), SimError> {
+        options.validate()?;
+        let reseed = options.seed != self.options.seed;
+        self.options = options;
+        self.model.gravity = options.gravity;
+        if reseed {
+            self.seed(options.seed);
+        }
+        Ok(())
+    }
+    /// Sets the inertia of the body of joint `joint` (in that joint's frame), e.g. to randomize masses:
+    /// a finite mass > 0 with a finite centre of mass and a rotational inertia about it that is
+    /// symmetric and positive semi-definite (on an error nothing changes).
+    pub fn set_inertia(&mut self, joint: usize, inertia: Inertia) -> Result<(), SimError> {
+        if joint == 0 || joint >= self.model.njoints() {
+            return Err(SimError::Invalid(format!("no body of joint {joint} (joints 1 to {})", self.model.njoints() - 1)));
+        }
+        let i = inertia.rot_com();
+        let finite = inertia.mass.is_finite() && inertia.h.iter().chain(inertia.rot_o.iter()).all(|x| x.is_finite());
+        let symmetric = (i - i.transpose()).amax() <= 1e-12 * i.amax().max(f64::MIN_POSITIVE);
+        let psd = symmetric && i.symmetric_eigenvalues().min() >= -1e-12 * i.trace().abs();
+        if !(finite && inertia.mass > 0.0 && psd) {
+            return Err(SimError::Invalid(format!(
+                "the inertia of joint {joint}'s body must have a finite mass > 0 and a symmetric positive semi-definite rotational inertia, got mass {}",
+                inertia.mass
+            )));
+        }
+        self.model.inertias[joint] = inertia;
+        Ok(())
+    }
+    /// The position drive's targets (see [`SimState::targets`]): `step(sim.targets().to_vec())` holds them.
+    pub fn targets(&self) -> &[f64] {
+        &self.state.targets
+    }
+    /// The position drive's stiffness per actuator, in [0, 1].
+    pub fn stiffness(&self) -> &[f64] {
+        &self.state.stiffness
+    }
+    /// Sets the position drive's stiffness per actuator (`nu` numbers in [0, 1], in `actuated_dofs`
+    /// order): the fraction of each joint's effort limit its PD may use, as the NAO's stiffness is. Held
+    /// until changed, resets included; part of the state. Only with [`Drive::Position`].
+    pub fn set_stiffness(&mut self, stiffness: &[f64]) -> Result<(), SimError> {
+        if self.options.actuators.drive != Drive::Position {
+            return Err(SimError::Invalid("the stiffness is the position drive's: this simulator has drive='torque'".into()));
+        }
+        if stiffness.len() != self.actuated.len() {
+            return Err(SimError::Invalid(format!("stiffness must have {} entries, got {}", self.actuated.len(), stiffness.len())));
+        }
+        if let Some(x) = stiffness.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(SimError::Invalid(format!("stiffness must be in [0, 1], got {x}")));
+        }
+        self.state.stiffness.copy_from_slice(stiffness);
+        Ok(())
     }
     pub fn q(&self) -> &[f64] {
         &self.state.q
@@ -377,6 +477,13 @@ impl Sim {
     pub fn set_state(&mut self, state: &SimState) -> Result<(), SimError> {
         if state.q.len() != self.model.nq || state.v.len() != self.model.nv {
             return Err(SimError::Invalid("the state belongs to another model".into()));
+        }
+        let nu = self.actuated.len();
+        if state.targets.len() != nu || state.stiffness.len() != nu {
+            return Err(SimError::Invalid(format!("the state has {} targets and {} stiffnesses for {nu} actuators", state.targets.len(), state.stiffness.len())));
+        }
+        if !state.targets.iter().all(|x| x.is_finite()) || !state.stiffness.iter().all(|x| (0.0..=1.0).contains(x)) {
+            return Err(SimError::Invalid("the state's targets must be finite and its stiffnesses in [0, 1]".into()));
         }
         self.state.clone_from(state);
         Ok(())
@@ -449,16 +556,6 @@ impl Sim {
         }
     }
 
-    /// Sets the position-servo targets (`nu` angles, in `actuated_dofs` order); see `ActuatorOptions::kp`.
-    pub fn set_targets(&mut self, targets: &[f64]) -> Result<(), SimError> {
-        if targets.len() != self.actuated.len() || targets.iter().any(|x| !x.is_finite()) {
-            return Err(SimError::Invalid(format!("targets must be {} finite numbers", self.actuated.len())));
-        }
-        self.state.targets.clear();
-        self.state.targets.extend_from_slice(targets);
-        Ok(())
-    }
-
     /// Restarts the sensor-noise stream from `seed`.
     pub fn seed(&mut self, seed: u64) {
         self.options.seed = seed;
@@ -485,7 +582,7 @@ impl Sim {
         self.state.imu.initialized = false;
         self.state.targets.clear();
         for &k in &self.actuated {
-            self.state.targets.push(q[self.model.joints[self.model.dof_joint[k]].idx_q]);
+            self.state.targets.push(coordinate_position(&self.model, q, k));
         }
         Ok(())
     }
@@ -533,13 +630,17 @@ impl Sim {
         Ok(())
     }
 
-    /// One time step with actuator commands `tau` (`nu` entries, in `actuated_dofs` order).
-    pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
-        if tau.len() != self.actuated.len() {
-            return Err(SimError::Invalid(format!("tau must have {} entries, got {}", self.actuated.len(), tau.len())));
+    /// One time step with the actuator command `u` (`nu` entries, in `actuated_dofs` order): joint torques
+    /// (N·m) with [`Drive::Torque`], joint position targets (rad) with [`Drive::Position`] — kept as
+    /// [`Sim::targets`], so a caller holds them between control updates by passing them again.
+    pub fn step(&mut self, u: &[f64]) -> Result<(), SimError> {
+        let position = self.options.actuators.drive == Drive::Position;
+        let name = if position { "targets" } else { "tau" };
+        if u.len() != self.actuated.len() {
+            return Err(SimError::Invalid(format!("{name} must have {} entries, got {}", self.actuated.len(), u.len())));
         }
-        if let Some(k) = tau.iter().position(|x| !x.is_finite()) {
-            return Err(SimError::Invalid(format!("tau[{k}] is not finite")));
+        if let Some(k) = u.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::Invalid(format!("{name}[{k}] is not finite")));
         }
         let dt = self.options.dt;
         let nv = self.model.nv;
@@ -554,16 +655,19 @@ impl Sim {
         let h_before = if floating { momentum_from_composites(model, data, &st.v) } else { Force::zero() };
         data.mass_factor.copy_from(&data.mass_matrix);
         self.tau_full.iter_mut().for_each(|x| *x = 0.0);
-        let servo = (act.kp != 0.0 || act.kd != 0.0) && st.targets.len() == tau.len();
+        // Actuator i drives coordinate k = actuated[i]: its torque, and the slopes in q̇ (passive, and the
+        // position drive's while unsaturated) that the step treats implicitly on M's diagonal.
         for (i, &k) in self.actuated.iter().enumerate() {
             let qd = st.v[k];
             let (passive, slope) = act.passive(qd);
-            let mut command = tau[i];
-            if servo {
-                command += act.kp * (st.targets[i] - st.q[model.joints[model.dof_joint[k]].idx_q]) - act.kd * qd;
-            }
-            self.tau_full[k] = act.saturate(model, k, command, qd) + passive;
-            data.mass_factor[(k, k)] += act.armature + dt * slope;
+            let (tau, drive_slope) = if position {
+                let error = coordinate_error(model, &st.q, k, u[i]);
+                act.position_drive(model, k, dt, error, qd, st.stiffness[i])
+            } else {
+                (act.saturate(model, k, u[i], qd), 0.0)
+            };
+            self.tau_full[k] = tau + passive;
+            data.mass_factor[(k, k)] += act.armature + dt * (slope + drive_slope);
         }
         cholesky::factor(model, &mut data.mass_factor);
 
@@ -724,6 +828,9 @@ impl Sim {
         }
         st.q.copy_from_slice(&self.q_next);
         st.v.copy_from_slice(&self.v_free);
+        if position {
+            st.targets.copy_from_slice(u);
+        }
         std::mem::swap(&mut st.warm, &mut self.new_warm);
         std::mem::swap(&mut st.contacts, &mut self.new_contacts);
         st.time = (st.steps + 1) as f64 * dt;
@@ -741,6 +848,28 @@ impl Sim {
             st.imu.update(vp, dt);
         }
         Ok(())
+    }
+}
+
+/// The position of coordinate `k` in `q`: the joint angle or displacement (a continuous joint's angle
+/// in (−π, π], from its `[cos θ, sin θ]`).
+fn coordinate_position(model: &Model, q: &[f64], k: usize) -> f64 {
+    let j = &model.joints[model.dof_joint[k]];
+    match j.kind {
+        JointKind::RevoluteUnbounded(_) => q[j.idx_q + 1].atan2(q[j.idx_q]),
+        _ => q[j.idx_q + (k - j.idx_v)],
+    }
+}
+
+/// `target − position` of coordinate `k`, the shorter way round for a continuous joint.
+fn coordinate_error(model: &Model, q: &[f64], k: usize, target: f64) -> f64 {
+    let e = target - coordinate_position(model, q, k);
+    match model.joints[model.dof_joint[k]].kind {
+        JointKind::RevoluteUnbounded(_) => {
+            let tau = std::f64::consts::TAU;
+            e - tau * (e / tau).round()
+        }
+        _ => e,
     }
 }
 
