@@ -944,7 +944,7 @@ impl BalanceController {
         let (q, v) = (self.m.config(q, "q")?, self.m.tangent(v, "v")?);
         let mut targets = BalanceTargets { com: vec3(com, "com")?, com_vel: vec3_or_zero(com_vel, "com_vel")?, joints: Vec::new(), frames: Vec::new() };
         let dt = dt_arg(dt)?;
-        let names = self.ctrl.contacts.names.clone();
+        let names = self.ctrl.contacts().names.clone();
         let mut flags = vec![true; names.len()];
         if let Some(c) = contacts.filter(|c| !c.is_none()) {
             if let Ok(d) = c.cast::<PyDict>() {
@@ -988,9 +988,9 @@ impl BalanceController {
         if rows > actuated(model) {
             return err("contacts, joints and frames constrain more coordinates than the model has joints");
         }
+        let inputs = ctl::ControlInputs::new(&targets, &flags, dt);
         let ctrl = &mut self.ctrl;
-        ctrl.contacts.active.copy_from_slice(&flags);
-        let tau = guard(|| ctrl.compute(q.slice(), v.slice(), &targets, dt).tau.as_slice().to_vec())?;
+        let tau = guard(|| ctrl.compute(q.slice(), v.slice(), &inputs).map(|s| s.tau.as_slice().to_vec()))?.map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyArray1::from_vec(py, tau))
     }
 
@@ -1033,7 +1033,8 @@ impl BalanceController {
     #[getter]
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (n, a) in self.ctrl.contacts.names.iter().zip(&self.ctrl.contacts.active) {
+        let set = self.ctrl.contacts();
+        for (n, a) in set.names.iter().zip(&set.active) {
             d.set_item(n, *a)?;
         }
         Ok(d)

@@ -2,7 +2,7 @@
 //! PD, QR law with force distribution), in double and single support.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use floatbase::control::{BalanceController, BalanceGains, ContactSet};
+use floatbase::control::{BalanceController, BalanceGains, ContactSet, ControlInputs};
 use floatbase::model::nao::nao;
 use floatbase::sim::{Sim, SimOptions};
 use floatbase::tasks::BalanceTask;
@@ -16,8 +16,8 @@ fn tick(c: &mut Criterion) {
     let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
     for (name, t) in [("double_support", 1.0), ("single_support", 6.0)] {
         let (_, targets, flags) = task.targets(&model, t, &ctrl.ik.q_des.clone());
-        ctrl.contacts.active.copy_from_slice(&flags);
-        c.bench_function(&format!("balance_controller/{name}"), |b| b.iter(|| ctrl.compute(&q, &v, &targets, 1e-3).tau[0]));
+        let inputs = ControlInputs::new(&targets, &flags, 1e-3);
+        c.bench_function(&format!("balance_controller/{name}"), |b| b.iter(|| ctrl.compute(&q, &v, &inputs).unwrap().tau[0]));
     }
 }
 

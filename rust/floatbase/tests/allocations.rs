@@ -4,7 +4,7 @@
 //! flag is set, so the test harness's other threads (and the other tests of this binary running in
 //! parallel) do not disturb the count.
 
-use floatbase::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet};
+use floatbase::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, ControlInputs};
 use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode};
 use floatbase::model::nao::nao;
 use floatbase::sim::{Sim, SimOptions};
@@ -74,8 +74,7 @@ fn the_controller_tick_does_not_allocate() {
     let (_, single, single_flags) = task.targets(&model, 3.0, &ctrl.ik.q_des.clone());
     assert!(!single.joints.is_empty());
     let tick = |ctrl: &mut BalanceController, sim: &mut Sim, targets: &BalanceTargets, flags: [bool; 2]| {
-        ctrl.contacts.active.copy_from_slice(&flags);
-        let tau = &ctrl.compute(sim.q(), sim.v(), targets, 1e-3).tau;
+        let tau = &ctrl.compute(sim.q(), sim.v(), &ControlInputs::new(targets, &flags, 1e-3)).unwrap().tau;
         assert!(tau.iter().all(|x| x.is_finite()));
     };
     // Warm-up: both contact sets once, with a switch each way.

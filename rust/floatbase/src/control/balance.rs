@@ -46,21 +46,75 @@ pub struct BalanceTargets {
     pub frames: Vec<FrameRow>,
 }
 
-/// Which floating-base inverse dynamics turns `q̈_ref` into torques.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum InverseDynamicsLaw {
+/// Which floating-base inverse dynamics turns `q̈_ref` into torques, with what it reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InverseDynamicsLaw<'a> {
     /// The QR law (no contact forces needed).
     Qr,
-    /// The force-measurement law, fed `BalanceController::measured` (the sole wrenches, as `λ`).
-    ForceMeasurement,
+    /// The force-measurement law, fed the measured wrenches of the active contacts as `λ`: `6 k` entries,
+    /// `[f; n]` per active contact in the contact set's order (world axes, moments about the contact frame).
+    ForceMeasurement { measured: &'a [f64] },
 }
+
+/// Everything one tick of [`BalanceController::compute`] reads besides the measured state: nothing the
+/// caller sets on the controller beforehand, so nothing can be left over from an earlier tick.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlInputs<'a> {
+    pub targets: &'a BalanceTargets,
+    /// Whether each contact (in `ContactSet::names` order) is held this tick.
+    pub active: &'a [bool],
+    pub law: InverseDynamicsLaw<'a>,
+    /// An offset (`nq`) added to the posture the controller holds (a policy's residual on the joints'
+    /// targets); `None`: none.
+    pub posture_offset: Option<&'a [f64]>,
+    /// The tick (s).
+    pub dt: f64,
+}
+
+impl<'a> ControlInputs<'a> {
+    /// The QR law, no posture offset.
+    pub fn new(targets: &'a BalanceTargets, active: &'a [bool], dt: f64) -> ControlInputs<'a> {
+        ControlInputs { targets, active, law: InverseDynamicsLaw::Qr, posture_offset: None, dt }
+    }
+}
+
+/// Inputs [`BalanceController::compute`] rejects (before changing any state).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControlError {
+    /// `q` or `v` of the wrong length.
+    State { name: &'static str, expected: usize, got: usize },
+    /// One flag per contact is needed.
+    ActiveFlags { expected: usize, got: usize },
+    /// The force-measurement law needs `6 k` measured wrench entries for `k` active contacts.
+    MeasuredWrenches { expected: usize, got: usize },
+    PostureOffset { expected: usize, got: usize },
+    /// `dt` must be positive and finite.
+    Dt(f64),
+}
+
+impl std::fmt::Display for ControlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ControlError::State { name, expected, got } => write!(f, "{name} must have {expected} entries, got {got}"),
+            ControlError::ActiveFlags { expected, got } => write!(f, "active: one flag per contact ({expected}) is needed, got {got}"),
+            ControlError::MeasuredWrenches { expected, got } => {
+                write!(f, "measured: the force-measurement law needs the wrenches of the active contacts, {expected} entries (6 per active contact), got {got}")
+            }
+            ControlError::PostureOffset { expected, got } => write!(f, "posture_offset must have {expected} entries, got {got}"),
+            ControlError::Dt(dt) => write!(f, "dt must be a positive finite time, got {dt}"),
+        }
+    }
+}
+
+impl std::error::Error for ControlError {}
 
 /// COG IK + joint PD + QR (or force-measurement) inverse dynamics.
 #[derive(Clone, Debug)]
 pub struct BalanceController {
     pub model: Model,
     pub gains: BalanceGains,
-    pub contacts: ContactSet,
+    /// The contact frames, and which were held at the last `compute` (set from its inputs).
+    contacts: ContactSet,
     pub ik: CogIk,
     data: Data,
     m: DMatrix<f64>,
@@ -86,15 +140,12 @@ pub struct BalanceController {
     /// holds as a contact never carries zero planned load, where any torque error would tilt it on its edge.
     pub min_load_share: f64,
     qr: ContactQr,
-    pub law: InverseDynamicsLaw,
-    /// Measured wrenches of the active contacts (`6 k`), read by the force-measurement law.
-    pub measured: DVector<f64>,
+    /// The force-measurement law's `λ` (a copy of the input wrenches) and its other sizes.
+    measured: DVector<f64>,
+    measured_parked: Vec<DVector<f64>>,
     /// The posture the controller holds (`nq`): the start configuration, then the IK's configuration at
-    /// each change of the contacts.
-    pub posture_nominal: Vec<f64>,
-    /// An offset added to it (`nq`, zero by default: a policy's residual on the joints' targets). The IK's
-    /// posture is set to `posture_nominal + posture_offset` at every tick.
-    pub posture_offset: Vec<f64>,
+    /// each change of the constraints. The IK's posture is set to it plus the tick's posture offset.
+    posture_nominal: Vec<f64>,
 }
 
 impl BalanceController {
@@ -124,10 +175,9 @@ impl BalanceController {
             last_frame_rows: Vec::with_capacity(8),
             min_load_share: 0.15,
             qr: ContactQr::default(),
-            law: InverseDynamicsLaw::Qr,
             measured: DVector::zeros(0),
+            measured_parked: Vec::new(),
             posture_nominal: q0.to_vec(),
-            posture_offset: vec![0.0; q0.len()],
             model,
             gains,
             contacts,
@@ -135,8 +185,8 @@ impl BalanceController {
         }
     }
 
-    /// Back to the state [`BalanceController::new`] gives at `q0` with `gains` (all contacts active, the QR
-    /// law), keeping the model, the contact frames and the scratch buffers (so a restarted controller
+    /// Back to the state [`BalanceController::new`] gives at `q0` with `gains` (all contacts active),
+    /// keeping the model, the contact frames and the scratch buffers (so a restarted controller
     /// allocates nothing on the contact sets it has seen).
     pub fn restart(&mut self, q0: &[f64], gains: BalanceGains) {
         self.gains = gains;
@@ -156,10 +206,48 @@ impl BalanceController {
         self.last.lambda.fill(0.0);
         self.qdd_ref.fill(0.0);
         self.sole_centre = Vec3::new(0.02, 0.0, 0.0);
-        self.law = InverseDynamicsLaw::Qr;
         self.measured.fill(0.0);
         self.posture_nominal.copy_from_slice(q0);
-        self.posture_offset.fill(0.0);
+    }
+
+    /// The contact frames, with the flags of the last `compute` (all active after `new` or `restart`).
+    pub fn contacts(&self) -> &ContactSet {
+        &self.contacts
+    }
+
+    /// The posture the controller holds (`nq`), before the tick's offset.
+    pub fn posture_nominal(&self) -> &[f64] {
+        &self.posture_nominal
+    }
+
+    /// Checks `inputs` against the model and the contact set (nothing is changed).
+    fn check(&self, q: &[f64], v: &[f64], inputs: &ControlInputs) -> Result<(), ControlError> {
+        let model = &self.model;
+        if q.len() != model.nq {
+            return Err(ControlError::State { name: "q", expected: model.nq, got: q.len() });
+        }
+        if v.len() != model.nv {
+            return Err(ControlError::State { name: "v", expected: model.nv, got: v.len() });
+        }
+        if !(inputs.dt > 0.0 && inputs.dt.is_finite()) {
+            return Err(ControlError::Dt(inputs.dt));
+        }
+        let n = self.contacts.frames.len();
+        if inputs.active.len() != n {
+            return Err(ControlError::ActiveFlags { expected: n, got: inputs.active.len() });
+        }
+        if let InverseDynamicsLaw::ForceMeasurement { measured } = inputs.law {
+            let k = 6 * inputs.active.iter().filter(|a| **a).count();
+            if measured.len() != k {
+                return Err(ControlError::MeasuredWrenches { expected: k, got: measured.len() });
+            }
+        }
+        if let Some(o) = inputs.posture_offset {
+            if o.len() != model.nq {
+                return Err(ControlError::PostureOffset { expected: model.nq, got: o.len() });
+            }
+        }
+        Ok(())
     }
 
     /// Restarts the IK at the measured configuration.
@@ -225,8 +313,15 @@ impl BalanceController {
         self.internal.distribute_with_basis(model, &self.jc.m, self.qr.null_basis(), desired, weights, &mut self.last);
     }
 
-    /// Joint torques for the measured state `q, v` at one tick of `dt`.
-    pub fn compute(&mut self, q: &[f64], v: &[f64], targets: &BalanceTargets, dt: f64) -> &IdSolution {
+    /// Joint torques for the measured state `q, v` at one tick, from the tick's `inputs` (the targets,
+    /// the contacts held, the law and its measurements, the posture offset). An input of the wrong size
+    /// is an error, and the controller is left as it was.
+    pub fn compute(&mut self, q: &[f64], v: &[f64], inputs: &ControlInputs) -> Result<&IdSolution, ControlError> {
+        self.check(q, v, inputs)?;
+        let (targets, dt) = (inputs.targets, inputs.dt);
+        if self.contacts.active[..] != inputs.active[..] {
+            self.contacts.active.copy_from_slice(inputs.active);
+        }
         let model = &self.model;
         let nv = model.nv;
         // A change of the constraints (the contacts, or which joints and frames follow trajectories) opens
@@ -243,8 +338,13 @@ impl BalanceController {
             self.last_frame_rows.clear();
             self.last_frame_rows.extend(targets.frames.iter().map(|f| f.frame));
         }
-        for ((p, n), o) in self.ik.posture.iter_mut().zip(&self.posture_nominal).zip(&self.posture_offset) {
-            *p = if *o != 0.0 { n + o } else { *n };
+        match inputs.posture_offset {
+            Some(offset) => {
+                for ((p, n), o) in self.ik.posture.iter_mut().zip(&self.posture_nominal).zip(offset) {
+                    *p = if *o != 0.0 { n + o } else { *n };
+                }
+            }
+            None => self.ik.posture.copy_from_slice(&self.posture_nominal),
         }
         self.rows.clear();
         for &(dof, pos, vel) in &targets.joints {
@@ -276,7 +376,10 @@ impl BalanceController {
         if jc.nrows() > 6 {
             self.distribute();
         }
-        if self.law == InverseDynamicsLaw::ForceMeasurement && self.measured.len() == self.jc.m.nrows() {
+        if let InverseDynamicsLaw::ForceMeasurement { measured } = inputs.law {
+            // (`check` matched its length to the active contacts' rows.)
+            crate::control::workspace::resize_vector(&mut self.measured, &mut self.measured_parked, measured.len());
+            self.measured.copy_from_slice(measured);
             self.force.solve(&self.model, &self.m, &self.h, &self.jc.m, &self.measured, &self.qdd_ref, &mut self.last.tau);
             self.last.lambda.copy_from(&self.measured);
         }
@@ -287,7 +390,7 @@ impl BalanceController {
             let coulomb = if qd.abs() < vs { self.gains.coulomb * qd / vs } else { self.gains.coulomb * qd.signum() };
             *tau += self.gains.damping * qd + coulomb;
         }
-        &self.last
+        Ok(&self.last)
     }
 }
 
@@ -327,11 +430,63 @@ mod tests {
         for (q, com) in [(&q, com), (&q_yaw, yaw * com)] {
             let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), q, BalanceGains::default());
             let targets = BalanceTargets { com, ..Default::default() };
-            tau.push(ctrl.compute(q, &v, &targets, 1e-3).tau.clone());
+            tau.push(ctrl.compute(q, &v, &ControlInputs::new(&targets, &[true, true], 1e-3)).unwrap().tau.clone());
         }
         let diff = (&tau[0] - &tau[1]).amax();
         eprintln!("max |Δτ| under a yaw of 1.2 rad: {diff:.2e} N·m (|τ| up to {:.2})", tau[0].amax());
         assert!(diff < 1e-6, "{diff}");
+    }
+
+    /// The force-measurement law fed the wrenches the QR law planned gives the QR law's torques (both
+    /// satisfy the equations of motion with those wrenches); fed the wrong number of wrenches it is an
+    /// error, not a silent fall back to the QR law, and the controller is left as it was.
+    #[test]
+    fn the_force_law_reads_the_measured_wrenches_it_is_given() {
+        let (sim, mut qr) = standing();
+        let (_, mut force) = standing();
+        let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
+        let com = crate::algorithms::center_of_mass(&qr.model, &mut Data::new(&qr.model), &q) + Vec3::new(0.01, 0.0, 0.0);
+        let targets = BalanceTargets { com, ..Default::default() };
+        let both = [true, true];
+        let planned = qr.compute(&q, &v, &ControlInputs::new(&targets, &both, 1e-3)).unwrap().clone();
+        assert_eq!(planned.lambda.len(), 12);
+        let wrong = ControlInputs { law: InverseDynamicsLaw::ForceMeasurement { measured: &planned.lambda.as_slice()[..6] }, ..ControlInputs::new(&targets, &both, 1e-3) };
+        assert_eq!(force.compute(&q, &v, &wrong).unwrap_err(), ControlError::MeasuredWrenches { expected: 12, got: 6 });
+        let right = ControlInputs { law: InverseDynamicsLaw::ForceMeasurement { measured: planned.lambda.as_slice() }, ..wrong };
+        let tau = force.compute(&q, &v, &right).unwrap().tau.clone();
+        let diff = (&tau - &planned.tau).amax();
+        assert!(diff < 1e-8 * planned.tau.amax().max(1.0), "force law vs QR law: {diff:.2e}");
+        assert_eq!(force.last.lambda, planned.lambda);
+        // One sole held: 6 wrench entries are needed.
+        let one = [true, false];
+        let e = force.compute(&q, &v, &ControlInputs { active: &one, ..right }).unwrap_err();
+        assert_eq!(e, ControlError::MeasuredWrenches { expected: 6, got: 12 });
+        assert!(e.to_string().contains("6 entries"), "{e}");
+        for (bad, want) in [
+            (ControlInputs { active: &[true], ..right }, ControlError::ActiveFlags { expected: 2, got: 1 }),
+            (ControlInputs { posture_offset: Some(&[0.0; 3]), ..right }, ControlError::PostureOffset { expected: q.len(), got: 3 }),
+            (ControlInputs { dt: 0.0, ..right }, ControlError::Dt(0.0)),
+        ] {
+            assert_eq!(force.compute(&q, &v, &bad).unwrap_err(), want);
+        }
+        assert_eq!(force.compute(&q[..5], &v, &right).unwrap_err(), ControlError::State { name: "q", expected: q.len(), got: 5 });
+        assert_eq!(force.contacts().active, vec![true, true], "a rejected tick changes nothing");
+    }
+
+    /// A posture offset moves the posture the IK holds by exactly that offset, for that tick only.
+    #[test]
+    fn the_posture_offset_is_an_input_of_the_tick() {
+        let (sim, mut ctrl) = standing();
+        let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
+        let com = crate::algorithms::center_of_mass(&ctrl.model, &mut Data::new(&ctrl.model), &q);
+        let targets = BalanceTargets { com, ..Default::default() };
+        let mut offset = vec![0.0; q.len()];
+        offset[10] = 0.1;
+        let inputs = ControlInputs { posture_offset: Some(&offset), ..ControlInputs::new(&targets, &[true, true], 1e-3) };
+        ctrl.compute(&q, &v, &inputs).unwrap();
+        assert_eq!(ctrl.ik.posture[10], ctrl.posture_nominal()[10] + 0.1);
+        ctrl.compute(&q, &v, &ControlInputs::new(&targets, &[true, true], 1e-3)).unwrap();
+        assert_eq!(ctrl.ik.posture, ctrl.posture_nominal());
     }
 
     #[test]
@@ -350,7 +505,7 @@ mod tests {
                 joints: vec![],
                 frames: vec![],
             };
-            let tau = ctrl.compute(sim.q(), sim.v(), &targets, 1e-3).tau.clone();
+            let tau = ctrl.compute(sim.q(), sim.v(), &ControlInputs::new(&targets, &[true, true], 1e-3)).unwrap().tau.clone();
             max_tau = max_tau.max(tau.amax());
             sim.step(tau.as_slice()).unwrap();
             let c = crate::algorithms::center_of_mass(&ctrl.model, &mut data, sim.q());

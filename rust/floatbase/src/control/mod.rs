@@ -11,7 +11,7 @@ pub mod inverse_dynamics;
 pub mod osc;
 pub(crate) mod workspace;
 
-pub use balance::{BalanceController, BalanceGains, BalanceTargets, InverseDynamicsLaw};
+pub use balance::{BalanceController, BalanceGains, BalanceTargets, ControlError, ControlInputs, InverseDynamicsLaw};
 pub use cog_ik::{CogIk, FrameRow, JointRow};
 pub use contacts::ContactSet;
 pub use inverse_dynamics::{distribute_internal_forces, force_law, project_consistent, qr_law, ContactQr, IdSolution};

@@ -1,18 +1,16 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
 use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind};
-use crate::algorithms::{center_of_mass, forward_kinematics};
-use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, InverseDynamicsLaw};
+use crate::algorithms::center_of_mass;
+use crate::control::BalanceGains;
 use crate::model::nao::nao;
 use crate::model::{Data, Model};
 use crate::rng::Rng;
 use crate::sim::{Sim, SimError, SimOptions};
 use crate::spatial::{Inertia, Vec3};
-use crate::tasks::balance_run::{convex_hull_into, polygon_margin};
 use crate::tasks::push_recovery::fallen_with_com;
-use crate::tasks::{BalanceTask, BalanceTaskParams, Phase, Side};
-use nalgebra::DVector;
-use std::collections::VecDeque;
+use crate::tasks::support::{normal_load, trunk_cos_tilt, SupportPolygon};
+use crate::tasks::{BalanceTask, BalanceTaskParams, ClosedLoop, Drives, LoopLaw, Phase, Residual, Side, Stand, TickError};
 
 /// The terms of one step's reward (their sum is the reward).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -67,7 +65,9 @@ pub struct NaoEnv {
     pub config: EnvConfig,
     nominal: Model,
     sim: Sim,
-    ctrl: BalanceController,
+    /// The balance controller's loop around `sim` (its drives carry the episode's motor strength and
+    /// latency).
+    lp: ClosedLoop,
     task: Option<BalanceTask>,
     rng: Rng,
     data: Data,
@@ -75,29 +75,22 @@ pub struct NaoEnv {
     next_push: f64,
     scripted: Option<Vec<ScriptedPush>>,
     push_joints: Vec<(String, usize)>,
-    delay: VecDeque<Vec<f64>>,
-    latency: usize,
-    strength: f64,
     com0: Vec3,
     obs: Vec<f32>,
     last_action: Vec<f32>,
-    phase: Phase,
     soles: [usize; 2],
-    /// Effort limits and configuration indices of the actuated joints, in `Sim::actuated_dofs` order.
-    effort_limits: Vec<f64>,
+    /// Configuration indices of the actuated joints, in `Sim::actuated_dofs` order.
     actuated_q: Vec<usize>,
     sole_geoms: [Option<usize>; 2],
     done: bool,
     // Per-step scratch, kept so a control step allocates nothing.
     action: Vec<f64>,
-    spare: Vec<Vec<f64>>,
-    zeros: Vec<f64>,
-    targets: BalanceTargets,
-    measured_parked: Vec<DVector<f64>>,
+    /// The residual of a step: on the torques (`nu`) or on the posture (`nq`).
+    torque_residual: Vec<f64>,
+    posture_residual: Vec<f64>,
     fsr: Vec<f64>,
     q_meas: Vec<f64>,
-    points: Vec<[f64; 2]>,
-    hull: Vec<[f64; 2]>,
+    support: SupportPolygon,
 }
 
 impl NaoEnv {
@@ -117,44 +110,41 @@ impl NaoEnv {
         let soles = [nominal.frame_id("l_sole").map_err(|e| e.to_string())?, nominal.frame_id("r_sole").map_err(|e| e.to_string())?];
         let sole_geoms = ["l_sole", "r_sole"].map(|n| nominal.geometries.iter().position(|g| g.name == n));
         let q0 = sim.q().to_vec();
-        let effort_limits = sim.actuated_dofs().iter().map(|&k| nominal.effort_limit[k]).collect();
         let actuated_q = sim.actuated_dofs().iter().map(|&k| nominal.joints[nominal.dof_joint[k]].idx_q).collect();
-        let ctrl = BalanceController::new(nominal.clone(), ContactSet::nao_feet(&nominal).map_err(|e| e.to_string())?, &q0, BalanceGains::default());
+        // The controller keeps the nominal robot (the simulated one is randomized at each reset).
+        let mut lp = ClosedLoop::new(&sim, BalanceGains::default()).map_err(|e| e.to_string())?;
+        lp.law = match config.base {
+            BaseLaw::Qr => LoopLaw::Qr,
+            BaseLaw::Force => LoopLaw::ForceMeasurement,
+            BaseLaw::None => LoopLaw::Open,
+        };
+        let nu = sim.nu();
         let mut env = NaoEnv {
             data: Data::new(&nominal),
             nominal,
             sim,
-            ctrl,
+            lp,
             task: None,
             rng: Rng::new(0),
             steps: 0,
             next_push: f64::INFINITY,
             scripted: None,
             push_joints,
-            delay: VecDeque::new(),
-            latency: 0,
-            strength: 1.0,
             com0: Vec3::zeros(),
             obs: Vec::new(),
             last_action: Vec::new(),
-            phase: Phase::Pause,
             soles,
-            effort_limits,
             actuated_q,
             sole_geoms,
             done: false,
             action: Vec::new(),
-            spare: Vec::new(),
-            zeros: vec![0.0; q0.len()],
-            targets: BalanceTargets::default(),
-            measured_parked: Vec::new(),
+            torque_residual: vec![0.0; nu],
+            posture_residual: vec![0.0; q0.len()],
             fsr: Vec::new(),
-            q_meas: q0.clone(),
-            points: Vec::new(),
-            hull: Vec::new(),
+            q_meas: q0,
+            support: SupportPolygon::default(),
             config,
         };
-        env.zeros = vec![0.0; env.nu()];
         env.last_action = vec![0.0; env.action_dim()];
         env.reset(Some(0), None)?;
         Ok(env)
@@ -250,8 +240,9 @@ impl NaoEnv {
             self.sim.model.inertias[i] = if scale == 1.0 && offset == Vec3::zeros() { y } else { Inertia::from_com(y.mass * scale, y.com() + offset, y.rot_com() * scale) };
         }
         self.sim.options.friction = self.rng.range(r.friction.0, r.friction.1);
-        self.strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
-        self.latency = if r.latency > 0 { (self.rng.next_u64() % (r.latency as u64 + 1)) as usize } else { 0 };
+        let strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
+        let latency = if r.latency > 0 { (self.rng.next_u64() % (r.latency as u64 + 1)) as usize } else { 0 };
+        self.lp.drives = Drives { strength, clamp: true, latency };
         let noise = self.config.noise.clone();
         self.sim.options.gyro_noise = noise.gyro;
         self.sim.options.accelerometer_noise = noise.accelerometer;
@@ -259,9 +250,8 @@ impl NaoEnv {
         self.sim.seed(self.rng.next_u64());
         self.sim.reset_standing().map_err(|e| e.to_string())?;
         let q = self.sim.q().to_vec();
-        // The controller restarted in place: it keeps the buffers it has sized.
-        self.ctrl.restart(&q, BalanceGains::default());
-        self.ctrl.law = if self.config.base == BaseLaw::Force { InverseDynamicsLaw::ForceMeasurement } else { InverseDynamicsLaw::Qr };
+        // The loop restarted in place: its controller keeps the buffers it has sized.
+        self.lp.restart(&self.sim, BalanceGains::default());
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
         self.task = match self.config.task {
             TaskKind::Balance => None,
@@ -271,10 +261,9 @@ impl NaoEnv {
             }
         };
         self.next_push = if self.scripted.is_some() { f64::INFINITY } else { self.rng.range(self.config.pushes.interval.0, self.config.pushes.interval.1) };
-        self.spare.extend(self.delay.drain(..));
+        self.posture_residual.fill(0.0);
         self.steps = 0;
         self.done = false;
-        self.phase = Phase::Pause;
         self.last_action.iter_mut().for_each(|x| *x = 0.0);
         self.observe();
         Ok(&self.obs)
@@ -304,32 +293,6 @@ impl NaoEnv {
         Ok(())
     }
 
-    /// The sole wrenches `[f; n]` (moments about each sole frame) the simulator's contacts exert, for the
-    /// active soles, into `ctrl.measured`: what a force–torque sensor in each foot would read.
-    fn measure_wrenches(&mut self) {
-        forward_kinematics(&self.nominal, &mut self.data, self.sim.q());
-        let n = 6 * self.ctrl.contacts.active.iter().take(2).filter(|a| **a).count();
-        let w = &mut self.ctrl.measured;
-        crate::control::workspace::resize_vector(w, &mut self.measured_parked, n);
-        w.fill(0.0);
-        let mut r = 0;
-        for k in 0..2 {
-            if !self.ctrl.contacts.active[k] {
-                continue;
-            }
-            let f = &self.nominal.frames[self.soles[k]];
-            let origin = self.data.o_m_i[f.parent_joint].compose(&f.placement).trans;
-            for c in self.sim.contacts().iter().filter(|c| Some(c.contact.geometry) == self.sole_geoms[k]) {
-                let n = (c.contact.point - origin).cross(&c.force);
-                for a in 0..3 {
-                    w[6 * r + a] += c.force[a];
-                    w[6 * r + 3 + a] += n[a];
-                }
-            }
-            r += 1;
-        }
-    }
-
     /// One control step (`substeps` simulator steps) with `action` in [−1, 1] (clipped).
     pub fn step(&mut self, action: &[f32]) -> Result<StepOutcome, String> {
         if action.len() != self.action_dim() {
@@ -348,68 +311,41 @@ impl NaoEnv {
         let scale = self.config.residual_scale;
         let mut out = StepOutcome::default();
         let mut effort = 0.0;
-        // COG-mode residual on the IK's posture targets: an offset from the posture the controller holds.
-        if self.config.residual == ResidualMode::Cog {
-            for (i, &iq) in self.actuated_q.iter().enumerate() {
-                self.ctrl.posture_offset[iq] = scale * 0.2 * self.action[3 + i];
+        // The residual: on the torques, or on the COG reference and the IK's posture targets (an offset
+        // from the posture the controller holds).
+        let mut com_residual = None;
+        match self.config.residual {
+            ResidualMode::Torque => {
+                let limits = self.lp.effort_limits();
+                for i in 0..nu {
+                    self.torque_residual[i] = scale * limits[i] * self.action[i];
+                }
+            }
+            ResidualMode::Cog => {
+                for (i, &iq) in self.actuated_q.iter().enumerate() {
+                    self.posture_residual[iq] = scale * 0.2 * self.action[3 + i];
+                }
+                com_residual = Some(Vec3::new(scale * 0.02 * self.action[0], scale * 0.02 * self.action[1], scale * 0.02 * self.action[2]));
             }
         }
         for _ in 0..self.config.substeps() {
-            let t = self.sim.time();
+            let t = self.lp.time();
             self.apply_pushes(t, dt, &mut out.pushes)?;
-            let mut tau = self.spare.pop().unwrap_or_default();
-            tau.clear();
-            tau.resize(nu, 0.0);
-            if self.config.base == BaseLaw::None {
-                // Pure RL: no controller, but the task's clock still sets the phase it is asked for.
-                if let Some(task) = &self.task {
-                    self.phase = task.phase_at(t).0;
-                }
-            } else {
-                let targets = &mut self.targets;
-                let (phase, flags) = match &mut self.task {
-                    None => {
-                        targets.com = self.com0;
-                        targets.com_vel = Vec3::zeros();
-                        targets.joints.clear();
-                        targets.frames.clear();
-                        (Phase::Pause, [true, true])
-                    }
-                    Some(task) => task.targets_into(&self.nominal, t, &self.ctrl.ik.q_des, targets),
-                };
-                self.phase = phase;
-                if self.config.residual == ResidualMode::Cog {
-                    for k in 0..3 {
-                        targets.com[k] += scale * 0.02 * self.action[k];
-                    }
-                }
-                if self.ctrl.contacts.active != flags {
-                    self.ctrl.contacts.active.copy_from_slice(&flags);
-                }
-                if self.config.base == BaseLaw::Force {
-                    self.measure_wrenches();
-                }
-                tau.copy_from_slice(self.ctrl.compute(self.sim.q(), self.sim.v(), &self.targets, dt).tau.as_slice());
-            }
-            let limits = &self.effort_limits;
-            if self.config.residual == ResidualMode::Torque {
-                for i in 0..nu {
-                    tau[i] += scale * limits[i] * self.action[i];
-                }
-            }
-            for i in 0..nu {
-                tau[i] = (tau[i] * self.strength).clamp(-limits[i], limits[i]);
-                effort += (tau[i] / limits[i]).powi(2) / nu as f64;
-            }
-            self.delay.push_back(tau);
-            let applied = if self.delay.len() > self.latency { self.delay.pop_front() } else { None };
-            let result = self.sim.step(applied.as_deref().unwrap_or(&self.zeros));
-            if let Some(v) = applied {
-                self.spare.push(v);
+            let residual = match self.config.residual {
+                ResidualMode::Torque => Residual { torque: Some(&self.torque_residual), ..Residual::default() },
+                ResidualMode::Cog => Residual { com: com_residual, posture: Some(&self.posture_residual), torque: None },
+            };
+            let result = match &mut self.task {
+                None => self.lp.tick(&mut self.sim, &mut Stand { com: self.com0 }, &residual),
+                Some(task) => self.lp.tick(&mut self.sim, task, &residual),
+            };
+            let limits = self.lp.effort_limits();
+            for (tau, l) in self.lp.last_command().iter().zip(limits) {
+                effort += (tau / l).powi(2) / nu as f64;
             }
             match result {
                 Ok(()) => {}
-                Err(SimError::Diverged { .. }) => {
+                Err(TickError::Sim(SimError::Diverged { .. })) => {
                     out.diverged = true;
                     break;
                 }
@@ -443,7 +379,7 @@ impl NaoEnv {
         out.reward = out.terms.total();
         out.terminated = fell;
         out.truncated = !fell && self.steps >= self.config.max_episode_steps;
-        out.phase = PHASES[self.phase.code().min(6) as usize];
+        out.phase = PHASES[self.lp.phase().code().min(6) as usize];
     }
 
     /// The observation, reward and termination of the current state without stepping (what a control
@@ -461,23 +397,18 @@ impl NaoEnv {
     /// On one foot (the balance phase of the one-leg task), the lifted sole bearing load: the task failed
     /// (the robot saved itself with a step, or never lifted the foot).
     fn swing_foot_down(&self) -> bool {
-        let Phase::Balance(stance) = self.phase else { return false };
+        let Phase::Balance(stance) = self.lp.phase() else { return false };
         let swing = self.sole_geoms[stance.other().index()];
-        self.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && c.force.dot(&c.normal) > 1e-3)
+        self.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && normal_load(c).is_some())
     }
 
-    /// COG margin to the loaded contact polygon (m; −1 with no support), the trunk tilt's cosine and
-    /// the COG (of the simulated robot).
+    /// COG margin to the loaded contact polygon (m; −∞ with no support polygon), the trunk tilt's cosine
+    /// and the COG (of the simulated robot).
     fn support_and_tilt(&mut self) -> (f64, f64, Vec3) {
-        self.points.clear();
-        self.points.extend(self.sim.contacts().iter().filter(|c| c.force.dot(&c.normal) > 1e-3).map(|c| [c.contact.point.x, c.contact.point.y]));
-        let q = self.sim.q();
         // The simulator's scratch holds the placements of q (the observation's sensor pass).
         let com = crate::algorithms::com::center_of_mass_from_placements(&self.sim.model, self.sim.data());
-        convex_hull_into(&mut self.points, &mut self.hull);
-        let margin = if self.hull.len() >= 3 { polygon_margin(&self.hull, [com.x, com.y]) } else { -1.0 };
-        let (x, y) = (q[3], q[4]);
-        (margin, 1.0 - 2.0 * (x * x + y * y), com)
+        self.support.from_contacts(self.sim.contacts());
+        (self.support.margin([com.x, com.y]), trunk_cos_tilt(self.sim.q()), com)
     }
 
     /// What the robot senses, in the layout of [`NaoEnv::observation_names`].
@@ -504,8 +435,8 @@ impl NaoEnv {
             obs.push((v[k] + noise.encoder_velocity * self.rng.normal()) as f32);
         }
         obs.extend(self.fsr.iter().map(|x| *x as f32));
-        obs.extend(self.ctrl.contacts.active.iter().map(|a| if *a { 1.0 } else { 0.0 }));
-        let code = self.phase.code() as usize;
+        obs.extend(self.lp.active().iter().map(|a| if *a { 1.0 } else { 0.0 }));
+        let code = self.lp.phase().code() as usize;
         obs.extend((0..PHASES.len()).map(|i| if i == code { 1.0 } else { 0.0 }));
         let progress = self.task.as_ref().map_or(0.0, |task| task.phase_progress(self.sim.time()));
         obs.push(progress as f32);
@@ -519,7 +450,7 @@ impl NaoEnv {
         let mid = (sole(0) + sole(1)) * 0.5;
         obs.extend((com - mid).iter().map(|x| *x as f32));
         let target = match &self.task {
-            Some(task) => match self.phase.single_support() {
+            Some(task) => match self.lp.phase().single_support() {
                 Some(s) => task.stance_com(s),
                 None => self.com0,
             },
@@ -533,6 +464,7 @@ impl NaoEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::{BalanceController, BalanceTargets, ContactSet, ControlInputs};
     use crate::envs::VecEnv;
     use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
 
@@ -618,8 +550,8 @@ mod tests {
                             (targets, flags)
                         }
                     };
-                    ctrl.contacts.active.copy_from_slice(&flags);
-                    let tau: Vec<f64> = ctrl.compute(sim.q(), sim.v(), &targets, config.sim_dt).tau.iter().zip(&limits).map(|(t, l)| t.clamp(-l, *l)).collect();
+                    let inputs = ControlInputs::new(&targets, &flags, config.sim_dt);
+                    let tau: Vec<f64> = ctrl.compute(sim.q(), sim.v(), &inputs).unwrap().tau.iter().zip(&limits).map(|(t, l)| t.clamp(-l, *l)).collect();
                     sim.step(&tau).unwrap();
                 }
                 let same = env.sim().q().iter().chain(env.sim().v()).zip(sim.q().iter().chain(sim.v())).all(|(a, b)| a.to_bits() == b.to_bits());
@@ -645,17 +577,18 @@ mod tests {
         for step in 0..3500 {
             // Before the lift one value, after it another: an offset changed after the switch too.
             let x = if step < 2600 { 0.5 } else { -0.3 };
-            let before = env.ctrl.ik.q_des.clone();
-            let flags = env.ctrl.contacts.active.clone();
+            let before = env.lp.ctrl.ik.q_des.clone();
+            let flags = env.lp.active();
             let out = env.step(&action(x)).unwrap();
             assert!(!out.terminated, "fell at step {step}");
-            if env.ctrl.contacts.active != flags {
+            if env.lp.active() != flags {
                 held = Some(before);
             }
             if let Some(h) = &held {
+                let posture = &env.lp.ctrl.ik.posture;
                 for &iq in &actuated {
                     let want = h[iq] + offset(x);
-                    assert!(env.ctrl.ik.posture[iq] == want, "step {step}, q[{iq}]: posture {} != held {} + offset {}", env.ctrl.ik.posture[iq], h[iq], offset(x));
+                    assert!(posture[iq] == want, "step {step}, q[{iq}]: posture {} != held {} + offset {}", posture[iq], h[iq], offset(x));
                 }
                 checked += 1;
             }

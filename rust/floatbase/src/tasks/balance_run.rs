@@ -1,8 +1,10 @@
 //! Running the balance task in the simulator with the balance controller, and what a run shows.
 
 use super::balance_task::{BalanceTask, BalanceTaskParams, Phase};
+use super::closed_loop::{ClosedLoop, Residual, TickError};
+use super::support::{normal_load, SupportPolygon};
 use crate::algorithms::{center_of_mass, frame_placement};
-use crate::control::{BalanceController, BalanceGains, ContactSet};
+use crate::control::BalanceGains;
 use crate::model::{Data, ModelError};
 use crate::sim::{Sim, SimError};
 use crate::spatial::Vec3;
@@ -45,64 +47,15 @@ pub struct BalanceReport {
     pub failure: Option<String>,
 }
 
-/// Counter-clockwise convex hull (Andrew's monotone chain).
-pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    let mut hull = Vec::new();
-    convex_hull_into(&mut p, &mut hull);
-    hull
-}
-
-/// [`convex_hull`] of `points` (sorted and deduplicated in place) into `hull`, allocating nothing when
-/// `hull` has the capacity (at most `points.len() + 1` entries are used).
-pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
-    hull.clear();
-    // Unstable sort (no buffer): points equal under this order are bit-identical, and dedup drops them.
-    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    points.dedup();
-    let p = &points[..];
-    if p.len() < 3 {
-        hull.extend_from_slice(p);
-        return;
-    }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    for pass in 0..2 {
-        let start = hull.len();
-        for i in 0..p.len() {
-            let q = if pass == 0 { p[i] } else { p[p.len() - 1 - i] };
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-}
-
-/// Signed distance from `x` to the edge of a counter-clockwise convex polygon (> 0 inside).
-pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
-    if hull.len() < 3 {
-        return f64::NEG_INFINITY;
-    }
-    let mut m = f64::INFINITY;
-    for i in 0..hull.len() {
-        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let len = (ex * ex + ey * ey).sqrt();
-        m = m.min((ex * (x[1] - a[1]) - ey * (x[0] - a[0])) / len);
-    }
-    m
-}
-
 /// Runs the task from the simulator's current (standing) state; a sample every `log_every` ticks.
 pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: BalanceGains, log_every: usize) -> Result<BalanceReport, ModelError> {
     let model = sim.model.clone();
     let mut task = BalanceTask::new(&model, sim.q(), params)?;
-    let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+    let mut lp = ClosedLoop::new(sim, gains)?;
     let mut data = Data::new(&model);
     let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
     let sole_geoms = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
     let dt = sim.options.dt;
-    let limits: Vec<f64> = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
     let mut report = BalanceReport {
         completed: false,
         duration: task.duration(),
@@ -115,31 +68,35 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
         failure: None,
     };
     let mut stance_anchor: Option<(usize, Vec3)> = None;
+    let mut support = SupportPolygon::default();
+    let mut points: Vec<[f64; 2]> = Vec::new();
     let ticks = (task.duration() / dt).round() as usize;
     for tick in 0..ticks {
-        let t = tick as f64 * dt;
-        let (phase, targets, flags) = task.targets(&model, t, &ctrl.ik.q_des);
-        ctrl.contacts.active.copy_from_slice(&flags);
-        let tau = ctrl.compute(sim.q(), sim.v(), &targets, dt).tau.clone();
-        for (x, l) in tau.iter().zip(&limits) {
+        let t = lp.time();
+        let result = lp.tick(sim, &mut task, &Residual::default());
+        // The controller's torques (the drives are ideal: what the simulator was given).
+        let tau = &lp.ctrl.last.tau;
+        for (x, l) in tau.iter().zip(lp.effort_limits()) {
             report.max_torque_ratio = report.max_torque_ratio.max(x.abs() / l);
         }
-        if let Err(e) = sim.step(tau.as_slice()) {
-            report.failure = Some(match e {
-                SimError::Diverged { time } => format!("diverged at {time} s"),
-                other => other.to_string(),
-            });
-            return Ok(report);
+        match result {
+            Ok(()) => {}
+            Err(TickError::Sim(e)) => {
+                report.failure = Some(match e {
+                    SimError::Diverged { time } => format!("diverged at {time} s"),
+                    other => other.to_string(),
+                });
+                return Ok(report);
+            }
+            Err(e) => return Err(ModelError::Invalid(e.to_string())),
         }
+        let (phase, targets) = (lp.phase(), lp.targets());
         // Loaded soles and the support polygon.
         let mut force = [0.0; 2];
-        let mut points = Vec::new();
         let mut other_contact = false;
+        points.clear();
         for c in sim.contacts() {
-            let fn_ = c.force.dot(&c.normal);
-            if fn_ <= 1e-3 {
-                continue;
-            }
+            let Some(fn_) = normal_load(c) else { continue };
             match sole_geoms.iter().position(|g| *g == Some(c.contact.geometry)) {
                 Some(side) => {
                     force[side] += fn_;
@@ -150,8 +107,8 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
         }
         let q = sim.q().to_vec();
         let com = center_of_mass(&model, &mut data, &q);
-        let hull = convex_hull(points);
-        let margin = polygon_margin(&hull, [com.x, com.y]);
+        support.from_points(points.iter().copied());
+        let margin = support.margin([com.x, com.y]);
         report.min_com_margin = report.min_com_margin.min(margin);
         report.max_com_error = report.max_com_error.max((com - targets.com).norm());
         let loaded = [force[0] > 0.5, force[1] > 0.5];
@@ -173,7 +130,8 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
             return Ok(report);
         }
         if tick % log_every == 0 {
-            report.samples.push(Sample { time: t + dt, phase, com, com_target: targets.com, com_margin: margin, support: hull, sole_force: force, tau: tau.as_slice().to_vec(), soles: sole_pos, q });
+            let sample = Sample { time: t + dt, phase, com, com_target: targets.com, com_margin: margin, support: support.hull().to_vec(), sole_force: force, tau: tau.as_slice().to_vec(), soles: sole_pos, q };
+            report.samples.push(sample);
         }
     }
     report.completed = true;
@@ -185,14 +143,6 @@ mod tests {
     use super::*;
     use crate::model::nao::nao;
     use crate::sim::SimOptions;
-
-    #[test]
-    fn hull_and_margin() {
-        let h = convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]]);
-        assert_eq!(h.len(), 4);
-        assert!((polygon_margin(&h, [0.5, 0.5]) - 0.5).abs() < 1e-12);
-        assert!((polygon_margin(&h, [1.5, 0.5]) + 0.5).abs() < 1e-12);
-    }
 
     #[test]
     fn the_nao_completes_the_balance_task_on_both_feet() {

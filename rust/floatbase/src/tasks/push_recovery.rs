@@ -3,8 +3,10 @@
 //! impulse survived in a direction, found by bisection.
 
 use super::balance_task::{BalanceTask, BalanceTaskParams, Phase, Side};
+use super::closed_loop::{ClosedLoop, Plan, Residual, Stand, TickError};
+use super::support::{normal_load, trunk_cos_tilt};
 use crate::algorithms::center_of_mass;
-use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet};
+use crate::control::BalanceGains;
 use crate::model::{Data, Model, ModelError};
 use crate::sim::{Sim, SimOptions};
 use crate::spatial::Vec3;
@@ -36,16 +38,12 @@ pub fn fallen(sim: &Sim, model: &Model, data: &mut Data, soles: &[Option<usize>;
 
 /// [`fallen`] given the COG of the simulator's configuration.
 pub fn fallen_with_com(sim: &Sim, soles: &[Option<usize>; 2], com: &Vec3) -> bool {
-    let touching = sim.contacts().iter().any(|c| c.force.dot(&c.normal) > 1e-3 && !soles.contains(&Some(c.contact.geometry)));
-    let q = sim.q();
-    // Trunk tilt: the angle between its z axis and the world's, from the base quaternion.
-    let (x, y) = (q[3], q[4]);
-    let cos_tilt = 1.0 - 2.0 * (x * x + y * y);
-    touching || cos_tilt < (0.6f64).cos() || com.z < 0.18
+    let touching = sim.contacts().iter().any(|c| normal_load(c).is_some() && !soles.contains(&Some(c.contact.geometry)));
+    touching || trunk_cos_tilt(sim.q()) < (0.6f64).cos() || com.z < 0.18
 }
 
-/// What every push trial starts from: the NAO standing at rest in `options`, its balance controller, and
-/// the names a trial needs (the soles' shapes, the torso's joint).
+/// What every push trial starts from: the NAO standing at rest in `options`, the loop of its balance
+/// controller, and the names a trial needs (the soles' shapes, the torso's joint).
 pub(crate) struct StandingTrial {
     pub sim: Sim,
     pub model: Model,
@@ -53,7 +51,7 @@ pub(crate) struct StandingTrial {
     pub soles: [Option<usize>; 2],
     pub torso: usize,
     pub dt: f64,
-    pub ctrl: BalanceController,
+    pub lp: ClosedLoop,
 }
 
 pub(crate) fn standing_trial(options: &SimOptions, gains: BalanceGains) -> Result<StandingTrial, ModelError> {
@@ -64,16 +62,16 @@ pub(crate) fn standing_trial(options: &SimOptions, gains: BalanceGains) -> Resul
     let soles = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
     let torso = model.joint_id("root_joint")?;
     let dt = sim.options.dt;
-    let ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
-    Ok(StandingTrial { sim, model, data, soles, torso, dt, ctrl })
+    let lp = ClosedLoop::new(&sim, gains)?;
+    Ok(StandingTrial { sim, model, data, soles, torso, dt, lp })
 }
 
 /// Runs one trial from a fresh standing NAO in `options`; true if it stays up.
 pub fn survives(options: &SimOptions, gains: BalanceGains, trial: &PushTrial) -> Result<bool, ModelError> {
-    let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut ctrl } = standing_trial(options, gains)?;
+    let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut lp } = standing_trial(options, gains)?;
     let params = BalanceTaskParams { sides: vec![Side::Left], ..BalanceTaskParams::default() };
     let mut task = BalanceTask::new(&model, sim.q(), params)?;
-    let com0 = task.initial_com();
+    let mut stand = Stand { com: task.initial_com() };
     // Push time: 1 s of standing, or 2 s into the one-foot balance.
     let push_time = match trial.stance {
         Stance::DoubleSupport => 1.0,
@@ -84,22 +82,22 @@ pub fn survives(options: &SimOptions, gains: BalanceGains, trial: &PushTrial) ->
     };
     let end = push_time + trial.duration + trial.horizon;
     let ticks = (end / dt).round() as usize;
+    let plan: &mut dyn Plan = match trial.stance {
+        Stance::DoubleSupport => &mut stand,
+        Stance::SingleSupport => &mut task,
+    };
     for tick in 0..ticks {
-        let t = tick as f64 * dt;
         if tick == (push_time / dt).round() as usize {
             sim.push(torso, trial.impulse, trial.duration).map_err(|e| ModelError::Invalid(e.to_string()))?;
         }
-        let (targets, flags) = match trial.stance {
-            Stance::DoubleSupport => (BalanceTargets { com: com0, ..Default::default() }, [true, true]),
-            Stance::SingleSupport => {
-                let (phase, targets, flags) = task.targets(&model, t, &ctrl.ik.q_des);
-                debug_assert!(t < push_time || matches!(phase, Phase::Balance(_)));
-                (targets, flags)
-            }
-        };
-        ctrl.contacts.active.copy_from_slice(&flags);
-        let tau = ctrl.compute(sim.q(), sim.v(), &targets, dt).tau.clone();
-        if sim.step(tau.as_slice()).is_err() || fallen(&sim, &model, &mut data, &soles) {
+        let t = lp.time();
+        match lp.tick(&mut sim, plan, &Residual::default()) {
+            Ok(()) => {}
+            Err(TickError::Sim(_)) => return Ok(false),
+            Err(e) => return Err(ModelError::Invalid(e.to_string())),
+        }
+        debug_assert!(trial.stance == Stance::DoubleSupport || t < push_time || matches!(lp.phase(), Phase::Balance(_)));
+        if fallen(&sim, &model, &mut data, &soles) {
             return Ok(false);
         }
     }

@@ -3,11 +3,14 @@
 //! on or off, and an outcome that records the steps, the feet's clearance, the landing slip and the
 //! motion after the last touchdown.
 
+use super::balance_task::Phase;
+use super::closed_loop::{Plan, Residual, Stand};
 use super::push_recovery::{fallen, standing_trial, PushTrial, Stance, StandingTrial};
+use super::support::tilt;
 use crate::control::stepping::{polygons_overlap, SteppingLaw, SteppingParams, StepRecord, Vec2};
-use crate::control::{BalanceGains, BalanceTargets};
-use crate::model::ModelError;
-use crate::sim::SimOptions;
+use crate::control::{BalanceController, BalanceGains, BalanceTargets};
+use crate::model::{Model, ModelError};
+use crate::sim::{Sim, SimOptions};
 use crate::spatial::Vec3;
 
 /// One logged tick (for plots).
@@ -49,30 +52,57 @@ pub struct PushOutcome {
     pub log: Vec<StepSample>,
 }
 
+/// The plan of a double-support push trial: the stepping law's targets and flags (it re-anchors the
+/// controller when a step starts and at touchdown, and sets its PD gains), or standing still.
+struct PushPlan {
+    law: SteppingLaw,
+    stepping: bool,
+    stand: Stand,
+    model: Model,
+    /// The vertical ground force on each sole at the start of the tick (N).
+    fz: [f64; 2],
+}
+
+impl Plan for PushPlan {
+    fn plan(&mut self, t: f64, sim: &Sim, ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
+        if !self.stepping {
+            return self.stand.plan(t, sim, ctrl, out);
+        }
+        let (targets, flags) = self.law.update(&self.model, t, sim.q(), sim.v(), self.fz, ctrl);
+        *out = targets;
+        (Phase::Pause, flags)
+    }
+}
+
 /// Runs one double-support push trial (stepping on or off) from a fresh standing NAO; `record` keeps a
 /// log every 10 ms.
 pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, stepping: Option<SteppingParams>, record: bool) -> Result<PushOutcome, ModelError> {
     if trial.stance != Stance::DoubleSupport {
         return Err(ModelError::Invalid("stepping push trials are in double support".into()));
     }
-    let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut ctrl } = standing_trial(options, gains)?;
+    let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut lp } = standing_trial(options, gains)?;
     let com0 = crate::algorithms::center_of_mass(&model, &mut data, sim.q());
     let g = options.gravity.norm();
-    let mut law = SteppingLaw::new(&model, sim.q(), com0, g, stepping.unwrap_or_default())?;
+    let law = SteppingLaw::new(&model, sim.q(), com0, g, stepping.unwrap_or_default())?;
+    let mut plan = PushPlan { law, stepping: stepping.is_some(), stand: Stand { com: com0 }, model: model.clone(), fz: [0.0; 2] };
     let push_time = 1.0;
     let end = push_time + trial.duration + trial.horizon;
     let ticks = (end / dt).round() as usize;
     let mut out = PushOutcome { survived: true, fell_at: None, steps: vec![], feet_overlapped: false, landing_slip: 0.0, speed_2s_after: None, final_speed: 0.0, max_xi_outside: f64::NEG_INFINITY, log: vec![] };
-    let poly0 = { let q0 = sim.q().to_vec(); let poses = law.sole_poses(&model, &q0); law.support_polygon(&poses, [true, true]) };
+    let poly0 = {
+        let poses = plan.law.sole_poses(&model, sim.q());
+        plan.law.support_polygon(&poses, [true, true])
+    };
     // Reference sole centres for the slip measure: set 30 ms after a touchdown (or at the start).
     let mut anchor: [Option<Vec2>; 2] = [None, None];
     let mut last_touchdown: Option<f64> = None;
     let mut n_steps_seen = 0;
     for tick in 0..ticks {
-        let t = tick as f64 * dt;
+        let t = lp.time();
         if tick == (push_time / dt).round() as usize {
             sim.push(torso, trial.impulse, trial.duration).map_err(|e| ModelError::Invalid(e.to_string()))?;
         }
+        let law = &mut plan.law;
         if law.steps.is_empty() {
             let (_, _, xi) = law.measure(&model, sim.q(), sim.v());
             out.max_xi_outside = out.max_xi_outside.max(crate::control::stepping::signed_distance(&poly0, &xi));
@@ -85,16 +115,10 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
                 }
             }
         }
-        let (targets, flags) = if stepping.is_some() {
-            let q = sim.q().to_vec();
-            let v = sim.v().to_vec();
-            law.update(&model, t, &q, &v, fz, &mut ctrl)
-        } else {
-            (BalanceTargets { com: com0, ..Default::default() }, [true, true])
-        };
-        ctrl.contacts.active.copy_from_slice(&flags);
-        let tau = ctrl.compute(sim.q(), sim.v(), &targets, dt).tau.clone();
-        // Geometry and slip, at the measured state.
+        plan.fz = fz;
+        lp.command(&sim, &mut plan, &Residual::default()).map_err(|e| ModelError::Invalid(e.to_string()))?;
+        let (law, flags) = (&mut plan.law, lp.active());
+        // Geometry and slip, at the measured state (the simulator's step comes after).
         let q = sim.q().to_vec();
         let poses = law.sole_poses(&model, &q);
         let fp = [law.footprint(&poses[0], 0.0), law.footprint(&poses[1], 0.0)];
@@ -122,7 +146,7 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
         if record && tick % 10 == 0 {
             let (c, _, xi) = law.measure(&model, &q, sim.v());
             let [f0, f1] = fp;
-            out.log.push(StepSample { t, com: c, xi, soles: [law.sole_centre(&poses[0]), law.sole_centre(&poses[1])], footprints: [f0, f1], active: flags, sole_z: [poses[0].trans.z, poses[1].trans.z], sole_tilt: [0, 1].map(|k| poses[k].rot[(2, 2)].clamp(-1.0, 1.0).acos()), sole_fz: fz });
+            out.log.push(StepSample { t, com: c, xi, soles: [law.sole_centre(&poses[0]), law.sole_centre(&poses[1])], footprints: [f0, f1], active: flags, sole_z: [poses[0].trans.z, poses[1].trans.z], sole_tilt: [0, 1].map(|k| tilt(&poses[k].rot)), sole_fz: fz });
         }
         let speed = Vec3::new(sim.v()[0], sim.v()[1], sim.v()[2]).norm();
         if let Some(td) = last_touchdown {
@@ -131,13 +155,13 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
             }
         }
         out.final_speed = speed;
-        if sim.step(tau.as_slice()).is_err() || fallen(&sim, &model, &mut data, &soles) {
+        if lp.advance(&mut sim).is_err() || fallen(&sim, &model, &mut data, &soles) {
             out.survived = false;
             out.fell_at = Some(t);
             break;
         }
     }
-    out.steps = law.steps.clone();
+    out.steps = plan.law.steps.clone();
     Ok(out)
 }
 

@@ -1,0 +1,408 @@
+//! The closed loop around the simulated NAO, written once: at every tick a [`Plan`] gives the targets and
+//! the contact flags, the balance controller turns them (with the tick's [`Residual`]: a COG offset, a
+//! posture offset) into torques, a torque residual is added, the [`Drives`] scale them (motor strength),
+//! clamp them and delay them (latency), and the simulator takes one step. The environment, the balance
+//! run and the push trials all tick a [`ClosedLoop`].
+
+use super::balance_task::{BalanceTask, Phase};
+use crate::algorithms::forward_kinematics;
+use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, ControlError, ControlInputs, InverseDynamicsLaw};
+use crate::model::{Data, ModelError};
+use crate::sim::{Sim, SimError};
+use crate::spatial::Vec3;
+use std::collections::VecDeque;
+use std::fmt;
+
+/// Where a loop's targets come from.
+pub trait Plan {
+    /// The targets at time `t` (s since the loop's start) into `out` (every field written), given the
+    /// simulator at the start of the tick and the controller (whose desired configuration a plan may read,
+    /// and which a plan may re-anchor); returns the phase of the balance task (other plans: the pause) and
+    /// the flags of the soles to hold (left, right).
+    fn plan(&mut self, t: f64, sim: &Sim, ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]);
+
+    /// The phase at `t` without planning (an open loop, where no controller runs); the pause by default.
+    fn phase_at(&self, _t: f64) -> Phase {
+        Phase::Pause
+    }
+}
+
+/// Standing on both soles, the COG held at `com`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stand {
+    pub com: Vec3,
+}
+
+impl Plan for Stand {
+    fn plan(&mut self, _t: f64, _sim: &Sim, _ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
+        out.com = self.com;
+        out.com_vel = Vec3::zeros();
+        out.joints.clear();
+        out.frames.clear();
+        (Phase::Pause, [true, true])
+    }
+}
+
+impl Plan for BalanceTask {
+    fn plan(&mut self, t: f64, _sim: &Sim, ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
+        self.targets_into(&ctrl.model, t, &ctrl.ik.q_des, out)
+    }
+
+    fn phase_at(&self, t: f64) -> Phase {
+        BalanceTask::phase_at(self, t).0
+    }
+}
+
+/// Which law closes the loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LoopLaw {
+    /// The balance controller with the QR law.
+    Qr,
+    /// The balance controller with the force-measurement law, fed the sole wrenches the simulator's
+    /// contacts exert (what a force–torque sensor in each foot would read).
+    ForceMeasurement,
+    /// No controller: the torques are the residual alone (the plan only gives the phase).
+    Open,
+}
+
+/// What stands between the commanded torques and the simulator's drives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drives {
+    /// Factor on every torque (motors stronger or weaker than the controller's model of them).
+    pub strength: f64,
+    /// Clamp each torque to its joint's effort limit.
+    pub clamp: bool,
+    /// Ticks between a command and the step that applies it (zero torques until the first arrives).
+    pub latency: usize,
+}
+
+impl Default for Drives {
+    /// Ideal drives: every command as it is, at once.
+    fn default() -> Self {
+        Drives { strength: 1.0, clamp: false, latency: 0 }
+    }
+}
+
+/// What a policy adds at one tick (each part optional).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Residual<'a> {
+    /// Added to the plan's COG target (m).
+    pub com: Option<Vec3>,
+    /// Added to the posture the controller holds (`nq`).
+    pub posture: Option<&'a [f64]>,
+    /// Added to the controller's torques (`nu`, N·m, in `Sim::actuated_dofs` order).
+    pub torque: Option<&'a [f64]>,
+}
+
+/// Why a tick did not go through.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TickError {
+    /// The controller rejected its inputs.
+    Control(ControlError),
+    /// The torque residual has the wrong length.
+    Residual { expected: usize, got: usize },
+    /// The simulator step failed (it keeps its last finite state).
+    Sim(SimError),
+}
+
+impl fmt::Display for TickError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TickError::Control(e) => write!(f, "{e}"),
+            TickError::Residual { expected, got } => write!(f, "the torque residual must have {expected} entries, got {got}"),
+            TickError::Sim(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for TickError {}
+
+impl From<ControlError> for TickError {
+    fn from(e: ControlError) -> Self {
+        TickError::Control(e)
+    }
+}
+
+impl From<SimError> for TickError {
+    fn from(e: SimError) -> Self {
+        TickError::Sim(e)
+    }
+}
+
+/// The balance controller on the NAO's soles, the drives and the loop's clock, ticking a simulator.
+///
+/// The simulator is passed to every tick (the loop does not own it); the controller keeps the model it
+/// was built on (the nominal robot, whatever the simulated one becomes).
+#[derive(Clone, Debug)]
+pub struct ClosedLoop {
+    pub ctrl: BalanceController,
+    pub law: LoopLaw,
+    pub drives: Drives,
+    dt: f64,
+    ticks: usize,
+    phase: Phase,
+    active: [bool; 2],
+    targets: BalanceTargets,
+    effort_limits: Vec<f64>,
+    /// The sole frames and collision shapes (left, right), for the measured wrenches.
+    soles: [usize; 2],
+    sole_geoms: [Option<usize>; 2],
+    data: Data,
+    measured: Vec<f64>,
+    /// The last tick's command (after the residual and the drives' strength and clamp).
+    command: Vec<f64>,
+    delay: VecDeque<Vec<f64>>,
+    spare: Vec<Vec<f64>>,
+    zeros: Vec<f64>,
+}
+
+impl ClosedLoop {
+    /// A loop whose controller models `sim`'s robot as it is now, starting at its configuration, with the
+    /// QR law and ideal drives.
+    pub fn new(sim: &Sim, gains: BalanceGains) -> Result<ClosedLoop, ModelError> {
+        let model = sim.model.clone();
+        let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
+        let sole_geoms = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
+        let effort_limits = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
+        let ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+        let nu = sim.nu();
+        Ok(ClosedLoop {
+            ctrl,
+            law: LoopLaw::Qr,
+            drives: Drives::default(),
+            dt: sim.options.dt,
+            ticks: 0,
+            phase: Phase::Pause,
+            active: [true, true],
+            targets: BalanceTargets::default(),
+            effort_limits,
+            soles,
+            sole_geoms,
+            data: Data::new(&model),
+            measured: Vec::with_capacity(12),
+            command: vec![0.0; nu],
+            delay: VecDeque::new(),
+            spare: Vec::new(),
+            zeros: vec![0.0; nu],
+        })
+    }
+
+    /// Back to the start at `sim`'s configuration (the clock at zero, both soles held, no command in
+    /// flight), the controller restarted with `gains`; the law and the drives are kept.
+    pub fn restart(&mut self, sim: &Sim, gains: BalanceGains) {
+        self.ctrl.restart(sim.q(), gains);
+        self.dt = sim.options.dt;
+        self.ticks = 0;
+        self.phase = Phase::Pause;
+        self.active = [true, true];
+        self.command.fill(0.0);
+        self.spare.extend(self.delay.drain(..));
+    }
+
+    /// Time since the start (s): ticks × the simulator's step.
+    pub fn time(&self) -> f64 {
+        self.ticks as f64 * self.dt
+    }
+
+    pub fn ticks(&self) -> usize {
+        self.ticks
+    }
+
+    /// The phase the plan gave at the last tick.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The soles held at the last tick (left, right).
+    pub fn active(&self) -> [bool; 2] {
+        self.active
+    }
+
+    /// The targets the controller was given at the last tick (with the COG residual).
+    pub fn targets(&self) -> &BalanceTargets {
+        &self.targets
+    }
+
+    /// The last tick's command (`nu`): the controller's torques plus the residual, scaled and clamped by
+    /// the drives, before the latency.
+    pub fn last_command(&self) -> &[f64] {
+        &self.command
+    }
+
+    /// The effort limits of the actuated joints (`Sim::actuated_dofs` order).
+    pub fn effort_limits(&self) -> &[f64] {
+        &self.effort_limits
+    }
+
+    /// One tick: [`ClosedLoop::command`], then [`ClosedLoop::advance`].
+    pub fn tick<P: Plan + ?Sized>(&mut self, sim: &mut Sim, plan: &mut P, residual: &Residual) -> Result<(), TickError> {
+        self.command(sim, plan, residual)?;
+        self.advance(sim)?;
+        Ok(())
+    }
+
+    /// The first half of a tick, at the simulator's current state: the plan, the controller, the residual
+    /// and the drives' strength and clamp; returns the command (nothing is applied yet).
+    pub fn command<P: Plan + ?Sized>(&mut self, sim: &Sim, plan: &mut P, residual: &Residual) -> Result<&[f64], TickError> {
+        let nu = self.command.len();
+        if let Some(r) = residual.torque {
+            if r.len() != nu {
+                return Err(TickError::Residual { expected: nu, got: r.len() });
+            }
+        }
+        let t = self.time();
+        if self.law == LoopLaw::Open {
+            self.phase = plan.phase_at(t);
+            self.command.fill(0.0);
+        } else {
+            let (phase, active) = plan.plan(t, sim, &mut self.ctrl, &mut self.targets);
+            self.phase = phase;
+            self.active = active;
+            if let Some(c) = residual.com {
+                for k in 0..3 {
+                    self.targets.com[k] += c[k];
+                }
+            }
+            let law = if self.law == LoopLaw::ForceMeasurement {
+                self.measure_wrenches(sim);
+                InverseDynamicsLaw::ForceMeasurement { measured: &self.measured }
+            } else {
+                InverseDynamicsLaw::Qr
+            };
+            let inputs = ControlInputs { targets: &self.targets, active: &self.active, law, posture_offset: residual.posture, dt: self.dt };
+            let solution = self.ctrl.compute(sim.q(), sim.v(), &inputs)?;
+            self.command.copy_from_slice(solution.tau.as_slice());
+        }
+        if let Some(r) = residual.torque {
+            for (x, r) in self.command.iter_mut().zip(r) {
+                *x += r;
+            }
+        }
+        let Drives { strength, clamp, .. } = self.drives;
+        for (x, l) in self.command.iter_mut().zip(&self.effort_limits) {
+            *x *= strength;
+            if clamp {
+                *x = x.clamp(-l, *l);
+            }
+        }
+        Ok(&self.command)
+    }
+
+    /// The second half of a tick: the command through the latency, one simulator step. The clock
+    /// advances whether or not the step goes through.
+    pub fn advance(&mut self, sim: &mut Sim) -> Result<(), SimError> {
+        let mut tau = self.spare.pop().unwrap_or_default();
+        tau.clear();
+        tau.extend_from_slice(&self.command);
+        self.delay.push_back(tau);
+        let applied = if self.delay.len() > self.drives.latency { self.delay.pop_front() } else { None };
+        let result = sim.step(applied.as_deref().unwrap_or(&self.zeros));
+        if let Some(v) = applied {
+            self.spare.push(v);
+        }
+        self.ticks += 1;
+        result
+    }
+
+    /// The sole wrenches `[f; n]` (moments about each sole frame) the simulator's contacts exert, for the
+    /// held soles, into `measured` (kinematics of the controller's model at the simulator's `q`).
+    fn measure_wrenches(&mut self, sim: &Sim) {
+        let model = &self.ctrl.model;
+        forward_kinematics(model, &mut self.data, sim.q());
+        let n = 6 * self.active.iter().filter(|a| **a).count();
+        let w = &mut self.measured;
+        w.clear();
+        w.resize(n, 0.0);
+        let mut r = 0;
+        for k in 0..2 {
+            if !self.active[k] {
+                continue;
+            }
+            let f = &model.frames[self.soles[k]];
+            let origin = self.data.o_m_i[f.parent_joint].compose(&f.placement).trans;
+            for c in sim.contacts().iter().filter(|c| Some(c.contact.geometry) == self.sole_geoms[k]) {
+                let n = (c.contact.point - origin).cross(&c.force);
+                for a in 0..3 {
+                    w[6 * r + a] += c.force[a];
+                    w[6 * r + 3 + a] += n[a];
+                }
+            }
+            r += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ControlInputs;
+    use crate::model::nao::nao;
+    use crate::sim::SimOptions;
+    use crate::tasks::BalanceTaskParams;
+
+    fn standing() -> Sim {
+        let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
+        sim.reset_standing().unwrap();
+        sim
+    }
+
+    fn same(a: &Sim, b: &Sim) -> bool {
+        a.q().iter().chain(a.v()).zip(b.q().iter().chain(b.v())).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    /// The loop is the task, the controller and the simulator ticked by hand, bit for bit (through the
+    /// lift, a contact switch).
+    #[test]
+    fn the_loop_is_the_task_the_controller_and_the_simulator_by_hand() {
+        let (mut a, mut b) = (standing(), standing());
+        let params = BalanceTaskParams { sides: vec![crate::tasks::Side::Left], ..Default::default() };
+        let model = a.model.clone();
+        let mut task_a = BalanceTask::new(&model, a.q(), params.clone()).unwrap();
+        let mut task_b = BalanceTask::new(&model, b.q(), params).unwrap();
+        let mut lp = ClosedLoop::new(&a, BalanceGains::default()).unwrap();
+        let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model).unwrap(), b.q(), BalanceGains::default());
+        let lift = (task_a.params.start_pause + task_a.params.shift_time + 0.5) / a.options.dt;
+        let mut switched = false;
+        for tick in 0..lift as usize {
+            lp.tick(&mut a, &mut task_a, &Residual::default()).unwrap();
+            let t = tick as f64 * b.options.dt;
+            let (phase, targets, flags) = task_b.targets(&model, t, &ctrl.ik.q_des);
+            let tau = ctrl.compute(b.q(), b.v(), &ControlInputs::new(&targets, &flags, b.options.dt)).unwrap().tau.clone();
+            b.step(tau.as_slice()).unwrap();
+            assert!(same(&a, &b), "tick {tick}");
+            assert_eq!((lp.phase(), lp.active()), (phase, flags));
+            switched |= flags != [true, true];
+        }
+        assert!(switched, "the run never reached the lift");
+    }
+
+    /// An open loop applies the torque residual alone, scaled by the motor strength, clamped to the
+    /// effort limits, and `latency` ticks late (zero torques until then).
+    #[test]
+    fn the_drives_scale_clamp_and_delay_the_command() {
+        let mut sim = standing();
+        let mut lp = ClosedLoop::new(&sim, BalanceGains::default()).unwrap();
+        lp.law = LoopLaw::Open;
+        lp.drives = Drives { strength: 0.5, clamp: true, latency: 2 };
+        let limits = lp.effort_limits().to_vec();
+        let residual: Vec<f64> = limits.iter().enumerate().map(|(i, l)| if i % 2 == 0 { 3.0 * l } else { 0.1 * l }).collect();
+        let want: Vec<f64> = residual.iter().zip(&limits).map(|(r, l)| (0.5 * r).clamp(-l, *l)).collect();
+        let mut by_hand = standing();
+        let zeros = vec![0.0; limits.len()];
+        let mut stand = Stand { com: Vec3::zeros() };
+        for tick in 0..4 {
+            lp.tick(&mut sim, &mut stand, &Residual { torque: Some(&residual), ..Residual::default() }).unwrap();
+            assert_eq!(lp.last_command(), &want[..]);
+            by_hand.step(if tick < 2 { &zeros } else { &want }).unwrap();
+            assert!(same(&sim, &by_hand), "tick {tick}");
+        }
+        assert_eq!(lp.ticks(), 4);
+        assert_eq!(lp.time(), 4.0 * sim.options.dt);
+        let short = vec![0.0; 3];
+        let e = lp.tick(&mut sim, &mut stand, &Residual { torque: Some(&short), ..Residual::default() }).unwrap_err();
+        assert_eq!(e, TickError::Residual { expected: limits.len(), got: 3 });
+        // A restart drops the commands in flight and the clock.
+        lp.restart(&sim, BalanceGains::default());
+        assert_eq!((lp.ticks(), lp.active()), (0, [true, true]));
+    }
+}

@@ -1,0 +1,138 @@
+//! The support polygon and the trunk's tilt, the one implementation the balance run, the push trials, the
+//! environments and (through the bindings) the Python side use: which ground contacts bear load, the
+//! convex hull of their points on the ground plane, the signed distance of a point (the COG's ground
+//! projection) to its edge, and the tilt of the trunk or of a sole from the vertical.
+
+use crate::sim::ContactForce;
+use crate::spatial::Mat3;
+
+/// The least normal force (N) of a contact that bears load.
+pub const LOAD_THRESHOLD: f64 = 1e-3;
+
+/// A contact's normal force if it bears load (more than [`LOAD_THRESHOLD`]), else `None`.
+#[inline]
+pub fn normal_load(c: &ContactForce) -> Option<f64> {
+    let f = c.force.dot(&c.normal);
+    (f > LOAD_THRESHOLD).then_some(f)
+}
+
+/// Counter-clockwise convex hull (Andrew's monotone chain); fewer than 3 distinct points come back
+/// sorted (a point or an edge).
+pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    let mut hull = Vec::new();
+    convex_hull_into(&mut p, &mut hull);
+    hull
+}
+
+/// [`convex_hull`] of `points` (sorted and deduplicated in place) into `hull`, allocating nothing when
+/// `hull` has the capacity (at most `points.len() + 1` entries are used).
+pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
+    hull.clear();
+    // Unstable sort (no buffer): points equal under this order are bit-identical, and dedup drops them.
+    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.dedup();
+    let p = &points[..];
+    if p.len() < 3 {
+        hull.extend_from_slice(p);
+        return;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    for pass in 0..2 {
+        let start = hull.len();
+        for i in 0..p.len() {
+            let q = if pass == 0 { p[i] } else { p[p.len() - 1 - i] };
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+}
+
+/// Signed distance from `x` to the edge of a counter-clockwise convex polygon (> 0 inside; −∞ for fewer
+/// than 3 vertices: no support).
+pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
+    if hull.len() < 3 {
+        return f64::NEG_INFINITY;
+    }
+    let mut m = f64::INFINITY;
+    for i in 0..hull.len() {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = (ex * ex + ey * ey).sqrt();
+        m = m.min((ex * (x[1] - a[1]) - ey * (x[0] - a[0])) / len);
+    }
+    m
+}
+
+/// A support polygon in reused buffers (no allocation once they have the capacity).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SupportPolygon {
+    points: Vec<[f64; 2]>,
+    hull: Vec<[f64; 2]>,
+}
+
+impl SupportPolygon {
+    /// The hull of the loaded contacts' points (ground plane x, y).
+    pub fn from_contacts(&mut self, contacts: &[ContactForce]) -> &[[f64; 2]] {
+        self.from_points(contacts.iter().filter(|c| normal_load(c).is_some()).map(|c| [c.contact.point.x, c.contact.point.y]))
+    }
+
+    /// The hull of `points`.
+    pub fn from_points(&mut self, points: impl IntoIterator<Item = [f64; 2]>) -> &[[f64; 2]] {
+        self.points.clear();
+        self.points.extend(points);
+        convex_hull_into(&mut self.points, &mut self.hull);
+        &self.hull
+    }
+
+    /// The last hull, counter-clockwise.
+    pub fn hull(&self) -> &[[f64; 2]] {
+        &self.hull
+    }
+
+    /// [`polygon_margin`] of `x` to the last hull.
+    pub fn margin(&self, x: [f64; 2]) -> f64 {
+        polygon_margin(&self.hull, x)
+    }
+}
+
+/// The cosine of the trunk's tilt (the angle between its z axis and the world's) from the base
+/// quaternion `q[3..7] = (x, y, z, w)` of a floating-base configuration.
+#[inline]
+pub fn trunk_cos_tilt(q: &[f64]) -> f64 {
+    let (x, y) = (q[3], q[4]);
+    1.0 - 2.0 * (x * x + y * y)
+}
+
+/// The tilt (rad) of a frame with rotation `rot` from level: the angle between its z axis and the world's.
+#[inline]
+pub fn tilt(rot: &Mat3) -> f64 {
+    rot[(2, 2)].clamp(-1.0, 1.0).acos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_and_margin() {
+        let h = convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [1.0, 1.0]]);
+        assert_eq!(h, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        assert!((polygon_margin(&h, [0.5, 0.5]) - 0.5).abs() < 1e-12);
+        assert!((polygon_margin(&h, [1.5, 0.5]) + 0.5).abs() < 1e-12);
+        assert_eq!(convex_hull(vec![[1.0, 0.0], [0.0, 0.0]]), vec![[0.0, 0.0], [1.0, 0.0]]);
+        assert_eq!(polygon_margin(&[[0.0, 0.0], [1.0, 0.0]], [0.5, 0.0]), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn tilts() {
+        // A rotation by 0.3 rad about x: the trunk's quaternion (sin 0.15, 0, 0, cos 0.15).
+        let a: f64 = 0.3;
+        let q = [0.0, 0.0, 0.3, (a / 2.0).sin(), 0.0, 0.0, (a / 2.0).cos()];
+        assert!((trunk_cos_tilt(&q) - a.cos()).abs() < 1e-15);
+        let r = nalgebra::Rotation3::from_axis_angle(&crate::spatial::Vec3::y_axis(), a).into_inner();
+        assert!((tilt(&r) - a).abs() < 1e-12);
+    }
+}
