@@ -194,6 +194,52 @@ def test_cog_follows_a_commanded_sway_in_the_simulator():
     assert lam.shape == (12,) and abs(lam[2] + lam[8] - m.total_mass * 9.81) < 2.0  # the soles carry the weight
 
 
+def test_the_force_law_fed_the_planned_wrenches_gives_the_qr_laws_torques():
+    """law="force" reads the wrenches it is given: fed the ones the QR law planned (``last_lambda``) at the
+    same tick, it gives the same torques (both satisfy the equations of motion with those wrenches)."""
+    m = fb.Model.nao()
+    sim = fb.Sim(m)
+    sim.reset()
+    com = m.com(sim.q) + [0.01, -0.005, 0.0]
+    qr = fb.BalanceController(m, sim.q)
+    tau = qr.compute(sim.q, sim.v, com)
+    force = fb.BalanceController(m, sim.q)
+    tau_f = force.compute(sim.q, sim.v, com, law="force", measured=qr.last_lambda)
+    np.testing.assert_allclose(tau_f, tau, atol=1e-9 * np.abs(tau).max())
+    np.testing.assert_array_equal(force.last_lambda, qr.last_lambda)
+    # Other wrenches, other torques: the base would not follow q̈_ref (a heavier robot on the soles).
+    heavier = qr.last_lambda * 1.2
+    tau_h = force.compute(sim.q, sim.v, com, law="force", measured=heavier)
+    assert np.abs(tau_h - tau).max() > 0.1
+
+
+def test_a_posture_offset_changes_the_torques_and_a_zero_one_does_not():
+    m = fb.Model.nao()
+    sim = fb.Sim(m)
+    sim.reset()
+    com = m.com(sim.q)
+    a, b = fb.BalanceController(m, sim.q), fb.BalanceController(m, sim.q)
+    offset = np.zeros(m.nq)
+    offset[7:] = 0.05
+    tau_a = a.compute(sim.q, sim.v, com, posture_offset=offset)
+    tau_b = b.compute(sim.q, sim.v, com)
+    assert np.abs(tau_a - tau_b).max() > 1e-6
+    # A zero offset is no offset.
+    c = fb.BalanceController(m, sim.q)
+    np.testing.assert_array_equal(c.compute(sim.q, sim.v, com, posture_offset=np.zeros(m.nq)), tau_b)
+
+
+def test_convex_hull_and_margin_are_the_cores():
+    square = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    hull = fb.convex_hull(np.array(square + [[0.5, 0.5], [1, 0], [0.5, 0.0]]))
+    np.testing.assert_array_equal(hull, np.array(square, float))       # counter-clockwise, interior dropped
+    assert fb.polygon_margin(hull, [0.5, 0.25]) == pytest.approx(0.25)
+    assert fb.polygon_margin(hull, [1.5, 0.5]) == pytest.approx(-0.5)
+    assert fb.polygon_margin(hull[:2], [0.5, 0.0]) == -np.inf            # an edge supports nothing
+    np.testing.assert_array_equal(fb.convex_hull([[1, 0, 5], [0, 0, 5]]), [[0, 0], [1, 0]])  # x, y of 3-D points
+    assert fb.convex_hull(np.zeros((0, 2))).shape == (0, 2)
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Operational space control
 # ---------------------------------------------------------------------------------------------------------

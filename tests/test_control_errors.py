@@ -160,6 +160,35 @@ def test_cog_ik_and_balance_controller_arguments(state):
     # A list of active soles works like the dict.
     tau = ctrl.compute(q, v, c, contacts=["r_sole"])
     assert ctrl.contacts == {"l_sole": False, "r_sole": True} and tau.shape == (26,)
+    # The law and its measurements are arguments of the tick: no silent fall back to the QR law.
+    with pytest.raises(ValueError, match=r"^law must be 'qr' or 'force', got 'fast'"):
+        ctrl.compute(q, v, c, law="fast")
+    with pytest.raises(ValueError, match=r"^measured: law='force' needs the measured wrenches of the active soles, an array of shape \(12,\)"):
+        ctrl.compute(q, v, c, law="force")
+    with pytest.raises(ValueError, match=r"^measured must have shape \(6,\), got \(12,\)"):
+        ctrl.compute(q, v, c, contacts=["l_sole"], law="force", measured=np.zeros(12))
+    with pytest.raises(ValueError, match=r"^measured: only law='force' reads measured wrenches"):
+        ctrl.compute(q, v, c, measured=np.zeros(12))
+    with pytest.raises(ValueError, match="measured contains NaN"):
+        ctrl.compute(q, v, c, law="force", measured=nan_at(np.zeros(12)))
+    with pytest.raises(ValueError, match=r"^posture_offset must have shape \(33,\), got \(26,\)"):
+        ctrl.compute(q, v, c, posture_offset=np.zeros(26))
+    with pytest.raises(TypeError, match="unexpected keyword argument 'wrenches'"):
+        ctrl.compute(q, v, c, wrenches=np.zeros(12))
+    assert ctrl.contacts == {"l_sole": False, "r_sole": True}, "a rejected call changes nothing"
+
+
+def test_support_geometry_arguments():
+    with pytest.raises(ValueError, match=r"^points must have shape \(n, 2\), got \(3,\)"):
+        fb.convex_hull([1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="points contains NaN"):
+        fb.convex_hull([[0.0, 0.0], [np.nan, 1.0]])
+    with pytest.raises(ValueError, match="points must be an array of float64"):
+        fb.convex_hull([["a", "b"]])
+    with pytest.raises(ValueError, match=r"^point must have shape \(2,\)"):
+        fb.polygon_margin([[0, 0], [1, 0], [0, 1]], [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"^polygon must have shape \(n, 2\)"):
+        fb.polygon_margin([[[0, 0]]], [0.0, 0.0])
 
 
 def test_task_and_run_arguments(state):

@@ -462,6 +462,19 @@ def test_rgb_array_frames_follow_the_robot():
     assert not np.array_equal(frames[-1], first)
 
 
+def test_the_render_state_carries_the_cores_support_polygon():
+    """The support polygon the frames draw is the core's hull of the loaded contacts (the one the reward's
+    COG margin is measured to), not a copy in Python."""
+    env = gym.make("floatbase/NaoBalance-v1", render_mode="rgb_array", render_width=160, render_height=120)
+    env.reset(seed=0)
+    env.step(np.zeros(26, np.float32))
+    state = env.unwrapped.core.render_state()
+    support, contacts = state["support"], state["contacts"]
+    assert support.shape[1] == 2 and len(support) >= 4                  # both soles' corners, standing
+    np.testing.assert_array_equal(support, fb.convex_hull(contacts[:, :2]))
+    assert fb.polygon_margin(support, state["com"][:2]) > 0.0              # the COG over its feet
+
+
 def test_record_video_writes_a_video(tmp_path):
     pytest.importorskip("moviepy")
     env = gym.make("floatbase/NaoBalance-v1", render_mode="rgb_array", render_width=160, render_height=120,

@@ -34,9 +34,11 @@ from ._floatbase import (
     __version__,
     contact_drift,
     contact_jacobian,
+    convex_hull,
     force_law,
     largest_survived_impulse,
     nao_urdf,
+    polygon_margin,
     project_consistent,
     push_survives,
     qr_law,
@@ -49,6 +51,8 @@ __all__ = [
     "OperationalSpace", "qr_law", "force_law", "project_consistent", "contact_jacobian", "contact_drift",
     "CogIk", "BalanceController", "BalanceTask", "run_balance_task", "push_survives",
     "largest_survived_impulse",
+    # the support polygon's geometry (the core's)
+    "convex_hull", "polygon_margin",
 ]
 
 

@@ -87,22 +87,6 @@ def summary_of(report: dict) -> dict:
 # Geometry silhouettes
 # ---------------------------------------------------------------------------------------------------------
 
-def convex_hull(p: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain), (M, 2)."""
-    p = np.unique(np.round(p, 12), axis=0)
-    if len(p) < 3:
-        return p
-    def half(points):
-        h: list = []
-        for q in points:
-            while len(h) >= 2 and ((h[-1][0] - h[-2][0]) * (q[1] - h[-2][1])
-                                   - (h[-1][1] - h[-2][1]) * (q[0] - h[-2][0])) <= 0:
-                h.pop()
-            h.append(q)
-        return h[:-1]
-    return np.array(half(p) + half(p[::-1]))
-
-
 _CIRCLE = np.stack([np.cos(np.linspace(0, 2 * np.pi, 16, endpoint=False)),
                     np.sin(np.linspace(0, 2 * np.pi, 16, endpoint=False))], axis=1)
 
@@ -128,7 +112,7 @@ def silhouette(points: np.ndarray, radius: float, axes: tuple[int, int]) -> np.n
     p = points[:, axes]
     if radius > 0:
         p = (p[:, None, :] + radius * _CIRCLE[None, :, :]).reshape(-1, 2)
-    return convex_hull(p)
+    return fb.convex_hull(p)
 
 
 def sole_outline(model: fb.Model, q: np.ndarray, name: str) -> np.ndarray:
@@ -137,7 +121,7 @@ def sole_outline(model: fb.Model, q: np.ndarray, name: str) -> np.ndarray:
     k = next(i for i, g in enumerate(geoms) if g["name"] == name)
     pose = model.geometry_placements(q)[k]
     pts, _ = shape_points("box", geoms[k]["size"], pose)
-    return convex_hull(pts[:, :2])
+    return fb.convex_hull(pts[:, :2])
 
 
 # ---------------------------------------------------------------------------------------------------------

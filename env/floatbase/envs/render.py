@@ -11,7 +11,8 @@ the pushed body. The camera looks at the centre of mass from a fixed direction a
 
 ``NaoRenderer(width, height).render(state, pushes, text)`` returns an ``(height, width, 3)`` uint8 array;
 ``state`` is the dict of ``NaoEnvCore.render_state()``: ``q``, ``com``, ``contacts`` (loaded contact
-points) and ``time``.
+points), ``support`` (their convex hull, the support polygon the reward measures, from the core) and
+``time``.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import math
 
 import numpy as np
 
-from .._floatbase import Model
+from .._floatbase import Model, convex_hull
 
 _SKY_TOP = np.array([0.55, 0.70, 0.90])
 _SKY_BOTTOM = np.array([0.88, 0.92, 0.97])
@@ -32,6 +33,15 @@ _TARGET_HEIGHT = 0.28  # m: the camera looks at this height above the COM's grou
 _LIGHT = np.array([0.45, -0.35, 0.82]) / np.linalg.norm([0.45, -0.35, 0.82])
 
 
+def _support(state: dict) -> np.ndarray:
+    """The support polygon of a render state, (k, 2): the core's (``support``), or the core's convex hull
+    of ``contacts`` for a state without it."""
+    if "support" in state:
+        return np.asarray(state["support"], float).reshape(-1, 2)
+    contacts = np.asarray(state.get("contacts", np.zeros((0, 3))), float).reshape(-1, 3)
+    return convex_hull(contacts[:, :2])
+
+
 def _color(name: str) -> np.ndarray:
     n = name.lower()
     if "sole" in n:
@@ -41,27 +51,6 @@ def _color(name: str) -> np.ndarray:
     if "thigh" in n or "bicep" in n:
         return np.array([0.95, 0.60, 0.25])
     return np.array([0.78, 0.80, 0.84])
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """The convex hull of 2-D points (Andrew's monotone chain), counter-clockwise, (k, 2)."""
-    pts = sorted({(round(float(x), 6), round(float(y), 6)) for x, y in np.asarray(points, float)[:, :2]})
-    if len(pts) < 3:
-        return np.array(pts, float).reshape(-1, 2)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], float)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -308,8 +297,7 @@ class NaoRenderer:
         gy = self.ground_offsets[..., 1] + np.float32(eye[1])
         tile = ((np.floor(gx * 4.0) + np.floor(gy * 4.0)).astype(np.int32) & 1).astype(bool)
         img = np.where(tile[..., None], self.tile_dark, self.tile_light)
-        contacts = np.asarray(state.get("contacts", np.zeros((0, 3))), float).reshape(-1, 3)
-        hull = convex_hull(contacts) if len(contacts) >= 3 else np.zeros((0, 2))
+        hull = _support(state)
         # Only the ground near the robot can be in the support polygon or in a shadow: a pixel window.
         feet = [s.center[:2] - s.center[2] / _LIGHT[2] * _LIGHT[:2] for s in shapes]
         lo = np.min([f - s.radius / _LIGHT[2] for f, s in zip(feet, shapes)], axis=0) - 0.02
@@ -362,8 +350,7 @@ class NaoRenderer:
 
         frame = (np.clip(img, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
         # Overlays drawn over everything: the support polygon's outline and the COM's ground projection.
-        contacts = np.asarray(state.get("contacts", np.zeros((0, 3))), float).reshape(-1, 3)
-        hull = convex_hull(contacts) if len(contacts) else np.zeros((0, 2))  # a polygon, an edge or a point
+        hull = _support(state)  # a polygon, an edge or a point
         if len(hull):
             pts = np.column_stack([hull, np.zeros(len(hull))])
             u, v, z = self._project(eye, pts)

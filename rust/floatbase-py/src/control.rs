@@ -45,6 +45,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_balance_task, m)?)?;
     m.add_function(wrap_pyfunction!(push_survives, m)?)?;
     m.add_function(wrap_pyfunction!(largest_survived_impulse, m)?)?;
+    m.add_function(wrap_pyfunction!(convex_hull, m)?)?;
+    m.add_function(wrap_pyfunction!(polygon_margin, m)?)?;
     Ok(())
 }
 
@@ -923,11 +925,16 @@ impl BalanceController {
     }
 
     /// Joint torques (`nu`,) for the measured state `q, v` at one tick of `dt`, toward the COG target
-    /// `com` (3,) moving at `com_vel` (3,). `contacts`: the active soles, a dict `{"l_sole": bool,
-    /// "r_sole": bool}` (an unnamed sole stays active) or a list of the active ones; `joints`: joints on
-    /// their own trajectory, `{name: (position, velocity)}`; `frames`: frames on a pose trajectory,
-    /// `{name: {position, rotation, velocity, angular_velocity, gain}}` (a foot being put down).
-    #[pyo3(signature = (q, v, com, com_vel = None, contacts = None, joints = None, dt = 0.001, *, frames = None))]
+    /// `com` (3,) moving at `com_vel` (3,). Every input of the tick is an argument (nothing is kept from
+    /// an earlier call but the controller's own state). `contacts`: the active soles, a dict `{"l_sole":
+    /// bool, "r_sole": bool}` (an unnamed sole stays active) or a list of the active ones; `joints`:
+    /// joints on their own trajectory, `{name: (position, velocity)}`; `frames`: frames on a pose
+    /// trajectory, `{name: {position, rotation, velocity, angular_velocity, gain}}` (a foot being put
+    /// down). `law`: `"qr"` (the QR law) or `"force"` (the force-measurement law, fed `measured`: the
+    /// measured wrenches `[f; n]` of the active soles, `(6·active,)`, world axes, moments about each sole
+    /// frame, in the order l_sole, r_sole). `posture_offset` (`nq`,): added to the posture the
+    /// controller holds, for this tick.
+    #[pyo3(signature = (q, v, com, com_vel = None, contacts = None, joints = None, dt = 0.001, *, frames = None, law = None, measured = None, posture_offset = None))]
     #[allow(clippy::too_many_arguments)]
     fn compute<'py>(
         &mut self,
@@ -940,6 +947,9 @@ impl BalanceController {
         joints: Option<&Bound<'py, PyAny>>,
         dt: f64,
         frames: Option<&Bound<'py, PyAny>>,
+        law: Option<&Bound<'py, PyAny>>,
+        measured: Option<&Bound<'py, PyAny>>,
+        posture_offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (self.m.config(q, "q")?, self.m.tangent(v, "v")?);
         let mut targets = BalanceTargets { com: vec3(com, "com")?, com_vel: vec3_or_zero(com_vel, "com_vel")?, joints: Vec::new(), frames: Vec::new() };
@@ -988,7 +998,30 @@ impl BalanceController {
         if rows > actuated(model) {
             return err("contacts, joints and frames constrain more coordinates than the model has joints");
         }
-        let inputs = ctl::ControlInputs::new(&targets, &flags, dt);
+        let force = match present(law) {
+            None => false,
+            Some(l) => match string(l, "law")?.as_str() {
+                "qr" => false,
+                "force" => true,
+                other => return err(format!("law must be 'qr' or 'force', got '{other}'")),
+            },
+        };
+        let k = 6 * flags.iter().filter(|f| **f).count();
+        let wrenches = match (force, present(measured)) {
+            (true, Some(m)) => Some(vector(m, "measured", k)?),
+            (true, None) => return err(format!("measured: law='force' needs the measured wrenches of the active soles, an array of shape ({k},)")),
+            (false, Some(_)) => return err("measured: only law='force' reads measured wrenches (law is 'qr')"),
+            (false, None) => None,
+        };
+        let offset = match present(posture_offset) {
+            Some(o) => Some(vector(o, "posture_offset", self.m.model.nq)?),
+            None => None,
+        };
+        let law = match &wrenches {
+            Some(w) => ctl::InverseDynamicsLaw::ForceMeasurement { measured: w.slice() },
+            None => ctl::InverseDynamicsLaw::Qr,
+        };
+        let inputs = ctl::ControlInputs { targets: &targets, active: &flags, law, posture_offset: offset.as_ref().map(|o| o.slice()), dt };
         let ctrl = &mut self.ctrl;
         let tau = guard(|| ctrl.compute(q.slice(), v.slice(), &inputs).map(|s| s.tau.as_slice().to_vec()))?.map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyArray1::from_vec(py, tau))
@@ -1385,6 +1418,54 @@ fn largest_survived_impulse(
     stepping_arg(stance, stepping)?;
     let (o, g) = push_setup(py, "largest_survived_impulse", options, gains)?;
     py.detach(|| guard(|| tasks::largest_survived_impulse_with(&o, g, stance, direction, high, tolerance, stepping)))?.map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The support polygon's geometry (the core's, for the Python plots and the renderer)
+// ---------------------------------------------------------------------------------------------------------
+
+/// Points `(n, 2)` (or `(n, k)`, k >= 2: the first two columns, e.g. contact points on the ground) as x, y.
+fn planar_points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
+    let py = obj.py();
+    let array = NP_ARRAY.import(py, "numpy", "array")?;
+    let f64_ = NP_FLOAT64.import(py, "numpy", "float64")?;
+    let conv = array.call1((obj, f64_)).map_err(|e| PyValueError::new_err(format!("{name} must be an array of float64 numbers of shape (n, 2): {e}")))?;
+    let a = conv.cast_into::<PyArrayDyn<f64>>().map_err(|_| PyValueError::new_err(format!("{name} must be a float64 array of shape (n, 2)")))?;
+    let shape = a.shape().to_vec();
+    let cols = match shape[..] {
+        [0] => return Ok(Vec::new()),
+        [_, c] if c >= 2 => c,
+        _ => return err(format!("{name} must have shape (n, 2), got {}", super::shape_str(&shape))),
+    };
+    let v = a.to_vec().map_err(|_| PyValueError::new_err(format!("{name}: could not read the array")))?;
+    if !v.iter().all(|x| x.is_finite()) {
+        return err(format!("{name} contains NaN or inf"));
+    }
+    Ok(v.chunks(cols).map(|r| [r[0], r[1]]).collect())
+}
+
+fn points_out<'py>(py: Python<'py>, p: &[[f64; 2]]) -> PyResult<Bound<'py, PyAny>> {
+    Ok(PyArray1::from_vec(py, p.iter().flat_map(|x| *x).collect()).reshape([p.len(), 2])?.into_any())
+}
+
+/// The convex hull of points in the plane, counter-clockwise, `(m, 2)` (Andrew's monotone chain; the
+/// core's, which the support polygons of `run_balance_task` and the environments use): `points` `(n, 2)`
+/// (or `(n, k)`: the first two columns). Fewer than 3 distinct points come back sorted (a point or an
+/// edge); collinear points on an edge are dropped.
+#[pyfunction]
+pub(crate) fn convex_hull<'py>(py: Python<'py>, points: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let p = planar_points(points, "points")?;
+    points_out(py, &tasks::convex_hull(p))
+}
+
+/// Signed distance (m) from `point` (2,) to the edge of the counter-clockwise convex `polygon` `(m, 2)`
+/// (as `convex_hull` returns it): > 0 inside; `-inf` for fewer than 3 vertices (no support).
+#[pyfunction]
+fn polygon_margin(polygon: &Bound<'_, PyAny>, point: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let h = planar_points(polygon, "polygon")?;
+    let x = vector(point, "point", 2)?;
+    let x = x.slice();
+    Ok(tasks::polygon_margin(&h, [x[0], x[1]]))
 }
 
 // ---------------------------------------------------------------------------------------------------------

@@ -16,6 +16,7 @@ use crate::args::{entries, err, integer_in, internal, kwargs, kwargs_dict, spec_
 use super::{num, shape_str};
 use floatbase::algorithms::center_of_mass;
 use floatbase::envs::{EnvConfig, EnvKwargs, NaoEnv, PushKwargs, ScriptedPush, StepOutcome, VecEnv};
+use floatbase::tasks::support::{normal_load, SupportPolygon};
 use floatbase::Data;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
@@ -243,11 +244,15 @@ fn render_state<'py>(py: Python<'py>, env: &NaoEnv, data: &mut Data) -> PyResult
     let pts: Vec<f64> = sim
         .contacts()
         .iter()
-        .filter(|c| c.force.dot(&c.normal) > 1e-3)
+        .filter(|c| normal_load(c).is_some())
         .flat_map(|c| [c.contact.point.x, c.contact.point.y, c.contact.point.z])
         .collect();
     let k = pts.len() / 3;
     d.set_item("contacts", PyArray1::from_vec(py, pts).reshape([k, 3])?)?;
+    // The support polygon: the hull of the loaded contacts (the reward's), counter-clockwise (m, 2).
+    let mut support = SupportPolygon::default();
+    let hull = support.from_contacts(sim.contacts());
+    d.set_item("support", PyArray1::from_vec(py, hull.iter().flat_map(|p| *p).collect()).reshape([hull.len(), 2])?)?;
     d.set_item("time", sim.time())?;
     Ok(d)
 }
