@@ -1,0 +1,108 @@
+//! Fingerprints of the closed loops, to check a refactor leaves every result bit for bit as it was:
+//! `cargo test -p floatbase --release --test fingerprints -- --ignored --nocapture` before and after,
+//! then diff the two files it writes (`FP_OUT`, default `/tmp/floatbase-fingerprints.txt`). Hashes of
+//! the public outputs only (golden values would be brittle across machines, so none are asserted): the
+//! environments' observations, rewards and states at every control step, the balance run's report with a
+//! sample (its `q`) at every tick, the push trials' outcomes (with their logs) and two bisections.
+use floatbase::control::{BalanceGains, SteppingParams};
+use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode, ScriptedPush};
+use floatbase::model::nao::nao;
+use floatbase::rng::Rng;
+use floatbase::sim::{Sim, SimOptions};
+use floatbase::spatial::Vec3;
+use floatbase::tasks::{self, BalanceReport, BalanceTaskParams, PushTrial, Side, Stance};
+
+struct H(u64);
+impl H {
+    fn new() -> H { H(0xcbf29ce484222325) }
+    fn u(&mut self, x: u64) { self.0 = (self.0 ^ x).wrapping_mul(0x100000001b3); }
+    fn f(&mut self, xs: &[f64]) { for x in xs { self.u(x.to_bits()) } }
+    fn f32(&mut self, xs: &[f32]) { for x in xs { self.u(x.to_bits() as u64) } }
+    fn s(&mut self, s: &str) { for b in s.bytes() { self.u(b as u64) } }
+}
+
+fn env_episode(config: EnvConfig, seed: u64, scripted: bool) -> u64 {
+    let mut env = NaoEnv::new(config).unwrap();
+    let pushes = if scripted { Some(vec![ScriptedPush { time: 1.0, body: "torso".into(), impulse: [1.5, -0.5, 0.0], duration: 0.1 }]) } else { None };
+    env.reset(Some(seed), pushes).unwrap();
+    let mut rng = Rng::new(seed + 100);
+    let mut h = H::new();
+    h.f32(env.observation());
+    for _ in 0..700 {
+        let a: Vec<f32> = (0..env.action_dim()).map(|_| rng.range(-1.0, 1.0) as f32).collect();
+        let out = env.step(&a).unwrap();
+        h.f32(env.observation());
+        h.f(&[out.reward, out.terms.alive, out.terms.com_margin, out.terms.upright, out.terms.effort, out.terms.residual, out.terms.fall]);
+        h.u(out.terminated as u64); h.u(out.truncated as u64); h.u(out.diverged as u64);
+        h.s(out.phase);
+        h.s(&format!("{:?}", out.pushes));
+        h.f(env.sim().q()); h.f(env.sim().v());
+        if out.terminated || out.truncated {
+            h.s("reset");
+            env.reset(None, None).unwrap();
+            h.f32(env.observation());
+        }
+    }
+    h.0
+}
+
+#[test]
+#[ignore]
+fn print_fingerprints() {
+    let mut lines = Vec::new();
+    for (task, base_config) in [("balance", EnvConfig::balance()), ("one_leg", EnvConfig::one_leg())] {
+        for base in [BaseLaw::Qr, BaseLaw::Force, BaseLaw::None] {
+            for residual in [ResidualMode::Torque, ResidualMode::Cog] {
+                if base == BaseLaw::None && residual == ResidualMode::Cog { continue; }
+                for (seed, scripted) in [(3u64, false), (11, true)] {
+                    let c = EnvConfig { base, residual, ..base_config.clone() };
+                    let a = env_episode(c, seed, scripted);
+                    lines.push(format!("env {task} {base:?} {residual:?} seed {seed} scripted {scripted}: {a:016x}"));
+                }
+            }
+        }
+    }
+    // Balance task run (both sides, and the left only).
+    for sides in [vec![Side::Left, Side::Right], vec![Side::Left]] {
+        let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
+        sim.reset_standing().unwrap();
+        let r = tasks::run_balance_task(&mut sim, BalanceTaskParams { sides: sides.clone(), ..Default::default() }, BalanceGains::default(), 1).unwrap();
+        let mut h = H::new();
+        h.s(&format!("{:?}", BalanceReport { samples: vec![], ..r.clone() }));
+        for x in &r.samples {
+            h.f(&[x.time, x.com_margin]);
+            h.f(x.com.as_slice());
+            h.f(&x.sole_force);
+            h.f(&x.tau);
+            h.f(&x.q);
+            h.s(&format!("{:?}", x.support));
+        }
+        lines.push(format!("balance_run {sides:?}: {:016x} completed {} samples {}", h.0, r.completed, r.samples.len()));
+    }
+    // Push trials.
+    let o = SimOptions::default();
+    let g = BalanceGains::default();
+    for (stance, j, deg) in [(Stance::DoubleSupport, 1.0, 0.0), (Stance::DoubleSupport, 3.5, 180.0), (Stance::SingleSupport, 0.6, 90.0), (Stance::SingleSupport, 3.0, 0.0)] {
+        let d: f64 = f64::to_radians(deg);
+        let trial = PushTrial { stance, impulse: Vec3::new(d.cos(), d.sin(), 0.0) * j, duration: 0.1, horizon: 3.0 };
+        let s = tasks::survives(&o, g, &trial).unwrap();
+        lines.push(format!("survives {stance:?} {j} {deg}: {s}"));
+    }
+    for (j, deg) in [(1.0, 0.0), (2.5, 180.0), (3.2, 90.0)] {
+        let d: f64 = f64::to_radians(deg);
+        let trial = PushTrial { stance: Stance::DoubleSupport, impulse: Vec3::new(d.cos(), d.sin(), 0.0) * j, duration: 0.1, horizon: 3.0 };
+        for stepping in [None, Some(SteppingParams::default())] {
+            let out = tasks::run_push(&o, g, &trial, stepping, true).unwrap();
+            let mut h = H::new();
+            h.s(&format!("{out:?}"));
+            lines.push(format!("run_push {j} {deg} stepping {}: {:016x} survived {} steps {}", stepping.is_some(), h.0, out.survived, out.steps.len()));
+        }
+    }
+    let best = tasks::largest_survived_impulse_with(&o, g, Stance::DoubleSupport, 2.0, 4.0, 0.1, true).unwrap();
+    lines.push(format!("largest_survived_impulse_with stepping 2 rad: {best}"));
+    let best = tasks::largest_survived_impulse(&o, g, Stance::SingleSupport, 1.0, 4.0, 0.1).unwrap();
+    lines.push(format!("largest_survived_impulse single 1 rad: {best}"));
+    let text = lines.join("\n");
+    eprintln!("{text}");
+    std::fs::write(std::env::var("FP_OUT").unwrap_or("/tmp/floatbase-fingerprints.txt".into()), text + "\n").unwrap();
+}
