@@ -316,9 +316,8 @@ impl NaoEnv {
         let mut com_residual = None;
         match self.config.residual {
             ResidualMode::Torque => {
-                let limits = self.lp.effort_limits();
-                for i in 0..nu {
-                    self.torque_residual[i] = scale * limits[i] * self.action[i];
+                for ((r, l), a) in self.torque_residual.iter_mut().zip(self.lp.effort_limits()).zip(&self.action) {
+                    *r = scale * l * a;
                 }
             }
             ResidualMode::Cog => {
