@@ -17,7 +17,7 @@
 //! coupling row guarantees) is `G ν̈_ref` with `ν̈_ref` its entries at `ν`'s coordinates.
 
 use crate::model::Model;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 /// `G` of a model's couplings, applied without forming it.
 #[derive(Clone, Debug, PartialEq)]
@@ -134,16 +134,10 @@ impl Reduction {
     }
 }
 
-/// Convenience: `Gᵀ f` into a new vector.
-pub fn reduce_force(red: &Reduction, f: &DVector<f64>) -> DVector<f64> {
-    let mut out = DVector::zeros(red.nr());
-    red.reduce_force(f.as_slice(), out.as_mut_slice());
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DVector;
     use crate::model::nao::{nao, nao_with};
     use crate::rng::Rng;
 
@@ -164,7 +158,9 @@ mod tests {
         red.reduce_columns(&j, &mut jr);
         assert!((&jr - &j * &g).amax() < 1e-12);
         let f = DVector::from_fn(32, |_, _| rng.range(-1.0, 1.0));
-        assert!((reduce_force(&red, &f) - g.transpose() * &f).amax() < 1e-12);
+        let mut gf = DVector::zeros(31);
+        red.reduce_force(f.as_slice(), gf.as_mut_slice());
+        assert!((gf - g.transpose() * &f).amax() < 1e-12);
         let nu = DVector::from_fn(31, |_, _| rng.range(-1.0, 1.0));
         let mut x = vec![0.0; 32];
         red.expand_motion(nu.as_slice(), &mut x);

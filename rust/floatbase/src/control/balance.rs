@@ -166,6 +166,7 @@ impl BalanceController {
         let mut ik = CogIk::new(&model, q0);
         ik.com_gain = gains.com_gain;
         ik.posture_gain = gains.posture_gain;
+        let reduction = Reduction::new(&model);
         BalanceController {
             data: Data::new(&model),
             m: DMatrix::zeros(nv, nv),
@@ -186,12 +187,12 @@ impl BalanceController {
             last_frame_rows: Vec::with_capacity(8),
             min_load_share: 0.15,
             qr: ContactQr::default(),
-            reduction: Reduction::new(&model),
-            actuated: model.actuated_dofs(),
-            m_r: DMatrix::zeros(nv - model.declarations.couplings.len(), nv - model.declarations.couplings.len()),
-            h_r: DVector::zeros(nv - model.declarations.couplings.len()),
+            m_r: DMatrix::zeros(reduction.nr(), reduction.nr()),
+            h_r: DVector::zeros(reduction.nr()),
             jc_r: Mat::default(),
-            qdd_r: DVector::zeros(nv - model.declarations.couplings.len()),
+            qdd_r: DVector::zeros(reduction.nr()),
+            reduction,
+            actuated: model.actuated_dofs(),
             measured: DVector::zeros(0),
             measured_parked: Vec::new(),
             posture_nominal: q0.to_vec(),

@@ -397,9 +397,12 @@ pub fn project_keeping_couplings(model: &Model, jc: &DMatrix<f64>, drift: &DVect
     if red.is_identity() {
         return project_consistent(jc, drift, qdd);
     }
-    let mut r = Reduced::of(&red, &DMatrix::zeros(model.nv, model.nv), &DVector::zeros(model.nv), jc, qdd);
-    project_consistent(&r.jc, drift, &mut r.qdd);
-    red.expand_motion(r.qdd.as_slice(), qdd.as_mut_slice());
+    let mut jr = DMatrix::zeros(jc.nrows(), red.nr());
+    red.reduce_columns(jc, &mut jr);
+    let mut nu = DVector::zeros(red.nr());
+    red.reduce_motion(qdd.as_slice(), nu.as_mut_slice());
+    project_consistent(&jr, drift, &mut nu);
+    red.expand_motion(nu.as_slice(), qdd.as_mut_slice());
 }
 
 /// `M_r, h_r, J_r, ν̈` of the coupled coordinates (allocating; the controllers keep buffers instead).

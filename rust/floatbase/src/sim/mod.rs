@@ -296,7 +296,7 @@ impl Couplings {
             self.tmp[i] = x / self.s[i * k + i];
         }
     }
-    /// `x ← x − A S⁻¹ (G x + r)`, `r = φ/dt` (with `phi_dt`) or zero.
+    /// `x ← x − A S⁻¹ (G x + r)`, `r = φ(q)/dt` when `q_dt = Some((q, dt))`, else zero.
     fn project(&mut self, x: &mut [f64], q_dt: Option<(&[f64], f64)>) {
         let (k, nv) = (self.pairs.len(), x.len());
         if k == 0 {
