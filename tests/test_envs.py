@@ -18,8 +18,7 @@ import pytest
 
 import floatbase as fb
 from floatbase.envs import ENV_IDS, NaoEnv
-
-MODES = [(env_id, residual) for env_id in ENV_IDS for residual in ("torque", "cog")]
+from env_modes import MODE_KWARGS, MODES, action_dim
 
 #: Nothing random in the simulated robot or its sensors: the env with residual_scale=0 is the analytic
 #: controller on the nominal NAO.
@@ -58,12 +57,12 @@ def test_registered_on_import_with_both_entry_points():
         assert spec.max_episode_steps is None  # the core truncates: no TimeLimit on top
 
 
-@pytest.mark.parametrize("env_id,residual", MODES)
-def test_spaces_dt_names(env_id, residual):
-    env = gym.make(env_id, residual=residual)
+@pytest.mark.parametrize("env_id,mode", MODES)
+def test_spaces_dt_names(env_id, mode):
+    env = gym.make(env_id, **MODE_KWARGS[mode])
     u = env.unwrapped
     nu = 25  # one hip yaw-pitch motor
-    assert env.action_space == gym.spaces.Box(-1, 1, (nu + (3 if residual == "cog" else 0),), np.float32)
+    assert env.action_space == gym.spaces.Box(-1, 1, (action_dim(mode, nu),), np.float32)
     assert env.observation_space.dtype == np.float32
     assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
     assert u.dt == pytest.approx(0.01)
@@ -85,20 +84,20 @@ def _no_warnings(fn, *args, **kwargs):
     assert not messages, messages
 
 
-@pytest.mark.parametrize("env_id,residual", MODES)
-def test_gymnasium_check_env_passes_with_no_warning(env_id, residual):
+@pytest.mark.parametrize("env_id,mode", MODES)
+def test_gymnasium_check_env_passes_with_no_warning(env_id, mode):
     from gymnasium.utils.env_checker import check_env
 
-    env = gym.make(env_id, residual=residual)
+    env = gym.make(env_id, **MODE_KWARGS[mode])
     _no_warnings(check_env, env.unwrapped)  # includes the rgb_array render and the double close checks
     env.close()
 
 
-@pytest.mark.parametrize("env_id,residual", MODES)
-def test_sb3_check_env_passes_with_no_warning(env_id, residual):
+@pytest.mark.parametrize("env_id,mode", MODES)
+def test_sb3_check_env_passes_with_no_warning(env_id, mode):
     from stable_baselines3.common.env_checker import check_env
 
-    env = gym.make(env_id, residual=residual)
+    env = gym.make(env_id, **MODE_KWARGS[mode])
     _no_warnings(check_env, env.unwrapped, warn=True)
     env.close()
 
@@ -107,11 +106,12 @@ def test_sb3_check_env_passes_with_no_warning(env_id, residual):
 # Determinism
 # ---------------------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("env_id,residual", MODES)
-def test_seeded_episodes_are_bit_identical_across_runs(env_id, residual):
-    a = rollout(gym.make(env_id, residual=residual, max_episode_steps=40), seed=5, n=60)
-    b = rollout(gym.make(env_id, residual=residual, max_episode_steps=40), seed=5, n=60)
-    c = rollout(gym.make(env_id, residual=residual, max_episode_steps=40), seed=6, n=60)
+@pytest.mark.parametrize("env_id,mode", MODES)
+def test_seeded_episodes_are_bit_identical_across_runs(env_id, mode):
+    kw = MODE_KWARGS[mode]
+    a = rollout(gym.make(env_id, **kw, max_episode_steps=40), seed=5, n=60)
+    b = rollout(gym.make(env_id, **kw, max_episode_steps=40), seed=5, n=60)
+    c = rollout(gym.make(env_id, **kw, max_episode_steps=40), seed=6, n=60)
     assert a.tobytes() == b.tobytes()
     assert a.tobytes() != c.tobytes()
     assert np.all(np.isfinite(a))
@@ -121,8 +121,8 @@ DIGEST = """
 import hashlib, numpy as np, gymnasium as gym, floatbase
 h = hashlib.sha256()
 for env_id in floatbase.envs.ENV_IDS:
-    for residual in ("torque", "cog"):
-        env = gym.make(env_id, residual=residual, max_episode_steps=25)
+    for kw in (dict(residual="torque"), dict(residual="cog"), dict(drive="position"), dict(drive="position", base="pose")):
+        env = gym.make(env_id, **kw, max_episode_steps=25)
         obs, _ = env.reset(seed=11)
         h.update(obs.tobytes())
         rng = np.random.default_rng(3)
@@ -280,9 +280,17 @@ def test_bad_actions_raise_value_error_and_leave_the_env_unchanged():
 
 
 BAD_KWARGS = [
-    (dict(base="pd"), "base must be one of 'qr', 'force', 'none', got 'pd'"),
-    (dict(residual="joint"), "residual must be one of 'torque', 'cog'"),
+    (dict(base="pd"), "base must be one of 'qr', 'force', 'none', 'pose', got 'pd'"),
+    (dict(residual="joint"), "residual must be one of 'torque', 'cog', 'target'"),
     (dict(base="none", residual="cog"), "residual='cog' needs an analytic base law"),
+    (dict(drive="velocity"), "drive must be one of 'torque', 'position', got 'velocity'"),
+    (dict(drive=1), "drive must be a string"),
+    (dict(base="pose"), "base='pose' holds the pose through position drives: it needs drive='position'"),
+    (dict(residual="target"), "residual='target' moves position targets: it needs drive='position'"),
+    (dict(drive="position", base="none"), "base='none' commands torques"),
+    (dict(drive="position", residual="torque"), "residual='torque' adds torques"),
+    (dict(drive="position", base="pose", residual="cog"), "residual='cog' needs an analytic base law"),
+    (dict(drive="position", control_hz=83.3), r"control_hz \(83.3\) must divide the simulation rate"),
     (dict(residual_scale=-0.1), "residual_scale must be >= 0"),
     (dict(residual_scale="big"), "residual_scale must be a number, got str"),
     (dict(push_impulse=(2.0, 1.0)), r"push_impulse must be a range \(low, high\)"),

@@ -10,9 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from floatbase.envs import ENV_IDS, NaoEnv, NaoVectorEnv
-
-MODES = [(env_id, residual) for env_id in ENV_IDS for residual in ("torque", "cog")]
+from env_modes import MODE_KWARGS, MODES
+from floatbase.envs import NaoEnv, NaoVectorEnv
 
 
 def make_vec(env_id="floatbase/NaoBalance-v2", n=3, **kwargs):
@@ -46,12 +45,12 @@ def test_make_vec_returns_the_native_vector_env():
     venv.step(venv.action_space.sample())  # still usable
 
 
-@pytest.mark.parametrize("env_id,residual", MODES)
-def test_the_vector_env_equals_single_envs_seeded_seed_plus_i(env_id, residual):
+@pytest.mark.parametrize("env_id,mode", MODES)
+def test_the_vector_env_equals_single_envs_seeded_seed_plus_i(env_id, mode):
     """Observations, rewards, flags and infos step by step, through the end of episodes (short ones, and
     pushes every 0.1–0.3 s) and Gymnasium's next-step autoreset."""
     n, seed = 3, 40
-    kw = dict(residual=residual, max_episode_steps=12, push_interval=(0.1, 0.3))
+    kw = dict(**MODE_KWARGS[mode], max_episode_steps=12, push_interval=(0.1, 0.3))
     venv = make_vec(env_id, n, num_threads=2, **kw)
     envs = [gym.make(env_id, **kw) for _ in range(n)]
     vobs, _ = venv.reset(seed=seed)
@@ -95,15 +94,15 @@ def test_seed_lists_and_scripted_pushes_in_the_vector_env():
 
 
 def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
-    """10^5 steps of uniform random actions over both ids and residual modes (8 environments each on the
+    """10^5 steps of uniform random actions over both ids and every mode (8 environments each on the
     2 cores), plus a pure-RL batch that falls often: no NaN, no panic, observations in their space."""
     total, t0 = 0, time.perf_counter()
     ends = 0
     rng = np.random.default_rng(0)
-    for k, (env_id, residual) in enumerate(MODES + [("floatbase/NaoBalance-v2", "torque")]):
+    for k, (env_id, mode) in enumerate(MODES + [("floatbase/NaoBalance-v2", "torque")]):
         extra = dict(base="none") if k == len(MODES) else {}
-        steps = 1000 if extra else 25_000 // 8
-        venv = make_vec(env_id, 8, residual=residual, num_threads=2, **extra)
+        steps = 1000 if extra else -(-100_000 // (8 * len(MODES)))
+        venv = make_vec(env_id, 8, **MODE_KWARGS[mode], num_threads=2, **extra)
         space = venv.single_observation_space
         obs, _ = venv.reset(seed=100 + k)
         for _ in range(steps):

@@ -242,3 +242,24 @@ def test_a_bad_option_through_the_setter_raises_and_changes_nothing(nao):
 @pytest.fixture(scope="module")
 def nao() -> fb.Model:
     return fb.Model.nao()
+
+
+def test_the_balance_law_through_position_drives_completes_the_task_and_survives_a_push():
+    """The law at 100 Hz, its torques turned into targets (q* = q + τ/kp + (kd/kp + dt/2) q̇): the quick
+    balance task completes inside the same margins as with torque drives, the delivered torques stay under
+    the limits, and the push trials run on position drives (a 1 N·s push survived, 4 N·s not)."""
+    from floatbase.balance import QUICK_PARAMS
+
+    runs = {}
+    for drive in ("torque", "position"):
+        sim = fb.Sim(fb.Model.nao(), drive=drive)
+        sim.reset()
+        runs[drive] = fb.run_balance_task(sim, **QUICK_PARAMS)
+        assert runs[drive]["completed"], (drive, runs[drive]["failure"])
+    t, p = runs["torque"], runs["position"]
+    assert p["max_torque_ratio"] < 0.9
+    assert p["min_com_margin"] > 0.03 and abs(p["min_com_margin"] - t["min_com_margin"]) < 5e-3
+    assert p["max_com_error"] < 5e-3
+    position = {"drive": "position"}
+    assert fb.push_survives("double", (1.0, 0.0, 0.0), options=position)
+    assert not fb.push_survives("double", (4.0, 0.0, 0.0), options=position)

@@ -418,11 +418,13 @@ def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300,
 # ---------------------------------------------------------------------------------------------------------
 
 def measure_robustness(directions: int = 8, high: float = 4.0, tolerance: float = 0.02, workers: int = 2,
-                       progress: Callable[[str], None] = print, stepping: bool = False) -> dict:
+                       progress: Callable[[str], None] = print, stepping: bool = False,
+                       options: dict | None = None) -> dict:
     """The largest torso push (N·s, 0.1 s long) survived in ``directions`` horizontal directions, standing
     on both feet and on the left foot in the balance task; trials run in ``workers`` threads (the GIL is
     released). A value equal to ``high`` means "at least ``high``". ``stepping``: also standing on both feet
-    with the capture-point stepping law (key ``double_stepping``)."""
+    with the capture-point stepping law (key ``double_stepping``). ``options``: the ``Sim`` options of the
+    trials (e.g. ``{"drive": "position"}``; default: the defaults)."""
     degs = [360.0 * k / directions for k in range(directions)]
     keys = ("double", "single") + (("double_stepping",) if stepping else ())
     jobs = [(key, k) for key in keys for k in range(directions)]
@@ -430,8 +432,9 @@ def measure_robustness(directions: int = 8, high: float = 4.0, tolerance: float 
 
     def trial(key: str, k: int) -> float:
         if key == "double_stepping":
-            return fb.largest_survived_impulse("double", math.radians(degs[k]), high, tolerance, stepping=True)
-        return fb.largest_survived_impulse(key, math.radians(degs[k]), high, tolerance)
+            return fb.largest_survived_impulse("double", math.radians(degs[k]), high, tolerance, stepping=True,
+                                               options=options)
+        return fb.largest_survived_impulse(key, math.radians(degs[k]), high, tolerance, options=options)
 
     t0 = time.time()
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
@@ -462,9 +465,13 @@ def measure_robustness(directions: int = 8, high: float = 4.0, tolerance: float 
 def run(out_dir: str = "out/balance", *, quick: bool = False, robustness: bool = False, animation: bool = True,
         frames: int | None = None, fps: int = 25, log_every: int = 10, directions: int = 8,
         workers: int = 2, params: dict | None = None, gains: dict | None = None,
-        progress: Callable[[str], None] | None = None, stepping: bool = False) -> dict:
+        progress: Callable[[str], None] | None = None, stepping: bool = False, drive: str = "torque") -> dict:
     """Runs the balance task in the simulator (default ``Sim`` options, the analytic controller) and writes
     ``summary.json``, the PNG plots and ``balance.gif`` under ``out_dir``; returns the summary.
+
+    ``drive``: ``"torque"`` (the law's torques at every 1 ms step) or ``"position"`` (the NAO's interface:
+    the law every 10 ms, its torques turned into position targets through the drive model; the torque
+    figures are then the torques the drives delivered).
 
     ``quick``: shorter phases (:data:`QUICK_PARAMS`) and 40 animation frames (default 300); ``params`` and
     ``gains`` override the task's parameters and the controller's gains (see ``fb.run_balance_task``);
@@ -477,7 +484,7 @@ def run(out_dir: str = "out/balance", *, quick: bool = False, robustness: bool =
     g = dict(gains or {})
     frames = frames if frames is not None else (40 if quick else 300)
     model = fb.Model.nao()
-    sim = fb.Sim(model)
+    sim = fb.Sim(model, drive=drive)
     sim.reset()
     task = fb.BalanceTask(model, sim.q, **p)
     say(f"balance task: {task.duration:.1f} s simulated at {sim.dt * 1000:g} ms "
@@ -529,7 +536,8 @@ def run(out_dir: str = "out/balance", *, quick: bool = False, robustness: bool =
     if robustness:
         say(f"robustness: largest torso push survived in {directions} directions, double support and on one "
             f"foot ({workers} threads)...")
-        rob = measure_robustness(directions, workers=workers, progress=say, stepping=stepping)
+        rob = measure_robustness(directions, workers=workers, progress=say, stepping=stepping,
+                                 options=None if drive == "torque" else {"drive": drive})
         summary["robustness"] = rob
         files["robustness"] = os.path.join(out_dir, "robustness.png")
         plot_robustness(rob, files["robustness"])
@@ -561,6 +569,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fps", type=int, default=25, help="animation frame rate (default 25)")
     ap.add_argument("--no-animation", action="store_true", help="skip the GIF")
     ap.add_argument("--log-every", type=int, default=10, help="simulator ticks per logged sample (default 10)")
+    ap.add_argument("--drive", choices=("torque", "position"), default="torque",
+                    help="torque drives with the law at 1 kHz (default), or the NAO's position drives with the "
+                         "law at 100 Hz")
     a = ap.parse_args(argv)
     if a.frames is not None and a.frames < 1:
         ap.error("--frames must be >= 1")
@@ -571,7 +582,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.log_every < 1:
         ap.error("--log-every must be >= 1")
     s = run(a.out, quick=a.quick, robustness=a.robustness, animation=not a.no_animation, frames=a.frames,
-            fps=a.fps, log_every=a.log_every, directions=a.directions, workers=a.workers, stepping=a.stepping)
+            fps=a.fps, log_every=a.log_every, directions=a.directions, workers=a.workers, stepping=a.stepping,
+            drive=a.drive)
     return 0 if s["completed"] else 1
 
 

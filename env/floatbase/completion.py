@@ -51,7 +51,7 @@ def completion(env_id: str = "floatbase/NaoOneLeg-v2", seeds: int = 200, start: 
                 elif trunc[i]:
                     live[i] = False
     venv.close()
-    return {"env_id": env_id, "seeds": seeds, "start": start, "seconds": seconds, "completed": seeds - len(falls),
+    return {"env_id": env_id, **kwargs, "seeds": seeds, "start": start, "seconds": seconds, "completed": seeds - len(falls),
             "rate": (seeds - len(falls)) / seeds, "falls": falls, "wall_s": round(time.perf_counter() - t0, 1)}
 
 
@@ -63,9 +63,11 @@ def main(argv=None) -> None:
     p.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per episode (default 8)")
     p.add_argument("--threads", type=int, default=None, help="Rust threads (default: all cores)")
     p.add_argument("--json", default=None, help="save the figures here")
+    p.add_argument("--drive", choices=("torque", "position"), default="torque",
+                   help="the env's drives (default torque; position: the NAO's targets with the law at 100 Hz)")
     a = p.parse_args(argv)
-    r = completion(a.env, a.seeds, a.start, a.seconds, num_threads=a.threads)
-    print(f"{a.env}: {r['completed']} of {r['seeds']} default-randomised robots complete {a.seconds:g} s with "
+    r = completion(a.env, a.seeds, a.start, a.seconds, num_threads=a.threads, drive=a.drive)
+    print(f"{a.env} (drive={a.drive}): {r['completed']} of {r['seeds']} default-randomised robots complete {a.seconds:g} s with "
           f"the analytic law alone and no push ({100 * r['rate']:.1f} %; seeds {a.start}-{a.start + a.seeds - 1}; "
           f"{r['wall_s']:.0f} s)")
     r["falls"].sort(key=lambda f: f["seed"])

@@ -1,11 +1,13 @@
-"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v1`` and ``floatbase/NaoOneLeg-v1``.
+"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v2`` and ``floatbase/NaoOneLeg-v2``.
 
 The policy acts at ``control_hz`` (100 Hz); under it the analytic balance controller (``base="qr"`` or
 ``"force"``) and the simulator run at ``1 / sim_dt`` (1 kHz), and the action is a *residual* added to what
 the analytic law commands (``residual="torque"``: joint torques, ``residual_scale`` x the effort limits at
 ``|a| = 1``; ``residual="cog"``: the COG reference, ``residual_scale`` x 2 cm, and the COG IK's joint
 targets, ``residual_scale`` x 0.2 rad). With ``residual_scale=0`` the environment *is* the analytic
-controller; with ``base="none"`` the action is the whole torque (pure RL).
+controller; with ``base="none"`` the action is the whole torque (pure RL). With ``drive="position"`` the
+robot takes joint position targets as the NAO does, the law runs at the control rate and the residual
+moves the targets (``residual="target"``, rad); ``base="pose"`` holds the standing pose (pure RL).
 
 Observation, reward and termination are computed in Rust (``floatbase.envs.NaoEnvCore``), so the native
 vector environment (``floatbase.envs.NaoVectorEnv``) steps with no Python per sub-environment.
@@ -83,8 +85,16 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
     ``NaoEnv(task="balance" | "one_leg", render_mode=None, **kwargs)``; the keyword arguments (all
     optional; a bad value is a ``ValueError`` naming it, an unknown keyword a ``TypeError``):
 
-    - ``base="qr" | "force" | "none"``, ``residual="torque" | "cog"``, ``residual_scale`` (0.1; 1 with
-      ``base="none"``);
+    - ``drive="torque" | "position"``: torque drives with the analytic law at every simulator step, or
+      the NAO's position drives (targets through a stiffness-capped PD at the simulator rate, as the motor
+      boards do) with the law once per control step, its torques turned into targets through the drive
+      model (``docs/environments.md``);
+    - ``base="qr" | "force" | "none" | "pose"`` (``"none"``: the action is the whole torque; ``"pose"``,
+      position drives: the drives hold the standing pose and the action moves their targets),
+      ``residual="torque" | "cog" | "target"`` (``"target"``, position drives' default: the action moves
+      the targets by ``residual_scale`` x 0.5 rad at ``|a| = 1``), ``residual_scale`` (0.1; 1 with
+      ``base="none"`` or ``"pose"``);
+    - ``shared_hip_yaw_pitch`` (True: one hip yaw-pitch motor, 25 actuators, as on the robot);
     - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
       ``push_duration`` s, ``push_bodies=("torso",)``;
     - domain randomization of the simulated robot (the controller keeps the nominal model):
@@ -93,7 +103,7 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       [0, latency]);
     - sensor noise (standard deviations): ``gyro_noise``, ``accelerometer_noise``, ``encoder_noise``,
       ``encoder_velocity_noise``, ``fsr_noise``;
-    - ``control_hz`` (100), ``sim_dt`` (0.001), ``max_episode_steps`` (1000; 1200 for one_leg: the
+    - ``control_hz`` (100, the V5 DCM's rate; the V6's LoLA: ``1000 / 12``), ``sim_dt`` (0.001), ``max_episode_steps`` (1000; 1200 for one_leg: the
       episode is truncated by the core after that many steps);
     - ``render_mode=None | "rgb_array"``, ``render_width=480``, ``render_height=360``.
 

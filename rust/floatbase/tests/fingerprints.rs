@@ -61,6 +61,12 @@ fn print_fingerprints() {
                 }
             }
         }
+        // Position drives (lines of their own: the torque-drive lines stay as they were).
+        for (base, residual) in [(BaseLaw::Qr, ResidualMode::Target), (BaseLaw::Qr, ResidualMode::Cog), (BaseLaw::Pose, ResidualMode::Target)] {
+            let c = EnvConfig { base, residual, drive: floatbase::sim::Drive::Position, ..base_config.clone() };
+            let a = env_episode(c, 3, false);
+            lines.push(format!("env {task} position {base:?} {residual:?} seed 3: {a:016x}"));
+        }
     }
     // Balance task run (both sides, and the left only).
     for sides in [vec![Side::Left, Side::Right], vec![Side::Left]] {

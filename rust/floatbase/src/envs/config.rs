@@ -3,6 +3,7 @@
 //! [`EnvConfig::from_kwargs`]).
 
 use crate::model::Model;
+use crate::sim::Drive;
 use crate::spec::{self, de_helpers as de, SpecError};
 use serde::{Deserialize, Serialize};
 
@@ -22,8 +23,11 @@ pub enum BaseLaw {
     Qr,
     /// Balance controller with the force-measurement law fed the measured sole wrenches.
     Force,
-    /// No analytic law: the action is the whole torque (pure RL).
+    /// No analytic law: the action is the whole torque (pure RL; torque drives).
     None,
+    /// No analytic law: the position drives hold the standing pose and the action moves their targets
+    /// (pure RL as legged-robot RL is usually done; position drives).
+    Pose,
 }
 
 /// Where the policy's action enters.
@@ -34,7 +38,16 @@ pub enum ResidualMode {
     /// Added to the COG reference (`residual_scale` × 2 cm) and the IK posture targets (`residual_scale` ×
     /// 0.2 rad) at |a| = 1.
     Cog,
+    /// Added to the position drives' targets (rad, `residual_scale` × [`TARGET_RANGE`] at |a| = 1);
+    /// position drives.
+    Target,
 }
+
+/// The joint-target offset (rad) of a target action at |a| = 1 and `residual_scale` 1: ±0.5 rad about the
+/// base's targets, the scale of the position actions of legged-robot RL (0.25–0.5 rad). With the
+/// default residual scale of 0.1 a residual moves a target by up to 0.05 rad, about 1.05 N·m of drive
+/// torque at kp = 21.1 N·m/rad (a third of a leg motor's limit).
+pub const TARGET_RANGE: f64 = 0.5;
 
 impl TaskKind {
     pub const NAMES: [&'static str; 2] = ["balance", "one_leg"];
@@ -44,14 +57,14 @@ impl TaskKind {
 }
 
 impl BaseLaw {
-    pub const NAMES: [&'static str; 3] = ["qr", "force", "none"];
+    pub const NAMES: [&'static str; 4] = ["qr", "force", "none", "pose"];
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
     }
 }
 
 impl ResidualMode {
-    pub const NAMES: [&'static str; 2] = ["torque", "cog"];
+    pub const NAMES: [&'static str; 3] = ["torque", "cog", "target"];
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
     }
@@ -118,6 +131,9 @@ pub struct EnvConfig {
     /// The robot: one hip yaw-pitch motor for both legs, as the NAO has (25 actuators, `-v2`), or the two
     /// joints independent (26 actuators, `-v1`).
     pub shared_hip_yaw_pitch: bool,
+    /// What the actions reach the robot as: joint torques at every simulator step (the law at 1 kHz), or
+    /// position targets and the law at the control rate, as the NAO's DCM takes them.
+    pub drive: Drive,
 }
 
 impl EnvConfig {
@@ -135,6 +151,7 @@ impl EnvConfig {
             randomization: Randomization { mass: 0.1, com_offset: 0.005, friction: (0.6, 1.0), motor_strength: (0.9, 1.1), latency: 2 },
             noise: SensorNoise { gyro: 0.01, accelerometer: 0.05, encoder: 0.001, encoder_velocity: 0.02, fsr: 0.2 },
             shared_hip_yaw_pitch: true,
+            drive: Drive::Torque,
         }
     }
 
@@ -166,6 +183,20 @@ impl EnvConfig {
         }
         if self.max_episode_steps == 0 {
             return Err("max_episode_steps must be at least 1".into());
+        }
+        match (self.drive, self.base, self.residual) {
+            (Drive::Torque, BaseLaw::Pose, _) => return Err("base='pose' holds the pose through position drives: it needs drive='position'".into()),
+            (Drive::Torque, _, ResidualMode::Target) => return Err("residual='target' moves position targets: it needs drive='position'".into()),
+            (Drive::Position, BaseLaw::None, _) => {
+                return Err("base='none' commands torques: with drive='position' the pure-RL base is base='pose'".into());
+            }
+            (Drive::Position, _, ResidualMode::Torque) => {
+                return Err("residual='torque' adds torques: with drive='position' the residual is 'target' (rad) or 'cog'".into());
+            }
+            (_, BaseLaw::None | BaseLaw::Pose, ResidualMode::Cog) => {
+                return Err(format!("residual='cog' needs an analytic base law (base='qr' or 'force'), not base='{}'", self.base.name()));
+            }
+            _ => {}
         }
         let range = |name: &str, (a, b): (f64, f64), min: f64| {
             if a.is_finite() && b.is_finite() && a >= min && b >= a {
@@ -206,14 +237,14 @@ pub struct EnvKwargs {
     /// the other defaults are from.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
     pub task: Option<String>,
-    /// `"qr"`, `"force"` or `"none"`.
+    /// `"qr"`, `"force"`, `"none"` (torque drives) or `"pose"` (position drives).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
     pub base: Option<String>,
-    /// `"torque"` or `"cog"`.
+    /// `"torque"` (torque drives; their default), `"target"` (position drives; their default) or `"cog"`.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
     pub residual: Option<String>,
-    /// At least 0; by default 1 with `base="none"` (the action is then the whole torque, as a fraction of
-    /// the effort limits), else the task's (0.1).
+    /// At least 0; by default 1 with `base="none"` or `"pose"` (the action is then the whole torque, as a
+    /// fraction of the effort limits, or the targets' whole offset from the pose), else the task's (0.1).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub residual_scale: Option<f64>,
     /// N·s, within [0, 1000].
@@ -253,7 +284,8 @@ pub struct EnvKwargs {
     pub encoder_velocity_noise: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub fsr_noise: Option<f64>,
-    /// Hz, > 0, dividing 1 / `sim_dt`.
+    /// Hz, > 0, dividing 1 / `sim_dt`: 100 by default, the NAO V5 DCM's rate (the V6's LoLA runs at
+    /// 1000 / 12 ≈ 83.3 Hz: `control_hz=1000/12`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub control_hz: Option<f64>,
     /// s, in (0, 0.01].
@@ -265,6 +297,9 @@ pub struct EnvKwargs {
     /// True (the default, the robot: 25 actuators) or False (26 independent joints, as `-v1`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
     pub shared_hip_yaw_pitch: Option<bool>,
+    /// `"torque"` (the default) or `"position"`.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
+    pub drive: Option<String>,
 }
 
 impl EnvKwargs {
@@ -282,15 +317,20 @@ impl EnvConfig {
             None => EnvConfig::balance(),
             Some(t) => [EnvConfig::balance, EnvConfig::one_leg][spec::choice("task", t, &TaskKind::NAMES)?](),
         };
+        if let Some(d) = &k.drive {
+            c.drive = [Drive::Torque, Drive::Position][spec::choice("drive", d, &Drive::NAMES)?];
+        }
         if let Some(b) = &k.base {
-            c.base = [BaseLaw::Qr, BaseLaw::Force, BaseLaw::None][spec::choice("base", b, &BaseLaw::NAMES)?];
+            c.base = [BaseLaw::Qr, BaseLaw::Force, BaseLaw::None, BaseLaw::Pose][spec::choice("base", b, &BaseLaw::NAMES)?];
         }
-        if let Some(r) = &k.residual {
-            c.residual = [ResidualMode::Torque, ResidualMode::Cog][spec::choice("residual", r, &ResidualMode::NAMES)?];
-        }
+        c.residual = match &k.residual {
+            Some(r) => [ResidualMode::Torque, ResidualMode::Cog, ResidualMode::Target][spec::choice("residual", r, &ResidualMode::NAMES)?],
+            None if c.drive == Drive::Position => ResidualMode::Target,
+            None => c.residual,
+        };
         c.residual_scale = match k.residual_scale {
             Some(x) => spec::at_least("residual_scale", x, 0.0)?,
-            None if c.base == BaseLaw::None => 1.0,
+            None if matches!(c.base, BaseLaw::None | BaseLaw::Pose) => 1.0,
             None => c.residual_scale,
         };
         if let Some(r) = k.push_impulse {
@@ -353,7 +393,10 @@ impl EnvConfig {
         if let Some(b) = k.shared_hip_yaw_pitch {
             c.shared_hip_yaw_pitch = b;
         }
-        c.validate().map_err(|message| SpecError { keyword: message.split(' ').next().unwrap_or("").to_string(), message })?;
+        c.validate().map_err(|message| {
+            let first = message.split([' ', '=']).next().unwrap_or("");
+            SpecError { keyword: first.to_string(), message }
+        })?;
         Ok(c)
     }
 
@@ -383,6 +426,7 @@ impl EnvConfig {
             sim_dt: Some(self.sim_dt),
             max_episode_steps: Some(self.max_episode_steps as i64),
             shared_hip_yaw_pitch: Some(self.shared_hip_yaw_pitch),
+            drive: Some(self.drive.name().into()),
         }
     }
 }
@@ -446,6 +490,21 @@ mod tests {
         assert_eq!(EnvConfig::from_kwargs(&EnvKwargs::default()).unwrap().residual_scale, 0.1);
     }
 
+    /// Position drives default to the target residual; the pose base to the whole action range.
+    #[test]
+    fn position_drives_take_target_residuals_and_the_pose_base() {
+        let k = EnvKwargs { drive: Some("position".into()), ..EnvKwargs::default() };
+        let c = EnvConfig::from_kwargs(&k).unwrap();
+        assert_eq!((c.drive, c.base, c.residual, c.residual_scale, c.control_hz), (Drive::Position, BaseLaw::Qr, ResidualMode::Target, 0.1, 100.0));
+        let k = EnvKwargs { drive: Some("position".into()), base: Some("pose".into()), ..EnvKwargs::default() };
+        let c = EnvConfig::from_kwargs(&k).unwrap();
+        assert_eq!((c.base, c.residual, c.residual_scale), (BaseLaw::Pose, ResidualMode::Target, 1.0));
+        assert_eq!(EnvConfig::from_kwargs(&c.to_kwargs()).unwrap(), c);
+        // The V6's LoLA cycle, 12 ms.
+        let k = EnvKwargs { drive: Some("position".into()), control_hz: Some(1000.0 / 12.0), ..EnvKwargs::default() };
+        assert_eq!(EnvConfig::from_kwargs(&k).unwrap().substeps(), 12);
+    }
+
     #[test]
     fn defaults_are_the_task_presets_and_kwargs_round_trip() {
         assert_eq!(EnvConfig::from_kwargs(&EnvKwargs::default()).unwrap(), EnvConfig::balance());
@@ -461,13 +520,19 @@ mod tests {
     #[test]
     fn bad_values_name_their_keyword() {
         let bad = [
-            (EnvKwargs { base: Some("pd".into()), ..Default::default() }, "base must be one of 'qr', 'force', 'none', got 'pd'"),
+            (EnvKwargs { base: Some("pd".into()), ..Default::default() }, "base must be one of 'qr', 'force', 'none', 'pose', got 'pd'"),
             (EnvKwargs { residual_scale: Some(-0.1), ..Default::default() }, "residual_scale must be >= 0"),
             (EnvKwargs { push_impulse: Some((2.0, 1.0)), ..Default::default() }, "push_impulse must be a range (low, high)"),
             (EnvKwargs { latency: Some(-1), ..Default::default() }, "latency must be an integer in [0, 1000]"),
             (EnvKwargs { sim_dt: Some(0.1), ..Default::default() }, "sim_dt must be at most 0.01 s"),
             (EnvKwargs { control_hz: Some(300.0), ..Default::default() }, "control_hz (300) must divide"),
             (EnvKwargs { push_bodies: Some(vec![]), ..Default::default() }, "push_bodies must name at least one body"),
+            (EnvKwargs { drive: Some("velocity".into()), ..Default::default() }, "drive must be one of 'torque', 'position', got 'velocity'"),
+            (EnvKwargs { base: Some("pose".into()), ..Default::default() }, "base='pose' holds the pose through position drives"),
+            (EnvKwargs { residual: Some("target".into()), ..Default::default() }, "residual='target' moves position targets"),
+            (EnvKwargs { drive: Some("position".into()), base: Some("none".into()), ..Default::default() }, "base='none' commands torques"),
+            (EnvKwargs { drive: Some("position".into()), residual: Some("torque".into()), ..Default::default() }, "residual='torque' adds torques"),
+            (EnvKwargs { drive: Some("position".into()), base: Some("pose".into()), residual: Some("cog".into()), ..Default::default() }, "residual='cog' needs an analytic base"),
         ];
         for (k, msg) in bad {
             let e = EnvConfig::from_kwargs(&k).unwrap_err();
@@ -492,9 +557,10 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 22);
+        assert_eq!(names.len(), 23);
         assert_eq!(names[0], "task");
         assert_eq!(names[20], "max_episode_steps");
         assert_eq!(names[21], "shared_hip_yaw_pitch");
+        assert_eq!(names[22], "drive");
     }
 }

@@ -1,12 +1,12 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
-use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind};
+use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind, TARGET_RANGE};
 use crate::algorithms::center_of_mass;
 use crate::control::BalanceGains;
 use crate::model::nao::nao_with;
 use crate::model::{Data, Model};
 use crate::rng::Rng;
-use crate::sim::{Sim, SimError, SimOptions};
+use crate::sim::{Drive, Sim, SimError, SimOptions};
 use crate::spatial::{Inertia, Vec3};
 use crate::tasks::push_recovery::fallen_with_com;
 use crate::tasks::support::{normal_load, trunk_cos_tilt, SupportPolygon};
@@ -21,7 +21,8 @@ pub struct RewardTerms {
     pub com_margin: f64,
     /// Trunk upright: `0.5 cos(tilt)`.
     pub upright: f64,
-    /// `−0.01 mean((τ / τ_max)²)`.
+    /// `−0.01 mean((τ / τ_max)²)`: the commanded torques with torque drives, the delivered ones with
+    /// position drives.
     pub effort: f64,
     /// `−0.1 mean(a²)`.
     pub residual: f64,
@@ -85,7 +86,7 @@ pub struct NaoEnv {
     done: bool,
     // Per-step scratch, kept so a control step allocates nothing.
     action: Vec<f64>,
-    /// The residual of a step: on the torques (`nu`) or on the posture (`nq`).
+    /// The residual of a step: on the torques or the targets (`nu`), or on the posture (`nq`).
     torque_residual: Vec<f64>,
     posture_residual: Vec<f64>,
     fsr: Vec<f64>,
@@ -96,11 +97,9 @@ pub struct NaoEnv {
 impl NaoEnv {
     pub fn new(config: EnvConfig) -> Result<NaoEnv, String> {
         config.validate()?;
-        if config.base == BaseLaw::None && config.residual == ResidualMode::Cog {
-            return Err("residual='cog' needs an analytic base law (base='qr' or 'force'), not base='none'".into());
-        }
         let nominal = nao_with(config.shared_hip_yaw_pitch);
-        let options = SimOptions { dt: config.sim_dt, ..SimOptions::default() };
+        let mut options = SimOptions { dt: config.sim_dt, ..SimOptions::default() };
+        options.actuators.drive = config.drive;
         let sim = Sim::new(nominal.clone(), options).map_err(|e| e.to_string())?;
         let mut push_joints = Vec::new();
         for b in &config.pushes.bodies {
@@ -117,7 +116,13 @@ impl NaoEnv {
             BaseLaw::Qr => LoopLaw::Qr,
             BaseLaw::Force => LoopLaw::ForceMeasurement,
             BaseLaw::None => LoopLaw::Open,
+            BaseLaw::Pose => LoopLaw::Pose,
         };
+        // With position drives the law runs once per control step (the DCM's cycle); with torque drives
+        // at every simulator step.
+        if config.drive == Drive::Position {
+            lp.control_period = config.substeps();
+        }
         let nu = sim.nu();
         let mut env = NaoEnv {
             data: Data::new(&nominal),
@@ -163,7 +168,7 @@ impl NaoEnv {
 
     pub fn action_dim(&self) -> usize {
         match self.config.residual {
-            ResidualMode::Torque => self.nu(),
+            ResidualMode::Torque | ResidualMode::Target => self.nu(),
             ResidualMode::Cog => 3 + self.nu(),
         }
     }
@@ -244,7 +249,16 @@ impl NaoEnv {
         options.friction = self.rng.range(r.friction.0, r.friction.1);
         let strength = self.rng.range(r.motor_strength.0, r.motor_strength.1);
         let latency = if r.latency > 0 { (self.rng.next_u64() % (r.latency as u64 + 1)) as usize } else { 0 };
-        self.lp.drives = Drives { strength, clamp: true, latency };
+        self.lp.drives = match self.config.drive {
+            Drive::Torque => Drives { strength, clamp: true, latency },
+            // The motor boards' gains carry the strength (the loop keeps the nominal ones as its model).
+            Drive::Position => {
+                let nominal = SimOptions::default().actuators;
+                options.actuators.kp = strength * nominal.kp;
+                options.actuators.kd = strength * nominal.kd;
+                Drives { strength: 1.0, clamp: true, latency }
+            }
+        };
         let noise = &self.config.noise;
         options.gyro_noise = noise.gyro;
         options.accelerometer_noise = noise.accelerometer;
@@ -314,13 +328,18 @@ impl NaoEnv {
         let scale = self.config.residual_scale;
         let mut out = StepOutcome::default();
         let mut effort = 0.0;
-        // The residual: on the torques, or on the COG reference and the IK's posture targets (an offset
-        // from the posture the controller holds).
+        // The residual: on the torques, on the position targets, or on the COG reference and the IK's
+        // posture targets (an offset from the posture the controller holds).
         let mut com_residual = None;
         match self.config.residual {
             ResidualMode::Torque => {
                 for ((r, l), a) in self.torque_residual.iter_mut().zip(self.lp.effort_limits()).zip(&self.action) {
                     *r = scale * l * a;
+                }
+            }
+            ResidualMode::Target => {
+                for (r, a) in self.torque_residual.iter_mut().zip(&self.action) {
+                    *r = scale * TARGET_RANGE * a;
                 }
             }
             ResidualMode::Cog => {
@@ -335,14 +354,19 @@ impl NaoEnv {
             self.apply_pushes(t, dt, &mut out.pushes)?;
             let residual = match self.config.residual {
                 ResidualMode::Torque => Residual { torque: Some(&self.torque_residual), ..Residual::default() },
-                ResidualMode::Cog => Residual { com: com_residual, posture: Some(&self.posture_residual), torque: None },
+                ResidualMode::Target => Residual { target: Some(&self.torque_residual), ..Residual::default() },
+                ResidualMode::Cog => Residual { com: com_residual, posture: Some(&self.posture_residual), ..Residual::default() },
             };
             let result = match &mut self.task {
                 None => self.lp.tick(&mut self.sim, &mut Stand { com: self.com0 }, &residual),
                 Some(task) => self.lp.tick(&mut self.sim, task, &residual),
             };
             let limits = self.lp.effort_limits();
-            for (tau, l) in self.lp.last_command().iter().zip(limits) {
+            let torques = match self.config.drive {
+                Drive::Torque => self.lp.last_command(),
+                Drive::Position => self.sim.drive_torques(),
+            };
+            for (tau, l) in torques.iter().zip(limits) {
                 effort += (tau / l).powi(2) / nu as f64;
             }
             match result {
@@ -486,9 +510,13 @@ mod tests {
         trace
     }
 
+    fn position(config: EnvConfig) -> EnvConfig {
+        EnvConfig { drive: Drive::Position, residual: ResidualMode::Target, ..config }
+    }
+
     #[test]
     fn seeded_episodes_repeat_bit_for_bit_and_stay_finite() {
-        for config in [EnvConfig::balance(), EnvConfig::one_leg()] {
+        for config in [EnvConfig::balance(), EnvConfig::one_leg(), position(EnvConfig::balance()), position(EnvConfig::one_leg())] {
             let mut a = NaoEnv::new(config.clone()).unwrap();
             let mut b = NaoEnv::new(config).unwrap();
             a.reset(Some(7), None).unwrap();
@@ -619,6 +647,30 @@ mod tests {
             for (i, e) in singles.iter_mut().enumerate() {
                 e.step(&actions[i * dim..(i + 1) * dim]).unwrap();
                 assert_eq!(e.observation(), &obs[i * e.observation().len()..(i + 1) * e.observation().len()]);
+            }
+        }
+    }
+
+    /// With position drives the action moves the targets the law commands by `residual_scale` × 0.5 rad
+    /// at |a| = 1, and the pose base commands the standing pose plus that offset.
+    #[test]
+    fn the_target_residual_offsets_the_law_targets_in_rad() {
+        for base in [BaseLaw::Qr, BaseLaw::Pose] {
+            let config = EnvConfig { base, residual_scale: 0.1, ..nominal(position(EnvConfig::one_leg())) };
+            let (mut a, mut b) = (NaoEnv::new(config.clone()).unwrap(), NaoEnv::new(config).unwrap());
+            a.reset(Some(2), Some(vec![])).unwrap();
+            b.reset(Some(2), Some(vec![])).unwrap();
+            let standing = a.sim().targets().to_vec();
+            let action: Vec<f32> = (0..a.action_dim()).map(|i| [0.5, -0.25, 0.0, 1.0][i % 4]).collect();
+            a.step(&vec![0.0; a.action_dim()]).unwrap();
+            b.step(&action).unwrap();
+            for i in 0..a.nu() {
+                let want = 0.1 * TARGET_RANGE * action[i] as f64;
+                let got = b.sim().targets()[i] - a.sim().targets()[i];
+                assert!((got - want).abs() < 1e-12, "{base:?}, actuator {i}: offset {got}, want {want}");
+                if base == BaseLaw::Pose {
+                    assert_eq!(a.sim().targets()[i], standing[i]);
+                }
             }
         }
     }

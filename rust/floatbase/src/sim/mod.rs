@@ -211,6 +211,9 @@ pub struct Sim {
     actuated: Vec<usize>,
     imu_frames: Option<(usize, usize)>,
     feet: Vec<sensors::Foot>,
+    /// The torque each drive delivered in the last step (`nu`; zeros before the first step or after a
+    /// reset): the saturated command with torque drives, the PD's torque with position drives.
+    drive_torques: Vec<f64>,
     // Per-step scratch, kept to avoid allocating in the loop.
     tau_full: Vec<f64>,
     v_free: Vec<f64>,
@@ -352,6 +355,7 @@ impl Sim {
             targets: Vec::new(),
             stiffness: vec![1.0; actuated.len()],
         };
+        let nu = actuated.len();
         let mut sim = Sim {
             model,
             options,
@@ -360,6 +364,7 @@ impl Sim {
             actuated,
             imu_frames,
             feet,
+            drive_torques: vec![0.0; nu],
             tau_full: vec![0.0; nv],
             v_free: vec![0.0; nv],
             rows: constraints::Rows::default(),
@@ -390,6 +395,19 @@ impl Sim {
     /// The coordinate (`v` index) of each actuator: actuator `i` drives coordinate `actuated_dofs()[i]`.
     pub fn actuated_dofs(&self) -> &[usize] {
         &self.actuated
+    }
+    /// The torques the drives delivered in the last step (`nu`, N·m, in `actuated_dofs` order; zeros
+    /// after a reset): the command as saturated with [`Drive::Torque`], the PD's capped torque with
+    /// [`Drive::Position`]. Passive damping and friction are not included.
+    pub fn drive_torques(&self) -> &[f64] {
+        &self.drive_torques
+    }
+    /// The position of each actuated coordinate at `q` (`nu`, rad or m, in `actuated_dofs` order; a
+    /// continuous joint's angle in (−π, π]): what the position drives compare their targets with.
+    pub fn actuator_positions_into(&self, q: &[f64], out: &mut [f64]) {
+        for (o, &k) in out.iter_mut().zip(&self.actuated) {
+            *o = coordinate_position(&self.model, q, k);
+        }
     }
     /// The simulated model (with the options' gravity).
     pub fn model(&self) -> &Model {
@@ -575,6 +593,7 @@ impl Sim {
         self.state.pushes.clear();
         self.state.contacts.clear();
         self.state.warm.clear();
+        self.drive_torques.fill(0.0);
         self.state.imu = sensors::ImuState::default();
         if let Some((_, acc)) = self.imu_frames {
             self.state.imu.point_velocity = sensors::frame_point_velocity(&self.model, &mut self.data, &self.state.q, &self.state.v, acc);
@@ -667,6 +686,7 @@ impl Sim {
                 (act.saturate(model, k, u[i], qd), 0.0)
             };
             self.tau_full[k] = tau + passive;
+            self.drive_torques[i] = tau;
             data.mass_factor[(k, k)] += act.armature + dt * (slope + drive_slope);
         }
         cholesky::factor(model, &mut data.mass_factor);

@@ -47,11 +47,9 @@ pub struct BalanceReport {
     pub failure: Option<String>,
 }
 
-/// Runs the task from the simulator's current (standing) state; a sample every `log_every` ticks.
+/// Runs the task from the simulator's current (standing) state; a sample every `log_every` ticks. With
+/// position drives the law runs every 10 ms and commands targets (see [`ClosedLoop`]).
 pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: BalanceGains, log_every: usize) -> Result<BalanceReport, ModelError> {
-    if sim.options().actuators.drive != crate::sim::Drive::Torque {
-        return Err(ModelError::Invalid("the balance controller commands joint torques: it needs a simulator with drive='torque'".into()));
-    }
     let model = sim.model().clone();
     let mut task = BalanceTask::new(&model, sim.q(), params)?;
     let mut lp = ClosedLoop::new(sim, gains)?;
@@ -77,8 +75,12 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
     for tick in 0..ticks {
         let t = lp.time();
         let result = lp.tick(sim, &mut task, &Residual::default());
-        // The controller's torques (the drives are ideal: what the simulator was given).
-        let tau = &lp.ctrl.last.tau;
+        // The controller's torques (the drives are ideal: what the simulator was given); with position
+        // drives the torques they delivered.
+        let tau = match sim.options().actuators.drive {
+            crate::sim::Drive::Torque => lp.ctrl.last.tau.as_slice(),
+            crate::sim::Drive::Position => sim.drive_torques(),
+        };
         for (x, l) in tau.iter().zip(lp.effort_limits()) {
             report.max_torque_ratio = report.max_torque_ratio.max(x.abs() / l);
         }
@@ -133,7 +135,7 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
             return Ok(report);
         }
         if tick % log_every == 0 {
-            let sample = Sample { time: t + dt, phase, com, com_target: targets.com, com_margin: margin, support: support.hull().to_vec(), sole_force: force, tau: tau.as_slice().to_vec(), soles: sole_pos, q };
+            let sample = Sample { time: t + dt, phase, com, com_target: targets.com, com_margin: margin, support: support.hull().to_vec(), sole_force: force, tau: tau.to_vec(), soles: sole_pos, q };
             report.samples.push(sample);
         }
     }

@@ -3,12 +3,33 @@
 //! posture offset) into torques, a torque residual is added, the [`Drives`] scale them (motor strength),
 //! clamp them and delay them (latency), and the simulator takes one step. The environment, the balance
 //! run and the push trials all tick a [`ClosedLoop`].
+//!
+//! # Position drives
+//!
+//! A simulator with [`Drive::Position`] takes joint targets, as the NAO's DCM does, and the loop then
+//! runs its law once per [`ClosedLoop::control_period`] ticks (the DCM's cycle; the targets are held in
+//! between). The whole-body law's torques `τ` become targets through the drive model — torque control
+//! through position offsets, as on position-controlled humanoids. The drive's torque in the next step
+//! is `kp (q* − q − dt q̇ / 2) − kd q̇` (see `ActuatorOptions::position_drive`), so the target
+//!
+//! ```text
+//! q* = q + τ / kp + (kd / kp + dt / 2) q̇
+//! ```
+//!
+//! makes the drive deliver exactly `τ` at the state the law saw. Over the rest of the cycle the drive is a
+//! spring and a damper about that state, `τ − kp Δq − kd Δq̇` (`Δ`: the change since the law ran): the
+//! law's torque plus the motor board's fast joint feedback, which the law did not ask for but which
+//! only resists motion away from the state it planned from. The alternative — the COG IK's configuration
+//! as the target plus a feed-forward offset `τ_ff / kp` — replaces the whole-body law's feedback by the
+//! joint PD's stiffness (21.1 N·m/rad), which no longer places the COG over the support: it was not
+//! chosen. The loop's model of the drive is the nominal `kp`, `kd` the simulator had when the loop was
+//! built (a randomized simulator may have others: the motor boards differ from their model).
 
 use super::balance_task::{BalanceTask, Phase};
 use crate::algorithms::forward_kinematics;
 use crate::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, ControlError, ControlInputs, InverseDynamicsLaw};
 use crate::model::{Data, ModelError};
-use crate::sim::{Sim, SimError};
+use crate::sim::{Drive, Sim, SimError};
 use crate::spatial::Vec3;
 use std::collections::VecDeque;
 use std::fmt;
@@ -63,14 +84,19 @@ pub enum LoopLaw {
     ForceMeasurement,
     /// No controller: the torques are the residual alone (the plan only gives the phase).
     Open,
+    /// No whole-body law: the position drives hold the pose the loop (re)started in, plus the target
+    /// residual (the plan only gives the phase). Position drives only.
+    Pose,
 }
 
-/// What stands between the commanded torques and the simulator's drives.
+/// What stands between the commands and the simulator's drives.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Drives {
-    /// Factor on every torque (motors stronger or weaker than the controller's model of them).
+    /// Factor on every torque (motors stronger or weaker than the controller's model of them); torque
+    /// drives only (a position-drive simulator's gains carry its motors' strength).
     pub strength: f64,
-    /// Clamp each torque to its joint's effort limit.
+    /// Clamp each torque to its joint's effort limit; with position drives, each target to its joint's
+    /// range.
     pub clamp: bool,
     /// Ticks between a command and the step that applies it (zero torques until the first arrives).
     pub latency: usize,
@@ -92,6 +118,8 @@ pub struct Residual<'a> {
     pub posture: Option<&'a [f64]>,
     /// Added to the controller's torques (`nu`, N·m, in `Sim::actuated_dofs` order).
     pub torque: Option<&'a [f64]>,
+    /// Added to the position targets (`nu`, rad, in `Sim::actuated_dofs` order); position drives only.
+    pub target: Option<&'a [f64]>,
 }
 
 /// Why a tick did not go through.
@@ -99,8 +127,10 @@ pub struct Residual<'a> {
 pub enum TickError {
     /// The controller rejected its inputs.
     Control(ControlError),
-    /// The torque residual has the wrong length.
+    /// The torque or target residual has the wrong length.
     Residual { expected: usize, got: usize },
+    /// The loop's law or residual does not fit the simulator's drives.
+    Drive(&'static str),
     /// The simulator step failed (it keeps its last finite state).
     Sim(SimError),
 }
@@ -109,7 +139,8 @@ impl fmt::Display for TickError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             TickError::Control(e) => write!(f, "{e}"),
-            TickError::Residual { expected, got } => write!(f, "the torque residual must have {expected} entries, got {got}"),
+            TickError::Residual { expected, got } => write!(f, "the residual must have {expected} entries, got {got}"),
+            TickError::Drive(why) => write!(f, "{why}"),
             TickError::Sim(e) => write!(f, "{e}"),
         }
     }
@@ -138,12 +169,23 @@ pub struct ClosedLoop {
     pub ctrl: BalanceController,
     pub law: LoopLaw,
     pub drives: Drives,
+    /// Ticks per run of the law (the command is held in between): 1 with torque drives; with position
+    /// drives the ticks of 10 ms, the NAO V5 DCM's cycle (the V6's LoLA: 12 ms).
+    pub control_period: usize,
+    /// The simulator's drive, and its nominal PD gains `(kp, kd)`: the loop's model of the drive.
+    drive: Drive,
+    drive_gains: (f64, f64),
     dt: f64,
     ticks: usize,
     phase: Phase,
     active: [bool; 2],
     targets: BalanceTargets,
     effort_limits: Vec<f64>,
+    /// The pose [`LoopLaw::Pose`] holds (`nu`): the actuated coordinates at the (re)start.
+    pose: Vec<f64>,
+    /// The actuated coordinates' positions at a tick (`nu`), and each one's range.
+    positions: Vec<f64>,
+    ranges: Vec<(f64, f64)>,
     /// The sole frames and collision shapes (left, right), for the measured wrenches.
     soles: [usize; 2],
     sole_geoms: [Option<usize>; 2],
@@ -166,16 +208,35 @@ impl ClosedLoop {
         let effort_limits = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
         let ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
         let nu = sim.nu();
+        let actuators = &sim.options().actuators;
+        let dt = sim.options().dt;
+        let control_period = match actuators.drive {
+            Drive::Torque => 1,
+            Drive::Position => ((0.01 / dt).round() as usize).max(1),
+        };
+        let ranges = sim.actuated_dofs().iter().map(|&k| {
+            let j = &model.joints[model.dof_joint[k]];
+            let iq = j.idx_q + (k - j.idx_v);
+            (model.lower_limit[iq], model.upper_limit[iq])
+        });
+        let mut positions = vec![0.0; nu];
+        sim.actuator_positions_into(sim.q(), &mut positions);
         Ok(ClosedLoop {
             ctrl,
             law: LoopLaw::Qr,
             drives: Drives::default(),
-            dt: sim.options().dt,
+            control_period,
+            drive: actuators.drive,
+            drive_gains: (actuators.kp, actuators.kd),
+            dt,
             ticks: 0,
             phase: Phase::Pause,
             active: [true, true],
             targets: BalanceTargets::default(),
             effort_limits,
+            pose: positions.clone(),
+            positions,
+            ranges: ranges.collect(),
             soles,
             sole_geoms,
             data: Data::new(&model),
@@ -197,6 +258,12 @@ impl ClosedLoop {
         self.active = [true, true];
         self.command.fill(0.0);
         self.spare.extend(self.delay.drain(..));
+        sim.actuator_positions_into(sim.q(), &mut self.pose);
+    }
+
+    /// The simulator's drive the loop commands.
+    pub fn drive(&self) -> Drive {
+        self.drive
     }
 
     /// Time since the start (s): ticks × the simulator's step.
@@ -223,8 +290,8 @@ impl ClosedLoop {
         &self.targets
     }
 
-    /// The last tick's command (`nu`): the controller's torques plus the residual, scaled and clamped by
-    /// the drives, before the latency.
+    /// The last tick's command (`nu`), before the latency: the controller's torques plus the residual,
+    /// scaled and clamped by the drives; with position drives the targets (rad).
     pub fn last_command(&self) -> &[f64] {
         &self.command
     }
@@ -242,16 +309,25 @@ impl ClosedLoop {
     }
 
     /// The first half of a tick, at the simulator's current state: the plan, the controller, the residual
-    /// and the drives' strength and clamp; returns the command (nothing is applied yet).
+    /// and the drives' strength and clamp; returns the command (nothing is applied yet). Between the runs
+    /// of the law (see [`ClosedLoop::control_period`]) the last command is held and `residual` is not
+    /// read.
     pub fn command<P: Plan + ?Sized>(&mut self, sim: &Sim, plan: &mut P, residual: &Residual) -> Result<&[f64], TickError> {
         let nu = self.command.len();
-        if let Some(r) = residual.torque {
+        for r in [residual.torque, residual.target].into_iter().flatten() {
             if r.len() != nu {
                 return Err(TickError::Residual { expected: nu, got: r.len() });
             }
         }
+        let position = self.drive == Drive::Position;
+        if !position && (self.law == LoopLaw::Pose || residual.target.is_some()) {
+            return Err(TickError::Drive("a pose base and a target residual need position drives (drive='position')"));
+        }
+        if !self.ticks.is_multiple_of(self.control_period) {
+            return Ok(&self.command);
+        }
         let t = self.time();
-        if self.law == LoopLaw::Open {
+        if self.law == LoopLaw::Open || self.law == LoopLaw::Pose {
             self.phase = plan.phase_at(t);
             self.command.fill(0.0);
         } else {
@@ -269,7 +345,8 @@ impl ClosedLoop {
             } else {
                 InverseDynamicsLaw::Qr
             };
-            let inputs = ControlInputs { targets: &self.targets, active: &self.active, law, posture_offset: residual.posture, dt: self.dt };
+            let dt = self.dt * self.control_period as f64;
+            let inputs = ControlInputs { targets: &self.targets, active: &self.active, law, posture_offset: residual.posture, dt };
             let solution = self.ctrl.compute(sim.q(), sim.v(), &inputs)?;
             self.command.copy_from_slice(solution.tau.as_slice());
         }
@@ -277,6 +354,20 @@ impl ClosedLoop {
             for (x, r) in self.command.iter_mut().zip(r) {
                 *x += r;
             }
+        }
+        if position {
+            self.targets_from_torques(sim);
+            if let Some(r) = residual.target {
+                for (x, r) in self.command.iter_mut().zip(r) {
+                    *x += r;
+                }
+            }
+            if self.drives.clamp {
+                for (x, (lo, hi)) in self.command.iter_mut().zip(&self.ranges) {
+                    *x = x.max(*lo).min(*hi);
+                }
+            }
+            return Ok(&self.command);
         }
         let Drives { strength, clamp, .. } = self.drives;
         for (x, l) in self.command.iter_mut().zip(&self.effort_limits) {
@@ -288,6 +379,22 @@ impl ClosedLoop {
         Ok(&self.command)
     }
 
+    /// With position drives, the torques in `command` into the targets that make the drives deliver them
+    /// at the simulator's state, `q* = q + τ / kp + (kd / kp + dt / 2) q̇` (see the module's doc); the
+    /// pose base's targets are the held pose.
+    fn targets_from_torques(&mut self, sim: &Sim) {
+        if self.law == LoopLaw::Pose {
+            self.command.copy_from_slice(&self.pose);
+            return;
+        }
+        let (kp, kd) = self.drive_gains;
+        sim.actuator_positions_into(sim.q(), &mut self.positions);
+        let lead = kd / kp + 0.5 * self.dt;
+        for ((x, q), &k) in self.command.iter_mut().zip(&self.positions).zip(sim.actuated_dofs()) {
+            *x = q + *x / kp + lead * sim.v()[k];
+        }
+    }
+
     /// The second half of a tick: the command through the latency, one simulator step. The clock
     /// advances whether or not the step goes through.
     pub fn advance(&mut self, sim: &mut Sim) -> Result<(), SimError> {
@@ -296,7 +403,17 @@ impl ClosedLoop {
         tau.extend_from_slice(&self.command);
         self.delay.push_back(tau);
         let applied = if self.delay.len() > self.drives.latency { self.delay.pop_front() } else { None };
-        let result = sim.step(applied.as_deref().unwrap_or(&self.zeros));
+        let result = match applied.as_deref() {
+            Some(u) => sim.step(u),
+            // Nothing has arrived yet: torque drives get no torque, position drives hold their targets.
+            None if self.drive == Drive::Position => {
+                self.zeros.copy_from_slice(sim.targets());
+                let r = sim.step(&self.zeros);
+                self.zeros.fill(0.0);
+                r
+            }
+            None => sim.step(&self.zeros),
+        };
         if let Some(v) = applied {
             self.spare.push(v);
         }
@@ -404,5 +521,72 @@ mod tests {
         // A restart drops the commands in flight and the clock.
         lp.restart(&sim, BalanceGains::default());
         assert_eq!((lp.ticks(), lp.active()), (0, [true, true]));
+    }
+
+    fn standing_position() -> Sim {
+        let mut options = SimOptions::default();
+        options.actuators.drive = Drive::Position;
+        let mut sim = Sim::new(nao(), options).unwrap();
+        sim.reset_standing().unwrap();
+        sim
+    }
+
+    /// With position drives the targets `q + τ / kp + (kd / kp + dt / 2) q̇` make the drives deliver the
+    /// law's torques in the next step, and the law runs once per control period (the targets held).
+    #[test]
+    fn position_targets_deliver_the_law_torques_and_are_held_for_a_period() {
+        let mut sim = standing_position();
+        let mut lp = ClosedLoop::new(&sim, BalanceGains::default()).unwrap();
+        assert_eq!(lp.control_period, 10);
+        let com = crate::algorithms::center_of_mass(sim.model(), &mut Data::new(sim.model()), sim.q());
+        let mut stand = Stand { com };
+        let mut checked = 0;
+        for tick in 0..200 {
+            lp.command(&sim, &mut stand, &Residual::default()).unwrap();
+            let targets = lp.last_command().to_vec();
+            lp.advance(&mut sim).unwrap();
+            assert_eq!(sim.targets(), &targets[..]);
+            if tick % 10 == 0 {
+                // The drives are far from their caps standing: each delivered the law's torque.
+                let tau = lp.ctrl.last.tau.as_slice();
+                for (i, (d, t)) in sim.drive_torques().iter().zip(tau).enumerate() {
+                    assert!(t.abs() < 0.9 * lp.effort_limits()[i]);
+                    assert!((d - t).abs() <= 1e-9 * (1.0 + t.abs()), "tick {tick}, actuator {i}: delivered {d}, law {t}");
+                }
+                checked += 1;
+            } else {
+                assert!(held_equal(&targets, &lp), "tick {tick}: the targets changed between runs of the law");
+            }
+        }
+        assert_eq!(checked, 20);
+        let z = crate::algorithms::center_of_mass(sim.model(), &mut Data::new(sim.model()), sim.q()).z;
+        assert!((z - com.z).abs() < 2e-3, "the COG sagged {} m", com.z - z);
+    }
+
+    fn held_equal(targets: &[f64], lp: &ClosedLoop) -> bool {
+        targets.iter().zip(lp.last_command()).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    /// The pose base holds the configuration of the (re)start, plus the target residual; until the first
+    /// command arrives through the latency the drives hold their targets; a torque simulator refuses both.
+    #[test]
+    fn the_pose_base_holds_the_start_pose_and_latency_holds_the_targets() {
+        let mut sim = standing_position();
+        let start = sim.targets().to_vec();
+        let mut lp = ClosedLoop::new(&sim, BalanceGains::default()).unwrap();
+        lp.law = LoopLaw::Pose;
+        lp.drives = Drives { strength: 1.0, clamp: true, latency: 3 };
+        let offset: Vec<f64> = (0..sim.nu()).map(|i| if i % 3 == 0 { 0.01 } else { 0.0 }).collect();
+        let mut stand = Stand { com: Vec3::zeros() };
+        for tick in 0..5 {
+            lp.tick(&mut sim, &mut stand, &Residual { target: Some(&offset), ..Residual::default() }).unwrap();
+            let want: Vec<f64> = start.iter().zip(&offset).map(|(s, o)| s + o).collect();
+            assert_eq!(lp.last_command(), &want[..]);
+            assert_eq!(sim.targets(), if tick < 3 { &start[..] } else { &want[..] }, "tick {tick}");
+        }
+        let torque = standing();
+        let mut lp = ClosedLoop::new(&torque, BalanceGains::default()).unwrap();
+        lp.law = LoopLaw::Pose;
+        assert!(matches!(lp.command(&torque, &mut stand, &Residual::default()), Err(TickError::Drive(_))));
     }
 }

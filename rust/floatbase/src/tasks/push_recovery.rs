@@ -55,9 +55,6 @@ pub(crate) struct StandingTrial {
 }
 
 pub(crate) fn standing_trial(options: &SimOptions, gains: BalanceGains) -> Result<StandingTrial, ModelError> {
-    if options.actuators.drive != crate::sim::Drive::Torque {
-        return Err(ModelError::Invalid("the balance controller commands joint torques: it needs a simulator with drive='torque'".into()));
-    }
     let mut sim = Sim::new(crate::model::nao::nao(), *options).map_err(|e| ModelError::Invalid(e.to_string()))?;
     sim.reset_standing().map_err(|e| ModelError::Invalid(e.to_string()))?;
     let model = sim.model().clone();
