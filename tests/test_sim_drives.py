@@ -94,7 +94,9 @@ def test_the_stiffness_caps_the_torque_at_its_fraction_of_the_effort_limit(stiff
     np.testing.assert_array_equal(sim.stiffness, [stiffness])
     # A 2 rad error asks for 42 N·m: exactly the cap comes out, both ways.
     assert delivered_torque(sim, 0.1, 2.0) == pytest.approx(cap, abs=1e-12)
+    assert sim.drive_torques[0] == pytest.approx(cap, abs=1e-12)
     assert delivered_torque(sim, 0.1, -2.0) == pytest.approx(-cap, abs=1e-12)
+    assert sim.drive_torques[0] == pytest.approx(-cap, abs=1e-12)
     # The stiffness is kept across resets and snapshots.
     np.testing.assert_array_equal(sim.stiffness, [stiffness])
 
@@ -107,6 +109,10 @@ def test_a_small_error_is_not_capped():
     inertia = 0.1 + sim.options["armature"]
     expected = KP * 0.05 / (1 + DT * (KD + DT * KP / 2) / inertia)
     assert delivered_torque(sim, 0.1, 0.05) == pytest.approx(expected, rel=1e-12)
+    # What the simulator reports as delivered is that torque (the implicit one, not kp e).
+    assert sim.drive_torques[0] == pytest.approx(expected, rel=1e-12)
+    sim.reset(q=[0.0], v=[0.0])
+    np.testing.assert_array_equal(sim.drive_torques, [0.0])
 
 
 def test_stiffness_zero_leaves_the_nao_free_as_zero_torque_does(nao):

@@ -5,8 +5,10 @@ interleaved repeats, stepping from a Python loop as a training script does:
 
 * ``floatbase/NaoBalance-v2``: ``env.step(zeros)`` at 100 Hz, each step 10 simulator ticks at 1 kHz with
   the analytic whole-body controller (COG IK, joint PD, the QR law: ``base="qr"``) computed at every
-  tick, plus observation and reward; no scripted push (the robot stands). Also ``base="none"`` (no
-  controller: the environment and simulator alone) for reference;
+  tick, plus observation and reward; no scripted push (the robot stands). Also ``drive="position"``
+  (the NAO's position drives, the controller once per 10 ms step, as the robot's DCM runs it — the
+  same interface as MuJoCo's NAO, a position servo per joint) and ``base="none"`` (no controller: the
+  environment and simulator alone) for reference;
 * MuJoCo's NAO (``../shared/tools/mjnao/mjnao.py``: the same NAO, box soles, a position servo per joint,
   1 ms): ``mj_step(m, d, nstep=10)`` per call (as a Gymnasium MuJoCo env steps its ``frame_skip``) and
   one ``mj_step`` per call;
@@ -101,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
 
     env = gym.make("floatbase/NaoBalance-v2").unwrapped
     bare = gym.make("floatbase/NaoBalance-v2", base="none").unwrapped
+    position = gym.make("floatbase/NaoBalance-v2", drive="position").unwrapped
     control_dt = env.dt
     steps = max(1, round(args.seconds / control_dt))
     ticks = env.core.substeps
@@ -132,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
 
     for _ in range(args.repeat):  # interleaved, so that all see the same machine load
         keep("floatbase_env", time_env(env, steps))
+        keep("floatbase_env_position", time_env(position, steps))
         keep("floatbase_env_no_controller", time_env(bare, steps))
         if mj is not None:
             keep("mujoco_nao_nstep", time_mujoco(mujoco, mm, md, steps, ticks))
@@ -145,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'':<58s} {'RTF':>8s} {'us/tick':>9s}")
     labels = {
         "floatbase_env": "floatbase NaoBalance-v2 env.step, base='qr' (controller)",
+        "floatbase_env_position": "floatbase env.step, drive='position' (controller at 100 Hz)",
         "floatbase_env_no_controller": "floatbase env.step, base='none' (zero torque: falls, resets)",
         "mujoco_nao_nstep": f"MuJoCo NAO (mjnao), mj_step(nstep={ticks}) per call",
         "mujoco_nao_step": "MuJoCo NAO (mjnao), one mj_step per call",
@@ -163,6 +168,9 @@ def main(argv: list[str] | None = None) -> int:
             r = rows["floatbase_env"]["rtf"] / rows[key]["rtf"]
             rows[f"ratio_floatbase_env_over_{key}"] = r
             print(f"ratio floatbase env (controller on) / {key}: {r:.2f} (goal >= 1.5 against MuJoCo's NAO)")
+            r = rows["floatbase_env_position"]["rtf"] / rows[key]["rtf"]
+            rows[f"ratio_floatbase_env_position_over_{key}"] = r
+            print(f"ratio floatbase env, drive='position' / {key}: {r:.2f}")
     rates = vector_rates(vec, bursts, 10)
     print(f"vector env, {args.envs} x NaoBalance-v2 (controller on), {bursts} alternating bursts of 10 steps:")
     for k in (1, 2):

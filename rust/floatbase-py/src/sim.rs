@@ -611,6 +611,13 @@ impl Sim {
     fn stiffness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.sim.stiffness())
     }
+    /// The torques the drives delivered in the last step, (nu,) N·m (a copy; zeros after a reset): the
+    /// command as saturated with `drive="torque"`, the position drive's capped PD torque with
+    /// `drive="position"`; passive damping and friction not included.
+    #[getter]
+    fn drive_torques<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.sim.drive_torques())
+    }
     /// What `step` takes: `"torque"` (joint torques) or `"position"` (joint position targets).
     #[getter]
     fn drive(&self) -> &'static str {

@@ -214,6 +214,8 @@ pub struct Sim {
     /// The torque each drive delivered in the last step (`nu`; zeros before the first step or after a
     /// reset): the saturated command with torque drives, the PD's torque with position drives.
     drive_torques: Vec<f64>,
+    /// Each drive's implicit slope in `q̇` in the last step (`nu`; the position drive's while unsaturated).
+    drive_slopes: Vec<f64>,
     // Per-step scratch, kept to avoid allocating in the loop.
     tau_full: Vec<f64>,
     v_free: Vec<f64>,
@@ -365,6 +367,7 @@ impl Sim {
             imu_frames,
             feet,
             drive_torques: vec![0.0; nu],
+            drive_slopes: vec![0.0; nu],
             tau_full: vec![0.0; nv],
             v_free: vec![0.0; nv],
             rows: constraints::Rows::default(),
@@ -397,8 +400,9 @@ impl Sim {
         &self.actuated
     }
     /// The torques the drives delivered in the last step (`nu`, N·m, in `actuated_dofs` order; zeros
-    /// after a reset): the command as saturated with [`Drive::Torque`], the PD's capped torque with
-    /// [`Drive::Position`]. Passive damping and friction are not included.
+    /// after a reset): the command as saturated with [`Drive::Torque`]; with [`Drive::Position`] the PD's
+    /// torque as the step integrated it, `kp (q* − q̄) − kd q̇⁺` (at the end-of-step speed, see
+    /// `ActuatorOptions::position_drive`), or its cap. Passive damping and friction are not included.
     pub fn drive_torques(&self) -> &[f64] {
         &self.drive_torques
     }
@@ -687,6 +691,7 @@ impl Sim {
             };
             self.tau_full[k] = tau + passive;
             self.drive_torques[i] = tau;
+            self.drive_slopes[i] = drive_slope;
             data.mass_factor[(k, k)] += act.armature + dt * (slope + drive_slope);
         }
         cholesky::factor(model, &mut data.mass_factor);
@@ -845,6 +850,10 @@ impl Sim {
         }
         if self.q_next.iter().chain(self.v_free.iter()).any(|x| !x.is_finite()) {
             return Err(SimError::Diverged { time: st.time });
+        }
+        // The implicit PD's torque is taken at the end-of-step speed: what it delivered over the step.
+        for ((t, s), &k) in self.drive_torques.iter_mut().zip(&self.drive_slopes).zip(&self.actuated) {
+            *t -= s * (self.v_free[k] - st.v[k]);
         }
         st.q.copy_from_slice(&self.q_next);
         st.v.copy_from_slice(&self.v_free);

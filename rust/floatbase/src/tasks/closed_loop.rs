@@ -541,17 +541,26 @@ mod tests {
         let com = crate::algorithms::center_of_mass(sim.model(), &mut Data::new(sim.model()), sim.q());
         let mut stand = Stand { com };
         let mut checked = 0;
+        let (kp, kd, dt) = (sim.options().actuators.kp, sim.options().actuators.kd, sim.options().dt);
         for tick in 0..200 {
             lp.command(&sim, &mut stand, &Residual::default()).unwrap();
             let targets = lp.last_command().to_vec();
+            let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
             lp.advance(&mut sim).unwrap();
             assert_eq!(sim.targets(), &targets[..]);
             if tick % 10 == 0 {
-                // The drives are far from their caps standing: each delivered the law's torque.
+                // The drive's torque at the state the law saw, kp (q* − q − dt q̇ / 2) − kd q̇, is the law's
+                // (the drives are far from their caps standing); the step then takes its damping at the
+                // end-of-step speed.
                 let tau = lp.ctrl.last.tau.as_slice();
-                for (i, (d, t)) in sim.drive_torques().iter().zip(tau).enumerate() {
-                    assert!(t.abs() < 0.9 * lp.effort_limits()[i]);
-                    assert!((d - t).abs() <= 1e-9 * (1.0 + t.abs()), "tick {tick}, actuator {i}: delivered {d}, law {t}");
+                let mut at = vec![0.0; sim.nu()];
+                sim.actuator_positions_into(&q, &mut at);
+                for (i, &k) in sim.actuated_dofs().iter().enumerate() {
+                    let drive = kp * (targets[i] - at[i] - 0.5 * dt * v[k]) - kd * v[k];
+                    assert!(tau[i].abs() < 0.9 * lp.effort_limits()[i]);
+                    assert!((drive - tau[i]).abs() <= 1e-9 * (1.0 + tau[i].abs()), "tick {tick}, actuator {i}: drive {drive}, law {}", tau[i]);
+                    let implicit = drive - (kd + 0.5 * dt * kp) * (sim.v()[k] - v[k]);
+                    assert!((sim.drive_torques()[i] - implicit).abs() < 1e-12, "tick {tick}, actuator {i}");
                 }
                 checked += 1;
             } else {
