@@ -268,11 +268,20 @@ def test_convex_hull_and_margin_are_the_cores():
 # Operational space control
 # ---------------------------------------------------------------------------------------------------------
 
+def secondary_rows(m) -> list[int]:
+    """The velocity coordinates of the coupled joints that follow another (floating-base model)."""
+    return [6 + m.joint_names[1:].index(s) for _, s, _, _ in m.couplings]
+
+
+@pytest.mark.parametrize("shared", [False, True], ids=["26 actuators", "one hip yaw-pitch motor"])
 @pytest.mark.parametrize("rows,sel", [("position", [0, 1, 2]), ("orientation", [3, 4, 5]), ("pose", list(range(6))),
                                       ([0, 2, 5], [0, 2, 5])])
-def test_osc_terms_match_their_definitions(pinnao, rows, sel):
+def test_osc_terms_match_their_definitions(pinnao, rows, sel, shared):
+    """Against Pinocchio's M, h, J: with a coupling, M⁻¹ is the coupled robot's inverse inertia
+    G (Gᵀ M G)⁻¹ Gᵀ, and the motors' command u = Gᵀ τ through B gives the same task acceleration."""
     pm, pd = pinnao
-    m = fb.Model.nao()
+    m = fb.Model.nao(shared_hip_yaw_pitch=shared)
+    B, G = actuation(m)
     osc = fb.OperationalSpace(m, "l_wrist", rows)
     assert osc.rows == sel and osc.dim == len(sel)
     for q, v, rng in random_states(4, seed=21, joint_spread=0.5, v_spread=1.0):
@@ -280,7 +289,7 @@ def test_osc_terms_match_their_definitions(pinnao, rows, sel):
         M, h, J, drift = pin_terms(pm, pd, q, v, ("l_wrist",))
         J, drift = J[sel], drift[sel]
         g = pin.computeGeneralizedGravity(pm, pd, q)
-        Minv = np.linalg.inv(M)
+        Minv = G @ np.linalg.inv(G.T @ M @ G) @ G.T
         assert rel(osc.jacobian, J) < 1e-10
         assert rel(osc.drift, drift) < 1e-9
         L = np.linalg.inv(J @ Minv @ J.T)
@@ -299,6 +308,14 @@ def test_osc_terms_match_their_definitions(pinnao, rows, sel):
             tau = osc.torque_for(xdd, tn)
             assert rel(J @ Minv @ (tau - h) + drift, xdd) < 1e-8
             assert rel(osc.task_acceleration(Minv @ (tau - h)), xdd) < 1e-8
+            # The motors' command u = Gᵀ τ (here with the base's six entries), applied on the independent
+            # coordinates alone (E: Gᵀ E = I), moves the task as τ does.
+            u = osc.motor_torques
+            assert u.shape == (G.shape[1],)
+            E = G.copy()
+            E[secondary_rows(m)] = 0.0
+            assert np.array_equal(G.T @ E, np.eye(G.shape[1]))
+            assert rel(J @ Minv @ (E @ u - h) + drift, xdd) < 1e-8
 
 
 def test_osc_fixed_base_hand_tracks_a_circle_with_null_space_posture():

@@ -225,6 +225,7 @@ class OperationalSpace:
     force: F64
     xdd_ref: F64
     tau: F64
+    motor_torques: F64
     regularization: float
 
 class CogIk:

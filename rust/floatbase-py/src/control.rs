@@ -423,7 +423,8 @@ fn drive_param(model: &floatbase::Model, obj: Option<&Bound<'_, PyAny>>, name: &
 /// `OperationalSpace(model, frame, rows="position", *, armature=0, damping=0)`; `update(q, v)` computes
 /// `J` (local-world-aligned rows), `Λ = (J M⁻¹ Jᵀ)⁻¹`, `μ`, `p`, `J̄ = M⁻¹ Jᵀ Λ`; `control(...)` returns
 /// `τ = Jᵀ (Λ ẍ_ref + μ + p) + (I − Jᵀ J̄ᵀ) τ_null` with `ẍ_ref = ẍ_d + K_d (ẋ_d − ẋ) + K_p e`.
-/// `τ` has `nv` entries (a full generalized force: use it with a fixed base).
+/// `τ` has `nv` entries (a full generalized force: use it with a fixed base). With coupled joints the law
+/// uses the constrained inverse inertia and `motor_torques` is the motors' command `u = Gᵀ τ`.
 #[pyclass(module = "floatbase._floatbase", name = "OperationalSpace")]
 pub struct OperationalSpace {
     osc: CoreOsc,
@@ -671,6 +672,16 @@ impl OperationalSpace {
     #[getter]
     fn tau<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.osc.tau.as_slice())
+    }
+    /// The motors' command `u = Gᵀ τ` of the last torque, (nu,) in `model.actuated_joint_names` order
+    /// for a fixed base: `tau` itself without couplings, the coupled joints' torques summed into their
+    /// one motor with them (the law accounts for the coupling: `B u` gives the task its `ẍ_ref`).
+    #[getter]
+    fn motor_torques<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.need_update()?;
+        let mut u = vec![0.0; self.osc.tau.len() - self.m.model.declarations.couplings.len()];
+        self.osc.motor_torques(&mut u);
+        Ok(PyArray1::from_vec(py, u))
     }
     /// The damping `δ` added to `J M⁻¹ Jᵀ` at the last update (0 away from singularities).
     #[getter]

@@ -37,6 +37,25 @@
 //! bare links and the null space is not dynamically consistent for the real plant. Coulomb friction
 //! is not modelled; the PD absorbs it.
 //!
+//! # Coupled joints: an actuation matrix `B`
+//!
+//! A model may declare couplings `q_s = m q_p + o` (one motor driving two joints, as the NAO's hip
+//! yaw-pitch). Its velocities are `v = G ν` (`ν` the independent coordinates), or equivalently `C v = 0`
+//! with one row `C = e_sᵀ − m e_pᵀ` per coupling, and the motors' command `u` enters as `τ = B u` with
+//! `Gᵀ B = I` (fixed base: `u` has one entry per independent coordinate). The coupled dynamics are
+//! `M v̇ + h = τ + Cᵀ λ_c`, `C v̇ = 0`, whose solution is `v̇ = M_c⁻¹ (τ − h)` with the constrained inverse
+//! inertia
+//!
+//! `M_c⁻¹ = M⁻¹ − M⁻¹ Cᵀ (C M⁻¹ Cᵀ)⁻¹ C M⁻¹`  (`M_c⁻¹ Cᵀ = 0`: a force along `Cᵀ` moves nothing).
+//!
+//! Everything above holds with `M⁻¹` replaced by `M_c⁻¹` (`Λ = (J M_c⁻¹ Jᵀ)⁻¹`, `J̄ = M_c⁻¹ Jᵀ Λ`, `μ` and
+//! `p` through `J M_c⁻¹`, and `J M_c⁻¹ (I − Jᵀ J̄ᵀ) = 0`), so the law's `τ` gives `ẍ = ẍ_ref` on the
+//! coupled robot. Since `M_c⁻¹` sees only `Gᵀ τ` (`τ = G⁻ᵀ… + Cᵀ λ` splits `ℝⁿᵛ` as `range(B) ⊕ range(Cᵀ)`,
+//! `Gᵀ Cᵀ = 0`), the motors apply it as `u = Gᵀ τ` ([`OperationalSpace::motor_torques`],
+//! `control::actuation::Reduction::reduce_force`): `B Gᵀ τ − τ` lies in `range(Cᵀ)`, which the coupling
+//! absorbs. The update computes `M_c⁻¹ Jᵀ` from `M⁻¹ Jᵀ` with `A = M⁻¹ Cᵀ` and `S = C A`:
+//! `M_c⁻¹ Jᵀ = M⁻¹ Jᵀ − A S⁻¹ (C M⁻¹ Jᵀ)`.
+//!
 //! # Floating base
 //!
 //! `τ` is a full `nv` generalized force. OSC as written needs every coordinate actuated: a fixed base.
@@ -59,6 +78,7 @@
 //! Everything is preallocated in [`OperationalSpace::new`]; `update`, `reference` and `torque` allocate
 //! nothing.
 
+use super::actuation::Reduction;
 use crate::algorithms::{cholesky, compute_all_terms, frame_jacobian, frame_jacobian_drift, ReferenceFrame};
 use crate::model::{Data, Model, ModelError};
 use crate::spatial::{Mat3, Motion, Vec3, Vec6, SE3};
@@ -177,6 +197,13 @@ pub struct OperationalSpace {
     chol: DMatrix<f64>,
     tmp_m: DVector<f64>,
     tmp_nv: DVector<f64>,
+    /// The couplings `(primary, secondary, multiplier)` as velocity coordinates, `A = M⁻¹ Cᵀ` (`nv × nc`),
+    /// `S = C A` (`nc × nc`, factored in place) and a buffer of `nc`.
+    couplings: Vec<(usize, usize, f64)>,
+    reduction: Reduction,
+    a_c: DMatrix<f64>,
+    s_c: DMatrix<f64>,
+    tmp_c: DVector<f64>,
 }
 
 impl OperationalSpace {
@@ -199,6 +226,11 @@ impl OperationalSpace {
         }
         support.sort_unstable();
         assert!(!support.is_empty(), "frame {frame} is fixed to the world: no task to control");
+        let couplings: Vec<(usize, usize, f64)> = model.declarations.couplings.iter().map(|c| {
+            let (p, s) = c.dofs(model);
+            (p, s, c.multiplier)
+        }).collect();
+        let nc = couplings.len();
         OperationalSpace {
             frame,
             rows: rows.to_vec(),
@@ -225,6 +257,11 @@ impl OperationalSpace {
             chol: DMatrix::zeros(m, m),
             tmp_m: DVector::zeros(m),
             tmp_nv: DVector::zeros(nv),
+            couplings,
+            reduction: Reduction::new(model),
+            a_c: DMatrix::zeros(nv, nc),
+            s_c: DMatrix::zeros(nc, nc),
+            tmp_c: DVector::zeros(nc),
         }
     }
 
@@ -292,6 +329,9 @@ impl OperationalSpace {
             }
             cholesky::solve(model, data, col);
         }
+        if !self.couplings.is_empty() {
+            self.constrain_minv_jt(model, data);
+        }
         for i in 0..m {
             for j in i..m {
                 let x: f64 = self.support.iter().map(|&k| self.jacobian[(i, k)] * self.minv_jt[(k, j)]).sum();
@@ -314,6 +354,50 @@ impl OperationalSpace {
         self.mu.gemv(1.0, &self.lambda, &self.tmp_m, 0.0);
         self.tmp_m.gemv_tr(1.0, &self.minv_jt, &self.g, 0.0);
         self.p.gemv(1.0, &self.lambda, &self.tmp_m, 0.0);
+    }
+
+    /// With couplings, `M⁻¹ Jᵀ` into `M_c⁻¹ Jᵀ = M⁻¹ Jᵀ − A S⁻¹ (C M⁻¹ Jᵀ)`, `A = M⁻¹ Cᵀ`, `S = C A` (see
+    /// the module's doc; `data.mass_factor` holds the factor of `M + A_rotor`).
+    fn constrain_minv_jt(&mut self, model: &Model, data: &Data) {
+        let (nv, nc) = (model.nv, self.couplings.len());
+        // C x for row r: x_s − m x_p.
+        let c_times = |cp: &[(usize, usize, f64)], x: &[f64], r: usize| {
+            let (p, s, mult) = cp[r];
+            x[s] - mult * x[p]
+        };
+        for (r, &(p, s, mult)) in self.couplings.iter().enumerate() {
+            let col = &mut self.a_c.as_mut_slice()[r * nv..(r + 1) * nv];
+            col.fill(0.0);
+            col[s] = 1.0;
+            col[p] = -mult;
+            cholesky::solve(model, data, col);
+        }
+        for r in 0..nc {
+            for c in 0..nc {
+                self.s_c[(r, c)] = c_times(&self.couplings, &self.a_c.as_slice()[c * nv..(c + 1) * nv], r);
+            }
+        }
+        // S is symmetric positive definite (C has full row rank): factored in place, no allocation.
+        let ch = Cholesky::new_unchecked(std::mem::take(&mut self.s_c));
+        for i in 0..self.rows.len() {
+            for r in 0..nc {
+                self.tmp_c[r] = c_times(&self.couplings, &self.minv_jt.as_slice()[i * nv..(i + 1) * nv], r);
+            }
+            ch.solve_mut(&mut self.tmp_c);
+            for r in 0..nc {
+                let z = self.tmp_c[r];
+                for k in 0..nv {
+                    self.minv_jt[(k, i)] -= self.a_c[(k, r)] * z;
+                }
+            }
+        }
+        self.s_c = ch.unpack_dirty();
+    }
+
+    /// The motors' command `u = Gᵀ τ` of the last torque (`out`: one entry per independent coordinate,
+    /// `τ` itself without couplings; see the module's doc on coupled joints).
+    pub fn motor_torques(&self, out: &mut [f64]) {
+        self.reduction.reduce_force(self.tau.as_slice(), out);
     }
 
     /// `Λ = (J M⁻¹ Jᵀ + δ I)⁻¹`, `δ = 0` unless a Cholesky pivot is below `singular_threshold · max diag`.
@@ -448,6 +532,83 @@ mod tests {
             assert!((log3(&r) - w).norm() < 1e-7 * (1.0 + angle), "{angle}: {:?} vs {:?}", log3(&r), w);
         }
         assert_eq!(log3(&Mat3::identity()), Vec3::zeros());
+    }
+
+    /// `v̇` of the coupled dynamics `M v̇ + h = τ + Cᵀ λ`, `C v̇ = 0` by a dense LU of the KKT system,
+    /// independent of the law's constrained inverse inertia.
+    fn coupled_acceleration(model: &Model, data: &Data, armature: &[f64], h: &DVector<f64>, tau: &DVector<f64>) -> DVector<f64> {
+        let (nv, nc) = (model.nv, model.declarations.couplings.len());
+        let mut k = DMatrix::zeros(nv + nc, nv + nc);
+        let mut rhs = DVector::zeros(nv + nc);
+        for i in 0..nv {
+            for j in 0..nv {
+                k[(i, j)] = data.mass_matrix[(i, j)] + if i == j { armature[i] } else { 0.0 };
+            }
+            rhs[i] = tau[i] - h[i];
+        }
+        for (r, c) in model.declarations.couplings.iter().enumerate() {
+            let (p, s) = c.dofs(model);
+            for (col, x) in [(s, 1.0), (p, -c.multiplier)] {
+                k[(nv + r, col)] = x;
+                k[(col, nv + r)] = x;
+            }
+        }
+        k.lu().solve(&rhs).unwrap().rows(0, nv).into_owned()
+    }
+
+    /// With a coupling (the NAO's hip yaw-pitch pair, on the fixed-base NAO) the law's torque gives
+    /// `ẍ = ẍ_ref` on the coupled robot — also through the motors, `τ = B u` with `u = Gᵀ τ` — its
+    /// null-space torques move no task, and the coupling holds (`C v̇ = 0`), for a task whose chain holds
+    /// the primary joint and one whose chain holds the secondary.
+    #[test]
+    fn the_law_with_a_coupling_tracks_through_the_motors() {
+        let mut model = fixed_nao();
+        crate::model::nao::declare_nao_hip_yaw_pitch(&mut model).unwrap();
+        let b = super::super::actuation::Reduction::actuation_matrix(&model);
+        let nv = model.nv;
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(5);
+        let mut q = vec![0.0; model.nq];
+        for name in ["l_sole", "r_sole"] {
+            let mut osc = OperationalSpace::for_frame(&model, name, &POSE).unwrap();
+            osc.armature = vec![0.005; nv];
+            osc.damping = vec![0.05; nv];
+            let mut tried = 0;
+            while tried < 10 {
+                random_configuration(&model, || rng.uniform(), &mut q);
+                let mut v = rand_vec(&mut rng, nv);
+                model.enforce_couplings(&mut q, Some(v.as_mut_slice()));
+                osc.update(&model, &mut data, &q, v.as_slice());
+                if osc.regularization > 0.0 {
+                    continue;
+                }
+                tried += 1;
+                let xdd_ref = rand_vec(&mut rng, 6);
+                let tau_null = rand_vec(&mut rng, nv);
+                let tau = DVector::from_column_slice(osc.torque_for(xdd_ref.as_slice(), Some(tau_null.as_slice())));
+                let mut u = vec![0.0; b.ncols()];
+                osc.motor_torques(&mut u);
+                let through_motors = &b * DVector::from_vec(u);
+                for t in [&tau, &through_motors] {
+                    let vdot = coupled_acceleration(&model, &data, &osc.armature, &osc.h, t);
+                    let mut xdd = [0.0; 6];
+                    osc.task_acceleration(vdot.as_slice(), &mut xdd);
+                    let err = xdd.iter().zip(xdd_ref.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                    assert!(err < 1e-8 * (1.0 + xdd_ref.amax()), "{name}: ẍ − ẍ_ref = {err}");
+                    let (p, s) = model.declarations.couplings[0].dofs(&model);
+                    assert!((vdot[s] - vdot[p]).abs() < 1e-9, "{name}: the coupling moved");
+                }
+                // The null-space projection moves no task on the coupled robot.
+                let mut nt = vec![0.0; nv];
+                osc.project_null(tau_null.as_slice(), &mut nt);
+                let zero = DVector::zeros(nv);
+                let a0 = coupled_acceleration(&model, &data, &osc.armature, &zero, &DVector::from_vec(nt));
+                let mut xdd = [0.0; 6];
+                osc.task_acceleration(a0.as_slice(), &mut xdd);
+                let drift: f64 = (0..6).map(|i| (xdd[i] - osc.drift[i]).abs()).fold(0.0, f64::max);
+                assert!(drift < 1e-9 * (1.0 + tau_null.amax()), "{name}: null-space torque moved the task by {drift}");
+            }
+        }
     }
 
     /// Λ (J M⁻¹ Jᵀ) = I, J J̄ = I, J M⁻¹ (I − Jᵀ J̄ᵀ) τ = 0, the law gives ẍ = ẍ_ref, μ(v = 0) = 0 and
