@@ -328,3 +328,30 @@ print(ok, err)
                            env=dict(os.environ, RUST_BACKTRACE="0"))
         assert r.returncode == 0, f"exit {r.returncode}\n{r.stdout}\n{r.stderr[-3000:]}"
         assert "panicked" not in r.stderr, r.stderr[-3000:]
+
+
+@pytest.mark.parametrize("drive", ["torque", "position"])
+def test_the_hip_yaw_pitch_pair_stays_one_angle_through_random_commands_pushes_and_falls(nao, drive):
+    """3 s of random commands at the limits (torques, or targets across the joint ranges), a 6 N·s
+    push on the torso every 0.5 s and the falls they cause: RHipYawPitch equals LHipYawPitch to 1e-9
+    rad, its velocity too, and nothing diverges."""
+    sim = fb.Sim(nao, drive=drive)
+    sim.reset()
+    il, ir = (7 + nao.joint_names[1:].index(j) for j in ("LHipYawPitch", "RHipYawPitch"))
+    vl, vr = il - 1, ir - 1
+    rng = np.random.default_rng(3)
+    lo, hi = nao.lower_limits[sim.actuated_q_indices], nao.upper_limits[sim.actuated_q_indices]
+    effort = nao.effort_limits[sim.actuated_v_indices]
+    worst, fell = 0.0, False
+    for k in range(3000):
+        if k % 500 == 100:
+            a = rng.uniform(0, 2 * np.pi)
+            sim.push("torso", [6 * np.cos(a), 6 * np.sin(a), 0.0], 0.1)
+        if k % 20 == 0:
+            u = rng.uniform(lo, hi) if drive == "position" else rng.choice([-1.0, 1.0], sim.nu) * effort
+        sim.step(u)
+        q, v = sim.q, sim.v
+        worst = max(worst, abs(q[il] - q[ir]), abs(v[vl] - v[vr]))
+        fell |= sim.q[2] < 0.2
+    assert worst <= 1e-9, worst
+    assert fell and np.isfinite(sim.q).all()
