@@ -90,7 +90,8 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       boards do) with the law once per control step, its torques turned into targets through the drive
       model (``docs/environments.md``);
     - ``base="qr" | "force" | "none" | "pose"`` (``"none"``: the action is the whole torque; ``"pose"``,
-      position drives: the drives hold the standing pose and the action moves their targets),
+      position drives: the drives hold the standing pose, in ``one_leg`` the task's configuration followed
+      kinematically without COG feedback, and the action moves their targets),
       ``residual="torque" | "cog" | "target"`` (``"target"``, position drives' default: the action moves
       the targets by ``residual_scale`` x 0.5 rad at ``|a| = 1``), ``residual_scale`` (0.1; 1 with
       ``base="none"`` or ``"pose"``);

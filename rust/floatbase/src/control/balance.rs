@@ -247,6 +247,11 @@ impl BalanceController {
         if v.len() != model.nv {
             return Err(ControlError::State { name: "v", expected: model.nv, got: v.len() });
         }
+        self.check_inputs(inputs)
+    }
+
+    fn check_inputs(&self, inputs: &ControlInputs) -> Result<(), ControlError> {
+        let model = &self.model;
         if !(inputs.dt > 0.0 && inputs.dt.is_finite()) {
             return Err(ControlError::Dt(inputs.dt));
         }
@@ -332,17 +337,23 @@ impl BalanceController {
         self.internal.distribute_with_basis(model, jc, self.qr.null_basis(), desired, weights, &mut self.last);
     }
 
-    /// Joint torques for the measured state `q, v` at one tick, from the tick's `inputs` (the targets,
-    /// the contacts held, the law and its measurements, the posture offset). An input of the wrong size
-    /// is an error, and the controller is left as it was.
-    pub fn compute(&mut self, q: &[f64], v: &[f64], inputs: &ControlInputs) -> Result<&IdSolution, ControlError> {
-        self.check(q, v, inputs)?;
+    /// The kinematic half of a tick alone: the COG IK advanced along the tick's targets and contacts (its
+    /// own configuration, no measured state: the plan without feedback) and its configuration `q_des`
+    /// returned. What a position-controlled robot can hold as joint targets.
+    pub fn kinematic_plan(&mut self, inputs: &ControlInputs) -> Result<&[f64], ControlError> {
+        self.check_inputs(inputs)?;
+        self.step_ik(inputs);
+        Ok(self.ik.q_des.as_slice())
+    }
+
+    /// The COG IK's step of a tick (inputs checked): the contacts, the posture held across constraint
+    /// changes with the posture offset, the joint trajectories' rows.
+    fn step_ik(&mut self, inputs: &ControlInputs) {
         let (targets, dt) = (inputs.targets, inputs.dt);
         if self.contacts.active[..] != inputs.active[..] {
             self.contacts.active.copy_from_slice(inputs.active);
         }
         let model = &self.model;
-        let nv = model.nv;
         // A change of the constraints (the contacts, or which joints and frames follow trajectories) opens
         // or closes directions of motion; holding the posture where the IK is at that moment keeps v_des
         // continuous across it (else the posture task's error in the newly free directions, e.g. a lifted
@@ -372,6 +383,16 @@ impl BalanceController {
             self.rows.push(JointRow { dof, velocity: vel + self.gains.posture_gain * 10.0 * (pos - self.ik.q_des[iq]) });
         }
         self.ik.step(model, &self.contacts, &self.rows, &targets.frames, &targets.com, &targets.com_vel, dt);
+    }
+
+    /// Joint torques for the measured state `q, v` at one tick, from the tick's `inputs` (the targets,
+    /// the contacts held, the law and its measurements, the posture offset). An input of the wrong size
+    /// is an error, and the controller is left as it was.
+    pub fn compute(&mut self, q: &[f64], v: &[f64], inputs: &ControlInputs) -> Result<&IdSolution, ControlError> {
+        self.check(q, v, inputs)?;
+        self.step_ik(inputs);
+        let model = &self.model;
+        let nv = model.nv;
         // q̈_des = a_des + K_d (v_des − v) + K_p (q_des ⊖ q), then consistent with the contacts.
         difference(model, q, &self.ik.q_des, &mut self.err);
         let qdd = &mut self.qdd_ref;

@@ -25,8 +25,10 @@ pub enum BaseLaw {
     Force,
     /// No analytic law: the action is the whole torque (pure RL; torque drives).
     None,
-    /// No analytic law: the position drives hold the standing pose and the action moves their targets
-    /// (pure RL as legged-robot RL is usually done; position drives).
+    /// No analytic law: the position drives hold the standing pose — in the one-leg task the task's
+    /// configuration, the COG IK following its shift, lift and one-foot posture kinematically (no COG
+    /// feedback) — and the action moves their targets (pure RL as legged-robot RL is usually done;
+    /// position drives).
     Pose,
 }
 

@@ -669,7 +669,7 @@ mod tests {
                 let got = b.sim().targets()[i] - a.sim().targets()[i];
                 assert!((got - want).abs() < 1e-12, "{base:?}, actuator {i}: offset {got}, want {want}");
                 if base == BaseLaw::Pose {
-                    assert_eq!(a.sim().targets()[i], standing[i]);
+                    assert!((a.sim().targets()[i] - standing[i]).abs() < 1e-12);
                 }
             }
         }

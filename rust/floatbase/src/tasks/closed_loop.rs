@@ -84,8 +84,10 @@ pub enum LoopLaw {
     ForceMeasurement,
     /// No controller: the torques are the residual alone (the plan only gives the phase).
     Open,
-    /// No whole-body law: the position drives hold the pose the loop (re)started in, plus the target
-    /// residual (the plan only gives the phase). Position drives only.
+    /// No whole-body law: the position drives hold the plan's configuration, as the COG IK follows the
+    /// plan kinematically (from the pose the loop (re)started in, with no measured state: the standing
+    /// pose, or the balance task's shift, lift and one-foot posture without the COG feedback), plus the
+    /// target residual. Position drives only.
     Pose,
 }
 
@@ -181,8 +183,6 @@ pub struct ClosedLoop {
     active: [bool; 2],
     targets: BalanceTargets,
     effort_limits: Vec<f64>,
-    /// The pose [`LoopLaw::Pose`] holds (`nu`): the actuated coordinates at the (re)start.
-    pose: Vec<f64>,
     /// The actuated coordinates' positions at a tick (`nu`), and each one's range.
     positions: Vec<f64>,
     ranges: Vec<(f64, f64)>,
@@ -234,7 +234,6 @@ impl ClosedLoop {
             active: [true, true],
             targets: BalanceTargets::default(),
             effort_limits,
-            pose: positions.clone(),
             positions,
             ranges: ranges.collect(),
             soles,
@@ -258,7 +257,6 @@ impl ClosedLoop {
         self.active = [true, true];
         self.command.fill(0.0);
         self.spare.extend(self.delay.drain(..));
-        sim.actuator_positions_into(sim.q(), &mut self.pose);
     }
 
     /// The simulator's drive the loop commands.
@@ -327,9 +325,17 @@ impl ClosedLoop {
             return Ok(&self.command);
         }
         let t = self.time();
-        if self.law == LoopLaw::Open || self.law == LoopLaw::Pose {
+        let dt = self.dt * self.control_period as f64;
+        if self.law == LoopLaw::Open {
             self.phase = plan.phase_at(t);
             self.command.fill(0.0);
+        } else if self.law == LoopLaw::Pose {
+            let (phase, active) = plan.plan(t, sim, &mut self.ctrl, &mut self.targets);
+            self.phase = phase;
+            self.active = active;
+            let inputs = ControlInputs { targets: &self.targets, active: &self.active, law: InverseDynamicsLaw::Qr, posture_offset: None, dt };
+            let q_des = self.ctrl.kinematic_plan(&inputs)?;
+            sim.actuator_positions_into(q_des, &mut self.command);
         } else {
             let (phase, active) = plan.plan(t, sim, &mut self.ctrl, &mut self.targets);
             self.phase = phase;
@@ -345,7 +351,6 @@ impl ClosedLoop {
             } else {
                 InverseDynamicsLaw::Qr
             };
-            let dt = self.dt * self.control_period as f64;
             let inputs = ControlInputs { targets: &self.targets, active: &self.active, law, posture_offset: residual.posture, dt };
             let solution = self.ctrl.compute(sim.q(), sim.v(), &inputs)?;
             self.command.copy_from_slice(solution.tau.as_slice());
@@ -381,10 +386,9 @@ impl ClosedLoop {
 
     /// With position drives, the torques in `command` into the targets that make the drives deliver them
     /// at the simulator's state, `q* = q + τ / kp + (kd / kp + dt / 2) q̇` (see the module's doc); the
-    /// pose base's targets are the held pose.
+    /// pose base's command is its targets already.
     fn targets_from_torques(&mut self, sim: &Sim) {
         if self.law == LoopLaw::Pose {
-            self.command.copy_from_slice(&self.pose);
             return;
         }
         let (kp, kd) = self.drive_gains;
@@ -576,8 +580,9 @@ mod tests {
         targets.iter().zip(lp.last_command()).all(|(a, b)| a.to_bits() == b.to_bits())
     }
 
-    /// The pose base holds the configuration of the (re)start, plus the target residual; until the first
-    /// command arrives through the latency the drives hold their targets; a torque simulator refuses both.
+    /// The pose base holds the configuration of the (re)start while the plan asks for nothing else (the
+    /// IK at its target), plus the target residual; until the first command arrives through the latency
+    /// the drives hold their targets; a torque simulator refuses the pose base.
     #[test]
     fn the_pose_base_holds_the_start_pose_and_latency_holds_the_targets() {
         let mut sim = standing_position();
@@ -585,17 +590,64 @@ mod tests {
         let mut lp = ClosedLoop::new(&sim, BalanceGains::default()).unwrap();
         lp.law = LoopLaw::Pose;
         lp.drives = Drives { strength: 1.0, clamp: true, latency: 3 };
+        lp.control_period = 1;
         let offset: Vec<f64> = (0..sim.nu()).map(|i| if i % 3 == 0 { 0.01 } else { 0.0 }).collect();
-        let mut stand = Stand { com: Vec3::zeros() };
+        let com = crate::algorithms::center_of_mass(sim.model(), &mut Data::new(sim.model()), sim.q());
+        let mut stand = Stand { com };
+        let mut sent: Vec<Vec<f64>> = Vec::new();
         for tick in 0..5 {
             lp.tick(&mut sim, &mut stand, &Residual { target: Some(&offset), ..Residual::default() }).unwrap();
+            sent.push(lp.last_command().to_vec());
             let want: Vec<f64> = start.iter().zip(&offset).map(|(s, o)| s + o).collect();
-            assert_eq!(lp.last_command(), &want[..]);
-            assert_eq!(sim.targets(), if tick < 3 { &start[..] } else { &want[..] }, "tick {tick}");
+            let err = lp.last_command().iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-9, "tick {tick}: the pose moved by {err}");
+            if tick < 3 {
+                assert_eq!(sim.targets(), &start[..], "tick {tick}");
+            } else {
+                assert_eq!(sim.targets(), &sent[tick - 3][..], "tick {tick}");
+            }
         }
         let torque = standing();
         let mut lp = ClosedLoop::new(&torque, BalanceGains::default()).unwrap();
         lp.law = LoopLaw::Pose;
         assert!(matches!(lp.command(&torque, &mut stand, &Residual::default()), Err(TickError::Drive(_))));
+    }
+
+    /// On the one-leg task the pose base follows the task kinematically: by the one-foot balance the
+    /// targets have shifted the COG over the stance sole and lifted the other, as the law's plan does,
+    /// with no measured state in them (the same targets whatever the simulated robot does).
+    #[test]
+    fn the_pose_base_follows_the_task_without_feedback() {
+        let (mut a, mut b) = (standing_position(), standing_position());
+        let model = a.model().clone();
+        let params = BalanceTaskParams { sides: vec![crate::tasks::Side::Left], ..Default::default() };
+        let mut task_a = BalanceTask::new(&model, a.q(), params.clone()).unwrap();
+        let mut task_b = BalanceTask::new(&model, b.q(), params).unwrap();
+        let (mut la, mut lb) = (ClosedLoop::new(&a, BalanceGains::default()).unwrap(), ClosedLoop::new(&b, BalanceGains::default()).unwrap());
+        la.law = LoopLaw::Pose;
+        lb.law = LoopLaw::Pose;
+        // b is pushed hard: its targets must not change.
+        let lift = task_a.params.start_pause + task_a.params.shift_time + task_a.params.lift_time + 0.2;
+        let ticks = (lift / a.options().dt) as usize;
+        for tick in 0..ticks {
+            if tick == 300 {
+                b.push(1, Vec3::new(5.0, 0.0, 0.0), 0.1).unwrap();
+            }
+            la.tick(&mut a, &mut task_a, &Residual::default()).unwrap();
+            let _ = lb.tick(&mut b, &mut task_b, &Residual::default());
+            assert_eq!(la.last_command(), lb.last_command(), "tick {tick}");
+        }
+        assert!(matches!(la.phase(), Phase::Balance(_)), "{:?}", la.phase());
+        assert_eq!(la.active(), [true, false]);
+        // The plan's configuration: COG over the left sole, right sole lifted.
+        let mut data = Data::new(&model);
+        let com = crate::algorithms::center_of_mass(&model, &mut data, &la.ctrl.ik.q_des);
+        let sole = |name: &str, data: &Data| {
+            let f = &model.frames[model.frame_id(name).unwrap()];
+            data.o_m_i[f.parent_joint].compose(&f.placement).trans
+        };
+        let (l, r) = (sole("l_sole", &data), sole("r_sole", &data));
+        assert!((com.y - l.y).abs() < 0.02 && (com.y - r.y).abs() > 0.04, "COG y {} over left {} / right {}", com.y, l.y, r.y);
+        assert!(r.z - l.z > 0.01, "right sole {} above left {}", r.z, l.z);
     }
 }
