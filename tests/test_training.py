@@ -43,9 +43,14 @@ def test_every_config_loads_and_makes_its_env(path):
     assert cfg["name"] == path.stem
     assert cfg["algorithm"] in ("PPO", "SAC") and cfg["algorithm"].lower() == path.stem.rsplit("_", 1)[1]
     env = gym.make(cfg["env_id"], **cfg["env_kwargs"])
-    assert env.unwrapped.config["base"] == ("none" if "_pure_" in path.stem else "qr")
-    residual = cfg["policy"]["zero_init_last_layer"]
-    assert residual == ("_pure_" not in path.stem)
+    config = env.unwrapped.config
+    base = {"pure": "none", "pose": "pose"}.get(path.stem.split("_")[-2], "qr")
+    assert config["base"] == base
+    # Position-drive settings (the residual on targets, and pure RL over the pose) train on them.
+    assert config["drive"] == ("position" if path.stem.split("_")[-2] in ("target", "pose") else "torque")
+    # Residual policies start at their base (zero last layer); so does pure RL over the pose (at the pose);
+    # pure RL on raw torques starts from a random policy.
+    assert cfg["policy"]["zero_init_last_layer"] == (base != "none")
 
 
 def test_shipped_names_have_configs():

@@ -5,9 +5,11 @@ interval estimates over training seeds and over the protocol's episodes.
     python training/compare.py --retrain    # first train every shipped policy from scratch (train.py --shipped)
     python training/compare.py --quick      # a coarser protocol (CI-sized)
 
-For each stance (double support: `floatbase/NaoBalance-v1`; one foot: `floatbase/NaoOneLeg-v1`, pushes
-during the one-foot balance) and each controller (the analytic QR balance law alone; the residual
-policies, torque and COG mode; the pure-RL policy trained with the same number of steps), the protocol
+For each stance (double support: `NaoBalance`; one foot: `NaoOneLeg`, pushes during the one-foot
+balance) and each suite of controllers — the lecture's torque drives at 1 kHz (`-v1` robot, shipped: the
+analytic QR balance law alone; the residual policies, torque and COG mode; pure RL on raw torques) and the
+NAO's position drives at the DCM's 100 Hz (`-v2` robot: the analytic law through targets; the residual on
+its targets; pure RL over the PD-held pose, `base="pose"`) — the protocol
 draws `cells`: each a randomised robot (the env's domain randomisation and sensor noise, by its seed), a
 push direction (stratified over the circle: cell c's direction is uniform in [c, c + 1) x 2 pi / cells)
 and a push time uniform in the stance's window. Every cell meets every impulse of the protocol (one
@@ -20,12 +22,13 @@ Reported per stance and controller: the episodes lost with no push (robustness t
 from push recovery); the success rate per impulse with 95 % bootstrap intervals; the 50 % impulse (where
 the success rate first falls below 50 %) per training seed, its interquartile mean over seeds with a
 95 % stratified-bootstrap interval (`rliable`; Agarwal et al. 2021), and, for every controller, a
-95 % interval over the protocol's cells; the gain over the analytic law and the probability of
-improvement over it, with intervals; mean return and torque effort.
+95 % interval over the protocol's cells; the gain over the suite's analytic law and the probability of
+improvement over it, with intervals, and over the suite's pure-RL baseline; mean return and torque
+effort. A suite whose learned checkpoints are missing is reported with what it has.
 
 Writes to `--out` (default `training/results/`): `comparison.json` (every number), `comparison.md` (the
 tables), `survival.png` (survival against impulse, with bands) and `learning_curves.png` (the
-checkpoints' training curves, mean and range over seeds). These depend on the checkpoints and the
+checkpoints' training curves, mean over seeds with a 95 % bootstrap band). These depend on the checkpoints and the
 protocol only, so rerunning on the shipped checkpoints leaves them as they are (and `git status` clean).
 What depends on the run (wall times, the machine) goes to `run.json` beside them, which git ignores.
 """
@@ -51,14 +54,31 @@ import stats  # noqa: E402
 from policies import AnalyticPolicy, load_seeds, seed_directories  # noqa: E402
 
 STANCES = {
-    # stance: (env id, checkpoint prefix, label)
-    "double": ("floatbase/NaoBalance-v1", "balance", "double support"),
-    "single": ("floatbase/NaoOneLeg-v1", "one_leg", "one foot (left)"),
+    # stance: (environment, checkpoint prefix, label)
+    "double": ("floatbase/NaoBalance", "balance", "double support"),
+    "single": ("floatbase/NaoOneLeg", "one_leg", "one foot (left)"),
 }
-CONTROLLERS = ("analytic", "residual_torque", "residual_cog", "pure_rl")
-CHECKPOINT = {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo", "pure_rl": "{}_pure_ppo"}
+#: The controllers compared, by suite: the env version they run on, the analytic law's keyword arguments,
+#: and each learned controller's checkpoint pattern (`<prefix>` filled in per stance); the first learned
+#: controller named `pure` is the suite's pure-RL baseline.
+SUITES = {
+    "torque": {"version": "v1", "analytic": ("analytic", {"base": "qr", "residual": "torque"}),
+               "learned": {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo", "pure_rl": "{}_pure_ppo"},
+               "pure": "pure_rl"},
+    "position": {"version": "v2", "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
+                 "learned": {"residual_target": "{}_target_ppo", "pose_rl": "{}_pose_ppo"}, "pure": "pose_rl"},
+}
+CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["learned"]))
+CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}
+SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"])}
 LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (torque) PPO",
-          "residual_cog": "residual (COG) PPO", "pure_rl": "pure RL PPO"}
+          "residual_cog": "residual (COG) PPO", "pure_rl": "pure RL PPO",
+          "analytic_position": "analytic law, position drives", "residual_target": "residual (targets) PPO, position",
+          "pose_rl": "pure RL over the pose PPO, position"}
+
+
+def env_id(stance: str, suite: str) -> str:
+    return f"{STANCES[stance][0]}-{SUITES[suite]['version']}"
 
 
 @dataclass
@@ -217,24 +237,27 @@ def analyse(runs: list[dict[str, np.ndarray]], protocol: Protocol, seed: int) ->
     }
 
 
-def controllers(stance: str, checkpoints: Path) -> dict[str, list[Any]]:
-    """The analytic law (on the env of the torque residual, residual_scale 0) and every seed of each
-    shipped setting (`<checkpoints>/<setting>/` or its `seed<k>/` directories)."""
-    env_id, prefix, _ = STANCES[stance]
-    policies: dict[str, list[Any]] = {}
-    for c in CONTROLLERS[1:]:
-        d = checkpoints / CHECKPOINT[c].format(prefix)
-        if seed_directories(d):
-            policies[c] = load_seeds(d)
-        else:
-            print(f"[compare] no checkpoint in {d}: {c} left out", flush=True)
-    kwargs = policies["residual_torque"][0].env_kwargs if "residual_torque" in policies else {"base": "qr", "residual": "torque"}
-    analytic = AnalyticPolicy(env_id, {k: v for k, v in kwargs.items() if k in ("base", "residual")})
-    return {"analytic": [analytic], **policies}
+def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[str, tuple[str, list[Any]]]:
+    """Per suite, the analytic law (residual_scale 0 on the suite's env) and every seed of each learned
+    setting found (`<checkpoints>/<setting>/` or its `seed<k>/` directories): name -> (env id, policies)."""
+    prefix = STANCES[stance][1]
+    out: dict[str, tuple[str, list[Any]]] = {}
+    for suite in suites:
+        spec = SUITES[suite]
+        eid = env_id(stance, suite)
+        name, kwargs = spec["analytic"]
+        out[name] = (eid, [AnalyticPolicy(eid, kwargs)])
+        for c, pattern in spec["learned"].items():
+            d = checkpoints / pattern.format(prefix)
+            if seed_directories(d):
+                out[c] = (eid, load_seeds(d))
+            else:
+                print(f"[compare] no checkpoint in {d}: {c} left out", flush=True)
+    return out
 
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = None,
-            stances=tuple(STANCES)) -> dict[str, Any]:
+            stances=tuple(STANCES), suites=tuple(SUITES)) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
@@ -242,17 +265,16 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     start = time.time()
     for si, stance in enumerate(stances):
         proto = protos[stance]
-        env_id = STANCES[stance][0]
-        report["protocol"][stance] = {"env_id": env_id, **proto.describe()}
+        report["protocol"][stance] = {"env_ids": {s: env_id(stance, s) for s in suites}, **proto.describe()}
         report["results"][stance] = {}
         raw: dict[str, list[dict[str, np.ndarray]]] = {}
-        for ci, (name, seeds) in enumerate(controllers(stance, checkpoints).items()):
+        for ci, (name, (eid, seeds)) in enumerate(controllers(stance, checkpoints, suites).items()):
             t0 = time.time()
             raw[name] = []
             for policy in seeds:
-                survived, returns, effort = run_protocol(policy, env_id, proto, num_threads)
+                survived, returns, effort = run_protocol(policy, eid, proto, num_threads)
                 raw[name].append({"survived": survived, "returns": returns, "effort": effort})
-            row = analyse(raw[name], proto, seed=1000 * si + ci)
+            row = {"suite": SUITE_OF[name], "env_id": eid, **analyse(raw[name], proto, seed=1000 * si + CONTROLLERS.index(name))}
             wall = round(time.time() - t0, 1)
             run["eval_wall_s"].setdefault(stance, {})[name] = wall
             report["results"][stance][name] = row
@@ -264,16 +286,24 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} 50 % impulse {i50['iqm']:5.2f} N·s "
                   f"[{i50['low']:.2f}, {i50['high']:.2f}] over {row['seeds']} seed(s)  lost with no push "
                   f"{row['no_push_lost']}  ({wall:.0f} s)", flush=True)
-        base = report["results"][stance].get("analytic")
-        for ci, (name, row) in enumerate(report["results"][stance].items()):
-            if name == "analytic" or base is None:
+        results = report["results"][stance]
+        for name, row in results.items():
+            suite = SUITES[row["suite"]]
+            law = suite["analytic"][0]
+            if name == law:
                 continue
+            ci = CONTROLLERS.index(name)
+            base = results[law]
             ref = base["impulse_50"]["iqm"]
             row["gain"] = stats.ratio_iqm(row["impulse_50_per_seed"], ref, seed=2000 + 10 * si + ci)
             row["probability_of_improvement"] = stats.probability_of_improvement(
                 row["impulse_50_per_seed"], base["impulse_50_per_seed"], seed=3000 + 10 * si + ci)
+            pure = suite["pure"]
+            if name != pure and pure in results:
+                row["probability_of_improvement_over_pure_rl"] = stats.probability_of_improvement(
+                    row["impulse_50_per_seed"], results[pure]["impulse_50_per_seed"], seed=4000 + 10 * si + ci)
             # Robots the law keeps with no push and at the smallest impulse, lost by this controller.
-            law_ok = outcome_matrix(raw["analytic"][0]["survived"], proto)
+            law_ok = outcome_matrix(raw[law][0]["survived"], proto)
             lost = 0
             for r in raw[name]:
                 mine = outcome_matrix(r["survived"], proto)
@@ -304,22 +334,24 @@ def markdown(report: dict[str, Any]) -> str:
         proto = report["protocol"][stance]
         imp = proto["impulses"]
         w = proto["window"]
-        lines.append(f"**{STANCES[stance][2]}** (`{proto['env_id']}`; {proto['cells']} cells (randomised robot, "
+        envs = ", ".join(f"`{e}`" for e in proto["env_ids"].values())
+        lines.append(f"**{STANCES[stance][2]}** ({envs}; {proto['cells']} cells (randomised robot, "
                      f"direction over the circle, push time uniform in {w[0]:g}–{w[1]:g} s) x ({len(imp)} impulses + "
                      f"no push) = {proto['episodes_per_policy']} episodes per policy seed)\n")
         lines.append("| controller | seeds | survived with no push (%) | 50 % impulse (N·s), IQM over seeds [95 % CI] "
-                     "| same, CI over the protocol's cells | vs analytic [95 % CI] | P(better than analytic) "
-                     "| loses where the law survives | mean return | torque effort |")
-        lines.append("|---" * 10 + "|")
+                     "| same, CI over the protocol's cells | vs its analytic law [95 % CI] | P(better than its analytic law) "
+                     "| P(better than its pure RL) | loses where the law survives | mean return | torque effort |")
+        lines.append("|---" * 11 + "|")
         for name, r in rows.items():
             gain = r.get("gain")
             poi = r.get("probability_of_improvement")
+            pure = r.get("probability_of_improvement_over_pure_rl")
             lines.append(
                 f"| {LABELS[name]} | {r['seeds']} | {_ci(r['no_push_survival'], 'value', '{:.0f}', 100)} | "
                 f"{_ci(r['impulse_50'], 'iqm')} | {_ci(r['impulse_50_episodes'], 'value')} | "
                 f"{'' if gain is None else _ci(gain, 'gain', '{:+.0f} %', 100).replace(' %', '') + ' %'} | "
-                f"{'' if poi is None else _ci(poi, 'p')} | {r.get('loses_where_the_law_survives', '')} | "
-                f"{r['mean_return']:.1f} | {r['torque_effort']:.4f} |")
+                f"{'' if poi is None else _ci(poi, 'p')} | {'' if pure is None else _ci(pure, 'p')} | "
+                f"{r.get('loses_where_the_law_survives', '')} | {r['mean_return']:.1f} | {r['torque_effort']:.4f} |")
         lines.append("")
         lines.append("| success (%) at impulse (N·s) | " + " | ".join(f"{j:g}" for j in imp) + " |")
         lines.append("|---" * (len(imp) + 1) + "|")
@@ -346,8 +378,9 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
         imp = report["protocol"][stance]["impulses"]
         for k, (name, r) in enumerate(report["results"][stance].items()):
             sr = r["success_rate"]
-            color = f"C{k}"
-            ax.plot(imp, 100 * np.asarray(sr["rate"]), marker="o", ms=4, color=color,
+            color = f"C{CONTROLLERS.index(name)}"
+            ls = "-" if r.get("suite", "torque") == "torque" else "--"
+            ax.plot(imp, 100 * np.asarray(sr["rate"]), marker="o", ms=4, color=color, ls=ls,
                     label=f"{LABELS[name]} ({r['impulse_50']['iqm']:.2f} N·s, {r['seeds']} seed{'s' * (r['seeds'] > 1)})")
             ax.fill_between(imp, 100 * np.asarray(sr["low"]), 100 * np.asarray(sr["high"]), color=color, alpha=0.15, lw=0)
         ax.axhline(50, color="0.7", lw=0.8, ls="--")
@@ -356,14 +389,15 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
         ax.set_ylabel("episodes survived (%), 95 % CI band")
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, title="controller (50 % impulse, IQM)", title_fontsize=7)
+        ax.legend(fontsize=7, title="controller (50 % impulse, IQM); dashed: position drives", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
     plt.close(fig)
 
 
 def _curves_over_seeds(infos: list[dict], key: str, field: str):
-    """Per-seed curves on a common grid of timesteps: (grid, mean, low, high); low/high: the range."""
+    """Per-seed curves on a common grid of timesteps: (grid, mean, low, high); low/high: a 95 % percentile
+    bootstrap interval of the mean over seeds (seeds resampled; seeded, so the plot is the same bytes)."""
     curves = [(np.array([e["timesteps"] for e in i.get(key, [])], float), np.array([e[field] for e in i.get(key, [])], float))
               for i in infos]
     curves = [c for c in curves if len(c[0])]
@@ -372,7 +406,10 @@ def _curves_over_seeds(infos: list[dict], key: str, field: str):
     end = min(c[0][-1] for c in curves)
     grid = np.linspace(max(c[0][0] for c in curves), end, 100) if len(curves) > 1 else curves[0][0]
     ys = np.stack([np.interp(grid, t, y) for t, y in curves])
-    return grid, ys.mean(axis=0), ys.min(axis=0), ys.max(axis=0)
+    rng = np.random.default_rng(7)
+    boot = np.stack([ys[rng.integers(0, len(ys), len(ys))].mean(axis=0) for _ in range(1000)])
+    lo, hi = np.percentile(boot, [2.5, 97.5], axis=0)
+    return grid, ys.mean(axis=0), lo, hi
 
 
 def plot_learning_curves(checkpoints: Path, path: Path) -> None:
@@ -386,18 +423,19 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
     fig, axes = plt.subplots(2, 2, figsize=(11, 6.5), sharex="col")
     for col, stance in enumerate(STANCES):
         prefix = STANCES[stance][1]
-        for k, c in enumerate(("residual_torque", "residual_cog", "pure_rl")):
+        for c in CHECKPOINT:
             dirs = seed_directories(checkpoints / CHECKPOINT[c].format(prefix))
             if not dirs:
                 continue
             infos = [json.loads((d / "policy.json").read_text()) for d in dirs]
-            color = f"C{k + 1}"
+            color = f"C{CONTROLLERS.index(c)}"
             n = f"{len(infos)} seed{'s' * (len(infos) > 1)}"
             for row, field, scale in ((0, "mean_return", 1.0), (1, "mean_length", 0.01)):
                 cur = _curves_over_seeds(infos, "training_curve", field)
                 if cur is not None:
                     t, mean, lo, hi = cur
-                    axes[row, col].plot(t / 1e6, scale * mean, color=color, lw=1.2, label=f"{LABELS[c]} ({n})")
+                    ls = "--" if SUITE_OF[c] == "position" else "-"
+                    axes[row, col].plot(t / 1e6, scale * mean, color=color, lw=1.2, ls=ls, label=f"{LABELS[c]} ({n})")
                     if len(infos) > 1:
                         axes[row, col].fill_between(t / 1e6, scale * lo, scale * hi, color=color, alpha=0.15, lw=0)
             for info in infos:
@@ -425,6 +463,8 @@ def main(argv=None) -> None:
     p.add_argument("--retrain", action="store_true", help="train every shipped policy from scratch first (about 1 h)")
     p.add_argument("--quick", action="store_true", help="a coarse protocol (3 impulses x 4 cells)")
     p.add_argument("--stance", choices=tuple(STANCES), action="append", help="only this stance (repeatable)")
+    p.add_argument("--suite", choices=tuple(SUITES), action="append",
+                   help="only this suite of controllers (repeatable; default: torque and position)")
     p.add_argument("--threads", type=int, default=None, help="Rust threads of the vector env (default: all cores)")
     a = p.parse_args(argv)
     if a.retrain:
@@ -433,7 +473,7 @@ def main(argv=None) -> None:
         wall = train.train_shipped()
         print(f"[compare] retrained the shipped policies in {wall / 60:.1f} min", flush=True)
     compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads,
-            stances=tuple(a.stance) if a.stance else tuple(STANCES))
+            stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else tuple(SUITES))
 
 
 if __name__ == "__main__":
