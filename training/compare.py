@@ -160,32 +160,40 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     effort = np.zeros(n)
     venv = gym.make_vec(env_id, num_envs=min(batch, n), vectorization_mode="vector_entry_point",
                         num_threads=num_threads, **kwargs)
-    core = venv.core
-    for start in range(0, n, venv.num_envs):
-        chunk = episodes[start:start + venv.num_envs]
-        m = len(chunk)
-        obs = np.stack([core.reset_one(i, seed=e["seed"], pushes=[e["push"]] if e["push"] else [])
-                        for i, e in enumerate(chunk)] +
-                       [core.reset_one(i, seed=0, pushes=[]) for i in range(m, venv.num_envs)])
-        deadline = np.array([int(round(e["deadline"] * hz)) for e in chunk] + [0] * (venv.num_envs - m))
-        live = np.zeros(venv.num_envs, bool)
-        live[:m] = True
-        ret, eff, steps = np.zeros(venv.num_envs), np.zeros(venv.num_envs), np.zeros(venv.num_envs, int)
-        alive_end = np.zeros(venv.num_envs, bool)
-        while live.any():
-            obs, rewards, terminated, truncated, infos = core.step(policy.act(obs))
-            for i in np.flatnonzero(live):
-                ret[i] += rewards[i]
-                eff[i] += -infos[i]["reward_effort"] / 0.01
-                steps[i] += 1
-                if terminated[i]:
-                    live[i] = False
-                elif steps[i] >= deadline[i] or truncated[i]:
-                    live[i] = False
-                    alive_end[i] = True
-        survived[start:start + m] = alive_end[:m]
-        returns[start:start + m] = ret[:m]
-        effort[start:start + m] = (eff / np.maximum(steps, 1))[:m]
+    core, slots = venv.core, venv.num_envs
+    # A queue of episodes over the sub-envs: a sub-env that ends its episode starts the next one at once,
+    # so no sub-env steps idle until the last episodes (each episode's numbers are its own: seeded reset).
+    episode = np.full(slots, -1)
+    deadline = np.zeros(slots, int)
+    ret, eff, steps = np.zeros(slots), np.zeros(slots), np.zeros(slots, int)
+    obs = np.zeros((slots, venv.single_observation_space.shape[0]), np.float32)
+    queue = iter(range(n))
+
+    def start(i: int) -> None:
+        k = next(queue, -1)
+        episode[i] = k
+        e = episodes[k] if k >= 0 else None
+        obs[i] = core.reset_one(i, seed=e["seed"] if e else 0, pushes=[e["push"]] if e and e["push"] else [])
+        deadline[i] = int(round(e["deadline"] * hz)) if e else 0
+        ret[i] = eff[i] = steps[i] = 0
+
+    for i in range(slots):
+        start(i)
+    while (episode >= 0).any():
+        obs[:], rewards, terminated, truncated, infos = core.step(policy.act(obs))
+        for i in np.flatnonzero(episode >= 0):
+            ret[i] += rewards[i]
+            eff[i] += -infos[i]["reward_effort"] / 0.01
+            steps[i] += 1
+            ended = terminated[i] or steps[i] >= deadline[i] or truncated[i]
+            if not ended:
+                continue
+            k = episode[i]
+            survived[k] = not terminated[i]
+            returns[k] = ret[i]
+            effort[k] = eff[i] / max(steps[i], 1)
+            # The vector env autoresets an ended sub-env at its next step; start the next episode now.
+            start(i)
     venv.close()
     return survived, returns, effort
 
