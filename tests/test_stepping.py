@@ -39,3 +39,92 @@ def test_small_pushes_are_the_same_with_and_without_stepping():
 def test_bad_stepping_values_raise_a_named_error(call, error, match):
     with pytest.raises(error, match=match):
         call()
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The environments' analytic base with stepping=True (NaoBalance)
+# ---------------------------------------------------------------------------------------------------------
+
+#: Nothing random: the env with residual_scale=0 is the analytic law on the nominal robot, as the push trials.
+EXACT = dict(residual_scale=0.0, mass_randomization=0.0, com_randomization=0.0, friction=0.8, motor_strength=1.0,
+             latency=0, gyro_noise=0.0, accelerometer_noise=0.0, encoder_noise=0.0, encoder_velocity_noise=0.0,
+             fsr_noise=0.0)
+
+
+def pushed_episode(stepping: bool, drive: str, impulse: float, degrees: float) -> tuple[bool, int]:
+    """One 4 s episode of NaoBalance-v2 with a 0.1 s torso push at 1 s: (survived, control steps with a sole
+    lifted by the controller)."""
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("floatbase/NaoBalance-v2", drive=drive, stepping=stepping, max_episode_steps=400, **EXACT)
+    a = math.radians(degrees)
+    push = {"time": 1.0, "body": "torso", "impulse": [impulse * math.cos(a), impulse * math.sin(a), 0.0], "duration": 0.1}
+    obs, _ = env.reset(seed=0, options={"pushes": [push]})
+    names = env.unwrapped.observation_names
+    flags = [names.index("contact_l_sole"), names.index("contact_r_sole")]
+    lifted = 0
+    while True:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+        lifted += int(min(obs[flags]) < 0.5)
+        if terminated or truncated:
+            env.close()
+            return not terminated, lifted
+
+
+@pytest.mark.parametrize("drive", ["torque", "position"])
+def test_the_env_base_with_stepping_survives_a_push_the_no_step_law_loses(drive):
+    # 3.1 N·s toward 45° is past the no-step law's limit there (2.94 N·s); the stepping law holds it (here
+    # without lifting a foot: the flags stay down).
+    assert pushed_episode(False, drive, 3.1, 45.0) == (False, 0)
+    assert pushed_episode(True, drive, 3.1, 45.0)[0]
+    # Below the ankle limit it takes no step.
+    assert pushed_episode(True, drive, 1.0, 45.0) == (True, 0)
+
+
+def test_the_env_base_with_stepping_steps_after_a_large_backward_push():
+    survived, lifted = pushed_episode(True, "torque", 2.8, 180.0)
+    assert lifted > 0  # it tries a step (and, at 2.8 N·s backward, still falls: issue 12's open goal)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(stepping=True, base="none"), "stepping=True is the analytic base's"),
+    (dict(stepping=True, drive="position", base="pose"), "stepping=True is the analytic base's"),
+    (dict(stepping=True, task="one_leg"), "stepping=True is for the double-support task"),
+    (dict(stepping="yes"), "stepping must be True or False, got str"),
+])
+def test_bad_env_stepping_values_raise_a_named_error(kwargs, match):
+    from floatbase.envs import NaoEnv
+
+    with pytest.raises(ValueError, match=match):
+        NaoEnv(**kwargs)
+
+
+@pytest.mark.parametrize("drive", ["torque", "position"])
+def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(drive):
+    import warnings
+
+    import gymnasium as gym
+    import numpy as np
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("floatbase/NaoBalance-v2", drive=drive, stepping=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped, warn=True)
+    runs = []
+    for _ in range(2):
+        env = gym.make("floatbase/NaoBalance-v2", drive=drive, stepping=True, push_interval=(0.5, 1.0),
+                       push_impulse=(2.5, 3.5))
+        obs, _ = env.reset(seed=4)
+        rng = np.random.default_rng(0)
+        out = [obs]
+        for _ in range(200):
+            obs, r, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            out += [obs, np.array([r, term], np.float32)]
+            if term or trunc:
+                obs, _ = env.reset()
+        runs.append(np.concatenate(out).tobytes())
+    assert runs[0] == runs[1]

@@ -96,6 +96,7 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       the targets by ``residual_scale`` x 0.5 rad at ``|a| = 1``), ``residual_scale`` (0.1; 1 with
       ``base="none"`` or ``"pose"``);
     - ``shared_hip_yaw_pitch`` (True: one hip yaw-pitch motor, 25 actuators, as on the robot);
+      ``stepping`` (False; True: the analytic base takes capture-point steps, ``task="balance"`` only);
     - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
       ``push_duration`` s, ``push_bodies=("torso",)``;
     - domain randomization of the simulated robot (the controller keeps the nominal model):

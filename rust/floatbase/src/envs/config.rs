@@ -136,6 +136,9 @@ pub struct EnvConfig {
     /// What the actions reach the robot as: joint torques at every simulator step (the law at 1 kHz), or
     /// position targets and the law at the control rate, as the NAO's DCM takes them.
     pub drive: Drive,
+    /// The analytic base takes capture-point steps when a push drives the capture point out of the feet
+    /// (`control::stepping`; `NaoBalance` with `base="qr"` or `"force"`).
+    pub stepping: bool,
 }
 
 impl EnvConfig {
@@ -154,6 +157,7 @@ impl EnvConfig {
             noise: SensorNoise { gyro: 0.01, accelerometer: 0.05, encoder: 0.001, encoder_velocity: 0.02, fsr: 0.2 },
             shared_hip_yaw_pitch: true,
             drive: Drive::Torque,
+            stepping: false,
         }
     }
 
@@ -199,6 +203,12 @@ impl EnvConfig {
                 return Err(format!("residual='cog' needs an analytic base law (base='qr' or 'force'), not base='{}'", self.base.name()));
             }
             _ => {}
+        }
+        if self.stepping && !matches!(self.base, BaseLaw::Qr | BaseLaw::Force) {
+            return Err(format!("stepping=True is the analytic base's (base='qr' or 'force'), not base='{}'", self.base.name()));
+        }
+        if self.stepping && self.task != TaskKind::Balance {
+            return Err("stepping=True is for the double-support task (task='balance'): in the one-leg task it is not available yet".into());
         }
         let range = |name: &str, (a, b): (f64, f64), min: f64| {
             if a.is_finite() && b.is_finite() && a >= min && b >= a {
@@ -302,6 +312,9 @@ pub struct EnvKwargs {
     /// `"torque"` (the default) or `"position"`.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
     pub drive: Option<String>,
+    /// False (the default) or True: the analytic base's capture-point steps (`task="balance"`).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
+    pub stepping: Option<bool>,
 }
 
 impl EnvKwargs {
@@ -395,6 +408,9 @@ impl EnvConfig {
         if let Some(b) = k.shared_hip_yaw_pitch {
             c.shared_hip_yaw_pitch = b;
         }
+        if let Some(b) = k.stepping {
+            c.stepping = b;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -429,6 +445,7 @@ impl EnvConfig {
             max_episode_steps: Some(self.max_episode_steps as i64),
             shared_hip_yaw_pitch: Some(self.shared_hip_yaw_pitch),
             drive: Some(self.drive.name().into()),
+            stepping: Some(self.stepping),
         }
     }
 }
@@ -535,6 +552,8 @@ mod tests {
             (EnvKwargs { drive: Some("position".into()), base: Some("none".into()), ..Default::default() }, "base='none' commands torques"),
             (EnvKwargs { drive: Some("position".into()), residual: Some("torque".into()), ..Default::default() }, "residual='torque' adds torques"),
             (EnvKwargs { drive: Some("position".into()), base: Some("pose".into()), residual: Some("cog".into()), ..Default::default() }, "residual='cog' needs an analytic base"),
+            (EnvKwargs { base: Some("none".into()), stepping: Some(true), ..Default::default() }, "stepping=True is the analytic base's"),
+            (EnvKwargs { task: Some("one_leg".into()), stepping: Some(true), ..Default::default() }, "stepping=True is for the double-support task"),
         ];
         for (k, msg) in bad {
             let e = EnvConfig::from_kwargs(&k).unwrap_err();
@@ -559,10 +578,11 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 23);
+        assert_eq!(names.len(), 24);
         assert_eq!(names[0], "task");
         assert_eq!(names[20], "max_episode_steps");
         assert_eq!(names[21], "shared_hip_yaw_pitch");
         assert_eq!(names[22], "drive");
+        assert_eq!(names[23], "stepping");
     }
 }

@@ -10,7 +10,7 @@ use crate::sim::{Drive, Sim, SimError, SimOptions};
 use crate::spatial::{Inertia, Vec3};
 use crate::tasks::push_recovery::fallen_with_com;
 use crate::tasks::support::{normal_load, trunk_cos_tilt, SupportPolygon};
-use crate::tasks::{BalanceTask, BalanceTaskParams, ClosedLoop, Drives, LoopLaw, Phase, Residual, Side, Stand, TickError};
+use crate::tasks::{BalanceTask, BalanceTaskParams, ClosedLoop, Drives, LoopLaw, Phase, Residual, Side, Stand, SteppingPlan, TickError};
 
 /// The terms of one step's reward (their sum is the reward).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -70,6 +70,8 @@ pub struct NaoEnv {
     /// latency).
     lp: ClosedLoop,
     task: Option<BalanceTask>,
+    /// With `stepping`, the double-support task's plan: standing, stepping when a push demands it.
+    stepping: Option<Box<SteppingPlan>>,
     rng: Rng,
     data: Data,
     steps: usize,
@@ -130,6 +132,7 @@ impl NaoEnv {
             sim,
             lp,
             task: None,
+            stepping: None,
             rng: Rng::new(0),
             steps: 0,
             next_push: f64::INFINITY,
@@ -270,6 +273,14 @@ impl NaoEnv {
         // The loop restarted in place: its controller keeps the buffers it has sized.
         self.lp.restart(&self.sim, BalanceGains::default());
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
+        self.stepping = match self.config.stepping {
+            true => {
+                let g = self.sim.options().gravity.norm();
+                let plan = SteppingPlan::new(&self.nominal, &q, self.com0, g, Some(Default::default())).map_err(|e| e.to_string())?;
+                Some(Box::new(plan))
+            }
+            false => None,
+        };
         self.task = match self.config.task {
             TaskKind::Balance => None,
             TaskKind::OneLeg => {
@@ -357,9 +368,10 @@ impl NaoEnv {
                 ResidualMode::Target => Residual { target: Some(&self.torque_residual), ..Residual::default() },
                 ResidualMode::Cog => Residual { com: com_residual, posture: Some(&self.posture_residual), ..Residual::default() },
             };
-            let result = match &mut self.task {
-                None => self.lp.tick(&mut self.sim, &mut Stand { com: self.com0 }, &residual),
-                Some(task) => self.lp.tick(&mut self.sim, task, &residual),
+            let result = match (&mut self.task, &mut self.stepping) {
+                (Some(task), _) => self.lp.tick(&mut self.sim, task, &residual),
+                (None, Some(plan)) => self.lp.tick(&mut self.sim, plan.as_mut(), &residual),
+                (None, None) => self.lp.tick(&mut self.sim, &mut Stand { com: self.com0 }, &residual),
             };
             let limits = self.lp.effort_limits();
             let torques = match self.config.drive {

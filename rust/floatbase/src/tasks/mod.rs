@@ -17,4 +17,4 @@ pub use kwargs::{BalanceGainsKwargs, BalanceTaskKwargs};
 pub use min_jerk::min_jerk;
 pub use push_recovery::{largest_survived_impulse, survives, PushTrial, Stance};
 pub mod push_stepping;
-pub use push_stepping::{largest_survived_impulse_with, run_push, survives_with, PushOutcome};
+pub use push_stepping::{largest_survived_impulse_with, run_push, survives_with, PushOutcome, SteppingPlan};

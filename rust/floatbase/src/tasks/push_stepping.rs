@@ -52,23 +52,49 @@ pub struct PushOutcome {
     pub log: Vec<StepSample>,
 }
 
-/// The plan of a double-support push trial: the stepping law's targets and flags (it re-anchors the
-/// controller when a step starts and at touchdown, and sets its PD gains), or standing still.
-struct PushPlan {
-    law: SteppingLaw,
+/// Standing on both soles with the capture-point stepping law: its targets and flags (it re-anchors the
+/// controller when a step starts and at touchdown, and sets its PD gains), fed the vertical ground force
+/// on each sole at the start of the tick; or, with stepping off, standing still ([`Stand`]). The plan of
+/// the double-support push trials and of `NaoBalance`'s `stepping=True`.
+#[derive(Clone, Debug)]
+pub struct SteppingPlan {
+    pub law: SteppingLaw,
     stepping: bool,
     stand: Stand,
     model: Model,
-    /// The vertical ground force on each sole at the start of the tick (N).
-    fz: [f64; 2],
+    /// The soles' collision shapes (left, right).
+    soles: [Option<usize>; 2],
 }
 
-impl Plan for PushPlan {
+impl SteppingPlan {
+    /// Standing at `q` (COG `com0`, gravity `g`), stepping with `params`, or standing still with `None`.
+    pub fn new(model: &Model, q: &[f64], com0: Vec3, g: f64, params: Option<SteppingParams>) -> Result<SteppingPlan, ModelError> {
+        let law = SteppingLaw::new(model, q, com0, g, params.unwrap_or_default())?;
+        let soles = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
+        Ok(SteppingPlan { law, stepping: params.is_some(), stand: Stand { com: com0 }, model: model.clone(), soles })
+    }
+
+    /// The vertical ground force on each sole (N) in the simulator's contacts.
+    pub fn sole_forces(&self, sim: &Sim) -> [f64; 2] {
+        let mut fz = [0.0; 2];
+        for c in sim.contacts() {
+            for k in 0..2 {
+                if self.soles[k] == Some(c.contact.geometry) {
+                    fz[k] += c.force.z;
+                }
+            }
+        }
+        fz
+    }
+}
+
+impl Plan for SteppingPlan {
     fn plan(&mut self, t: f64, sim: &Sim, ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
         if !self.stepping {
             return self.stand.plan(t, sim, ctrl, out);
         }
-        let (targets, flags) = self.law.update(&self.model, t, sim.q(), sim.v(), self.fz, ctrl);
+        let fz = self.sole_forces(sim);
+        let (targets, flags) = self.law.update(&self.model, t, sim.q(), sim.v(), fz, ctrl);
         *out = targets;
         (Phase::Pause, flags)
     }
@@ -83,8 +109,7 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
     let StandingTrial { mut sim, model, mut data, soles, torso, dt, mut lp } = standing_trial(options, gains)?;
     let com0 = crate::algorithms::center_of_mass(&model, &mut data, sim.q());
     let g = options.gravity.norm();
-    let law = SteppingLaw::new(&model, sim.q(), com0, g, stepping.unwrap_or_default())?;
-    let mut plan = PushPlan { law, stepping: stepping.is_some(), stand: Stand { com: com0 }, model: model.clone(), fz: [0.0; 2] };
+    let mut plan = SteppingPlan::new(&model, sim.q(), com0, g, stepping)?;
     let push_time = 1.0;
     let end = push_time + trial.duration + trial.horizon;
     let ticks = (end / dt).round() as usize;
@@ -107,15 +132,7 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
             let (_, _, xi) = law.measure(&model, sim.q(), sim.v());
             out.max_xi_outside = out.max_xi_outside.max(crate::control::stepping::signed_distance(&poly0, &xi));
         }
-        let mut fz = [0.0; 2];
-        for c in sim.contacts() {
-            for k in 0..2 {
-                if soles[k] == Some(c.contact.geometry) {
-                    fz[k] += c.force.z;
-                }
-            }
-        }
-        plan.fz = fz;
+        let fz = plan.sole_forces(&sim);
         lp.command(&sim, &mut plan, &Residual::default()).map_err(|e| ModelError::Invalid(e.to_string()))?;
         let (law, flags) = (&mut plan.law, lp.active());
         // Geometry and slip, at the measured state (the simulator's step comes after).
