@@ -232,3 +232,38 @@ def test_steps_release_the_gil():
         stop.set()
         th.join()
     assert min(fractions) > 0.2, fractions  # about 1 on an idle machine, < 0.1 for a call holding the GIL
+
+
+@pytest.mark.parametrize("drive", ["torque", "position"])
+def test_a_saved_episode_branches_into_push_trials_bit_for_bit(drive):
+    """save/restore copy a sub-env's whole state: an episode saved before its push time and restored with
+    the push as the rest of its schedule is, step by step, the episode reset with that push (what the
+    comparison's protocol relies on), and not the episode without it; bad handles are named errors."""
+    venv = make_vec("floatbase/NaoOneLeg-v2", 3, num_threads=1, drive=drive)
+    core = venv.core
+    push = {"time": 0.57, "body": "torso", "impulse": [1.2, -0.4, 0.0], "duration": 0.1}
+    rng = np.random.default_rng(5)
+    acts = rng.uniform(-1, 1, (120,) + venv.single_action_space.shape).astype(np.float32)
+    core.reset_one(0, seed=9, pushes=[push])   # the whole episode with the push
+    core.reset_one(1, seed=9, pushes=[])       # saved at 0.5 s, restored with the push
+    core.reset_one(2, seed=9, pushes=[])       # never pushed
+    runs = [[], [], []]
+    for k in range(120):
+        if k == 50:
+            handle = core.save(1)
+            obs1 = core.restore(handle, 1, pushes=[push])
+            assert obs1.tobytes() == core.observations()[1].tobytes()
+        obs, rew, term, trunc, info = core.step(np.stack([acts[k]] * 3))
+        for i in range(3):
+            runs[i].append((obs[i].tobytes(), rew[i], term[i]))
+        if term.any():
+            break
+    assert runs[0] == runs[1]
+    assert runs[0][:57] == runs[2][:57] and runs[0][58:] != runs[2][58:]  # the push acted at 0.57 s
+    with pytest.raises(ValueError, match="no saved environment 7"):
+        core.restore(7, 0)
+    with pytest.raises(IndexError, match="out of range"):
+        core.save(5)
+    core.clear_saved()
+    with pytest.raises(ValueError, match="no saved environment 0"):
+        core.restore(0, 0)

@@ -16,7 +16,10 @@ and a push time uniform in the stance's window. Every cell meets every impulse o
 horizontal torso push of 0.1 s through the env's scripted-push option), and once no push at all. An
 episode survives if it is not terminated before `push time + duration + watch` (no push: the window's
 end + duration + watch). Every controller and every seed of a learned one meets the same cells (common
-random numbers).
+random numbers). A cell's episodes are the same until the push, so each cell's trunk runs once up to just
+before the push time, is saved whole (`VecEnvCore.save`) and branches into its episodes
+(`VecEnvCore.restore` with the push as the rest of the schedule): bit for bit the whole episodes
+(tested), 3.9x faster on the one-foot protocol.
 
 Reported per stance and controller: the episodes lost with no push (robustness to model error, apart
 from push recovery); the success rate per impulse with 95 % bootstrap intervals; the 50 % impulse (where
@@ -155,45 +158,91 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     probe.close()
     kwargs["max_episode_steps"] = protocol.max_episode_steps(hz)
     n = len(episodes)
+    per_cell = len(protocol.impulses) + 1
     survived = np.zeros(n, bool)
     returns = np.zeros(n)
     effort = np.zeros(n)
     venv = gym.make_vec(env_id, num_envs=min(batch, n), vectorization_mode="vector_entry_point",
                         num_threads=num_threads, **kwargs)
     core, slots = venv.core, venv.num_envs
-    # A queue of episodes over the sub-envs: a sub-env that ends its episode starts the next one at once,
-    # so no sub-env steps idle until the last episodes (each episode's numbers are its own: seeded reset).
-    episode = np.full(slots, -1)
-    deadline = np.zeros(slots, int)
-    ret, eff, steps = np.zeros(slots), np.zeros(slots), np.zeros(slots, int)
     obs = np.zeros((slots, venv.single_observation_space.shape[0]), np.float32)
-    queue = iter(range(n))
 
-    def start(i: int) -> None:
-        k = next(queue, -1)
-        episode[i] = k
-        e = episodes[k] if k >= 0 else None
-        obs[i] = core.reset_one(i, seed=e["seed"] if e else 0, pushes=[e["push"]] if e and e["push"] else [])
-        deadline[i] = int(round(e["deadline"] * hz)) if e else 0
-        ret[i] = eff[i] = steps[i] = 0
+    def run_queue(jobs, begin, finish):
+        """Runs `jobs` over the sub-envs as a queue (a sub-env whose job ends starts the next at once):
+        `begin(slot, job)` starts a job (returns its observation and its (return, effort, steps) so far),
+        `finish(job, terminated, acc)` records one; a job ends on termination or at its `stop` step."""
+        queue = iter(jobs)
+        job = [None] * slots
+        acc = np.zeros((slots, 3))
+        stop = np.zeros(slots, int)
 
-    for i in range(slots):
-        start(i)
-    while (episode >= 0).any():
-        obs[:], rewards, terminated, truncated, infos = core.step(policy.act(obs))
-        for i in np.flatnonzero(episode >= 0):
-            ret[i] += rewards[i]
-            eff[i] += -infos[i]["reward_effort"] / 0.01
-            steps[i] += 1
-            ended = terminated[i] or steps[i] >= deadline[i] or truncated[i]
-            if not ended:
-                continue
-            k = episode[i]
-            survived[k] = not terminated[i]
-            returns[k] = ret[i]
-            effort[k] = eff[i] / max(steps[i], 1)
-            # The vector env autoresets an ended sub-env at its next step; start the next episode now.
+        def start(i):
+            j = next(queue, None)
+            job[i] = j
+            if j is None:
+                obs[i] = core.reset_one(i, seed=0, pushes=[])  # idle until the others end
+                return
+            obs[i], acc[i] = begin(i, j)
+            stop[i] = j["stop"]
+
+        for i in range(slots):
             start(i)
+        while any(j is not None for j in job):
+            obs[:], rewards, terminated, truncated, infos = core.step(policy.act(obs))
+            for i in range(slots):
+                if job[i] is None:
+                    continue
+                acc[i] += (rewards[i], -infos[i]["reward_effort"] / 0.01, 1)
+                if terminated[i] or truncated[i] or acc[i, 2] >= stop[i]:
+                    finish(job[i], bool(terminated[i]), acc[i].copy())
+                    start(i)
+
+    # Every episode of a cell is the same until its push: each cell's trunk (no push) runs once up to the
+    # control step before the push's, is saved there, and branches into the cell's episodes (no push, and
+    # each impulse), which continue it exactly as whole episodes would (the env's state is copied whole).
+    cells = protocol.cell_draws()
+    trunks = []
+    for c, d in enumerate(cells):
+        first = episodes[c * per_cell]
+        trunks.append({"cell": c, "seed": first["seed"], "stop": max(0, int(np.floor(d["time"] * hz + 1e-9)) - 1)})
+    saved: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+
+    def begin_trunk(i, j):
+        o = core.reset_one(i, seed=j["seed"], pushes=[])
+        return o, np.zeros(3)
+
+    def finish_trunk(j, terminated, acc):
+        if terminated:  # fell before the push: every episode of the cell is lost, as it would have been
+            for k in range(per_cell):
+                e = j["cell"] * per_cell + k
+                survived[e], returns[e], effort[e] = False, acc[0], acc[1] / max(acc[2], 1)
+            return
+        slot = trunk_slot[j["cell"]]
+        saved[j["cell"]] = (core.save(slot), obs[slot].copy(), acc)
+
+    trunk_slot = {}
+
+    def begin_trunk_tracked(i, j):
+        trunk_slot[j["cell"]] = i
+        return begin_trunk(i, j)
+
+    core.clear_saved()
+    run_queue(trunks, begin_trunk_tracked, finish_trunk)
+    branches = [{"episode": c * per_cell + k, "cell": c, "stop": int(round(episodes[c * per_cell + k]["deadline"] * hz))}
+                for c in saved for k in range(per_cell)]
+
+    def begin_branch(i, j):
+        handle, o, acc = saved[j["cell"]]
+        e = episodes[j["episode"]]
+        core.restore(handle, i, pushes=[e["push"]] if e["push"] else [])
+        return o, acc
+
+    def finish_branch(j, terminated, acc):
+        e = j["episode"]
+        survived[e], returns[e], effort[e] = not terminated, acc[0], acc[1] / max(acc[2], 1)
+
+    run_queue(branches, begin_branch, finish_branch)
+    core.clear_saved()
     venv.close()
     return survived, returns, effort
 

@@ -559,6 +559,32 @@ impl VecEnvCore {
         Ok(PyArray1::from_vec(py, o))
     }
 
+    /// Keeps a copy of environment `i` as it is now (its whole state) and returns its handle (int).
+    fn save(&mut self, i: i64) -> PyResult<usize> {
+        let i = self.index(i)?;
+        let vec = &mut self.vec;
+        guarded(|| vec.save(i))
+    }
+
+    /// Puts saved copy `handle` into environment `i`, which then continues it exactly as the saved one
+    /// would have; `pushes` (as in `reset`), when given, replaces the rest of its push schedule. Returns
+    /// its observation.
+    #[pyo3(signature = (handle, i, pushes = None))]
+    fn restore<'py>(&mut self, py: Python<'py>, handle: usize, i: i64, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let i = self.index(i)?;
+        let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
+        let vec = &mut self.vec;
+        guarded(|| vec.restore(handle, i, pushes))?;
+        let mut o = vec![0.0f32; self.low.len()];
+        clip_into(&mut o, self.vec.envs[i].observation(), &self.low, &self.high);
+        Ok(PyArray1::from_vec(py, o))
+    }
+
+    /// Drops every saved copy.
+    fn clear_saved(&mut self) {
+        self.vec.clear_saved();
+    }
+
     /// Resets now the environments whose episode ended at the last step (instead of at their next step)
     /// and returns their indices (int64 array).
     fn reset_done<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {

@@ -220,14 +220,7 @@ impl NaoEnv {
     /// randomization and the push schedule, or takes `pushes` as the whole schedule.
     pub fn reset(&mut self, seed: Option<u64>, pushes: Option<Vec<ScriptedPush>>) -> Result<&[f32], String> {
         if let Some(p) = &pushes {
-            for push in p {
-                if !self.push_joints.iter().any(|(b, _)| *b == push.body) && self.nominal.frame_id(&push.body).is_err() {
-                    return Err(format!("unknown push body '{}'", push.body));
-                }
-                if !(push.time >= 0.0 && push.time.is_finite()) || !(push.duration > 0.0 && push.duration.is_finite()) || !push.impulse.iter().all(|x| x.is_finite()) {
-                    return Err(format!("push at {} s: time must be >= 0, duration > 0 and the impulse finite", push.time));
-                }
-            }
+            self.check_pushes(p)?;
         }
         // Validated first, so a rejected reset changes nothing.
         if let Some(s) = seed {
@@ -295,6 +288,27 @@ impl NaoEnv {
         self.last_action.iter_mut().for_each(|x| *x = 0.0);
         self.observe();
         Ok(&self.obs)
+    }
+
+    /// Replaces the rest of the episode's push schedule by `pushes` (scripted; the random pushes stop),
+    /// mid-episode: what branches a copied episode into several push trials from one shared start.
+    pub fn set_scripted_pushes(&mut self, pushes: Vec<ScriptedPush>) -> Result<(), String> {
+        self.check_pushes(&pushes)?;
+        self.scripted = Some(pushes);
+        self.next_push = f64::INFINITY;
+        Ok(())
+    }
+
+    fn check_pushes(&self, pushes: &[ScriptedPush]) -> Result<(), String> {
+        for push in pushes {
+            if !self.push_joints.iter().any(|(b, _)| *b == push.body) && self.nominal.frame_id(&push.body).is_err() {
+                return Err(format!("unknown push body '{}'", push.body));
+            }
+            if !(push.time >= 0.0 && push.time.is_finite()) || !(push.duration > 0.0 && push.duration.is_finite()) || !push.impulse.iter().all(|x| x.is_finite()) {
+                return Err(format!("push at {} s: time must be >= 0, duration > 0 and the impulse finite", push.time));
+            }
+        }
+        Ok(())
     }
 
     /// Pushes due in `[t, t + dt)`.

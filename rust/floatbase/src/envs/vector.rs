@@ -9,6 +9,8 @@ use rayon::prelude::*;
 pub struct VecEnv {
     pub envs: Vec<NaoEnv>,
     pool: rayon::ThreadPool,
+    /// Copies of sub-environments kept by [`VecEnv::save`].
+    saved: Vec<NaoEnv>,
 }
 
 impl VecEnv {
@@ -20,7 +22,7 @@ impl VecEnv {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
         let first = NaoEnv::new(config)?;
         let envs = vec![first; n];
-        Ok(VecEnv { envs, pool })
+        Ok(VecEnv { envs, pool, saved: Vec::new() })
     }
 
     pub fn len(&self) -> usize {
@@ -73,6 +75,34 @@ impl VecEnv {
         let env = self.envs.get_mut(i).ok_or_else(|| format!("sub-environment index {i} out of range for {n} environments"))?;
         env.reset(seed, pushes)?;
         Ok(())
+    }
+
+    /// Keeps a copy of sub-environment `i` as it is now (its whole state: simulator, controller, task,
+    /// random streams, episode clock) and returns its handle for [`VecEnv::restore`].
+    pub fn save(&mut self, i: usize) -> Result<usize, String> {
+        let n = self.envs.len();
+        let env = self.envs.get(i).ok_or_else(|| format!("sub-environment index {i} out of range for {n} environments"))?;
+        self.saved.push(env.clone());
+        Ok(self.saved.len() - 1)
+    }
+
+    /// Puts copy `handle` into sub-environment `i` (which continues it exactly as the saved one would
+    /// have), with `pushes` as the rest of its push schedule when given.
+    pub fn restore(&mut self, handle: usize, i: usize, pushes: Option<Vec<super::ScriptedPush>>) -> Result<(), String> {
+        let (n, m) = (self.envs.len(), self.saved.len());
+        let copy = self.saved.get(handle).ok_or_else(|| format!("no saved environment {handle} ({m} saved)"))?;
+        let env = self.envs.get_mut(i).ok_or_else(|| format!("sub-environment index {i} out of range for {n} environments"))?;
+        let mut copy = copy.clone();
+        if let Some(p) = pushes {
+            copy.set_scripted_pushes(p)?;
+        }
+        *env = copy;
+        Ok(())
+    }
+
+    /// Drops every saved copy.
+    pub fn clear_saved(&mut self) {
+        self.saved.clear();
     }
 
     /// Resets now, in parallel, the sub-environments whose episode ended at the last step (instead of at
