@@ -481,6 +481,13 @@ impl VecEnvCore {
         }
         Ok(if i < 0 { (i + n) as usize } else { i as usize })
     }
+
+    /// Environment `i`'s observation, clipped to the space's bounds.
+    fn observation_of<'py>(&self, py: Python<'py>, i: usize) -> Bound<'py, PyArray1<f32>> {
+        let mut o = vec![0.0f32; self.low.len()];
+        clip_into(&mut o, self.vec.envs[i].observation(), &self.low, &self.high);
+        PyArray1::from_vec(py, o)
+    }
 }
 
 #[pymethods]
@@ -554,9 +561,7 @@ impl VecEnvCore {
         let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
         let vec = &mut self.vec;
         guarded(|| vec.reset_one(i, seed, pushes))?;
-        let mut o = vec![0.0f32; self.low.len()];
-        clip_into(&mut o, self.vec.envs[i].observation(), &self.low, &self.high);
-        Ok(PyArray1::from_vec(py, o))
+        Ok(self.observation_of(py, i))
     }
 
     /// Keeps a copy of environment `i` as it is now (its whole state) and returns its handle (int).
@@ -575,9 +580,7 @@ impl VecEnvCore {
         let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
         let vec = &mut self.vec;
         guarded(|| vec.restore(handle, i, pushes))?;
-        let mut o = vec![0.0f32; self.low.len()];
-        clip_into(&mut o, self.vec.envs[i].observation(), &self.low, &self.high);
-        Ok(PyArray1::from_vec(py, o))
+        Ok(self.observation_of(py, i))
     }
 
     /// Drops every saved copy.
