@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -133,7 +135,9 @@ def sweep(settings: list[str], seeds: list[int], out: Path = train.CHECKPOINTS, 
         tune.with_resources(_run_trial, {"cpu": 1}),
         param_space={"spec": tune.grid_search(specs)},  # one trial per (setting, seed)
         tune_config=tune.TuneConfig(num_samples=1),
-        run_config=tune.RunConfig(name="sweep", storage_path=str(runs_dir / "ray"), verbose=1,
+        # A name of its own per invocation: two sweeps may run at once (resuming is by policy.json, not Tune).
+        run_config=tune.RunConfig(name=f"sweep-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}",
+                                  storage_path=str(runs_dir / "ray"), verbose=1,
                                   failure_config=tune.FailureConfig(max_failures=0)),
     )
     try:
