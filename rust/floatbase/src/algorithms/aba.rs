@@ -30,7 +30,7 @@ pub fn aba(model: &Model, data: &mut Data, q: &[f64], v: &[f64], tau: &[f64]) {
         }
         data.c[i] = vp.cross(&vi);
         data.ov[i] = vi;
-        let y = model.inertias[i].transformed(&data.o_m_i[i]);
+        let y = Data::world_inertia(&mut data.rot_com, model, i, &data.o_m_i[i]);
         data.o_y[i] = y;
         data.yaba[i] = y.matrix();
         data.pa[i] = vi.cross_force(&y.mul_motion(&vi)).to_vec6();

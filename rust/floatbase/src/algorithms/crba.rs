@@ -20,7 +20,7 @@ pub(crate) fn composites(model: &Model, data: &mut Data, q: &[f64]) {
         let li = j.kind.local_placement(&j.placement, &q[j.idx_q..]);
         data.li_m_i[i] = li;
         data.o_m_i[i] = if j.parent == 0 { li } else { data.o_m_i[j.parent].compose(&li) };
-        data.o_ycrb[i] = model.inertias[i].transformed(&data.o_m_i[i]);
+        data.o_ycrb[i] = Data::world_inertia(&mut data.rot_com, model, i, &data.o_m_i[i]);
         update_joint_subspace(model, data, i);
     }
     for i in (2..n).rev() {

@@ -20,7 +20,7 @@ pub fn world_momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> (
             vi += data.o_s[k] * v[k];
         }
         data.ov[i] = vi;
-        let y = model.inertias[i].transformed(&data.o_m_i[i]);
+        let y = Data::world_inertia(&mut data.rot_com, model, i, &data.o_m_i[i]);
         data.o_y[i] = y;
         h += y.mul_motion(&vi);
         total += y;

@@ -1,5 +1,5 @@
 use super::Model;
-use crate::spatial::{Force, Inertia, Mat6, Motion, Vec3, Vec6, SE3};
+use crate::spatial::{Force, Inertia, Mat3, Mat6, Motion, Vec3, Vec6, SE3};
 use nalgebra::DMatrix;
 
 /// Scratch space and results of the algorithms for one [`Model`] (Pinocchio's `Data`). Allocated once;
@@ -47,6 +47,27 @@ pub struct Data {
     pub(crate) u_col: Vec<Vec6>,
     pub(crate) d_inv: Vec<f64>,
     pub(crate) u: Vec<f64>,
+    /// Each body's inertia with its rotational inertia about the centre of mass (`rot_com`), the
+    /// constant part of transforming it into the world; recomputed when the model's inertia differs.
+    pub(crate) rot_com: Vec<(Inertia, Mat3)>,
+}
+
+impl Data {
+    /// `model.inertias[i]` in the world frame at pose `pose`, as `Inertia::transformed` (bit for bit),
+    /// its rotational inertia about the COM cached.
+    #[inline]
+    pub(crate) fn world_inertia(rot_com: &mut [(Inertia, Mat3)], model: &Model, i: usize, pose: &SE3) -> Inertia {
+        let y = &model.inertias[i];
+        let (cached, rc) = &mut rot_com[i];
+        let same = cached.mass.to_bits() == y.mass.to_bits()
+            && cached.h.iter().zip(y.h.iter()).all(|(a, b)| a.to_bits() == b.to_bits())
+            && cached.rot_o.iter().zip(y.rot_o.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+        if !same {
+            *cached = *y;
+            *rc = y.rot_com();
+        }
+        y.transformed_with_rot_com(rc, pose)
+    }
 }
 
 impl Data {
@@ -79,6 +100,7 @@ impl Data {
             u_col: vec![Vec6::zeros(); nv],
             d_inv: vec![0.0; nv],
             u: vec![0.0; nv],
+            rot_com: model.inertias.iter().map(|y| (*y, y.rot_com())).collect(),
         }
     }
 }

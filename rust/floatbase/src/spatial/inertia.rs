@@ -49,13 +49,18 @@ impl Inertia {
     /// The inertia of a body written in B, rewritten in A (`pose` is B in A).
     #[inline]
     pub fn transformed(&self, pose: &SE3) -> Inertia {
+        self.transformed_with_rot_com(&self.rot_com(), pose)
+    }
+    /// [`Inertia::transformed`] given `rot_c = self.rot_com()` (computed once for a body that is
+    /// transformed often; the same result bit for bit).
+    #[inline]
+    pub fn transformed_with_rot_com(&self, rot_c: &Mat3, pose: &SE3) -> Inertia {
         let r = &pose.rot;
         let p = &pose.trans;
         // I_c is frame independent up to rotation: I_O,A = R I_c Rᵀ − m [c_A]×², c_A = R c + p.
         let h_rot = r * self.h;
         let h = h_rot + p * self.mass;
-        let rot_c = self.rot_com();
-        let rot_o = r * rot_c * r.transpose() + if self.mass > 0.0 { skew_square_neg(&h) / self.mass } else { Mat3::zeros() };
+        let rot_o = r * *rot_c * r.transpose() + if self.mass > 0.0 { skew_square_neg(&h) / self.mass } else { Mat3::zeros() };
         Inertia { mass: self.mass, h, rot_o }
     }
     /// The 6×6 matrix `[[m I, −[h]×], [[h]×, I_O]]`.
