@@ -69,11 +69,13 @@ pub fn solve(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings,
                     let new_n = (lambda[n_] - u[n_] / w[(n_, n_)]).max(0.0);
                     let dn = new_n - lambda[n_];
                     lambda[n_] = new_n;
-                    update(u, n_, dn);
+                    // The tangent rows of u after the normal's update (the whole of u is updated below,
+                    // in one pass with the tangents' when all three change).
+                    let (wn, w1, w2) = (column(n_), column(t1), column(t2));
+                    let (r1, r2) = if dn != 0.0 { (u[t1] + wn[t1] * dn, u[t2] + wn[t2] * dn) } else { (u[t1], u[t2]) };
                     // Tangent: the 2×2 block solve, then radial projection onto the disc of radius μ λₙ.
                     let (a, bb, d) = (w[(t1, t1)], w[(t1, t2)], w[(t2, t2)]);
                     let det = a * d - bb * bb;
-                    let (r1, r2) = (u[t1], u[t2]);
                     let (mut x1, mut x2) = if det > 1e-18 * (a * d).max(1e-300) {
                         (lambda[t1] - (d * r1 - bb * r2) / det, lambda[t2] - (a * r2 - bb * r1) / det)
                     } else {
@@ -125,8 +127,18 @@ pub fn solve(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings,
                     let (d1, d2) = (x1 - lambda[t1], x2 - lambda[t2]);
                     lambda[t1] = x1;
                     lambda[t2] = x2;
-                    update(u, t1, d1);
-                    update(u, t2, d2);
+                    if dn != 0.0 && d1 != 0.0 && d2 != 0.0 {
+                        // The three column updates in one pass, each entry's additions in their order.
+                        for (((ur, a), b), c) in u.iter_mut().zip(wn).zip(w1).zip(w2) {
+                            *ur += a * dn;
+                            *ur += b * d1;
+                            *ur += c * d2;
+                        }
+                    } else {
+                        update(u, n_, dn);
+                        update(u, t1, d1);
+                        update(u, t2, d2);
+                    }
                     change = change.max(dn.abs()).max(d1.abs()).max(d2.abs());
                 }
             }
