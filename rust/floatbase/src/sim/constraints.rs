@@ -62,8 +62,10 @@ impl Rows {
         self.values[self.start[r]..self.start[r] + p.len()].iter().zip(p).map(|(a, &k)| a * x[k]).sum()
     }
 
-    /// Turns the rows into `Z = L⁻ᵀ Jᵀ` and writes `W = Zᵀ D⁻¹ Z` into `w` (resized to `len × len`).
-    pub fn delassus(&mut self, model: &Model, data: &Data, paths: &[Vec<usize>], w: &mut DMatrix<f64>) {
+    /// Turns the rows into `Z = L⁻ᵀ Jᵀ` and writes `W = Zᵀ D⁻¹ Z` into `w` (resized to `len × len`), less
+    /// `Σᵢ K[r, i] K[c, i]` for `correction = Some((K, k))` (`K` row-major, `k` columns: the couplings'
+    /// `L_S⁻¹ (J A)ᵀ`), each entry `s − x` as the dot products `s` and `x` give them.
+    pub fn delassus(&mut self, model: &Model, data: &Data, paths: &[Vec<usize>], correction: Option<(&[f64], usize)>, w: &mut DMatrix<f64>) {
         let nv = model.nv;
         let h = data.mass_factor.as_slice();
         let n = self.len();
@@ -110,6 +112,7 @@ impl Rows {
                 _ => runs.push((r, r + 1)),
             }
         }
+        let ws = w.as_mut_slice();
         for (a, &(ra, ea)) in runs.iter().enumerate() {
             for &(rb, eb) in &runs[a..] {
                 let len = paths[common_ancestor(model, self.joint[ra], self.joint[rb])].len();
@@ -117,9 +120,13 @@ impl Rows {
                     let zr = &self.scaled[self.start[r]..self.start[r] + len];
                     for c in rb.max(r)..eb {
                         let zc = &self.values[self.start[c]..self.start[c] + len];
-                        let s: f64 = zr.iter().zip(zc).map(|(a, b)| a * b).sum();
-                        w[(r, c)] = s;
-                        w[(c, r)] = s;
+                        let mut s: f64 = zr.iter().zip(zc).map(|(a, b)| a * b).sum();
+                        if let Some((ja, k)) = correction {
+                            let x: f64 = (0..k).map(|i| ja[r * k + i] * ja[c * k + i]).sum();
+                            s -= x;
+                        }
+                        ws[c * n + r] = s;
+                        ws[r * n + c] = s;
                     }
                 }
             }

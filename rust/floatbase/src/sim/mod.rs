@@ -775,19 +775,9 @@ impl Sim {
                     c.ja.extend_from_slice(&c.tmp);
                 }
             }
-            self.rows.delassus(model, data, &self.paths, &mut self.w);
-            if coupled {
-                let (k, ja) = (self.couplings.pairs.len(), &self.couplings.ja);
-                for r in 0..nrows {
-                    for c in 0..=r {
-                        let x: f64 = (0..k).map(|i| ja[r * k + i] * ja[c * k + i]).sum();
-                        self.w[(r, c)] -= x;
-                        if c != r {
-                            self.w[(c, r)] -= x;
-                        }
-                    }
-                }
-            }
+            // W, less (J A) S⁻¹ (J A)ᵀ with couplings.
+            let correction = coupled.then(|| (self.couplings.ja.as_slice(), self.couplings.pairs.len()));
+            self.rows.delassus(model, data, &self.paths, correction, &mut self.w);
             // Warm start from the last step's impulses at the same points.
             self.lambda.clear();
             self.lambda.resize(nrows, 0.0);
