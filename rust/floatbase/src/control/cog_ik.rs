@@ -14,7 +14,7 @@ use crate::algorithms::{com_jacobian, integrate};
 use crate::control::ContactSet;
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
-use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, mul_small, mul_t_fma, transpose_into, Mat, Vector};
+use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, gram_fma, mul_small, transpose_into, Mat, Vector};
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion};
 
 /// Joint-velocity constraint rows: coordinate `dof` moves at `velocity`.
@@ -205,7 +205,7 @@ impl CogIk {
         let jc_t = ws.jc_t.shaped(nv, k);
         transpose_into(jc, jc_t);
         let gram = ws.gram.shaped(k, k);
-        mul_t_fma(jc, jc, gram);
+        gram_fma(jc, gram);
         let a = cholesky_in_place(gram);
         let fa = if a { Some(&*gram) } else { None };
         if k > 0 {

@@ -95,7 +95,7 @@ impl ContactQr {
             let jc_t = self.jc_t.shaped(nv, k);
             super::workspace::transpose_into(jc, jc_t);
             let jjt = self.jjt.shaped(k, k);
-            super::workspace::mul_t_fma(jc, jc, jjt);
+            super::workspace::gram_fma(jc, jjt);
             self.jjt_ok = cholesky_in_place(jjt);
         }
     }

@@ -329,6 +329,95 @@ fn mul_t_rows<const R: usize>(a: &[f64], b: &[f64], o: &mut [f64], n: usize, c: 
     }
 }
 
+/// `out ← a aᵀ` (`a`: `r × n`, `out`: `r × r`), the same bits as [`mul_t_fma`]`(a, a, out)`: each entry
+/// a chain of fused multiply-adds over the inner index in order, from zero. The lower triangle is
+/// computed in register tiles (8 or 4 rows by 4 columns, eight or four independent chains) and mirrored:
+/// entry `(j, i)`'s chain multiplies the same pairs as `(i, j)`'s (`fma(x, y, s) = fma(y, x, s)`), so the
+/// mirror is its value.
+pub(crate) fn gram_fma(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has FMA and AVX2.
+            unsafe { gram_fma_hw(a, out) };
+            return;
+        }
+    }
+    gram_kernel(a, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma,avx2")]
+unsafe fn gram_fma_hw(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    gram_kernel(a, out);
+}
+
+#[inline(always)]
+fn gram_kernel(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (r, n) = a.shape();
+    assert!(out.shape() == (r, r));
+    let (a, o) = (a.as_slice(), out.as_mut_slice());
+    // Rows in blocks; the block of rows i0..i0 + rb takes the columns 0..i0 + rb (its lower part).
+    let block = |i0: usize| match r - i0 {
+        8.. => 8,
+        4..=7 => 4,
+        _ => 1,
+    };
+    let mut i0 = 0;
+    while i0 < r {
+        let rb = block(i0);
+        let j_end = i0 + rb;
+        let mut j0 = 0;
+        while j0 + 4 <= j_end {
+            match rb {
+                8 => gram_tile::<8, 4>(a, r, n, i0, j0, o),
+                4 => gram_tile::<4, 4>(a, r, n, i0, j0, o),
+                _ => gram_tile::<1, 4>(a, r, n, i0, j0, o),
+            }
+            j0 += 4;
+        }
+        while j0 < j_end {
+            match rb {
+                8 => gram_tile::<8, 1>(a, r, n, i0, j0, o),
+                4 => gram_tile::<4, 1>(a, r, n, i0, j0, o),
+                _ => gram_tile::<1, 1>(a, r, n, i0, j0, o),
+            }
+            j0 += 1;
+        }
+        i0 += rb;
+    }
+    // The columns past a block's: their entries in its rows are the mirrors of computed ones.
+    let mut i0 = 0;
+    while i0 < r {
+        let j_end = i0 + block(i0);
+        for j in j_end..r {
+            for i in i0..j_end {
+                o[j * r + i] = o[i * r + j];
+            }
+        }
+        i0 = j_end;
+    }
+}
+
+/// Rows `i0..i0 + RB`, columns `j0..j0 + CB` of `a aᵀ` (`a` column-major `r × n`) into `o`.
+#[inline(always)]
+fn gram_tile<const RB: usize, const CB: usize>(a: &[f64], r: usize, n: usize, i0: usize, j0: usize, o: &mut [f64]) {
+    let mut s = [[0.0f64; RB]; CB];
+    for k in 0..n {
+        let col = &a[k * r..(k + 1) * r];
+        let ai: &[f64; RB] = col[i0..i0 + RB].try_into().unwrap();
+        for (c, sc) in s.iter_mut().enumerate() {
+            let x = col[j0 + c];
+            for t in 0..RB {
+                sc[t] = ai[t].mul_add(x, sc[t]);
+            }
+        }
+    }
+    for (c, sc) in s.iter().enumerate() {
+        o[(j0 + c) * r + i0..(j0 + c) * r + i0 + RB].copy_from_slice(sc);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -356,6 +445,19 @@ mod tests {
             let mut got = DMatrix::zeros(r, 3);
             mul_small(&a, &b, &mut got);
             assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "mul_small {r}x{n}");
+        }
+    }
+
+    #[test]
+    fn the_gram_kernel_keeps_mul_t_fmas_bits() {
+        let mut rng = Rng::new(8);
+        for (r, n) in [(12, 32), (6, 32), (14, 32), (12, 31), (27, 32), (9, 20), (3, 32), (1, 5), (5, 7), (8, 3), (0, 4), (13, 0), (20, 1)] {
+            let a = DMatrix::from_fn(r, n, |_, _| rng.range(-1.0, 1.0));
+            let mut want = DMatrix::zeros(r, r);
+            mul_t_fma(&a, &a, &mut want);
+            let mut got = DMatrix::from_element(r, r, f64::NAN);
+            gram_fma(&a, &mut got);
+            assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "gram_fma {r}x{n}");
         }
     }
 }
