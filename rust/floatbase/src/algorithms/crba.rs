@@ -34,25 +34,28 @@ pub(crate) fn composites(model: &Model, data: &mut Data, q: &[f64]) {
 
 /// `M[j, i] = ⁰S_jᵀ Y_c,i ⁰S_i` from the composites and world columns in `data`.
 pub(crate) fn mass_matrix_from_composites(model: &Model, data: &mut Data) {
-    let m = &mut data.mass_matrix;
+    let nv = model.nv;
+    assert_eq!(data.mass_matrix.shape(), (nv, nv));
+    let m = data.mass_matrix.as_mut_slice();
+    let o_s = &data.o_s[..nv];
     for i in 1..model.njoints() {
         let j = &model.joints[i];
         let y = &data.o_ycrb[i];
         for c in j.idx_v..j.idx_v + j.nv() {
-            let f = y.mul_motion(&data.o_s[c]);
-            // Columns of this joint up to c, then every ancestor's.
+            let f = y.mul_motion(&o_s[c]);
+            // Columns of this joint up to c, then every ancestor's (column-major: (r, c) at c nv + r).
             for r in j.idx_v..=c {
-                let x = data.o_s[r].dot(&f);
-                m[(r, c)] = x;
-                m[(c, r)] = x;
+                let x = o_s[r].dot(&f);
+                m[c * nv + r] = x;
+                m[r * nv + c] = x;
             }
             let mut a = j.parent;
             while a != 0 {
                 let ja = &model.joints[a];
                 for r in ja.idx_v..ja.idx_v + ja.nv() {
-                    let x = data.o_s[r].dot(&f);
-                    m[(r, c)] = x;
-                    m[(c, r)] = x;
+                    let x = o_s[r].dot(&f);
+                    m[c * nv + r] = x;
+                    m[r * nv + c] = x;
                 }
                 a = ja.parent;
             }

@@ -156,14 +156,14 @@ impl CogIk {
         let couplings = &model.declarations.couplings;
         let k = nf + joints.len() + 6 * frames.len() + couplings.len();
         let jc = self.jc.shaped(k, model.nv);
-        jc.fill(0.0);
+        jc.as_mut_slice().fill(0.0);
         let mut r = 0;
         for (&f, _) in contacts.frames.iter().zip(&contacts.active).filter(|(_, a)| **a) {
             crate::algorithms::jacobian::frame_jacobian_into_rows(model, &mut self.data, f, crate::algorithms::ReferenceFrame::LocalWorldAligned, jc, r);
             r += 6;
         }
         let c = self.ws.c.sized(k);
-        c.fill(0.0);
+        c.as_mut_slice().fill(0.0);
         for (i, row) in joints.iter().enumerate() {
             jc[(nf + i, row.dof)] = 1.0;
             c[nf + i] = row.velocity;
@@ -213,7 +213,7 @@ impl CogIk {
             y.copy_from(&ws.c.v);
             pinv_apply(jc_t, fa, y, &mut ws.v_c);
         } else {
-            ws.v_c.fill(0.0);
+            ws.v_c.as_mut_slice().fill(0.0);
         }
         // J_cog,const = J_cog − (J_cog J_cᵀ) (J_c J_cᵀ)⁻¹ J_c.
         if a && k > 0 {
@@ -224,7 +224,7 @@ impl CogIk {
             let tt = ws.solved_t.shaped(3, k);
             transpose_into(t, tt);
             mul_small(tt, jc, &mut ws.jcc);
-            for (o, g) in ws.jcc.iter_mut().zip(ws.jcog.iter()) {
+            for (o, g) in ws.jcc.as_mut_slice().iter_mut().zip(ws.jcog.as_slice()) {
                 *o = g - *o;
             }
         } else {
@@ -251,7 +251,7 @@ impl CogIk {
         }
         // Posture: joints toward the nominal posture, trunk toward its orientation, in the null space of both.
         let post = &mut ws.post;
-        post.fill(0.0);
+        post.as_mut_slice().fill(0.0);
         let base = model.has_floating_base();
         for jt in &model.joints[1..] {
             if jt.nv() == 1 && jt.nq() == 1 {

@@ -57,7 +57,7 @@ impl ContactSet {
     /// place (the same values as [`ContactSet::jacobian_from_data`]).
     pub(crate) fn jacobian_in_place(&self, model: &Model, data: &mut Data, jc: &mut DMatrix<f64>) {
         debug_assert_eq!(jc.shape(), (self.rows(), model.nv));
-        jc.fill(0.0);
+        jc.as_mut_slice().fill(0.0);
         let mut r = 0;
         for (&f, _) in self.frames.iter().zip(&self.active).filter(|(_, a)| **a) {
             crate::algorithms::jacobian::frame_jacobian_into_rows(model, data, f, ReferenceFrame::LocalWorldAligned, jc, r);

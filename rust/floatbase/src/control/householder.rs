@@ -76,7 +76,7 @@ impl Householder {
             reflect_columns(v, beta, &mut w[j * m..], m, j, k - j);
         }
         let r = self.r.shaped(k, k);
-        r.fill(0.0);
+        r.as_mut_slice().fill(0.0);
         for c in 0..k {
             for i in 0..=c {
                 r[(i, c)] = w[c * m + i];

@@ -144,7 +144,7 @@ impl ContactQr {
         self.ensure_householder();
         let residual = &self.residual.v;
         let full = &mut self.full;
-        full.fill(0.0);
+        full.as_mut_slice().fill(0.0);
         full.rows_mut(0, self.k).copy_from(residual);
         if self.h.solve_rt(full.as_mut_slice()) {
             Self::q(&self.h, self.k, full);
@@ -202,7 +202,7 @@ impl ContactQr {
         let jc = &self.jc.m;
         self.hb.factor_columns(jc, nb);
         let lp = self.lambda_p.sized(k);
-        lp.fill(0.0);
+        lp.as_mut_slice().fill(0.0);
         lp.rows_mut(0, nb).copy_from(&self.b.rows(0, nb));
         if !self.hb.solve_rt(lp.as_mut_slice()) {
             return false;
@@ -223,7 +223,7 @@ impl ContactQr {
             return true;
         }
         let null = self.null.shaped(k, free);
-        null.fill(0.0);
+        null.as_mut_slice().fill(0.0);
         for c in 0..free {
             null[(nb + c, c)] = 1.0;
         }
@@ -232,15 +232,11 @@ impl ContactQr {
         // G = J_c,jᵀ N, a column at a time from the contiguous columns of J_cᵀ.
         let g = self.g.shaped(n, free);
         let jt = self.jc_t.m.as_slice();
+        let ns = null.as_slice();
         for c in 0..free {
             let gc = &mut g.as_mut_slice()[c * n..(c + 1) * n];
-            gc.fill(0.0);
-            for r in 0..k {
-                let x = null[(r, c)];
-                for (y, a) in gc.iter_mut().zip(&jt[r * nv + nb..(r + 1) * nv]) {
-                    *y += a * x;
-                }
-            }
+            // gc = 0 + Σ_r J_cᵀ[nb.., r] N[r, c], in order of r.
+            super::workspace::lincomb(gc, jt, nv, nb, |r| ns[c * k + r], k, true);
         }
         let gtg = self.gtg.shaped(free, free);
         super::workspace::tr_mul_fma(g, g, gtg, true);
@@ -277,7 +273,7 @@ impl ContactQr {
         if self.units.shape() != (nv, nb) {
             self.units = DMatrix::zeros(nv, nb);
         }
-        self.units.fill(0.0);
+        self.units.as_mut_slice().fill(0.0);
         for r in 0..nb {
             self.units[(r, r)] = 1.0;
         }
@@ -300,7 +296,7 @@ impl ContactQr {
             let y = self.y.sized(nu);
             y.copy_from(&self.qt_b.rows(k, nu));
             cholesky_solve_vec(gram, y);
-            self.full.fill(0.0);
+            self.full.as_mut_slice().fill(0.0);
             self.full.rows_mut(k, nu).copy_from(y);
             Self::q(&self.h, k, &mut self.full);
             out.tau.copy_from(&self.full.rows(nb, nv - nb));
@@ -319,14 +315,14 @@ impl ContactQr {
             return;
         }
         let st_tau = &mut self.st_tau;
-        st_tau.fill(0.0);
+        st_tau.as_mut_slice().fill(0.0);
         st_tau.rows_mut(nb, self.nv - nb).copy_from(tau);
         Self::qt(&self.h, self.k, st_tau);
         for i in 0..self.k {
             lambda[i] = self.qt_b[i] - st_tau[i];
         }
         if !self.h.solve_r(lambda.as_mut_slice()) {
-            lambda.fill(0.0);
+            lambda.as_mut_slice().fill(0.0);
         }
     }
 
@@ -339,7 +335,7 @@ impl ContactQr {
         let mut qt_st = DMatrix::zeros(nv, nv - nb);
         let mut col = DVector::zeros(nv);
         for c in 0..nv - nb {
-            col.fill(0.0);
+            col.as_mut_slice().fill(0.0);
             col[nb + c] = 1.0;
             Self::qt(&self.h, k, &mut col);
             qt_st.set_column(c, &col);
@@ -463,7 +459,7 @@ impl ForceLaw {
         }
         self.a.copy_from(&m.view((0, 0), (nb, nb)));
         if !cholesky_in_place(&mut self.a) {
-            tau.fill(0.0);
+            tau.as_mut_slice().fill(0.0);
             return;
         }
         self.y.copy_from(&self.bias.rows(0, nb));
@@ -729,7 +725,7 @@ impl InternalForces {
             _ => {
                 // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
                 self.qr.factor_columns(jc, nb);
-                basis.fill(0.0);
+                basis.as_mut_slice().fill(0.0);
                 for c in 0..free {
                     basis[(nb + c, c)] = 1.0;
                 }

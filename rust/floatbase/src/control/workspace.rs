@@ -105,12 +105,55 @@ pub(crate) fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 /// `out ← aᵀ` (`out` already `c × r`).
 pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (r, c) = a.shape();
-    debug_assert_eq!(out.shape(), (c, r));
-    for j in 0..c {
-        for i in 0..r {
-            out[(j, i)] = a[(i, j)];
+    assert_eq!(out.shape(), (c, r));
+    let (a, o) = (a.as_slice(), out.as_mut_slice());
+    for (j, col) in a.chunks_exact(r.max(1)).take(c).enumerate() {
+        for (i, &x) in col.iter().enumerate() {
+            o[i * c + j] = x;
         }
     }
+}
+
+/// `out[t] = Σ_r a[r · stride + off + t] x(r)` for `t < out.len()`, the terms added in the order of `r`,
+/// unfused: from `0.0 +` the first product when `from_zero`, else from the first product itself (as
+/// nalgebra's `gemv` with β = 0 starts). Rows in register blocks of 8, 4 and 1 (each entry's operations
+/// as a loop over `r` updating the whole column would make them, without a load and store per term).
+#[inline(always)]
+pub(crate) fn lincomb(out: &mut [f64], a: &[f64], stride: usize, off: usize, x: impl Fn(usize) -> f64, n: usize, from_zero: bool) {
+    let len = out.len();
+    let mut i0 = 0;
+    while i0 + 8 <= len {
+        out[i0..i0 + 8].copy_from_slice(&lincomb_block::<8>(a, stride, off + i0, &x, n, from_zero));
+        i0 += 8;
+    }
+    while i0 + 4 <= len {
+        out[i0..i0 + 4].copy_from_slice(&lincomb_block::<4>(a, stride, off + i0, &x, n, from_zero));
+        i0 += 4;
+    }
+    while i0 < len {
+        out[i0] = lincomb_block::<1>(a, stride, off + i0, &x, n, from_zero)[0];
+        i0 += 1;
+    }
+}
+
+#[inline(always)]
+fn lincomb_block<const B: usize>(a: &[f64], stride: usize, off: usize, x: &impl Fn(usize) -> f64, n: usize, from_zero: bool) -> [f64; B] {
+    let mut s = [0.0f64; B];
+    let mut r0 = 0;
+    if !from_zero && n > 0 {
+        let (x0, a0) = (x(0), &a[off..off + B]);
+        for t in 0..B {
+            s[t] = a0[t] * x0;
+        }
+        r0 = 1;
+    }
+    for r in r0..n {
+        let (xr, ar) = (x(r), &a[r * stride + off..r * stride + off + B]);
+        for t in 0..B {
+            s[t] += ar[t] * xr;
+        }
+    }
+    s
 }
 
 /// `out ← aᵀ b` (`a`: `n × r`, `b`: `n × c`, `out`: `r × c`), each entry a chain of fused multiply-adds
@@ -238,16 +281,8 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
             oj.fill(0.0);
             continue;
         }
-        let x = b[j * n];
-        for (y, a) in oj.iter_mut().zip(&a[..m]) {
-            *y = a * x;
-        }
-        for r in 1..n {
-            let x = b[j * n + r];
-            for (y, a) in oj.iter_mut().zip(&a[r * m..(r + 1) * m]) {
-                *y += a * x;
-            }
-        }
+        // oj = a[:, 0] b[0, j], then += a[:, r] b[r, j] in order.
+        lincomb(oj, a, m, 0, |r| b[j * n + r], n, false);
     }
 }
 
@@ -255,6 +290,8 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
 /// over the inner index in order, from zero: the same bits as [`tr_mul_fma`] of the transposes (and as
 /// nalgebra's `a * b.transpose()` through `matrixmultiply` on FMA hardware), but a column of `out` is
 /// one vector operation per inner index (`a`'s columns are contiguous), which the compiler vectorizes.
+/// (The controllers' one use, `a aᵀ`, is [`gram_fma`] now; this is its reference in the tests.)
+#[cfg(test)]
 pub(crate) fn mul_t_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -267,12 +304,13 @@ pub(crate) fn mul_t_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
     mul_t_kernel(a, b, out);
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "fma,avx2")]
 unsafe fn mul_t_fma_hw(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     mul_t_kernel(a, b, out);
 }
 
+#[cfg(test)]
 #[inline(always)]
 fn mul_t_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (r, n) = a.shape();
@@ -298,6 +336,7 @@ fn mul_t_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     }
 }
 
+#[cfg(test)]
 #[inline(always)]
 fn mul_t_rows<const R: usize>(a: &[f64], b: &[f64], o: &mut [f64], n: usize, c: usize) {
     let mut j = 0;
@@ -426,13 +465,13 @@ mod tests {
     #[test]
     fn the_products_keep_nalgebras_bits() {
         let mut rng = Rng::new(7);
-        for (r, n) in [(12, 32), (6, 32), (9, 20), (3, 32)] {
+        for (r, n) in [(12, 32), (6, 32), (9, 20), (3, 32), (14, 32), (25, 12), (7, 1)] {
             let a = DMatrix::from_fn(r, n, |_, _| rng.range(-1.0, 1.0));
             let at = a.transpose();
             let b = DMatrix::from_fn(n, 3, |_, _| rng.range(-1.0, 1.0));
             // Through matrixmultiply (all sizes > 5), on FMA hardware: in-order FMA chains.
             let fma = cfg!(target_arch = "x86_64") && std::is_x86_feature_detected!("fma");
-            if r > 5 && fma {
+            if r > 5 && n > 5 && fma {
                 let want = &a * &at;
                 let mut got = DMatrix::zeros(r, r);
                 tr_mul_fma(&at, &at, &mut got, true);
