@@ -54,11 +54,13 @@ impl Reduction {
     }
     /// `out = Gᵀ M G` (`nr × nr`, `m` symmetric `nv × nv`).
     pub fn reduce_matrix(&self, m: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-        let nr = self.nr();
-        debug_assert_eq!(out.shape(), (nr, nr));
+        let (nr, nv) = (self.nr(), m.nrows());
+        assert!(out.shape() == (nr, nr) && m.ncols() == nv);
+        let (ms, os) = (m.as_slice(), out.as_mut_slice());
         for (c, &kc) in self.kept.iter().enumerate() {
-            for (r, &kr) in self.kept.iter().enumerate() {
-                out[(r, c)] = m[(kr, kc)];
+            let src = &ms[kc * nv..(kc + 1) * nv];
+            for (d, &kr) in os[c * nr..(c + 1) * nr].iter_mut().zip(&self.kept) {
+                *d = src[kr];
             }
         }
         for &(pr, s, mult) in &self.pairs {

@@ -255,8 +255,27 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
     let (a, b) = (a.as_slice(), b.as_slice());
     let o = out.as_mut_slice();
     if m == 3 {
-        // Three rows (the IK's COG products): the three sums in registers.
-        for j in 0..c {
+        // Three rows (the IK's COG products): the three sums in registers, two columns at a time.
+        let mut j0 = 0;
+        while n > 0 && j0 + 2 <= c {
+            let (b0, b1) = (&b[j0 * n..(j0 + 1) * n], &b[(j0 + 1) * n..(j0 + 2) * n]);
+            let (x, y) = (b0[0], b1[0]);
+            let (mut s0, mut s1, mut s2) = (a[0] * x, a[1] * x, a[2] * x);
+            let (mut t0, mut t1, mut t2) = (a[0] * y, a[1] * y, a[2] * y);
+            for r in 1..n {
+                let (x, y) = (b0[r], b1[r]);
+                let ar = &a[3 * r..3 * r + 3];
+                s0 += ar[0] * x;
+                s1 += ar[1] * x;
+                s2 += ar[2] * x;
+                t0 += ar[0] * y;
+                t1 += ar[1] * y;
+                t2 += ar[2] * y;
+            }
+            o[3 * j0..3 * j0 + 6].copy_from_slice(&[s0, s1, s2, t0, t1, t2]);
+            j0 += 2;
+        }
+        for j in j0..c {
             if n == 0 {
                 o[3 * j..3 * j + 3].fill(0.0);
                 continue;
