@@ -776,7 +776,7 @@ impl Sim {
                 }
             }
             // W, less (J A) S⁻¹ (J A)ᵀ with couplings.
-            let correction = coupled.then(|| (self.couplings.ja.as_slice(), self.couplings.pairs.len()));
+            let correction = coupled.then_some((self.couplings.ja.as_slice(), self.couplings.pairs.len()));
             self.rows.delassus(model, data, &self.paths, correction, &mut self.w);
             // Warm start from the last step's impulses at the same points.
             self.lambda.clear();
