@@ -105,12 +105,55 @@ pub(crate) fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut DVector<f64>) {
 /// `out ← aᵀ` (`out` already `c × r`).
 pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (r, c) = a.shape();
-    debug_assert_eq!(out.shape(), (c, r));
-    for j in 0..c {
-        for i in 0..r {
-            out[(j, i)] = a[(i, j)];
+    assert_eq!(out.shape(), (c, r));
+    let (a, o) = (a.as_slice(), out.as_mut_slice());
+    for (j, col) in a.chunks_exact(r.max(1)).take(c).enumerate() {
+        for (i, &x) in col.iter().enumerate() {
+            o[i * c + j] = x;
         }
     }
+}
+
+/// `out[t] = Σ_r a[r · stride + off + t] x(r)` for `t < out.len()`, the terms added in the order of `r`,
+/// unfused: from `0.0 +` the first product when `from_zero`, else from the first product itself (as
+/// nalgebra's `gemv` with β = 0 starts). Rows in register blocks of 8, 4 and 1 (each entry's operations
+/// as a loop over `r` updating the whole column would make them, without a load and store per term).
+#[inline(always)]
+pub(crate) fn lincomb(out: &mut [f64], a: &[f64], stride: usize, off: usize, x: impl Fn(usize) -> f64, n: usize, from_zero: bool) {
+    let len = out.len();
+    let mut i0 = 0;
+    while i0 + 8 <= len {
+        out[i0..i0 + 8].copy_from_slice(&lincomb_block::<8>(a, stride, off + i0, &x, n, from_zero));
+        i0 += 8;
+    }
+    while i0 + 4 <= len {
+        out[i0..i0 + 4].copy_from_slice(&lincomb_block::<4>(a, stride, off + i0, &x, n, from_zero));
+        i0 += 4;
+    }
+    while i0 < len {
+        out[i0] = lincomb_block::<1>(a, stride, off + i0, &x, n, from_zero)[0];
+        i0 += 1;
+    }
+}
+
+#[inline(always)]
+fn lincomb_block<const B: usize>(a: &[f64], stride: usize, off: usize, x: &impl Fn(usize) -> f64, n: usize, from_zero: bool) -> [f64; B] {
+    let mut s = [0.0f64; B];
+    let mut r0 = 0;
+    if !from_zero && n > 0 {
+        let (x0, a0) = (x(0), &a[off..off + B]);
+        for t in 0..B {
+            s[t] = a0[t] * x0;
+        }
+        r0 = 1;
+    }
+    for r in r0..n {
+        let (xr, ar) = (x(r), &a[r * stride + off..r * stride + off + B]);
+        for t in 0..B {
+            s[t] += ar[t] * xr;
+        }
+    }
+    s
 }
 
 /// `out ← aᵀ b` (`a`: `n × r`, `b`: `n × c`, `out`: `r × c`), each entry a chain of fused multiply-adds
@@ -212,8 +255,27 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
     let (a, b) = (a.as_slice(), b.as_slice());
     let o = out.as_mut_slice();
     if m == 3 {
-        // Three rows (the IK's COG products): the three sums in registers.
-        for j in 0..c {
+        // Three rows (the IK's COG products): the three sums in registers, two columns at a time.
+        let mut j0 = 0;
+        while n > 0 && j0 + 2 <= c {
+            let (b0, b1) = (&b[j0 * n..(j0 + 1) * n], &b[(j0 + 1) * n..(j0 + 2) * n]);
+            let (x, y) = (b0[0], b1[0]);
+            let (mut s0, mut s1, mut s2) = (a[0] * x, a[1] * x, a[2] * x);
+            let (mut t0, mut t1, mut t2) = (a[0] * y, a[1] * y, a[2] * y);
+            for r in 1..n {
+                let (x, y) = (b0[r], b1[r]);
+                let ar = &a[3 * r..3 * r + 3];
+                s0 += ar[0] * x;
+                s1 += ar[1] * x;
+                s2 += ar[2] * x;
+                t0 += ar[0] * y;
+                t1 += ar[1] * y;
+                t2 += ar[2] * y;
+            }
+            o[3 * j0..3 * j0 + 6].copy_from_slice(&[s0, s1, s2, t0, t1, t2]);
+            j0 += 2;
+        }
+        for j in j0..c {
             if n == 0 {
                 o[3 * j..3 * j + 3].fill(0.0);
                 continue;
@@ -238,16 +300,8 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
             oj.fill(0.0);
             continue;
         }
-        let x = b[j * n];
-        for (y, a) in oj.iter_mut().zip(&a[..m]) {
-            *y = a * x;
-        }
-        for r in 1..n {
-            let x = b[j * n + r];
-            for (y, a) in oj.iter_mut().zip(&a[r * m..(r + 1) * m]) {
-                *y += a * x;
-            }
-        }
+        // oj = a[:, 0] b[0, j], then += a[:, r] b[r, j] in order.
+        lincomb(oj, a, m, 0, |r| b[j * n + r], n, false);
     }
 }
 
@@ -255,6 +309,8 @@ pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
 /// over the inner index in order, from zero: the same bits as [`tr_mul_fma`] of the transposes (and as
 /// nalgebra's `a * b.transpose()` through `matrixmultiply` on FMA hardware), but a column of `out` is
 /// one vector operation per inner index (`a`'s columns are contiguous), which the compiler vectorizes.
+/// (The controllers' one use, `a aᵀ`, is [`gram_fma`] now; this is its reference in the tests.)
+#[cfg(test)]
 pub(crate) fn mul_t_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -267,12 +323,13 @@ pub(crate) fn mul_t_fma(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
     mul_t_kernel(a, b, out);
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "fma,avx2")]
 unsafe fn mul_t_fma_hw(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     mul_t_kernel(a, b, out);
 }
 
+#[cfg(test)]
 #[inline(always)]
 fn mul_t_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (r, n) = a.shape();
@@ -298,6 +355,7 @@ fn mul_t_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     }
 }
 
+#[cfg(test)]
 #[inline(always)]
 fn mul_t_rows<const R: usize>(a: &[f64], b: &[f64], o: &mut [f64], n: usize, c: usize) {
     let mut j = 0;
@@ -329,6 +387,95 @@ fn mul_t_rows<const R: usize>(a: &[f64], b: &[f64], o: &mut [f64], n: usize, c: 
     }
 }
 
+/// `out ← a aᵀ` (`a`: `r × n`, `out`: `r × r`), the same bits as [`mul_t_fma`]`(a, a, out)`: each entry
+/// a chain of fused multiply-adds over the inner index in order, from zero. The lower triangle is
+/// computed in register tiles (8 or 4 rows by 4 columns, eight or four independent chains) and mirrored:
+/// entry `(j, i)`'s chain multiplies the same pairs as `(i, j)`'s (`fma(x, y, s) = fma(y, x, s)`), so the
+/// mirror is its value.
+pub(crate) fn gram_fma(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has FMA and AVX2.
+            unsafe { gram_fma_hw(a, out) };
+            return;
+        }
+    }
+    gram_kernel(a, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma,avx2")]
+unsafe fn gram_fma_hw(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    gram_kernel(a, out);
+}
+
+#[inline(always)]
+fn gram_kernel(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let (r, n) = a.shape();
+    assert!(out.shape() == (r, r));
+    let (a, o) = (a.as_slice(), out.as_mut_slice());
+    // Rows in blocks; the block of rows i0..i0 + rb takes the columns 0..i0 + rb (its lower part).
+    let block = |i0: usize| match r - i0 {
+        8.. => 8,
+        4..=7 => 4,
+        _ => 1,
+    };
+    let mut i0 = 0;
+    while i0 < r {
+        let rb = block(i0);
+        let j_end = i0 + rb;
+        let mut j0 = 0;
+        while j0 + 4 <= j_end {
+            match rb {
+                8 => gram_tile::<8, 4>(a, r, n, i0, j0, o),
+                4 => gram_tile::<4, 4>(a, r, n, i0, j0, o),
+                _ => gram_tile::<1, 4>(a, r, n, i0, j0, o),
+            }
+            j0 += 4;
+        }
+        while j0 < j_end {
+            match rb {
+                8 => gram_tile::<8, 1>(a, r, n, i0, j0, o),
+                4 => gram_tile::<4, 1>(a, r, n, i0, j0, o),
+                _ => gram_tile::<1, 1>(a, r, n, i0, j0, o),
+            }
+            j0 += 1;
+        }
+        i0 += rb;
+    }
+    // The columns past a block's: their entries in its rows are the mirrors of computed ones.
+    let mut i0 = 0;
+    while i0 < r {
+        let j_end = i0 + block(i0);
+        for j in j_end..r {
+            for i in i0..j_end {
+                o[j * r + i] = o[i * r + j];
+            }
+        }
+        i0 = j_end;
+    }
+}
+
+/// Rows `i0..i0 + RB`, columns `j0..j0 + CB` of `a aᵀ` (`a` column-major `r × n`) into `o`.
+#[inline(always)]
+fn gram_tile<const RB: usize, const CB: usize>(a: &[f64], r: usize, n: usize, i0: usize, j0: usize, o: &mut [f64]) {
+    let mut s = [[0.0f64; RB]; CB];
+    for k in 0..n {
+        let col = &a[k * r..(k + 1) * r];
+        let ai: &[f64; RB] = col[i0..i0 + RB].try_into().unwrap();
+        for (c, sc) in s.iter_mut().enumerate() {
+            let x = col[j0 + c];
+            for t in 0..RB {
+                sc[t] = ai[t].mul_add(x, sc[t]);
+            }
+        }
+    }
+    for (c, sc) in s.iter().enumerate() {
+        o[(j0 + c) * r + i0..(j0 + c) * r + i0 + RB].copy_from_slice(sc);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -337,13 +484,13 @@ mod tests {
     #[test]
     fn the_products_keep_nalgebras_bits() {
         let mut rng = Rng::new(7);
-        for (r, n) in [(12, 32), (6, 32), (9, 20), (3, 32)] {
+        for (r, n) in [(12, 32), (6, 32), (9, 20), (3, 32), (14, 32), (25, 12), (7, 1)] {
             let a = DMatrix::from_fn(r, n, |_, _| rng.range(-1.0, 1.0));
             let at = a.transpose();
             let b = DMatrix::from_fn(n, 3, |_, _| rng.range(-1.0, 1.0));
             // Through matrixmultiply (all sizes > 5), on FMA hardware: in-order FMA chains.
             let fma = cfg!(target_arch = "x86_64") && std::is_x86_feature_detected!("fma");
-            if r > 5 && fma {
+            if r > 5 && n > 5 && fma {
                 let want = &a * &at;
                 let mut got = DMatrix::zeros(r, r);
                 tr_mul_fma(&at, &at, &mut got, true);
@@ -356,6 +503,19 @@ mod tests {
             let mut got = DMatrix::zeros(r, 3);
             mul_small(&a, &b, &mut got);
             assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "mul_small {r}x{n}");
+        }
+    }
+
+    #[test]
+    fn the_gram_kernel_keeps_mul_t_fmas_bits() {
+        let mut rng = Rng::new(8);
+        for (r, n) in [(12, 32), (6, 32), (14, 32), (12, 31), (27, 32), (9, 20), (3, 32), (1, 5), (5, 7), (8, 3), (0, 4), (13, 0), (20, 1)] {
+            let a = DMatrix::from_fn(r, n, |_, _| rng.range(-1.0, 1.0));
+            let mut want = DMatrix::zeros(r, r);
+            mul_t_fma(&a, &a, &mut want);
+            let mut got = DMatrix::from_element(r, r, f64::NAN);
+            gram_fma(&a, &mut got);
+            assert!(got.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "gram_fma {r}x{n}");
         }
     }
 }
