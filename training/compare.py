@@ -71,6 +71,10 @@ SUITES = {
     "position": {"version": "v2", "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
                  "learned": {"residual_target": "{}_target_ppo", "pose_rl": "{}_pose_ppo"}, "pure": "pose_rl"},
 }
+#: What `bash scripts/main.sh` compares: the shipped torque-drive suite. The position-drive suite joins
+#: it when its five-seed sweep is complete (issue 14); until then `--suite position` runs it on the seeds
+#: that are there.
+DEFAULT_SUITES = ("torque",)
 CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["learned"]))
 CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}
 SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"])}
@@ -314,7 +318,7 @@ def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[st
 
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = None,
-            stances=tuple(STANCES), suites=tuple(SUITES)) -> dict[str, Any]:
+            stances=tuple(STANCES), suites=DEFAULT_SUITES) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
@@ -521,7 +525,7 @@ def main(argv=None) -> None:
     p.add_argument("--quick", action="store_true", help="a coarse protocol (3 impulses x 4 cells)")
     p.add_argument("--stance", choices=tuple(STANCES), action="append", help="only this stance (repeatable)")
     p.add_argument("--suite", choices=tuple(SUITES), action="append",
-                   help="only this suite of controllers (repeatable; default: torque and position)")
+                   help="this suite of controllers (repeatable; default: torque, the shipped one)")
     p.add_argument("--threads", type=int, default=None, help="Rust threads of the vector env (default: all cores)")
     a = p.parse_args(argv)
     if a.retrain:
@@ -530,7 +534,7 @@ def main(argv=None) -> None:
         wall = train.train_shipped()
         print(f"[compare] retrained the shipped policies in {wall / 60:.1f} min", flush=True)
     compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads,
-            stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else tuple(SUITES))
+            stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else DEFAULT_SUITES)
 
 
 if __name__ == "__main__":
