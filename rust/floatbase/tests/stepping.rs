@@ -40,10 +40,10 @@ fn a_backward_push_the_no_step_law_loses_is_survived_with_a_step() {
     assert!(landed.x < -0.02, "landed at {landed:?}");
 }
 
-/// The landed sole should hold without slip (< 1 mm) once its contact is on. Not met today: after the
-/// touchdown of the 2.5 N·s backward push the feet slide by ~2 cm while the COG settles (8 cm without
-/// the softer PD after touchdown; 0.1 mm with it when the standing PD is not softened by the rocking
-/// feet before the step); run with `--ignored`.
+/// The landed sole should hold without slip (< 1 mm). Not met: after the touchdown of the 2.5 N·s
+/// backward push the landed sole slides by 2.7 mm while the COG settles (12.5 cm before the swing sole was
+/// aimed at the ground rather than at the height of the rocking sole frame it left from; 8 cm without the
+/// softer PD after touchdown); run with `--ignored`.
 #[test]
 #[ignore]
 fn the_landing_holds_without_slip() {
@@ -52,12 +52,10 @@ fn the_landing_holds_without_slip() {
     assert!(out.landing_slip < 1e-3, "slip {} m", out.landing_slip);
 }
 
-/// Met with the two hip yaw-pitch joints independent (the -v1 robot); with the NAO's one motor for both
-/// (the default robot since -v2) the swing leg's hip yaw-pitch drags the stance leg's, the base still
-/// moves at 2.1 cm/s 2 s after the touchdown: the stepping law is not yet adapted to the coupling (issue
-/// 12). Run with `--ignored`.
+/// The 2.5 N·s backward push: one step, then at rest (base speed 0.0 cm/s 2 s after the touchdown; it
+/// was 2.1 cm/s while the swing sole was aimed at the height of the rocking sole frame it left from, 3 cm
+/// above the ground at this step's start).
 #[test]
-#[ignore]
 fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
     let out = stepping(&trial(180.0, 2.5), true);
     assert!(out.survived);
@@ -110,11 +108,10 @@ fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
     }
 }
 
-/// Stepping should never lose a push the no-step law survives. Not met today: 2.35 and 2.375 N·s
-/// sideways (at the no-step limit, 2.38 N·s) fall with stepping, while 2.4–3.1 N·s are survived; run with
-/// `--ignored`.
+/// Stepping should never lose a push the no-step law survives, here sideways at the v0 law's limit (2.3 to
+/// 2.375 N·s, where stepping fell against the v0 law; the no-step law now survives up to 2.61 N·s
+/// sideways). Not a sweep: the needless-step count of `sweep_with_and_without_stepping` is the broad check.
 #[test]
-#[ignore]
 fn stepping_never_loses_a_push_the_no_step_law_survives() {
     let (o, g) = (SimOptions::default(), BalanceGains::default());
     let mut lost = vec![];

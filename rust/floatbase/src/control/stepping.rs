@@ -151,6 +151,27 @@ pub fn level(rot: &Mat3) -> Mat3 {
     Mat3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
+/// `q` with the free-flyer's tilt from upright scaled by `1 − f` (its heading and the joints kept).
+pub fn leveled(q: &[f64], f: f64) -> Vec<f64> {
+    use nalgebra::{Quaternion, UnitQuaternion};
+    let mut out = q.to_vec();
+    if f <= 0.0 || q.len() < 7 {
+        return out;
+    }
+    let uq = UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]));
+    let r = uq.to_rotation_matrix();
+    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+    let qy = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), yaw);
+    let tilt = qy.inverse() * uq;
+    let kept = tilt.powf(1.0 - f.min(1.0));
+    let qn = qy * kept;
+    out[3] = qn.i;
+    out[4] = qn.j;
+    out[5] = qn.k;
+    out[6] = qn.w;
+    out
+}
+
 /// Settings of the stepping law (lengths in m, times in s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SteppingParams {
@@ -197,6 +218,21 @@ pub struct SteppingParams {
     /// while the capture point is over the other sole is stepped back beside it (`unloaded_tilt = 0`: off).
     pub unloaded_tilt: f64,
     pub unloaded_force: f64,
+    /// The swing sole's target is held relative to the measured trunk (mapped into the IK's world), not
+    /// in the IK's own world.
+    pub trunk_relative_swing: bool,
+    /// The fraction of the swing after which a loaded swing sole counts as touchdown.
+    pub touchdown_after: f64,
+    /// The stance foot's assumed centre of pressure is also kept where its ankle can hold it: within
+    /// this fraction of the ankle pitch and roll effort limits over the robot's weight, about the ankle
+    /// (0: the sole's extent only).
+    pub cop_torque_fraction: f64,
+    /// After a step, the next one is taken by the other foot (else by the foot on `ξ`'s side).
+    pub alternate: bool,
+    /// When the IK is re-anchored at the measured configuration (a step's start, touchdown), this
+    /// fraction of the trunk's tilt from upright is removed from the anchor (0: the measured trunk), so
+    /// the joint PD keeps pulling the trunk upright as the standing law does.
+    pub anchor_level: f64,
 }
 
 impl Default for SteppingParams {
@@ -225,6 +261,11 @@ impl Default for SteppingParams {
             rock_hold: 0.5,
             unloaded_tilt: 0.3,
             unloaded_force: 3.0,
+            trunk_relative_swing: false,
+            touchdown_after: 0.6,
+            cop_torque_fraction: 0.0,
+            alternate: false,
+            anchor_level: 0.0,
         }
     }
 }
@@ -232,8 +273,8 @@ impl Default for SteppingParams {
 impl SteppingParams {
     pub fn validate(&self) -> Result<(), ModelError> {
         let positive = [self.swing_time, self.lift_height, self.min_separation, self.max_forward, self.max_lateral, self.settle_time, self.swing_gain, self.rock_tilt];
-        let non_negative = [self.max_backward, self.cop_margin, self.min_double_support, self.rock_hold, self.unloaded_tilt, self.unloaded_force, self.touchdown_force];
-        let fractions = [self.replan, self.settle_blend];
+        let non_negative = [self.cop_torque_fraction, self.max_backward, self.cop_margin, self.min_double_support, self.rock_hold, self.unloaded_tilt, self.unloaded_force, self.touchdown_force];
+        let fractions = [self.anchor_level, self.replan, self.settle_blend, self.touchdown_after];
         let scales = [self.settle_gain_scale, self.rock_gain_scale];
         let ok = positive.iter().all(|x| x.is_finite() && *x > 0.0)
             && non_negative.iter().all(|x| x.is_finite() && *x >= 0.0)
@@ -286,6 +327,9 @@ pub struct SteppingLaw {
     /// The sole box's centre in the sole frame and its half extents (x, y).
     box_offset: Vec3,
     half: Vec2,
+    /// The ankle's reach of the centre of pressure (x, y) about the sole frame's origin: the ankle pitch
+    /// and roll effort limits over the robot's weight.
+    ankle_reach: Vec2,
     mode: Mode,
     /// The standing COG target (moved to the new polygon's centre after a step).
     pub stand_com: Vec3,
@@ -311,6 +355,9 @@ impl SteppingLaw {
         let in_sole = sole.placement.inverse().compose(&geom.placement);
         let data = Data::new(model);
         let _ = q0;
+        let weight = model.total_mass() * g;
+        let limit = |name: &str| model.joints.iter().find(|j| j.name == name).map(|j| model.effort_limit[j.idx_v]).unwrap_or(f64::INFINITY);
+        let ankle_reach = Vec2::new(limit("LAnklePitch").min(limit("RAnklePitch")), limit("LAnkleRoll").min(limit("RAnkleRoll"))) / weight.max(1e-9);
         let omega = (g / com0.z.max(1e-3)).sqrt();
         Ok(SteppingLaw {
             params,
@@ -319,6 +366,7 @@ impl SteppingLaw {
             soles,
             box_offset: Vec3::new(in_sole.trans.x, in_sole.trans.y, 0.0),
             half: Vec2::new(half_extents.x, half_extents.y),
+            ankle_reach,
             mode: Mode::Stand,
             stand_com: com0,
             steps: Vec::new(),
@@ -356,6 +404,55 @@ impl SteppingLaw {
             .collect()
     }
 
+    /// Where the stance sole at pose `m` can hold its centre of pressure: its footprint shrunk by
+    /// `cop_margin` and (with `cop_torque_fraction > 0`) cut to the ankle's reach about the sole frame's
+    /// origin (CCW corners).
+    pub fn stance_region(&self, m: &SE3) -> Vec<Vec2> {
+        let c = self.params.cop_margin;
+        let (mut x0, mut x1) = (self.box_offset.x - self.half.x + c, self.box_offset.x + self.half.x - c);
+        let (mut y0, mut y1) = (self.box_offset.y - self.half.y + c, self.box_offset.y + self.half.y - c);
+        let f = self.params.cop_torque_fraction;
+        if f > 0.0 {
+            let r = self.ankle_reach * f;
+            (x0, x1) = (x0.max(-r.x).min(0.0), x1.min(r.x).max(0.0));
+            (y0, y1) = (y0.max(-r.y).min(0.0), y1.min(r.y).max(0.0));
+        }
+        [(x1, y1), (x0, y1), (x0, y0), (x1, y0)]
+            .iter()
+            .map(|&(x, y)| {
+                let w = m.act_point(&Vec3::new(x, y, 0.0));
+                Vec2::new(w.x, w.y)
+            })
+            .collect()
+    }
+
+    /// Re-anchors the controller's IK at the measured `q` (its trunk tilt reduced by `anchor_level`).
+    fn reanchor(&self, ctrl: &mut BalanceController, q: &[f64]) {
+        if self.params.anchor_level > 0.0 {
+            ctrl.reset(&leveled(q, self.params.anchor_level));
+        } else {
+            ctrl.reset(q);
+        }
+    }
+
+    /// The trunk (root joint) pose at `q`.
+    pub fn base_pose(&mut self, model: &Model, q: &[f64]) -> SE3 {
+        forward_kinematics(model, &mut self.data, q);
+        self.data.o_m_i[1]
+    }
+
+    /// The height of the lowest corner of the soles' bottom faces at `poses`.
+    pub fn ground_height(&self, poses: &[SE3; 2]) -> f64 {
+        let (hx, hy) = (self.half.x, self.half.y);
+        let mut z = f64::INFINITY;
+        for m in poses {
+            for (x, y) in [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)] {
+                z = z.min(m.act_point(&(self.box_offset + Vec3::new(x, y, 0.0))).z);
+            }
+        }
+        z
+    }
+
     /// The sole box's centre (world, horizontal) at pose `m`.
     pub fn sole_centre(&self, m: &SE3) -> Vec2 {
         let w = m.act_point(&self.box_offset);
@@ -386,9 +483,15 @@ impl SteppingLaw {
         let c = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
         let mid = (c[0] + c[1]) * 0.5;
         let lat = (c[0] - c[1]).normalize(); // toward the left foot
-        let swing = if (xi - mid).dot(&lat) >= 0.0 { 0 } else { 1 };
+        let mut swing = if (xi - mid).dot(&lat) >= 0.0 { 0 } else { 1 };
+        if self.params.alternate {
+            // After a step the other foot steps: the one just put down carries the weight.
+            if let Some(last) = self.steps.last() {
+                swing = 1 - last.swing;
+            }
+        }
         let stance = 1 - swing;
-        let p = nearest_point(&convex_hull(&self.footprint(&poses[stance], self.params.cop_margin)), xi);
+        let p = nearest_point(&convex_hull(&self.stance_region(&poses[stance])), xi);
         let (xi_t, target, clamped) = self.landing(swing, xi, &p, &poses[stance], self.params.swing_time);
         (swing, p, xi_t, target, clamped)
     }
@@ -432,10 +535,13 @@ impl SteppingLaw {
     pub fn begin_step(&mut self, t: f64, q: &[f64], poses: &[SE3; 2], ctrl: &mut BalanceController, swing: usize, cop: Vec2, xi_predicted: Vec2, target: Vec2, clamped: bool) {
         let from = poses[swing].trans;
         let rot = level(&poses[swing].rot);
-        // Sole frame target: the box centre at `target`, on the ground height it left from.
+        // Sole frame target: the box centre at `target`, on the ground.
         let off = rot * self.box_offset;
-        let to = Vec3::new(target.x - off.x, target.y - off.y, from.z.min(poses[1 - swing].trans.z));
-        ctrl.reset(q);
+        // The ground's height: the lowest corner of the soles' bottom faces (a foot rocking on its toes or
+        // heels has its sole frame above the ground, the landing is level on it).
+        let ground = self.ground_height(poses);
+        let to = Vec3::new(target.x - off.x, target.y - off.y, ground);
+        self.reanchor(ctrl, q);
         let (c, cd) = (self.com.xy(), self.com_vel.xy());
         self.mode = Mode::Swing { swing, start: t, from, to, rot, c0: c, cd0: cd, p: cop };
         self.steps.push(StepRecord { swing, start_time: t, touchdown_time: None, xi0: self.xi, stance_cop: cop, xi_predicted, target, landed: None, landed_tilt: None, clamped });
@@ -445,7 +551,7 @@ impl SteppingLaw {
     /// does, but with the swing foot and landing point given. Call `measure` at this state first.
     pub fn force_step(&mut self, model: &Model, t: f64, q: &[f64], ctrl: &mut BalanceController, swing: usize, target: Vec2) {
         let poses = self.sole_poses(model, q);
-        let cop = nearest_point(&convex_hull(&self.footprint(&poses[1 - swing], self.params.cop_margin)), &self.xi);
+        let cop = nearest_point(&convex_hull(&self.stance_region(&poses[1 - swing])), &self.xi);
         let xi_t = predicted_capture_point(&self.xi, &cop, self.omega, self.params.swing_time);
         self.begin_step(t, q, &poses, ctrl, swing, cop, xi_t, target, false);
     }
@@ -460,14 +566,14 @@ impl SteppingLaw {
         // Touchdown.
         if let Mode::Swing { swing, start, .. } = self.mode {
             let s = (t - start) / p.swing_time;
-            if s >= 1.0 || (s > 0.6 && sole_force[swing] > p.touchdown_force) {
+            if s >= 1.0 || (s > p.touchdown_after && sole_force[swing] > p.touchdown_force) {
                 let landed = self.sole_centre(&poses[swing]);
                 if let Some(rec) = self.steps.last_mut() {
                     rec.touchdown_time = Some(t);
                     rec.landed = Some(landed);
                     rec.landed_tilt = Some(poses[swing].rot[(2, 2)].clamp(-1.0, 1.0).acos());
                 }
-                ctrl.reset(q);
+                self.reanchor(ctrl, q);
                 let centres = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
                 let centre = (centres[0] + centres[1]) * 0.5;
                 // Settle toward the polygon's centre, or (settle_blend < 1) part way from where the capture
@@ -581,7 +687,20 @@ impl SteppingLaw {
                 let dbump = 64.0 * 3.0 * (s * (1.0 - s)).powi(2) * (1.0 - 2.0 * s) / p.swing_time;
                 position.z += p.lift_height * bump;
                 velocity.z += p.lift_height * dbump;
-                targets.frames.push(FrameRow { frame: self.soles[swing], position, rotation: rot, velocity, angular_velocity: Vec3::zeros(), gain: p.swing_gain });
+                let mut rotation = rot;
+                if p.trunk_relative_swing {
+                    // The swing sole's target relative to the measured trunk: mapped into the IK's world by
+                    // the IK's trunk pose times the measured one's inverse, so the joints the IK finds put
+                    // the sole at the world target from where the trunk really is (a trunk pitched by the
+                    // push would otherwise tilt the sole and drag its toe along the ground).
+                    let real = self.base_pose(model, q);
+                    let ik = self.base_pose(model, &ctrl.ik.q_des);
+                    let map = ik.compose(&real.inverse());
+                    position = map.act_point(&position);
+                    velocity = map.rot * velocity;
+                    rotation = map.rot * rot;
+                }
+                targets.frames.push(FrameRow { frame: self.soles[swing], position, rotation, velocity, angular_velocity: Vec3::zeros(), gain: p.swing_gain });
             }
         }
         (targets, flags)
