@@ -70,8 +70,9 @@ fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
 }
 
 /// Met with the two hip yaw-pitch joints independent (the -v1 robot); with the NAO's one motor the 3.2 N·s
-/// forward push falls after two steps whose soles land tilted by 0.35 rad (the swing foot's yaw-pitch is
-/// the stance hip's): not met, issue 12. Run with `--ignored`.
+/// forward push falls after three steps of the left foot: each counts as down at 60 % of its swing, the sole
+/// centre at x = 4.5 and 7.2 cm (from 1.9 cm; targets 15–19 cm) and tilted by 0.32 and 0.27 rad, the swing
+/// sole dragging its toe (docs/control.md, stepping). Not met, issue 12; run with `--ignored`.
 #[test]
 #[ignore]
 fn a_forward_push_the_no_step_law_loses_is_survived_with_a_step() {
@@ -89,8 +90,9 @@ fn a_forward_push_the_no_step_law_loses_is_survived_with_a_step() {
 }
 
 /// A lateral push beyond the no-step limit, survived by re-placing the unloaded foot. Met against the v0
-/// law (limit 2.38 N·s), not against the law with the margins (limit 2.61 N·s; stepping reaches 2.64):
-/// run with `--ignored`.
+/// law (limit 2.38 N·s), not against the law with the margins (limit 2.61 N·s; stepping reaches 2.69 to
+/// the left, 2.61 to the right; at 2.8 N·s to the left the loaded left foot is lifted and it falls): run
+/// with `--ignored`.
 #[test]
 #[ignore]
 fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
@@ -144,8 +146,8 @@ fn stepping_is_for_double_support() {
 }
 
 /// The goal of issue 12 part 2: pushes of 1.3x the no-step limit survived with stepping, forward, lateral
-/// and diagonal. Not met today: forward, backward and the backward diagonal fall (sideways is met); run
-/// with `--ignored`.
+/// and diagonal. Not met: all six fall (after 1–2 steps; stepping's limits are 0.99–1.11x the no-step
+/// law's); run with `--ignored`.
 #[test]
 #[ignore]
 fn pushes_of_1_3_times_the_no_step_limit_are_survived_with_stepping() {
