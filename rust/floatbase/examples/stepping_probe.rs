@@ -75,6 +75,23 @@ fn main() {
         println!("survived={} fell={:?} steps={:?}", o.survived, o.fell_at, o.steps);
         return;
     }
+    if rest.first().map(|s| s == "needless").unwrap_or(false) {
+        // The sweep's needless-step count, with the no-step limits of the sweep (8 directions, 20 each).
+        let lims = [2.953, 2.938, 2.609, 3.219, 2.344, 3.219, 2.609, 2.938];
+        let (mut n, mut clean) = (0, 0);
+        for (k, lim) in lims.iter().enumerate() {
+            for i in 1..=20 {
+                let t = trial(45.0 * k as f64, lim * i as f64 / 20.0);
+                if floatbase::tasks::survives(&opts(), BalanceGains::default(), &t).unwrap() {
+                    n += 1;
+                    let o = run_push(&opts(), BalanceGains::default(), &t, Some(p), false).unwrap();
+                    clean += (o.survived && o.steps.is_empty()) as usize;
+                }
+            }
+        }
+        println!("survivable {n}, without a step {clean} ({:.1} %)", 100.0 * clean as f64 / n as f64);
+        return;
+    }
     if rest.first().map(|s| s == "grid").unwrap_or(false) {
         // Survival over 1.0..1.5 times the no-step limits (9 impulses per direction).
         let mut total = 0;
