@@ -40,10 +40,10 @@ fn a_backward_push_the_no_step_law_loses_is_survived_with_a_step() {
     assert!(landed.x < -0.02, "landed at {landed:?}");
 }
 
-/// The landed sole should hold without slip (< 1 mm) once its contact is on. Not met today: after the
-/// touchdown of the 2.5 N·s backward push the feet slide by ~2 cm while the COG settles (8 cm without
-/// the softer PD after touchdown; 0.1 mm with it when the standing PD is not softened by the rocking
-/// feet before the step); run with `--ignored`.
+/// The landed sole should hold without slip (< 1 mm). Not met: after the touchdown of the 2.5 N·s
+/// backward push the landed sole slides by 2.7 mm while the COG settles (12.5 cm before the swing sole was
+/// aimed at the ground rather than at the height of the rocking sole frame it left from; 8 cm without the
+/// softer PD after touchdown); run with `--ignored`.
 #[test]
 #[ignore]
 fn the_landing_holds_without_slip() {
@@ -52,12 +52,10 @@ fn the_landing_holds_without_slip() {
     assert!(out.landing_slip < 1e-3, "slip {} m", out.landing_slip);
 }
 
-/// Met with the two hip yaw-pitch joints independent (the -v1 robot); with the NAO's one motor for both
-/// (the default robot since -v2) the swing leg's hip yaw-pitch drags the stance leg's, the base still
-/// moves at 2.1 cm/s 2 s after the touchdown: the stepping law is not yet adapted to the coupling (issue
-/// 12). Run with `--ignored`.
+/// The 2.5 N·s backward push: one step, then at rest (base speed 0.0 cm/s 2 s after the touchdown; it
+/// was 2.1 cm/s while the swing sole was aimed at the height of the rocking sole frame it left from, 3 cm
+/// above the ground at this step's start).
 #[test]
-#[ignore]
 fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
     let out = stepping(&trial(180.0, 2.5), true);
     assert!(out.survived);
@@ -72,8 +70,9 @@ fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
 }
 
 /// Met with the two hip yaw-pitch joints independent (the -v1 robot); with the NAO's one motor the 3.2 N·s
-/// forward push falls after two steps whose soles land tilted by 0.35 rad (the swing foot's yaw-pitch is
-/// the stance hip's): not met, issue 12. Run with `--ignored`.
+/// forward push falls after three steps of the left foot: each counts as down at 60 % of its swing, the sole
+/// centre at x = 4.5 and 7.2 cm (from 1.9 cm; targets 15–19 cm) and tilted by 0.32 and 0.27 rad, the swing
+/// sole dragging its toe (docs/control.md, stepping). Not met, issue 12; run with `--ignored`.
 #[test]
 #[ignore]
 fn a_forward_push_the_no_step_law_loses_is_survived_with_a_step() {
@@ -91,8 +90,9 @@ fn a_forward_push_the_no_step_law_loses_is_survived_with_a_step() {
 }
 
 /// A lateral push beyond the no-step limit, survived by re-placing the unloaded foot. Met against the v0
-/// law (limit 2.38 N·s), not against the law with the margins (limit 2.61 N·s; stepping reaches 2.64):
-/// run with `--ignored`.
+/// law (limit 2.38 N·s), not against the law with the margins (limit 2.61 N·s; stepping reaches 2.69 to
+/// the left, 2.61 to the right; at 2.8 N·s to the left the loaded left foot is lifted and it falls): run
+/// with `--ignored`.
 #[test]
 #[ignore]
 fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
@@ -110,11 +110,10 @@ fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
     }
 }
 
-/// Stepping should never lose a push the no-step law survives. Not met today: 2.35 and 2.375 N·s
-/// sideways (at the no-step limit, 2.38 N·s) fall with stepping, while 2.4–3.1 N·s are survived; run with
-/// `--ignored`.
+/// Stepping should never lose a push the no-step law survives, here sideways at the v0 law's limit (2.3 to
+/// 2.375 N·s, where stepping fell against the v0 law; the no-step law now survives up to 2.61 N·s
+/// sideways). Not a sweep: the needless-step count of `sweep_with_and_without_stepping` is the broad check.
 #[test]
-#[ignore]
 fn stepping_never_loses_a_push_the_no_step_law_survives() {
     let (o, g) = (SimOptions::default(), BalanceGains::default());
     let mut lost = vec![];
@@ -147,8 +146,8 @@ fn stepping_is_for_double_support() {
 }
 
 /// The goal of issue 12 part 2: pushes of 1.3x the no-step limit survived with stepping, forward, lateral
-/// and diagonal. Not met today: forward, backward and the backward diagonal fall (sideways is met); run
-/// with `--ignored`.
+/// and diagonal. Not met: all six fall (after 1–2 steps; stepping's limits are 0.99–1.11x the no-step
+/// law's); run with `--ignored`.
 #[test]
 #[ignore]
 fn pushes_of_1_3_times_the_no_step_limit_are_survived_with_stepping() {
