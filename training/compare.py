@@ -319,6 +319,11 @@ def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[st
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = None,
             stances=tuple(STANCES), suites=DEFAULT_SUITES) -> dict[str, Any]:
+    import torch
+
+    # The policies' small MLPs on one thread: the cores step the vector env (a second torch thread only
+    # contends with them: a one-foot protocol slice took 11.95 s with two, 8.89 s with one).
+    torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
