@@ -253,3 +253,21 @@ def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_a
     assert run["wall_s"] > 0 and set(run["eval_wall_s"]["double"]) == set(json.loads(text)["results"]["double"])
     ignored = (TRAINING.parent / ".gitignore").read_text().split()
     assert "/training/results/run.json" in ignored
+
+
+def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_pose(tmp_path):
+    """The position-drive suite: its analytic law on position drives (the -v2 env), and each learned
+    setting found with its seeds; gains and probabilities of improvement are against the suite's own law,
+    the residual's also against the suite's pure-RL baseline."""
+    report = compare.compare(TRAINING / "checkpoints", tmp_path, quick=True, num_threads=1, stances=("single",),
+                             suites=("position",))
+    rows = report["results"]["single"]
+    assert list(rows)[0] == "analytic_position" and set(rows) <= {"analytic_position", "residual_target", "pose_rl"}
+    assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v2"}
+    for name, row in rows.items():
+        assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v2"
+        assert ("gain" in row) == (name != "analytic_position")
+    if "residual_target" in rows and "pose_rl" in rows:
+        assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
+        assert "probability_of_improvement_over_pure_rl" not in rows["pose_rl"]
+    assert "analytic law, position drives" in (tmp_path / "comparison.md").read_text()
