@@ -204,16 +204,14 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     # Every episode of a cell is the same until its push: each cell's trunk (no push) runs once up to the
     # control step before the push's, is saved there, and branches into the cell's episodes (no push, and
     # each impulse), which continue it exactly as whole episodes would (the env's state is copied whole).
-    cells = protocol.cell_draws()
-    trunks = []
-    for c, d in enumerate(cells):
-        first = episodes[c * per_cell]
-        trunks.append({"cell": c, "seed": first["seed"], "stop": max(0, int(np.floor(d["time"] * hz + 1e-9)) - 1)})
+    trunks = [{"cell": c, "seed": d["seed"], "stop": max(0, int(np.floor(d["time"] * hz + 1e-9)) - 1)}
+              for c, d in enumerate(protocol.cell_draws())]
     saved: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+    trunk_slot: dict[int, int] = {}
 
     def begin_trunk(i, j):
-        o = core.reset_one(i, seed=j["seed"], pushes=[])
-        return o, np.zeros(3)
+        trunk_slot[j["cell"]] = i
+        return core.reset_one(i, seed=j["seed"], pushes=[]), np.zeros(3)
 
     def finish_trunk(j, terminated, acc):
         if terminated:  # fell before the push: every episode of the cell is lost, as it would have been
@@ -224,14 +222,8 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
         slot = trunk_slot[j["cell"]]
         saved[j["cell"]] = (core.save(slot), obs[slot].copy(), acc)
 
-    trunk_slot = {}
-
-    def begin_trunk_tracked(i, j):
-        trunk_slot[j["cell"]] = i
-        return begin_trunk(i, j)
-
     core.clear_saved()
-    run_queue(trunks, begin_trunk_tracked, finish_trunk)
+    run_queue(trunks, begin_trunk, finish_trunk)
     branches = [{"episode": c * per_cell + k, "cell": c, "stop": int(round(episodes[c * per_cell + k]["deadline"] * hz))}
                 for c in saved for k in range(per_cell)]
 

@@ -89,7 +89,7 @@ pub struct NaoEnv {
     // Per-step scratch, kept so a control step allocates nothing.
     action: Vec<f64>,
     /// The residual of a step: on the torques or the targets (`nu`), or on the posture (`nq`).
-    torque_residual: Vec<f64>,
+    joint_residual: Vec<f64>,
     posture_residual: Vec<f64>,
     fsr: Vec<f64>,
     q_meas: Vec<f64>,
@@ -146,7 +146,7 @@ impl NaoEnv {
             sole_geoms,
             done: false,
             action: Vec::new(),
-            torque_residual: vec![0.0; nu],
+            joint_residual: vec![0.0; nu],
             posture_residual: vec![0.0; q0.len()],
             fsr: Vec::new(),
             q_meas: q0,
@@ -358,12 +358,12 @@ impl NaoEnv {
         let mut com_residual = None;
         match self.config.residual {
             ResidualMode::Torque => {
-                for ((r, l), a) in self.torque_residual.iter_mut().zip(self.lp.effort_limits()).zip(&self.action) {
+                for ((r, l), a) in self.joint_residual.iter_mut().zip(self.lp.effort_limits()).zip(&self.action) {
                     *r = scale * l * a;
                 }
             }
             ResidualMode::Target => {
-                for (r, a) in self.torque_residual.iter_mut().zip(&self.action) {
+                for (r, a) in self.joint_residual.iter_mut().zip(&self.action) {
                     *r = scale * TARGET_RANGE * a;
                 }
             }
@@ -378,8 +378,8 @@ impl NaoEnv {
             let t = self.lp.time();
             self.apply_pushes(t, dt, &mut out.pushes)?;
             let residual = match self.config.residual {
-                ResidualMode::Torque => Residual { torque: Some(&self.torque_residual), ..Residual::default() },
-                ResidualMode::Target => Residual { target: Some(&self.torque_residual), ..Residual::default() },
+                ResidualMode::Torque => Residual { torque: Some(&self.joint_residual), ..Residual::default() },
+                ResidualMode::Target => Residual { target: Some(&self.joint_residual), ..Residual::default() },
                 ResidualMode::Cog => Residual { com: com_residual, posture: Some(&self.posture_residual), ..Residual::default() },
             };
             let result = match (&mut self.task, &mut self.stepping) {

@@ -195,7 +195,9 @@ pub struct ClosedLoop {
     command: Vec<f64>,
     delay: VecDeque<Vec<f64>>,
     spare: Vec<Vec<f64>>,
-    zeros: Vec<f64>,
+    /// What the drives get until the first command arrives through the latency: no torque, or (position
+    /// drives) the targets they hold.
+    idle: Vec<f64>,
 }
 
 impl ClosedLoop {
@@ -243,7 +245,7 @@ impl ClosedLoop {
             command: vec![0.0; nu],
             delay: VecDeque::new(),
             spare: Vec::new(),
-            zeros: vec![0.0; nu],
+            idle: vec![0.0; nu],
         })
     }
 
@@ -409,14 +411,12 @@ impl ClosedLoop {
         let applied = if self.delay.len() > self.drives.latency { self.delay.pop_front() } else { None };
         let result = match applied.as_deref() {
             Some(u) => sim.step(u),
-            // Nothing has arrived yet: torque drives get no torque, position drives hold their targets.
-            None if self.drive == Drive::Position => {
-                self.zeros.copy_from_slice(sim.targets());
-                let r = sim.step(&self.zeros);
-                self.zeros.fill(0.0);
-                r
+            None => {
+                if self.drive == Drive::Position {
+                    self.idle.copy_from_slice(sim.targets());
+                }
+                sim.step(&self.idle)
             }
-            None => sim.step(&self.zeros),
         };
         if let Some(v) = applied {
             self.spare.push(v);
