@@ -28,7 +28,9 @@ if [[ "$PY" == "$FB_VENV/bin/python" ]]; then
 fi
 
 PIP=("$PY" -m pip install --disable-pip-version-check -q)
-"${PIP[@]}" "maturin>=1.9,<2"
+# The editable install below builds without isolation, so the build back-ends of every sdist it meets come
+# from this environment: maturin for floatbase, setuptools with bdist_wheel (>= 70.1) for rliable's sdist.
+"${PIP[@]}" "maturin>=1.9,<2" "setuptools>=70.1" wheel
 echo "setup: building floatbase (cargo, release; the first build takes a few minutes)..." >&2
 "${PIP[@]}" --no-build-isolation -e ".[test,sweep]"
 "$PY" -c 'import floatbase; print(f"setup: floatbase {floatbase.__version__} ready", flush=True)' >&2
