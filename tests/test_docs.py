@@ -35,26 +35,16 @@ def test_every_relative_link_and_figure_exists(page):
 
 
 def test_the_headline_table_is_the_comparisons():
+    """The front page's table is `compare.headline` of the committed comparison.json, row for row."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "training"))
+    import compare
+
     report = json.loads((ROOT / "training" / "results" / "comparison.json").read_text())
-    results = report["results"]
-    cells_of = {stance: p["cells"] for stance, p in report["protocol"].items()}
-    front = (ROOT / "README.md").read_text()
-    order = ["analytic", "residual_torque", "residual_cog", "pure_rl"]
-    for stance, label in (("double", "double support"), ("single", "one foot")):
-        row = next(line for line in front.splitlines() if line.startswith(f"| {label} ("))
-        cells = [c.strip() for c in row.strip("|").split("|")][1:]
-        assert len(cells) == len(order)
-        for cell, name in zip(cells, order):
-            r = results[stance][name]
-            assert cell.split()[0] == f"{r['impulse_50']['iqm']:.2f}", (stance, name, cell)
-            if name != "analytic" and "(" in cell:
-                gain = round(100 * r["gain"]["gain"])
-                assert f"({gain:+d} %)".replace("-", "−") == cell[cell.index("("):], (stance, name, cell)
-        lost = next(line for line in front.splitlines() if line.startswith(f"| {label}, lost with no push"))
-        cells = [c.strip() for c in lost.strip("|").split("|")][1:]
-        for cell, name in zip(cells, order):
-            r = results[stance][name]
-            assert cell == f"{r['no_push_lost']} of {r['seeds'] * cells_of[stance]}", (stance, name, cell)
+    table = compare.headline(report)
+    assert len(table.splitlines()) == 2 + sum(len(rows) for rows in report["results"].values())
+    assert table in (ROOT / "README.md").read_text()
 
 
 def test_the_tour_runs():

@@ -20,7 +20,7 @@ sys.path.insert(0, str(TRAINING))
 
 import compare  # noqa: E402
 import train  # noqa: E402
-from policies import AnalyticPolicy, load_policy  # noqa: E402
+from policies import AnalyticPolicy, load_policy, seed_directories  # noqa: E402
 
 CONFIGS = sorted(p for p in (TRAINING / "configs").glob("*_*.toml"))
 
@@ -105,7 +105,7 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     cfg = small()
     out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")
     meta = json.loads((out / "policy.json").read_text())
-    assert meta["env_id"] == "floatbase/NaoBalance-v1" and meta["algorithm"] == "PPO"
+    assert meta["env_id"] == cfg["env_id"] == "floatbase/NaoBalance-v2" and meta["algorithm"] == "PPO"
     assert meta["total_timesteps"] >= 4096 and meta["evaluations"][-1]["timesteps"] == meta["total_timesteps"]
     assert meta["training_curve"] and meta["training_curve"][-1]["timesteps"] <= meta["total_timesteps"]
     assert (out / "model.zip").stat().st_size < 3e6
@@ -221,21 +221,24 @@ def test_the_analytic_policy_is_residual_scale_zero():
 
 @pytest.mark.parametrize("name", train.SHIPPED)
 def test_shipped_checkpoints_load_and_match_their_configs(name):
-    directory = TRAINING / "checkpoints" / name
-    policy = load_policy(directory)
+    """Every trained seed of a shipped setting (training/checkpoints/<name>/seed<k>/) was trained with its
+    config as it is now, on its seed, for the whole budget, and acts in its env."""
+    dirs = seed_directories(TRAINING / "checkpoints" / name)
+    if not dirs:
+        pytest.skip(f"{name}: no seed trained yet (python training/sweep.py {name} --seeds 0-4)")
     cfg = train.load_config(TRAINING / "configs" / f"{name}.toml")
-    # The checkpoints were trained with their config as it is now, on the env's version then (v0; the
-    # configs now name v1, which policy.env_id maps the trained id to).
-    trained = dict(policy.info["config"], env_id=policy.env_id)
-    assert trained == cfg, "the checkpoint was trained with its config as it is now"
-    assert policy.trained_env_id == cfg["env_id"].replace("-v1", "-v0")
-    assert policy.env_id == cfg["env_id"] and policy.env_kwargs == cfg["env_kwargs"]
-    assert policy.info["total_timesteps"] >= cfg["total_timesteps"]
-    assert sum(f.stat().st_size for f in directory.iterdir()) < 3e6
-    env = gym.make(policy.env_id, **policy.env_kwargs)
-    obs, _ = env.reset(seed=0)
-    a = policy.act(obs)
-    assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1) and np.isfinite(a).all()
+    for d in dirs:
+        assert d.parent.name == name and d.name.startswith("seed"), "a sweep trial's directory"
+        policy = load_policy(d)
+        seed = int(d.name[4:])
+        assert policy.info["config"] == dict(cfg, seed=seed), f"{d}: trained with its config as it is now"
+        assert policy.env_id == cfg["env_id"] and policy.env_kwargs == cfg["env_kwargs"]
+        assert policy.info["seed"] == seed and policy.info["total_timesteps"] >= cfg["total_timesteps"]
+        assert sum(f.stat().st_size for f in d.iterdir()) < 3e6
+        env = gym.make(policy.env_id, **policy.env_kwargs)
+        obs, _ = env.reset(seed=0)
+        a = policy.act(obs)
+        assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1) and np.isfinite(a).all()
 
 
 def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_aside(tmp_path):
@@ -243,7 +246,8 @@ def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_a
     figure (wall times, the machine) goes to the untracked run.json."""
     outs = [tmp_path / "a", tmp_path / "b"]
     for out in outs:
-        compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=1, stances=("double",))
+        compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=1, stances=("double",),
+                        suites=("position",))
     tracked = ("comparison.json", "comparison.md", "survival.png", "learning_curves.png")
     for name in tracked:
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
@@ -271,3 +275,47 @@ def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_p
         assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
         assert "probability_of_improvement_over_pure_rl" not in rows["pose_rl"]
     assert "analytic law, position drives" in (tmp_path / "comparison.md").read_text()
+
+
+def test_each_stance_meets_the_suites_that_cover_it_and_the_torque_residuals_meet_pure_rl_over_the_pose():
+    """The stepping law is a double-support law: its suite is compared on two feet only, with the stepping
+    switched on in its law; every suite's pure-RL baseline is the one over the PD-held pose."""
+    assert compare.DEFAULT_SUITES == tuple(compare.SUITES)
+    assert compare.suites_of("single") == ("torque", "position") and "stepping" in compare.suites_of("double")
+    for stance in compare.STANCES:
+        ctrl = compare.controllers(stance, TRAINING / "checkpoints")
+        assert ("analytic_stepping" in ctrl) == (stance == "double")
+        assert {"analytic", "analytic_position"} <= set(ctrl)
+        for name, (eid, policies) in ctrl.items():
+            assert eid == compare.env_id(stance, compare.SUITE_OF[name]) and eid.endswith("-v2")
+        if stance == "double":
+            (law,) = ctrl["analytic_stepping"][1]
+            assert law.env_kwargs == {"base": "qr", "residual": "torque", "stepping": True, "residual_scale": 0.0}
+    assert {s["pure"] for s in compare.SUITES.values()} == {"pose_rl"}
+
+
+def test_the_lip_ankle_bound_is_the_largest_impulse_the_pendulum_captures_with_its_cop_at_the_edge():
+    """`lip_ankle_bounds`: an impulse at the bound leaves the linear inverted pendulum (COP held at the
+    support's edge, integrated numerically) just captured; 2 % more and it falls past the edge."""
+    square = 0.05 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
+    assert np.isclose(compare._ray_to_edge(square, np.zeros(2), 0.0), 0.05)
+    assert np.isclose(compare._ray_to_edge(square, np.zeros(2), np.pi / 4), 0.05 * np.sqrt(2))
+    assert np.isclose(compare._ray_to_edge(square, np.array([0.02, 0.0]), np.pi), 0.07)
+    bounds = compare.lip_ankle_bounds(directions=36)
+    mass = floatbase.Model.nao().total_mass
+    for stance, b in bounds.items():
+        z = b["com_height"]
+        omega = np.sqrt(9.81 / z)
+        d = b["min"] / (mass * omega)  # the nearest edge: the direction of the smallest bound
+        assert 0.01 < d < 0.15 and 0.2 < z < 0.35
+
+        def final_offset(p, dt=1e-4, t_end=1.5):
+            x, v = 0.0, p / mass  # the COG over the origin, the edge (COP) at d
+            for _ in range(int(t_end / dt)):
+                v += omega**2 * (x - d) * dt
+                x += v * dt
+            return x
+
+        assert final_offset(0.98 * b["min"]) < d and final_offset(1.02 * b["min"]) > d
+        assert b["min"] <= b["median"] <= b["max"]
+    assert bounds["single"]["median"] < bounds["double"]["median"]  # one sole is a smaller polygon

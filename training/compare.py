@@ -2,14 +2,15 @@
 interval estimates over training seeds and over the protocol's episodes.
 
     python training/compare.py              # the shipped checkpoints (training/checkpoints/), a few minutes
-    python training/compare.py --retrain    # first train every shipped policy from scratch (train.py --shipped)
+    python training/compare.py --retrain    # first train every shipped setting x 5 seeds (sweep.py --shipped)
     python training/compare.py --quick      # a coarser protocol (CI-sized)
 
 For each stance (double support: `NaoBalance`; one foot: `NaoOneLeg`, pushes during the one-foot
-balance) and each suite of controllers — the lecture's torque drives at 1 kHz (`-v1` robot, shipped: the
-analytic QR balance law alone; the residual policies, torque and COG mode; pure RL on raw torques) and the
-NAO's position drives at the DCM's 100 Hz (`-v2` robot: the analytic law through targets; the residual on
-its targets; pure RL over the PD-held pose, `base="pose"`) — the protocol
+balance) and each suite of controllers, all on the `-v2` robot (one hip yaw-pitch motor) — the lecture's
+torque drives at 1 kHz (the analytic QR balance law alone; the residual policies on its torques and on its
+COG reference), the same with the capture-point stepping law (double support only), and the NAO's
+position drives at the DCM's 100 Hz (the analytic law through targets; the residual on its targets; pure
+RL over the PD-held pose, `base="pose"`, the suites' common pure-RL baseline) — the protocol
 draws `cells`: each a randomised robot (the env's domain randomisation and sensor noise, by its seed), a
 push direction (stratified over the circle: cell c's direction is uniform in [c, c + 1) x 2 pi / cells)
 and a push time uniform in the stance's window. Every cell meets every impulse of the protocol (one
@@ -61,27 +62,41 @@ STANCES = {
     "double": ("floatbase/NaoBalance", "balance", "double support"),
     "single": ("floatbase/NaoOneLeg", "one_leg", "one foot (left)"),
 }
-#: The controllers compared, by suite: the env version they run on, the analytic law's keyword arguments,
-#: and each learned controller's checkpoint pattern (`<prefix>` filled in per stance); the first learned
-#: controller named `pure` is the suite's pure-RL baseline.
+#: The controllers compared, by suite: the env version they run on, the stances it covers, the analytic
+#: law's keyword arguments, and each learned controller's checkpoint pattern (`<prefix>` filled in per
+#: stance); `pure` names the pure-RL baseline the suite's residuals are also compared with: pure RL over
+#: the PD-held pose (`base="pose"`, the position suite's), the baseline legged-robot practitioners use,
+#: trained on the same pushes and budget.
 SUITES = {
-    "torque": {"version": "v1", "analytic": ("analytic", {"base": "qr", "residual": "torque"}),
-               "learned": {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo", "pure_rl": "{}_pure_ppo"},
-               "pure": "pure_rl"},
-    "position": {"version": "v2", "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
+    "torque": {"version": "v2", "stances": ("double", "single"),
+               "analytic": ("analytic", {"base": "qr", "residual": "torque"}),
+               "learned": {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo"}, "pure": "pose_rl"},
+    "stepping": {"version": "v2", "stances": ("double",),
+                 "analytic": ("analytic_stepping", {"base": "qr", "residual": "torque", "stepping": True}),
+                 "learned": {"residual_torque_stepping": "{}_torque_stepping_ppo",
+                             "residual_cog_stepping": "{}_cog_stepping_ppo"}, "pure": "pose_rl"},
+    "position": {"version": "v2", "stances": ("double", "single"),
+                 "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
                  "learned": {"residual_target": "{}_target_ppo", "pose_rl": "{}_pose_ppo"}, "pure": "pose_rl"},
 }
-#: What `bash scripts/main.sh` compares: the shipped torque-drive suite. The position-drive suite joins
-#: it when its five-seed sweep is complete (issue 14); until then `--suite position` runs it on the seeds
-#: that are there.
-DEFAULT_SUITES = ("torque",)
+#: What `bash scripts/main.sh` compares: every suite.
+DEFAULT_SUITES = tuple(SUITES)
 CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["learned"]))
 CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}
 SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"])}
 LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (torque) PPO",
-          "residual_cog": "residual (COG) PPO", "pure_rl": "pure RL PPO",
+          "residual_cog": "residual (COG) PPO",
+          "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
+          "residual_cog_stepping": "residual (COG) PPO, stepping",
           "analytic_position": "analytic law, position drives", "residual_target": "residual (targets) PPO, position",
           "pose_rl": "pure RL over the pose PPO, position"}
+#: Line styles of the plots, by suite.
+LINESTYLE = {"torque": "-", "stepping": ":", "position": "--"}
+
+
+def suites_of(stance: str, suites=tuple(SUITES)) -> tuple[str, ...]:
+    """The suites among `suites` that cover `stance` (the stepping law is a double-support law)."""
+    return tuple(s for s in suites if stance in SUITES[s]["stances"])
 
 
 def env_id(stance: str, suite: str) -> str:
@@ -142,6 +157,46 @@ def protocols(quick: bool = False) -> dict[str, Protocol]:
                 "single": Protocol([0.5, 1.5, 2.5], (4.5, 7.0), cells=4)}
     return {"double": Protocol([round(0.5 * k, 2) for k in range(1, 11)], (1.0, 3.0)),
             "single": Protocol([round(0.25 * k, 2) for k in range(1, 13)], (4.5, 7.0))}
+
+
+def lip_ankle_bounds(directions: int = 360) -> dict[str, dict[str, float]]:
+    """Per stance, the linear inverted pendulum's bound on a horizontal impulse the ankle strategy alone
+    can take without a step, over push directions: the capture point `c + v / omega` (`omega = sqrt(g /
+    z_c)`) may move no further than the support polygon's edge, `d(theta)` from the COG's ground projection
+    along the push, so `p_max(theta) = m omega d(theta)`. Measured on the nominal robot of SL's balance task
+    (torque drives): standing (1 s, both soles) and on the left foot (6 s). Its median over directions is
+    where a 50 % impulse over directions spread on the circle would sit for such a controller; hip
+    strategy (whole-body angular momentum) and steps are what go beyond it."""
+    import floatbase as fb
+
+    model = fb.Model.nao()
+    samples = fb.run_balance_task(fb.Sim(model))["samples"]
+    t = np.asarray(samples["time"])
+    out = {}
+    for stance, at in (("double", 1.0), ("single", 6.0)):
+        i = int(np.argmin(np.abs(t - at)))
+        com, poly = np.asarray(samples["com"][i], float), np.asarray(samples["support"][i], float)
+        omega = float(np.sqrt(9.81 / com[2]))
+        d = np.array([_ray_to_edge(poly, com[:2], 2 * np.pi * k / directions) for k in range(directions)])
+        p = model.total_mass * omega * d
+        out[stance] = {"median": float(np.median(p)), "mean": float(p.mean()), "min": float(p.min()),
+                       "max": float(p.max()), "com_height": float(com[2]), "time": float(t[i])}
+    return out
+
+
+def _ray_to_edge(polygon: np.ndarray, c: np.ndarray, theta: float) -> float:
+    """The distance from `c` (inside `polygon`, counter-clockwise vertices) to its edge along `theta`."""
+    u = np.array([np.cos(theta), np.sin(theta)])
+    best = np.inf
+    for k in range(len(polygon)):
+        a, e = polygon[k], polygon[(k + 1) % len(polygon)] - polygon[k]
+        m = np.array([u, -e]).T
+        if abs(np.linalg.det(m)) < 1e-12:
+            continue
+        dist, r = np.linalg.solve(m, a - c)
+        if dist > 0 and -1e-12 <= r <= 1 + 1e-12:
+            best = min(best, float(dist))
+    return best
 
 
 def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | None, batch: int = 64) -> tuple:
@@ -295,7 +350,7 @@ def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[st
     setting found (`<checkpoints>/<setting>/` or its `seed<k>/` directories): name -> (env id, policies)."""
     prefix = STANCES[stance][1]
     out: dict[str, tuple[str, list[Any]]] = {}
-    for suite in suites:
+    for suite in suites_of(stance, suites):
         spec = SUITES[suite]
         eid = env_id(stance, suite)
         name, kwargs = spec["analytic"]
@@ -318,12 +373,14 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
+    bounds = lip_ankle_bounds()
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
     run: dict[str, Any] = {"eval_wall_s": {}}  # what this run took: written beside, untracked
     start = time.time()
     for si, stance in enumerate(stances):
         proto = protos[stance]
-        report["protocol"][stance] = {"env_ids": {s: env_id(stance, s) for s in suites}, **proto.describe()}
+        report["protocol"][stance] = {"env_ids": {s: env_id(stance, s) for s in suites_of(stance, suites)},
+                                      **proto.describe(), "lip_ankle_bound": bounds[stance]}
         report["results"][stance] = {}
         raw: dict[str, list[dict[str, np.ndarray]]] = {}
         for ci, (name, (eid, seeds)) in enumerate(controllers(stance, checkpoints, suites).items()):
@@ -336,7 +393,7 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             wall = round(time.time() - t0, 1)
             run["eval_wall_s"].setdefault(stance, {})[name] = wall
             report["results"][stance][name] = row
-            if name != "analytic":
+            if name != SUITES[SUITE_OF[name]]["analytic"][0]:
                 report["policies"][f"{stance}/{name}"] = [
                     {k: p.info.get(k) for k in ("name", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed")}
                     for p in seeds]
@@ -396,6 +453,11 @@ def markdown(report: dict[str, Any]) -> str:
         lines.append(f"**{STANCES[stance][2]}** ({envs}; {proto['cells']} cells (randomised robot, "
                      f"direction over the circle, push time uniform in {w[0]:g}–{w[1]:g} s) x ({len(imp)} impulses + "
                      f"no push) = {proto['episodes_per_policy']} episodes per policy seed)\n")
+        if "lip_ankle_bound" in proto:
+            b = proto["lip_ankle_bound"]
+            lines.append(f"The linear inverted pendulum's ankle-strategy bound on the nominal robot (COG at "
+                         f"{100 * b['com_height']:.1f} cm, no step): median over directions {b['median']:.2f} N·s "
+                         f"(min {b['min']:.2f}, max {b['max']:.2f}).\n")
         lines.append("| controller | seeds | survived with no push (%) | 50 % impulse (N·s), IQM over seeds [95 % CI] "
                      "| same, CI over the protocol's cells | vs its analytic law [95 % CI] | P(better than its analytic law) "
                      "| P(better than its pure RL) | loses where the law survives | mean return | torque effort |")
@@ -424,6 +486,25 @@ def markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def headline(report: dict[str, Any]) -> str:
+    """The front page's table (README.md, tested equal): per stance and controller, the seeds, the 50 %
+    impulse (IQM over seeds; the analytic laws: over the protocol's cells) with its 95 % interval, the gain
+    over the suite's law with its interval and the probability of improvement, and the episodes lost with
+    no push."""
+    lines = ["| stance | controller | seeds | 50 % impulse (N·s) [95 % CI] | vs its law [95 % CI] "
+             "| P(better than its law) | lost with no push |", "|---" * 7 + "|"]
+    for stance, rows in report["results"].items():
+        cells = report["protocol"][stance]["cells"]
+        for name, r in rows.items():
+            law = name == SUITES[r["suite"]]["analytic"][0]
+            i50 = _ci(r["impulse_50_episodes"], "value") if law else _ci(r["impulse_50"], "iqm")
+            gain = "" if law else _ci(r["gain"], "gain", "{:+.0f}", 100) + " %"
+            poi = "" if law else f"{r['probability_of_improvement']['p']:.2f}"
+            lines.append(f"| {STANCES[stance][2]} | {LABELS[name]} | {'—' if law else r['seeds']} | {i50} | {gain} | "
+                         f"{poi} | {r['no_push_lost']} of {r['seeds'] * cells} |")
+    return "\n".join(lines) + "\n"
+
+
 def plot_survival(report: dict[str, Any], path: Path) -> None:
     import matplotlib
 
@@ -437,7 +518,7 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
         for k, (name, r) in enumerate(report["results"][stance].items()):
             sr = r["success_rate"]
             color = f"C{CONTROLLERS.index(name)}"
-            ls = "-" if r.get("suite", "torque") == "torque" else "--"
+            ls = LINESTYLE[r["suite"]]
             ax.plot(imp, 100 * np.asarray(sr["rate"]), marker="o", ms=4, color=color, ls=ls,
                     label=f"{LABELS[name]} ({r['impulse_50']['iqm']:.2f} N·s, {r['seeds']} seed{'s' * (r['seeds'] > 1)})")
             ax.fill_between(imp, 100 * np.asarray(sr["low"]), 100 * np.asarray(sr["high"]), color=color, alpha=0.15, lw=0)
@@ -447,7 +528,7 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
         ax.set_ylabel("episodes survived (%), 95 % CI band")
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, title="controller (50 % impulse, IQM); dashed: position drives", title_fontsize=7)
+        ax.legend(fontsize=7, title="controller (50 % impulse, IQM); dotted: stepping, dashed: position drives", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
     plt.close(fig)
@@ -492,7 +573,7 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
                 cur = _curves_over_seeds(infos, "training_curve", field)
                 if cur is not None:
                     t, mean, lo, hi = cur
-                    ls = "--" if SUITE_OF[c] == "position" else "-"
+                    ls = LINESTYLE[SUITE_OF[c]]
                     axes[row, col].plot(t / 1e6, scale * mean, color=color, lw=1.2, ls=ls, label=f"{LABELS[c]} ({n})")
                     if len(infos) > 1:
                         axes[row, col].fill_between(t / 1e6, scale * lo, scale * hi, color=color, alpha=0.15, lw=0)
@@ -518,18 +599,20 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--checkpoints", default=str(HERE / "checkpoints"), help="policy directories (default training/checkpoints)")
     p.add_argument("--out", default=str(HERE / "results"), help="where to write the table, JSON and plots")
-    p.add_argument("--retrain", action="store_true", help="train every shipped policy from scratch first (about 1 h)")
+    p.add_argument("--retrain", action="store_true",
+                   help="first train every shipped setting x 5 seeds from scratch (sweep.py --shipped; resumable)")
     p.add_argument("--quick", action="store_true", help="a coarse protocol (3 impulses x 4 cells)")
     p.add_argument("--stance", choices=tuple(STANCES), action="append", help="only this stance (repeatable)")
     p.add_argument("--suite", choices=tuple(SUITES), action="append",
-                   help="this suite of controllers (repeatable; default: torque, the shipped one)")
+                   help="this suite of controllers (repeatable; default: all)")
     p.add_argument("--threads", type=int, default=None, help="Rust threads of the vector env (default: all cores)")
     a = p.parse_args(argv)
     if a.retrain:
-        import train
+        import sweep
 
-        wall = train.train_shipped()
-        print(f"[compare] retrained the shipped policies in {wall / 60:.1f} min", flush=True)
+        start = time.time()
+        sweep.main(["--shipped", "--seeds", "0-4", "--out", a.checkpoints])
+        print(f"[compare] retrained the shipped settings in {(time.time() - start) / 60:.1f} min", flush=True)
     compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads,
             stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else DEFAULT_SUITES)
 

@@ -2,7 +2,6 @@
 
     python training/train.py training/configs/balance_torque_ppo.toml            # one run
     python training/train.py training/configs/balance_torque_ppo.toml --timesteps 20000 --out /tmp/x
-    python training/train.py --shipped                                            # every shipped policy
 
 A config (TOML, `training/configs/`) names the environment id and its keyword arguments, the algorithm,
 its hyperparameters, the policy network, `VecNormalize`, the seed and the evaluation schedule; it may
@@ -24,7 +23,6 @@ import copy
 import json
 import os
 import platform
-import subprocess
 import sys
 import time
 import tomllib
@@ -38,10 +36,14 @@ CONFIGS = HERE / "configs"
 RUNS = HERE / "runs"
 CHECKPOINTS = HERE / "checkpoints"
 
-# The policies compare.py compares and the repository ships (training/checkpoints/<name>/).
+# The settings compare.py compares and the repository ships, five seeds each (`training/sweep.py --shipped`
+# writes training/checkpoints/<name>/seed<k>/): the lecture's torque drives at 1 kHz (the residual on the QR
+# law's torques and on its COG reference, both envs; on NaoBalance also with the capture-point stepping),
+# and the NAO's position drives at 100 Hz (the residual on the law's targets; pure RL over the PD-held pose).
 SHIPPED = (
-    "balance_torque_ppo", "one_leg_torque_ppo", "balance_cog_ppo",
-    "one_leg_cog_ppo", "balance_pure_ppo", "one_leg_pure_ppo",
+    "one_leg_torque_ppo", "balance_torque_ppo", "one_leg_cog_ppo", "balance_cog_ppo",
+    "balance_torque_stepping_ppo", "balance_cog_stepping_ppo",
+    "one_leg_target_ppo", "balance_target_ppo", "one_leg_pose_ppo", "balance_pose_ppo",
 )
 
 ALGORITHMS = ("PPO", "SAC")
@@ -270,51 +272,14 @@ def versions() -> dict[str, str]:
             "torch": torch.__version__, "gymnasium": gymnasium.__version__, "python": platform.python_version()}
 
 
-def train_shipped(names=SHIPPED, jobs: int = 2, timesteps: int | None = None) -> float:
-    """Trains the shipped policies from scratch, `jobs` at a time (each its own process); returns wall s."""
-    start = time.time()
-    pending = list(names)
-    running: list[tuple[str, subprocess.Popen]] = []
-    (RUNS).mkdir(parents=True, exist_ok=True)
-    failed = []
-    while pending or running:
-        while pending and len(running) < jobs:
-            name = pending.pop(0)
-            cmd = [sys.executable, str(Path(__file__)), str(CONFIGS / f"{name}.toml"), "--no-progress"]
-            if timesteps is not None:
-                cmd += ["--timesteps", str(timesteps)]
-            log = open(RUNS / f"{name}.log", "w")
-            print(f"[shipped] start {name} (log: {RUNS / f'{name}.log'})", flush=True)
-            running.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
-        time.sleep(2.0)
-        for name, p in list(running):
-            if p.poll() is not None:
-                running.remove((name, p))
-                print(f"[shipped] {name} {'done' if p.returncode == 0 else f'FAILED ({p.returncode})'} "
-                      f"after {time.time() - start:.0f} s", flush=True)
-                if p.returncode != 0:
-                    failed.append(name)
-    if failed:
-        raise SystemExit(f"training failed: {failed} (see {RUNS}/<name>.log)")
-    return time.time() - start
-
-
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("config", nargs="?", help="a config file (training/configs/*.toml)")
-    p.add_argument("--shipped", action="store_true", help=f"train every shipped policy: {', '.join(SHIPPED)}")
-    p.add_argument("--jobs", type=int, default=2, help="runs at a time with --shipped (default 2)")
+    p.add_argument("config", help="a config file (training/configs/*.toml); every shipped setting x seeds: sweep.py --shipped")
     p.add_argument("--timesteps", type=int, help="override total_timesteps")
     p.add_argument("--seed", type=int, help="override the seed")
     p.add_argument("--out", help="where to export the policy (default training/checkpoints/<name>/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
-    if a.shipped == (a.config is not None):
-        p.error("give one config file, or --shipped")
-    if a.shipped:
-        wall = train_shipped(jobs=a.jobs, timesteps=a.timesteps)
-        print(f"[shipped] all trained in {wall / 60:.1f} min", flush=True)
-        return
     try:
         cfg = load_config(a.config)
         check_config(cfg)
