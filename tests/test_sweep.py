@@ -37,7 +37,7 @@ def test_a_tiny_local_sweep_end_to_end_and_resumed(tmp_path):
         assert info["seed"] == seed and info["total_timesteps"] >= 4096 and info["evaluations"]
         assert (runs / "balance_torque_ppo" / f"seed{seed}" / "tb").is_dir()
         weights.append((d / "model.zip").read_bytes())
-        assert policy.env_id == "floatbase/NaoBalance-v1"
+        assert policy.env_id == "floatbase/NaoBalance-v2"
     assert weights[0] != weights[1]  # two seeds, two policies
     stamps = {p: p.stat().st_mtime_ns for p in out.rglob("policy.json")}
     # Resumed: nothing left to run, nothing rewritten; a larger budget would run them again.
@@ -45,6 +45,12 @@ def test_a_tiny_local_sweep_end_to_end_and_resumed(tmp_path):
     assert all(t["finished"] and not t["ran"] for t in again)
     assert stamps == {p: p.stat().st_mtime_ns for p in out.rglob("policy.json")}
     assert not any(t["finished"] for t in sweep.plan(["balance_torque_ppo"], [0, 1], out, timesteps=10**6))
+    # The status: both seeds finished, their own wall times; a third seed counted at their mean.
+    walls = [json.loads((out / "balance_torque_ppo" / f"seed{k}" / "policy.json").read_text())["wall_time_s"] for k in (0, 1)]
+    st = sweep.status(sweep.plan(["balance_torque_ppo"], [0, 1, 2], out, timesteps=4096), cpus=2)
+    row = st["settings"]["balance_torque_ppo"]
+    assert row["finished"] == [0, 1] and row["wall_s"] == walls and st["left"] == 1
+    assert abs(st["from_scratch_wall_h"] - 3 * sum(walls) / 2 / 3600 / 2) < 1e-9
 
 
 def test_the_command_line_rejects_bad_arguments(capsys):

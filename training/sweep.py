@@ -4,6 +4,7 @@
     python training/sweep.py --shipped --seeds 0-4                              # every shipped setting
     python training/sweep.py one_leg_cog_ppo --seeds 0,1 --timesteps 20000 --out /tmp/sweep
     python training/sweep.py ... --address auto                                 # an existing Ray cluster
+    python training/sweep.py --shipped --status                                 # what is done, what is left
 
 Each trial is one `train.py` run (`train.train`: the config's algorithm, env and budget, with the trial's
 seed) on one CPU (one Rust thread, one torch thread), and exports its policy where `load_policy` finds it:
@@ -86,6 +87,39 @@ def plan(settings: list[str], seeds: list[int], out: Path, timesteps: int | None
     return trials
 
 
+def status(trials: list[dict[str, Any]], cpus: int = 2) -> dict[str, Any]:
+    """What a sweep has done and what is left, from the trials' exported `policy.json`: per setting the
+    finished seeds and their wall times; the core-hours spent, and the wall time of the whole sweep from
+    scratch on `cpus` cores, one trial per core (a setting's unfinished trials counted at the mean of its
+    finished ones; a setting with none at the mean of all finished trials)."""
+    rows: dict[str, dict[str, Any]] = {}
+    for t in trials:
+        r = rows.setdefault(t["setting"], {"seeds": [], "finished": [], "wall_s": []})
+        r["seeds"].append(t["seed"])
+        if t["finished"]:
+            r["finished"].append(t["seed"])
+            r["wall_s"].append(float(json.loads((Path(t["out"]) / "policy.json").read_text())["wall_time_s"]))
+    walls = [w for r in rows.values() for w in r["wall_s"]]
+    overall = sum(walls) / len(walls) if walls else float("nan")
+    total = 0.0
+    for r in rows.values():
+        mean = sum(r["wall_s"]) / len(r["wall_s"]) if r["wall_s"] else overall
+        r["mean_wall_s"] = mean
+        total += mean * len(r["seeds"])
+    return {"settings": rows, "spent_core_h": sum(walls) / 3600, "from_scratch_core_h": total / 3600,
+            "from_scratch_wall_h": total / 3600 / cpus, "cpus": cpus,
+            "left": sum(len(r["seeds"]) - len(r["finished"]) for r in rows.values())}
+
+
+def print_status(report: dict[str, Any]) -> None:
+    print("| setting | seeds finished | mean wall time per trial (min) |\n|---|---|---|")
+    for name, r in report["settings"].items():
+        print(f"| `{name}` | {len(r['finished'])} of {len(r['seeds'])} | {r['mean_wall_s'] / 60:.1f} |")
+    print(f"\n{report['left']} trial(s) left; spent {report['spent_core_h']:.2f} core-h; the whole sweep from scratch "
+          f"≈ {report['from_scratch_core_h']:.2f} core-h = {report['from_scratch_wall_h']:.2f} h of wall time on "
+          f"{report['cpus']} cores (one trial per core)", flush=True)
+
+
 def _run_trial(config: dict[str, Any]) -> None:
     """The Ray Tune function trainable: one training run, its final evaluation reported to Tune."""
     from ray import tune
@@ -162,12 +196,17 @@ def main(argv=None) -> None:
     p.add_argument("--out", default=str(train.CHECKPOINTS), help="where <setting>/seed<k>/ go (default training/checkpoints)")
     p.add_argument("--address", default=None, help="join an existing Ray cluster (e.g. auto or ray://host:10001)")
     p.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray instance (default: all)")
+    p.add_argument("--status", action="store_true",
+                   help="run nothing: print what is finished, the wall times, and the whole sweep's estimated wall time")
     a = p.parse_args(argv)
     settings = list(a.settings) + (list(train.SHIPPED) if a.shipped else [])
     if not settings:
         p.error("name at least one setting, or --shipped")
     try:
         seeds = parse_seeds(a.seeds)
+        if a.status:
+            print_status(status(plan(settings, seeds, Path(a.out), a.timesteps), cpus=a.cpus or os.cpu_count() or 1))
+            return
         sweep(settings, seeds, Path(a.out), a.timesteps, a.address, a.cpus)
     except ValueError as e:
         p.error(str(e))
