@@ -372,3 +372,25 @@ def test_geometry_placements_follow_the_kinematics():
         expected = m.frame_placement(q, g["joint"]) @ g["placement"]
         assert np.allclose(T, expected, atol=1e-12)
     assert {"l_sole", "r_sole", "torso"} <= {g["name"] for g in geoms}
+
+
+def test_array_arguments_are_read_by_index_not_memory_order():
+    """A Fortran-ordered argument (a transpose, a fancy-indexed column pair) means what its indices say:
+    the same hull, margin and rotation target as its C-ordered copy (they were read in memory order)."""
+    rng = np.random.default_rng(0)
+    pts = rng.normal(size=(3, 12)).T  # (12, 3), Fortran-ordered
+    xy = pts[:, (0, 2)]
+    assert xy.flags.f_contiguous and not xy.flags.c_contiguous
+    assert np.array_equal(fb.convex_hull(xy), fb.convex_hull(np.ascontiguousarray(xy)))
+    hull = fb.convex_hull(np.ascontiguousarray(xy))
+    assert fb.polygon_margin(np.asfortranarray(hull), [0.0, 0.0]) == fb.polygon_margin(hull, [0.0, 0.0])
+    m = fb.Model.from_urdf(fb.nao_urdf_path(), floating_base=False)
+    osc = fb.OperationalSpace(m, "r_wrist", "pose")
+    osc.update(m.neutral(), np.zeros(m.nv))
+    c, s = np.cos(0.3), np.sin(0.3)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ osc.placement[:3, :3]
+    target = osc.placement[:3, 3]
+    a = osc.control(target, target_rotation=np.ascontiguousarray(R.T).T, kp=100.0, kd=20.0)  # Fortran-ordered R
+    b = osc.control(target, target_rotation=np.ascontiguousarray(R), kp=100.0, kd=20.0)
+    assert np.array_equal(a, b)
+    assert not np.allclose(b, osc.control(target, target_rotation=np.ascontiguousarray(R.T), kp=100.0, kd=20.0))

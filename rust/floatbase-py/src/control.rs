@@ -100,14 +100,16 @@ fn vec3_or_zero(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vec3> {
     }
 }
 
-static NP_ARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+// `numpy.ascontiguousarray`, not `numpy.array`: the data are read in memory order as row-major, and
+// `numpy.array` keeps a Fortran-ordered input (a transpose, a column slice) Fortran-ordered.
+static NP_ASCONTIGUOUS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 static NP_FLOAT64: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 
 /// `obj` as a float64 array of exactly `shape`, row-major, finite.
 fn array_nd(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f64>> {
     let py = obj.py();
     let shown = super::shape_str(shape);
-    let array = NP_ARRAY.import(py, "numpy", "array")?;
+    let array = NP_ASCONTIGUOUS.import(py, "numpy", "ascontiguousarray")?;
     let f64_ = NP_FLOAT64.import(py, "numpy", "float64")?;
     let conv = array
         .call1((obj, f64_))
@@ -1438,7 +1440,7 @@ fn largest_survived_impulse(
 /// Points `(n, 2)` (or `(n, k)`, k >= 2: the first two columns, e.g. contact points on the ground) as x, y.
 fn planar_points(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
     let py = obj.py();
-    let array = NP_ARRAY.import(py, "numpy", "array")?;
+    let array = NP_ASCONTIGUOUS.import(py, "numpy", "ascontiguousarray")?;
     let f64_ = NP_FLOAT64.import(py, "numpy", "float64")?;
     let conv = array.call1((obj, f64_)).map_err(|e| PyValueError::new_err(format!("{name} must be an array of float64 numbers of shape (n, 2): {e}")))?;
     let a = conv.cast_into::<PyArrayDyn<f64>>().map_err(|_| PyValueError::new_err(format!("{name} must be a float64 array of shape (n, 2)")))?;
