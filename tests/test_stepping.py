@@ -128,3 +128,26 @@ def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(drive
                 obs, _ = env.reset()
         runs.append(np.concatenate(out).tobytes())
     assert runs[0] == runs[1]
+
+
+def test_the_stepping_demo_shows_pushes_the_no_step_law_loses_and_the_stepping_law_survives(tmp_path):
+    """`python -m floatbase balance --stepping-demo`: each of its pushes is lost without stepping and
+    survived with it on the nominal robot; the top view and one GIF per push are written; the capture point
+    of the trial is the LIP's c + ċ/ω."""
+    import numpy as np
+
+    from floatbase import balance
+
+    out = balance.stepping_demo(str(tmp_path), frames=3, progress=lambda m: None)
+    assert set(out) == set(balance.STEPPING_PUSHES)
+    for name, r in out.items():
+        assert r["no_step_fell"] and not r["stepping_fell"], name
+        assert (tmp_path / r["gif"]).stat().st_size > 0
+    assert (tmp_path / "stepping_top.png").stat().st_size > 0
+    tr = balance.stepping_trial(*balance.STEPPING_PUSHES["lateral"], seconds=1.5)
+    s = tr["samples"]
+    k = int(np.searchsorted(s["time"], 1.2))
+    v = (s["com"][k + 1] - s["com"][k - 1]) / (s["time"][k + 1] - s["time"][k - 1])
+    xi = s["com"][k, :2] + v[:2] / np.sqrt(9.81 / s["com"][k, 2])
+    assert np.allclose(s["capture_point"][k, :2], xi, atol=1e-9)
+    assert s["phase"][k] in ("double support", "on the left foot", "on the right foot")

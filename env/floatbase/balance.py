@@ -13,7 +13,10 @@ controller (COG inverse kinematics, joint PD, QR inverse dynamics), and writes u
   ``cog_time.png`` (COG x, y, z and their targets over time, the margin, phase bands), ``sole_forces.png``
   (the normal force on each sole), ``torques.png`` (|τ| / limit of each leg joint, limit line at 1) and,
   with ``--robustness``, ``robustness.png`` (a polar plot of the survived impulses);
-* ``balance.gif``: the robot's collision shapes seen from the side, the front and above (time-lapse).
+* ``balance.gif``: the robot's collision shapes seen from the side, the front and above (time-lapse);
+* with ``--stepping-demo``: the capture-point stepping law on a forward, a lateral and a backward push that
+  the no-step law loses (``NaoBalance-v2``, the nominal robot): ``stepping_top.png`` (COM, capture point,
+  support polygons and footholds from above) and ``stepping_<push>.gif`` (the collision shapes).
 
 The same as a Python function: ``floatbase.balance.run(out_dir="out/balance", ...)``.
 """
@@ -315,7 +318,8 @@ def plot_robustness(rob: dict, path: str) -> None:
 # ---------------------------------------------------------------------------------------------------------
 
 def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300, fps: int = 25,
-                    progress: Callable[[str], None] = print) -> int:
+                    progress: Callable[[str], None] = print, title: str = "NAO balance task",
+                    target_label: str = "COG target") -> int:
     """A GIF of the robot's collision shapes from the side (x-z), the front (y-z) and above (x-y, with the
     support polygon and the COG), a time-lapse of the run in ``frames`` frames. Returns the frame count.
 
@@ -370,7 +374,7 @@ def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300,
     (com_side,) = axes[0].plot([], [], "x", color="#e377c2", ms=8, mew=2)
     (com_front,) = axes[1].plot([], [], "x", color="#e377c2", ms=8, mew=2)
     (path_top,) = axes[2].plot([], [], "-", color="#e377c2", lw=0.8, alpha=0.6)
-    (tgt_top,) = axes[2].plot([], [], "+", color="k", ms=9, label="COG target")
+    (tgt_top,) = axes[2].plot([], [], "+", color="k", ms=9, label=target_label)
     (com_top,) = axes[2].plot([], [], "o", color="#e377c2", ms=6, label="COG")
     axes[2].legend(fontsize=7, loc="lower right")
     text = fig.text(0.5, 0.95, "", ha="center", va="center", fontsize=10)
@@ -399,7 +403,7 @@ def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300,
         com_top.set_data([c[0]], [c[1]])
         tgt_top.set_data([ct[0]], [ct[1]])
         path_top.set_data(s["com"][: i + 1, 0], s["com"][: i + 1, 1])
-        text.set_text(f"NAO balance task   t = {s['time'][i]:5.2f} s   {s['phase'][i].replace('_', ' ')}"
+        text.set_text(f"{title}   t = {s['time'][i]:5.2f} s   {s['phase'][i].replace('_', ' ')}"
                       f"   (time-lapse ×{speed:.1f})")
         canvas.restore_region(background)
         for artist in moving:
@@ -411,6 +415,156 @@ def write_animation(report: dict, model: fb.Model, path: str, frames: int = 300,
     plt.close(fig)
     images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
     return len(images)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Stepping, shown
+# ---------------------------------------------------------------------------------------------------------
+
+#: The demonstration's pushes (0.1 s on the torso, 1 s into standing): each is lost by the no-step law and
+#: survived with the capture-point stepping law on the nominal robot (tested).
+STEPPING_PUSHES = {"forward": (0.0, 3.0), "lateral": (90.0, 2.65), "backward": (180.0, 2.45)}
+#: The nominal robot: no domain randomisation, no sensor noise.
+NOMINAL_ROBOT = dict(mass_randomization=0.0, com_randomization=0.0, friction=0.8, motor_strength=1.0, latency=0,
+                     gyro_noise=0.0, accelerometer_noise=0.0, encoder_noise=0.0, encoder_velocity_noise=0.0,
+                     fsr_noise=0.0)
+
+
+def stepping_trial(direction_deg: float, impulse: float, stepping: bool = True, seconds: float = 4.0,
+                   drive: str = "torque") -> dict:
+    """One push on the nominal robot standing in ``NaoBalance-v2`` with the analytic law (``stepping``: its
+    capture-point stepping): the push, 0.1 s on the torso at 1 s, toward ``direction_deg`` (0: forward, 90:
+    left). Returns ``{"fell", "samples": {time, q, com, capture_point, support, phase}}``, one sample per
+    control step; the capture point is ``c + ċ / ω`` with ``ω = sqrt(g / z_c)`` and ``ċ`` the COM's
+    velocity over the control step."""
+    import gymnasium as gym
+
+    import floatbase.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("floatbase/NaoBalance-v2", stepping=stepping, residual_scale=0.0, drive=drive,
+                   max_episode_steps=10**6, **NOMINAL_ROBOT)
+    th = math.radians(direction_deg)
+    push = {"time": 1.0, "body": "torso", "duration": 0.1,
+            "impulse": [impulse * math.cos(th), impulse * math.sin(th), 0.0]}
+    env.reset(seed=0, options={"pushes": [push]})
+    core = env.unwrapped._core
+    model = fb.Model.nao()
+    zero = np.zeros(env.action_space.shape, np.float32)
+    rows: dict[str, list] = {k: [] for k in ("time", "q", "com", "support", "phase")}
+    fell = False
+
+    def record():
+        st = core.render_state()
+        rows["time"].append(st["time"])
+        rows["q"].append(np.asarray(st["q"], float))
+        rows["com"].append(np.asarray(st["com"], float))
+        rows["support"].append(np.asarray(st["support"], float).reshape(-1, 2))
+        # Each loaded contact point belongs to the nearer sole (their centres are 10 cm apart).
+        centres = np.stack([sole_outline(model, st["q"], name).mean(axis=0) for name in ("l_sole", "r_sole")])
+        pts = np.asarray(st["contacts"], float).reshape(-1, 3)[:, :2]
+        near = np.argmin(np.linalg.norm(pts[:, None, :] - centres[None], axis=2), axis=1) if len(pts) else []
+        soles = [name for k, name in enumerate(("l_sole", "r_sole")) if np.any(near == k)]
+        rows["phase"].append({2: "double support", 1: f"on the {'left' if soles == ['l_sole'] else 'right'} foot"}
+                             .get(len(soles), "no support"))
+
+    record()
+    while rows["time"][-1] < seconds - 1e-9:
+        _, _, terminated, truncated, _ = env.step(zero)
+        record()
+        if terminated or truncated:
+            fell = bool(terminated)
+            break
+    env.close()
+    s = {k: (np.asarray(v) if k not in ("support", "phase") else v) for k, v in rows.items()}
+    vel = np.gradient(s["com"], s["time"], axis=0) if len(s["time"]) > 1 else np.zeros_like(s["com"])
+    omega = np.sqrt(float(np.linalg.norm(model.gravity)) / s["com"][:, 2:3])
+    s["capture_point"] = s["com"] + vel / omega
+    s["capture_point"][:, 2] = 0.0
+    return {"fell": fell, "direction_deg": direction_deg, "impulse": impulse, "samples": s}
+
+
+def feet_moved(model: fb.Model, samples: dict, tolerance: float = 0.01) -> dict[str, float]:
+    """The soles whose centre ends more than ``tolerance`` (m) from where it started, with that distance
+    (the footholds a trial's steps made)."""
+    out = {}
+    for name in ("l_sole", "r_sole"):
+        d = float(np.linalg.norm(sole_outline(model, samples["q"][-1], name).mean(axis=0)
+                                 - sole_outline(model, samples["q"][0], name).mean(axis=0)))
+        if d > tolerance:
+            out[name] = d
+    return out
+
+
+def plot_stepping_top(trials: dict[str, dict], model: fb.Model, path: str) -> None:
+    """Top view of stepping trials, one panel each: the soles where they start and where they end (the
+    footholds), the support polygon before the push, at the largest capture-point excursion and at the end,
+    the COM's ground projection and the capture point over time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(trials), figsize=(5.6 * len(trials), 5.0), squeeze=False)
+    for ax, (name, tr) in zip(axes[0], trials.items()):
+        s = tr["samples"]
+        for q, alpha, when in ((s["q"][0], 0.12, "start"), (s["q"][-1], 0.35, "end")):
+            for sole, c in (("l_sole", "#1f77b4"), ("r_sole", "#d62728")):
+                o = sole_outline(model, q, sole) * 100
+                ax.fill(o[:, 0], o[:, 1], fc=c, alpha=alpha, ec=c, lw=0.8,
+                        label=f"{'left' if sole[0] == 'l' else 'right'} sole, {when}")
+        com, xi = s["com"] * 100, s["capture_point"] * 100
+        i_push = int(np.searchsorted(s["time"], 0.95))
+        i_far = int(np.argmax(np.linalg.norm(xi[:, :2] - com[0, :2], axis=1)))
+        for i, ls, label in ((i_push, "--", "support before the push"),
+                             (i_far, ":", "support at the capture point's largest excursion"),
+                             (len(s["time"]) - 1, "-", "support at the end")):
+            poly = s["support"][i]
+            if len(poly) >= 3:
+                closed = np.vstack([poly, poly[:1]]) * 100
+                ax.plot(closed[:, 0], closed[:, 1], ls=ls, color="#2ca02c", lw=1.4, label=label)
+        ax.plot(com[:, 0], com[:, 1], "-", color="#e377c2", lw=2.2, label="COM (ground projection)")
+        ax.plot(xi[:, 0], xi[:, 1], "-", color="k", lw=0.9, alpha=0.8, label="capture point c + ċ/ω")
+        th = math.radians(tr["direction_deg"])
+        ax.annotate("", xy=(com[0, 0] + 6 * math.cos(th), com[0, 1] + 6 * math.sin(th)), xytext=(com[0, 0], com[0, 1]),
+                    arrowprops=dict(arrowstyle="->", color="#ff7f0e", lw=2))
+        moved = ", ".join(f"{'left' if k[0] == 'l' else 'right'} foot {100 * d:.1f} cm" for k, d in feet_moved(model, s).items())
+        ax.set_title(f"{name}: {tr['impulse']:g} N·s toward {tr['direction_deg']:g}° (orange), "
+                     f"{'FELL' if tr['fell'] else 'survived'}\nfeet moved: {moved or 'none'}", fontsize=9)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (cm, forward)")
+        ax.set_ylabel("y (cm, left)")
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=4)
+    fig.suptitle("NAO, capture-point stepping (nominal robot, torque drives, law at 1 kHz), seen from above", fontsize=10)
+    fig.tight_layout(rect=(0, 0.12, 1, 0.95))
+    fig.savefig(path, dpi=80, metadata={"Software": None})
+    plt.close(fig)
+
+
+def stepping_demo(out_dir: str = "out/balance", frames: int = 120, fps: int = 25,
+                  progress: Callable[[str], None] = print) -> dict:
+    """The stepping law shown (issue 12): for each of :data:`STEPPING_PUSHES`, the push with and without
+    stepping; writes ``stepping_top.png`` and ``stepping_<name>.gif`` (the collision shapes) to ``out_dir``
+    and returns, per push, whether each law fell and the number of steps taken."""
+    os.makedirs(out_dir, exist_ok=True)
+    model = fb.Model.nao()
+    trials, out = {}, {}
+    for name, (deg, j) in STEPPING_PUSHES.items():
+        tr = stepping_trial(deg, j)
+        no_step = stepping_trial(deg, j, stepping=False)
+        trials[name] = tr
+        moved = feet_moved(model, tr["samples"])
+        out[name] = {"direction_deg": deg, "impulse": j, "stepping_fell": tr["fell"], "no_step_fell": no_step["fell"],
+                     "feet_moved_m": moved}
+        progress(f"stepping, {name} ({j:g} N·s toward {deg:g}°): with stepping {'fell' if tr['fell'] else 'survived'} "
+                 f"(feet moved: {', '.join(f'{k} {100 * d:.1f} cm' for k, d in moved.items()) or 'none'}); "
+                 f"without {'fell' if no_step['fell'] else 'survived'}")
+        s = tr["samples"]
+        report = {"samples": {**s, "com_target": s["capture_point"]}}
+        gif = os.path.join(out_dir, f"stepping_{name}.gif")
+        write_animation(report, model, gif, frames, fps, progress,
+                        title=f"NAO, {j:g} N·s toward {deg:g}°, stepping", target_label="capture point")
+        out[name]["gif"] = os.path.basename(gif)
+    plot_stepping_top(trials, model, os.path.join(out_dir, "stepping_top.png"))
+    progress(f"wrote stepping_top.png and {', '.join(v['gif'] for v in out.values())} in {out_dir}")
+    return out
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -563,6 +717,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="also measure the largest torso push survived in 8 directions (about a minute)")
     ap.add_argument("--stepping", action="store_true",
                     help="with --robustness, also the double-support sweep with the capture-point stepping law")
+    ap.add_argument("--stepping-demo", action="store_true",
+                    help="also show the stepping law on a forward, a lateral and a backward push: stepping_top.png and "
+                         "a GIF each")
     ap.add_argument("--directions", type=int, default=8, help="push directions for --robustness (default 8)")
     ap.add_argument("--workers", type=int, default=2, help="threads for --robustness (default 2)")
     ap.add_argument("--frames", type=int, default=None, help="animation frames (default 300; 40 with --quick)")
@@ -584,6 +741,8 @@ def main(argv: list[str] | None = None) -> int:
     s = run(a.out, quick=a.quick, robustness=a.robustness, animation=not a.no_animation, frames=a.frames,
             fps=a.fps, log_every=a.log_every, directions=a.directions, workers=a.workers, stepping=a.stepping,
             drive=a.drive)
+    if a.stepping_demo:
+        stepping_demo(a.out, frames=a.frames or (40 if a.quick else 120), fps=a.fps)
     return 0 if s["completed"] else 1
 
 
