@@ -529,7 +529,7 @@ def test_the_replaced_version_checks_its_keywords_then_names_the_new_one(old, ne
 def test_v2_has_one_hip_yaw_pitch_motor_and_v1_keeps_the_two_joints_independent(task):
     """-v2 is the NAO as built (LHipYawPitch and RHipYawPitch one motor: 25 actuators, the simulator holds
     the two angles equal, through random actions and falls); -v1 stays registered with the two joints
-    independent (26), for the checkpoints trained on it."""
+    independent (26): the same code with `shared_hip_yaw_pitch=False`, its results reproducible."""
     v2, v1 = gym.make(f"floatbase/{task}-v2").unwrapped, gym.make(f"floatbase/{task}-v1").unwrapped
     assert (v2.action_space.shape, v1.action_space.shape) == ((25,), (26,))
     assert "RHipYawPitch" not in v2.core.actuated_joint_names and "RHipYawPitch" in v1.core.actuated_joint_names
