@@ -449,7 +449,7 @@ def markdown(report: dict[str, Any]) -> str:
         proto = report["protocol"][stance]
         imp = proto["impulses"]
         w = proto["window"]
-        envs = ", ".join(f"`{e}`" for e in proto["env_ids"].values())
+        envs = ", ".join(f"`{e}`" for e in dict.fromkeys(proto["env_ids"].values()))
         lines.append(f"**{STANCES[stance][2]}** ({envs}; {proto['cells']} cells (randomised robot, "
                      f"direction over the circle, push time uniform in {w[0]:g}–{w[1]:g} s) x ({len(imp)} impulses + "
                      f"no push) = {proto['episodes_per_policy']} episodes per policy seed)\n")
