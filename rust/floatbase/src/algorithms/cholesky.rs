@@ -36,23 +36,24 @@ pub fn factor(model: &Model, h: &mut nalgebra::DMatrix<f64>) {
     }
 }
 
-/// `L[i, j]` of the factor (column-major storage).
-#[inline(always)]
-fn l_at(h: &[f64], nv: usize, i: usize, j: usize) -> f64 {
-    h[j * nv + i]
-}
-
 /// `b ← L⁻ᵀ b`.
 #[inline]
 pub fn solve_lt(model: &Model, data: &Data, b: &mut [f64]) {
     let nv = model.nv;
     let h = data.mass_factor.as_slice();
     let b = &mut b[..nv];
+    assert_eq!(h.len(), nv * nv);
     for i in (0..nv).rev() {
         let bi = b[i];
         if bi != 0.0 {
+            let li = &h[i..];
             for &j in &model.dof_ancestors[i] {
-                b[j] -= l_at(h, nv, i, j) * bi;
+                debug_assert!(j < i);
+                // SAFETY: `dof_ancestors[i]` holds coordinates j < i < nv (built by `Model::add_joint`),
+                // so `j < b.len()` and `j nv < li.len() = nv² − i`.
+                unsafe {
+                    *b.get_unchecked_mut(j) -= *li.get_unchecked(j * nv) * bi;
+                }
             }
         }
     }
@@ -64,10 +65,16 @@ pub fn solve_l(model: &Model, data: &Data, b: &mut [f64]) {
     let nv = model.nv;
     let h = data.mass_factor.as_slice();
     let b = &mut b[..nv];
+    assert_eq!(h.len(), nv * nv);
     for i in 0..nv {
         let mut s = b[i];
+        let li = &h[i..];
         for &j in &model.dof_ancestors[i] {
-            s -= l_at(h, nv, i, j) * b[j];
+            debug_assert!(j < i);
+            // SAFETY: as in `solve_lt` (`L[i, j]` is `h[j nv + i]`).
+            unsafe {
+                s -= *li.get_unchecked(j * nv) * *b.get_unchecked(j);
+            }
         }
         b[i] = s;
     }
