@@ -107,9 +107,16 @@ pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (r, c) = a.shape();
     assert_eq!(out.shape(), (c, r));
     let (a, o) = (a.as_slice(), out.as_mut_slice());
-    for (j, col) in a.chunks_exact(r.max(1)).take(c).enumerate() {
-        for (i, &x) in col.iter().enumerate() {
-            o[i * c + j] = x;
+    if r == 0 || c == 0 {
+        return;
+    }
+    // Each column of `out` (a row of `a`) is written contiguously, gathered with stride `r`.
+    for (i, orow) in o.chunks_exact_mut(c).enumerate() {
+        let ai = &a[i..];
+        assert!(ai.len() > (c - 1) * r);
+        for (j, y) in orow.iter_mut().enumerate() {
+            // SAFETY: j r ≤ (c − 1) r < ai.len() (asserted).
+            *y = unsafe { *ai.get_unchecked(j * r) };
         }
     }
 }
