@@ -35,6 +35,27 @@ impl Default for Settings {
 /// Solves the problem in place: `lambda` holds the warm start and returns the impulses, `u` returns
 /// `W λ + b`. Returns the number of sweeps made.
 pub fn solve(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings, lambda: &mut [f64], u: &mut [f64]) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { solve_avx(w, b, blocks, settings, lambda, u) };
+        }
+    }
+    solve_kernel(w, b, blocks, settings, lambda, u)
+}
+
+/// [`solve_kernel`] compiled with AVX: the column updates of `u` four entries an instruction rather than
+/// two. The same IEEE operations on every entry (no FMA: products and sums stay separate), so the same
+/// bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn solve_avx(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings, lambda: &mut [f64], u: &mut [f64]) -> usize {
+    solve_kernel(w, b, blocks, settings, lambda, u)
+}
+
+#[inline(always)]
+fn solve_kernel(w: &DMatrix<f64>, b: &[f64], blocks: &[Block], settings: &Settings, lambda: &mut [f64], u: &mut [f64]) -> usize {
     let n = b.len();
     debug_assert!(w.nrows() == n && lambda.len() == n && u.len() == n);
     // u = W λ + b, column by column (W is column-major and symmetric).
