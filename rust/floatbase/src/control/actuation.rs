@@ -27,6 +27,9 @@ pub struct Reduction {
     pub kept: Vec<usize>,
     /// `(primary's reduced index, secondary's full coordinate, multiplier)` per coupling.
     pub pairs: Vec<(usize, usize, f64)>,
+    /// The runs of consecutive full coordinates in `kept`: `(first reduced index, first full coordinate,
+    /// length)`.
+    runs: Vec<(usize, usize, usize)>,
 }
 
 impl Reduction {
@@ -42,7 +45,14 @@ impl Reduction {
                 (kept.iter().position(|&k| k == p).expect("a primary is kept"), s, c.multiplier)
             })
             .collect();
-        Reduction { nv: model.nv, kept, pairs }
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        for (r, &k) in kept.iter().enumerate() {
+            match runs.last_mut() {
+                Some((r0, k0, len)) if *k0 + *len == k && *r0 + *len == r => *len += 1,
+                _ => runs.push((r, k, 1)),
+            }
+        }
+        Reduction { nv: model.nv, kept, pairs, runs }
     }
     /// Number of reduced coordinates.
     pub fn nr(&self) -> usize {
@@ -57,10 +67,12 @@ impl Reduction {
         let (nr, nv) = (self.nr(), m.nrows());
         assert!(out.shape() == (nr, nr) && m.ncols() == nv);
         let (ms, os) = (m.as_slice(), out.as_mut_slice());
+        // Runs of consecutive coordinates, copied as slices.
         for (c, &kc) in self.kept.iter().enumerate() {
             let src = &ms[kc * nv..(kc + 1) * nv];
-            for (d, &kr) in os[c * nr..(c + 1) * nr].iter_mut().zip(&self.kept) {
-                *d = src[kr];
+            let dst = &mut os[c * nr..(c + 1) * nr];
+            for &(r, k, len) in &self.runs {
+                dst[r..r + len].copy_from_slice(&src[k..k + len]);
             }
         }
         for &(pr, s, mult) in &self.pairs {

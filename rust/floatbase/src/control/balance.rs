@@ -401,7 +401,7 @@ impl BalanceController {
             qdd[k] += self.gains.kd * (self.ik.v_des[k] - v[k]) + self.gains.kp * self.err[k];
         }
         compute_all_terms_with_drift(model, &mut self.data, q, v);
-        self.m.copy_from(&self.data.mass_matrix);
+        self.m.as_mut_slice().copy_from_slice(self.data.mass_matrix.as_slice());
         for &k in &self.actuated {
             self.m[(k, k)] += self.gains.armature;
         }

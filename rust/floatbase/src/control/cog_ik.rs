@@ -14,7 +14,7 @@ use crate::algorithms::{com_jacobian, integrate};
 use crate::control::ContactSet;
 use crate::model::{Data, Model};
 use crate::spatial::Vec3;
-use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, gram_fma, mul_small, transpose_into, Mat, Vector};
+use super::workspace::{cholesky_in_place, cholesky_solve, cholesky_solve_vec, gemv_into, gram_fma, mul_small, transpose_into, Mat, Vector};
 use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion};
 
 /// Joint-velocity constraint rows: coordinate `dof` moves at `velocity`.
@@ -105,7 +105,7 @@ fn pinv_apply(jt: &DMatrix<f64>, factor: Option<&DMatrix<f64>>, y: &mut DVector<
     match factor {
         Some(l) => {
             cholesky_solve_vec(l, y);
-            out.gemv(1.0, jt, y, 0.0);
+            gemv_into(out.as_mut_slice(), jt, y.as_slice());
         }
         None => out.fill(0.0),
     }
@@ -195,7 +195,7 @@ impl CogIk {
     pub fn step(&mut self, model: &Model, contacts: &ContactSet, joints: &[JointRow], frames: &[FrameRow], com: &Vec3, com_vel: &Vec3, dt: f64) -> &DVector<f64> {
         let nv = model.nv;
         com_jacobian(model, &mut self.data, &self.q_des);
-        self.ws.jcog.copy_from(&self.data.com_jacobian);
+        self.ws.jcog.as_mut_slice().copy_from_slice(self.data.com_jacobian.as_slice());
         self.constraints(model, contacts, joints, frames);
         let x = self.data.com;
         let ws = &mut self.ws;
@@ -241,7 +241,7 @@ impl CogIk {
         let b = cholesky_in_place(&mut ws.gram3);
         let fb = if b { Some(&ws.gram3) } else { None };
         // cog_err = ẋ_cog,ref − J_cog v_c.
-        ws.y3.gemv(1.0, &ws.jcog, &ws.v_c, 0.0);
+        gemv_into(ws.y3.as_mut_slice(), &ws.jcog, ws.v_c.as_slice());
         for i in 0..3 {
             ws.y3[i] = xd_ref[i] - ws.y3[i];
         }
@@ -270,11 +270,11 @@ impl CogIk {
         ws.n_post.copy_from(&ws.post);
         if k > 0 {
             let y = ws.y.sized(k);
-            y.gemv(1.0, jc, &ws.post, 0.0);
+            gemv_into(y.as_mut_slice(), jc, ws.post.as_slice());
             pinv_apply(jc_t, fa, y, &mut ws.tmp);
             ws.n_post -= &ws.tmp;
         }
-        ws.y3.gemv(1.0, &ws.jcc, &ws.n_post, 0.0);
+        gemv_into(ws.y3.as_mut_slice(), &ws.jcc, ws.n_post.as_slice());
         pinv_apply(&ws.jcc_t, fb, &mut ws.y3, &mut ws.tmp);
         ws.n_post -= &ws.tmp;
         ws.v += &ws.n_post;

@@ -134,11 +134,11 @@ impl ContactQr {
             return;
         }
         let residual = self.residual.sized(self.k);
-        residual.gemv(1.0, jc, qdd, 0.0);
+        super::workspace::gemv_into(residual.as_mut_slice(), jc, qdd.as_slice());
         *residual += drift;
         if self.jjt_ok {
             cholesky_solve_vec(&self.jjt.m, residual);
-            qdd.gemv(-1.0, &self.jc_t.m, residual, 1.0);
+            super::workspace::gemv_sub(qdd.as_mut_slice(), &self.jc_t.m, residual.as_slice());
             return;
         }
         self.ensure_householder();
@@ -179,7 +179,7 @@ impl ContactQr {
             out.tau = DVector::zeros(n);
         }
         // b = M q̈ + h.
-        self.b.gemv(1.0, m, qdd_ref, 0.0);
+        super::workspace::gemv_into(self.b.as_mut_slice(), m, qdd_ref.as_slice());
         self.b += h;
         self.null_ok = false;
         if k == 0 || nb == 0 || k < nb || !self.solve_in_forces(nb, out) {
@@ -249,7 +249,7 @@ impl ContactQr {
         out.lambda.copy_from(lp);
         out.lambda.gemv(1.0, null, z, 1.0);
         out.tau.copy_from(&self.r0);
-        out.tau.gemv(-1.0, g, z, 1.0);
+        super::workspace::gemv_sub(out.tau.as_mut_slice(), g, z.as_slice());
         true
     }
 
@@ -721,7 +721,7 @@ impl InternalForces {
         let free = k - nb;
         let basis = self.basis.shaped(k, free);
         match known {
-            Some(b) if b.shape() == (k, free) => basis.copy_from(b),
+            Some(b) if b.shape() == (k, free) => basis.as_mut_slice().copy_from_slice(b.as_slice()),
             _ => {
                 // With J_c,b = Q [R; 0], the last k − 6 columns of Q span null(J_c,bᵀ).
                 self.qr.factor_columns(jc, nb);
@@ -733,7 +733,7 @@ impl InternalForces {
             }
         }
         let wb = self.wb.shaped(k, free);
-        wb.copy_from(basis);
+        wb.as_mut_slice().copy_from_slice(basis.as_slice());
         for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
             row *= *w;
         }
@@ -745,12 +745,12 @@ impl InternalForces {
         let wb_t = self.wb_t.shaped(free, k);
         super::workspace::transpose_into(wb, wb_t);
         let rhs = self.rhs.sized(free);
-        rhs.gemv(1.0, wb_t, diff, 0.0);
+        super::workspace::gemv_into(rhs.as_mut_slice(), wb_t, diff.as_slice());
         rhs.neg_mut();
         if cholesky_in_place(lhs) {
             cholesky_solve_vec(lhs, rhs);
             let dl = self.dl.sized(k);
-            dl.gemv(1.0, basis, rhs, 0.0);
+            super::workspace::gemv_into(dl.as_mut_slice(), basis, rhs.as_slice());
             if self.dtau.len() != nv - nb {
                 self.dtau = DVector::zeros(nv - nb);
             }

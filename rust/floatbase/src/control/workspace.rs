@@ -87,6 +87,27 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     true
 }
 
+/// `y ← A x` as nalgebra's `y.gemv(1.0, A, x, 0.0)` computes it: each entry `A[i, 0] x₀`, then `+ A[i, j] x_j`
+/// in the order of j, unfused (`1 · a` is exact), so the same bits, in register blocks of rows.
+pub(crate) fn gemv_into(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    let (m, n) = a.shape();
+    assert!(y.len() == m && x.len() == n);
+    lincomb(y, a.as_slice(), m, 0, |r| x[r], n, false);
+}
+
+/// `y ← y − A x` as nalgebra's `y.gemv(-1.0, A, x, 1.0)` computes it: each entry `(−a) x + y` column by
+/// column in order, which is `y − a x` (IEEE subtraction adds the negation), so the same bits.
+pub(crate) fn gemv_sub(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    let (m, n) = a.shape();
+    assert!(y.len() == m && x.len() == n);
+    let a = a.as_slice();
+    for (j, &xj) in x.iter().enumerate() {
+        for (yi, aij) in y.iter_mut().zip(&a[j * m..(j + 1) * m]) {
+            *yi -= aij * xj;
+        }
+    }
+}
+
 /// `b ← A⁻¹ b` with the factor of [`cholesky_in_place`] (as `nalgebra::Cholesky::solve_mut`).
 pub(crate) fn cholesky_solve<S>(l: &DMatrix<f64>, b: &mut nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, S>)
 where
@@ -133,13 +154,16 @@ pub(crate) fn lincomb(out: &mut [f64], a: &[f64], stride: usize, off: usize, x: 
         out[i0..i0 + 8].copy_from_slice(&lincomb_block::<8>(a, stride, off + i0, &x, n, from_zero));
         i0 += 8;
     }
-    while i0 + 4 <= len {
+    if i0 + 4 <= len {
         out[i0..i0 + 4].copy_from_slice(&lincomb_block::<4>(a, stride, off + i0, &x, n, from_zero));
         i0 += 4;
     }
-    while i0 < len {
-        out[i0] = lincomb_block::<1>(a, stride, off + i0, &x, n, from_zero)[0];
-        i0 += 1;
+    // The last rows in one block (each entry's sum is its own, whatever the block).
+    match len - i0 {
+        3 => out[i0..].copy_from_slice(&lincomb_block::<3>(a, stride, off + i0, &x, n, from_zero)),
+        2 => out[i0..].copy_from_slice(&lincomb_block::<2>(a, stride, off + i0, &x, n, from_zero)),
+        1 => out[i0] = lincomb_block::<1>(a, stride, off + i0, &x, n, from_zero)[0],
+        _ => {}
     }
 }
 
