@@ -734,8 +734,11 @@ impl InternalForces {
         }
         let wb = self.wb.shaped(k, free);
         wb.as_mut_slice().copy_from_slice(basis.as_slice());
-        for (mut row, w) in wb.row_iter_mut().zip(weights.iter()) {
-            row *= *w;
+        // Row r scaled by its weight (column by column: the same products).
+        for col in wb.as_mut_slice().chunks_exact_mut(k) {
+            for (x, w) in col.iter_mut().zip(weights.as_slice()) {
+                *x *= *w;
+            }
         }
         let lhs = self.lhs.shaped(free, free);
         super::workspace::tr_mul_fma(basis, wb, lhs, false);
@@ -758,7 +761,7 @@ impl InternalForces {
             let cols = &jc.as_slice()[k * nb..];
             for (t, col) in self.dtau.iter_mut().zip(cols.chunks_exact(k)) {
                 let mut s = 0.0;
-                for (a, d) in col.iter().zip(dl.iter()) {
+                for (a, d) in col.iter().zip(dl.as_slice()) {
                     s += a * d;
                 }
                 *t = s;

@@ -92,7 +92,22 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 pub(crate) fn gemv_into(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
     let (m, n) = a.shape();
     assert!(y.len() == m && x.len() == n);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            unsafe { gemv_avx(y, a.as_slice(), x) };
+            return;
+        }
+    }
     lincomb(y, a.as_slice(), m, 0, |r| x[r], n, false);
+}
+
+/// [`gemv_into`]'s sums four entries a vector operation (AVX, no FMA: the same products and sums).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn gemv_avx(y: &mut [f64], a: &[f64], x: &[f64]) {
+    lincomb(y, a, y.len(), 0, |r| x[r], x.len(), false);
 }
 
 /// `y ← y − A x` as nalgebra's `y.gemv(-1.0, A, x, 1.0)` computes it: each entry `(−a) x + y` column by
@@ -280,6 +295,26 @@ fn tr_mul_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, sym
 /// column of `b`: each entry `Σ_r a[i, r] b[r, j]` summed in order, unfused), so the same bits, without
 /// the per-column call overhead.
 pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            unsafe { mul_small_avx(a, b, out) };
+            return;
+        }
+    }
+    mul_small_kernel(a, b, out);
+}
+
+/// [`mul_small`] compiled with AVX (no FMA: the same unfused products and sums, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn mul_small_avx(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    mul_small_kernel(a, b, out);
+}
+
+#[inline(always)]
+fn mul_small_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (m, n) = a.shape();
     let c = b.ncols();
     assert!(b.nrows() == n && out.shape() == (m, c));
