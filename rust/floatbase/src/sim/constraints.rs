@@ -45,10 +45,10 @@ impl Rows {
         self.joint.push(joint);
         self.start.push(self.values.len());
         let pd = p.cross(d);
-        self.values.extend(path.iter().map(|&k| {
+        for &k in path {
             let s = &data.o_s[k];
-            d.dot(&s.lin) + pd.dot(&s.ang)
-        }));
+            self.values.push(d.dot(&s.lin) + pd.dot(&s.ang));
+        }
     }
     /// The row `sign · e_k` of one coordinate of joint `joint`.
     pub fn push_coordinate(&mut self, path: &[usize], joint: usize, k: usize, sign: f64) {
@@ -59,10 +59,7 @@ impl Rows {
     /// `J_r · x`.
     pub fn dot(&self, paths: &[Vec<usize>], r: usize, x: &[f64]) -> f64 {
         let p = &paths[self.joint[r]];
-        // A path is ascending (`joint_paths`): its last coordinate bounds them all.
-        assert!(p.last().is_none_or(|&k| k < x.len()));
-        // SAFETY: every k of the path is < x.len() (asserted).
-        self.values[self.start[r]..self.start[r] + p.len()].iter().zip(p).map(|(a, &k)| a * unsafe { *x.get_unchecked(k) }).sum()
+        self.values[self.start[r]..self.start[r] + p.len()].iter().zip(p).map(|(a, &k)| a * x[k]).sum()
     }
 
     /// Turns the rows into `Z = L⁻ᵀ Jᵀ` and writes `W = Zᵀ D⁻¹ Z` into `w` (resized to `len × len`), less

@@ -676,7 +676,7 @@ impl Sim {
         compute_all_terms(model, data, &st.q, &st.v);
         let floating = model.has_floating_base();
         let h_before = if floating { momentum_from_composites(model, data, &st.v) } else { Force::zero() };
-        data.mass_factor.as_mut_slice().copy_from_slice(data.mass_matrix.as_slice());
+        data.mass_factor.copy_from(&data.mass_matrix);
         self.tau_full.iter_mut().for_each(|x| *x = 0.0);
         // Actuator i drives coordinate k = actuated[i]: its torque, and the slopes in q̇ (passive, and the
         // position drive's while unsaturated) that the step treats implicitly on M's diagonal.
