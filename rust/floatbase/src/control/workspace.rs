@@ -87,6 +87,42 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     true
 }
 
+/// `y ← A x` as nalgebra's `y.gemv(1.0, A, x, 0.0)` computes it: each entry `A[i, 0] x₀`, then `+ A[i, j] x_j`
+/// in the order of j, unfused (`1 · a` is exact), so the same bits, in register blocks of rows.
+pub(crate) fn gemv_into(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    let (m, n) = a.shape();
+    assert!(y.len() == m && x.len() == n);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            unsafe { gemv_avx(y, a.as_slice(), x) };
+            return;
+        }
+    }
+    lincomb(y, a.as_slice(), m, 0, |r| x[r], n, false);
+}
+
+/// [`gemv_into`]'s sums four entries a vector operation (AVX, no FMA: the same products and sums).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn gemv_avx(y: &mut [f64], a: &[f64], x: &[f64]) {
+    lincomb(y, a, y.len(), 0, |r| x[r], x.len(), false);
+}
+
+/// `y ← y − A x` as nalgebra's `y.gemv(-1.0, A, x, 1.0)` computes it: each entry `(−a) x + y` column by
+/// column in order, which is `y − a x` (IEEE subtraction adds the negation), so the same bits.
+pub(crate) fn gemv_sub(y: &mut [f64], a: &DMatrix<f64>, x: &[f64]) {
+    let (m, n) = a.shape();
+    assert!(y.len() == m && x.len() == n);
+    let a = a.as_slice();
+    for (j, &xj) in x.iter().enumerate() {
+        for (yi, aij) in y.iter_mut().zip(&a[j * m..(j + 1) * m]) {
+            *yi -= aij * xj;
+        }
+    }
+}
+
 /// `b ← A⁻¹ b` with the factor of [`cholesky_in_place`] (as `nalgebra::Cholesky::solve_mut`).
 pub(crate) fn cholesky_solve<S>(l: &DMatrix<f64>, b: &mut nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, S>)
 where
@@ -107,9 +143,16 @@ pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (r, c) = a.shape();
     assert_eq!(out.shape(), (c, r));
     let (a, o) = (a.as_slice(), out.as_mut_slice());
-    for (j, col) in a.chunks_exact(r.max(1)).take(c).enumerate() {
-        for (i, &x) in col.iter().enumerate() {
-            o[i * c + j] = x;
+    if r == 0 || c == 0 {
+        return;
+    }
+    // Each column of `out` (a row of `a`) is written contiguously, gathered with stride `r`.
+    for (i, orow) in o.chunks_exact_mut(c).enumerate() {
+        let ai = &a[i..];
+        assert!(ai.len() > (c - 1) * r);
+        for (j, y) in orow.iter_mut().enumerate() {
+            // SAFETY: j r ≤ (c − 1) r < ai.len() (asserted).
+            *y = unsafe { *ai.get_unchecked(j * r) };
         }
     }
 }
@@ -126,13 +169,16 @@ pub(crate) fn lincomb(out: &mut [f64], a: &[f64], stride: usize, off: usize, x: 
         out[i0..i0 + 8].copy_from_slice(&lincomb_block::<8>(a, stride, off + i0, &x, n, from_zero));
         i0 += 8;
     }
-    while i0 + 4 <= len {
+    if i0 + 4 <= len {
         out[i0..i0 + 4].copy_from_slice(&lincomb_block::<4>(a, stride, off + i0, &x, n, from_zero));
         i0 += 4;
     }
-    while i0 < len {
-        out[i0] = lincomb_block::<1>(a, stride, off + i0, &x, n, from_zero)[0];
-        i0 += 1;
+    // The last rows in one block (each entry's sum is its own, whatever the block).
+    match len - i0 {
+        3 => out[i0..].copy_from_slice(&lincomb_block::<3>(a, stride, off + i0, &x, n, from_zero)),
+        2 => out[i0..].copy_from_slice(&lincomb_block::<2>(a, stride, off + i0, &x, n, from_zero)),
+        1 => out[i0] = lincomb_block::<1>(a, stride, off + i0, &x, n, from_zero)[0],
+        _ => {}
     }
 }
 
@@ -249,6 +295,26 @@ fn tr_mul_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>, sym
 /// column of `b`: each entry `Σ_r a[i, r] b[r, j]` summed in order, unfused), so the same bits, without
 /// the per-column call overhead.
 pub(crate) fn mul_small(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            unsafe { mul_small_avx(a, b, out) };
+            return;
+        }
+    }
+    mul_small_kernel(a, b, out);
+}
+
+/// [`mul_small`] compiled with AVX (no FMA: the same unfused products and sums, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn mul_small_avx(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    mul_small_kernel(a, b, out);
+}
+
+#[inline(always)]
+fn mul_small_kernel(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let (m, n) = a.shape();
     let c = b.ncols();
     assert!(b.nrows() == n && out.shape() == (m, c));
