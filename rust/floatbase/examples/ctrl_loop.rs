@@ -1,6 +1,8 @@
 //! Loops the balance controller's tick on the standing NAO (as `benches/balance.rs`), for profiling and
-//! A/B timing: `cargo run --release --example ctrl_loop -- [ticks]` prints µs per tick in double and
-//! single support and a hash of the torques.
+//! A/B timing: `cargo run --release --example ctrl_loop -- [ticks] [double|single]` prints µs per tick in
+//! double and single support (or the one phase named) and a hash of the torques. For instruction counts,
+//! under `valgrind --tool=callgrind` with one phase, the difference of two tick counts (e.g. 2000 and 1000)
+//! over their difference is the cost of one tick.
 use floatbase::control::{BalanceController, BalanceGains, ContactSet, ControlInputs};
 use floatbase::model::nao::nao;
 use floatbase::sim::{Sim, SimOptions};
@@ -8,6 +10,7 @@ use floatbase::tasks::BalanceTask;
 
 fn main() {
     let n: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(50_000);
+    let only = std::env::args().nth(2);
     let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
     sim.reset_standing().unwrap();
     let model = sim.model().clone();
@@ -17,6 +20,9 @@ fn main() {
     let mut line = String::new();
     let mut h: u64 = 0xcbf29ce484222325;
     for (name, t) in [("double", 1.0), ("single", 6.0)] {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
         let (_, targets, flags) = task.targets(&model, t, &ctrl.ik.q_des.clone());
         let inputs = ControlInputs::new(&targets, &flags, 1e-3);
         for _ in 0..200 {
