@@ -17,14 +17,13 @@ import numpy as np
 import pytest
 
 import floatbase as fb
+from floatbase.balance import NOMINAL_ROBOT
 from floatbase.envs import ENV_IDS, NaoEnv
 from env_modes import MODE_KWARGS, MODES, action_dim
 
 #: Nothing random in the simulated robot or its sensors: the env with residual_scale=0 is the analytic
 #: controller on the nominal NAO.
-EXACT = dict(residual_scale=0.0, mass_randomization=0.0, com_randomization=0.0, friction=0.8,
-             motor_strength=1.0, latency=0, gyro_noise=0.0, accelerometer_noise=0.0, encoder_noise=0.0,
-             encoder_velocity_noise=0.0, fsr_noise=0.0)
+EXACT = dict(residual_scale=0.0, **NOMINAL_ROBOT)
 
 
 def actions(env, n, seed=0):

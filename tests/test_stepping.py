@@ -7,6 +7,7 @@ import math
 import pytest
 
 import floatbase as fb
+from floatbase.balance import NOMINAL_ROBOT
 
 
 def test_a_backward_push_is_survived_only_with_stepping():
@@ -46,9 +47,7 @@ def test_bad_stepping_values_raise_a_named_error(call, error, match):
 # ---------------------------------------------------------------------------------------------------------
 
 #: Nothing random: the env with residual_scale=0 is the analytic law on the nominal robot, as the push trials.
-EXACT = dict(residual_scale=0.0, mass_randomization=0.0, com_randomization=0.0, friction=0.8, motor_strength=1.0,
-             latency=0, gyro_noise=0.0, accelerometer_noise=0.0, encoder_noise=0.0, encoder_velocity_noise=0.0,
-             fsr_noise=0.0)
+EXACT = dict(residual_scale=0.0, **NOMINAL_ROBOT)
 
 
 def pushed_episode(stepping: bool, drive: str, impulse: float, degrees: float) -> tuple[bool, int]:

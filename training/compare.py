@@ -84,6 +84,7 @@ DEFAULT_SUITES = tuple(SUITES)
 CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["learned"]))
 CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}
 SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"])}
+LAWS = frozenset(s["analytic"][0] for s in SUITES.values())  # the analytic laws: no seeds, no gain
 LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (torque) PPO",
           "residual_cog": "residual (COG) PPO",
           "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
@@ -176,7 +177,7 @@ def lip_ankle_bounds(directions: int = 360) -> dict[str, dict[str, float]]:
     for stance, at in (("double", 1.0), ("single", 6.0)):
         i = int(np.argmin(np.abs(t - at)))
         com, poly = np.asarray(samples["com"][i], float), np.asarray(samples["support"][i], float)
-        omega = float(np.sqrt(9.81 / com[2]))
+        omega = float(np.sqrt(np.linalg.norm(model.gravity) / com[2]))
         d = np.array([_ray_to_edge(poly, com[:2], 2 * np.pi * k / directions) for k in range(directions)])
         p = model.total_mass * omega * d
         out[stance] = {"median": float(np.median(p)), "mean": float(p.mean()), "min": float(p.min()),
@@ -393,7 +394,7 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             wall = round(time.time() - t0, 1)
             run["eval_wall_s"].setdefault(stance, {})[name] = wall
             report["results"][stance][name] = row
-            if name != SUITES[SUITE_OF[name]]["analytic"][0]:
+            if name not in LAWS:
                 report["policies"][f"{stance}/{name}"] = [
                     {k: p.info.get(k) for k in ("name", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed")}
                     for p in seeds]
@@ -496,7 +497,7 @@ def headline(report: dict[str, Any]) -> str:
     for stance, rows in report["results"].items():
         cells = report["protocol"][stance]["cells"]
         for name, r in rows.items():
-            law = name == SUITES[r["suite"]]["analytic"][0]
+            law = name in LAWS
             i50 = _ci(r["impulse_50_episodes"], "value") if law else _ci(r["impulse_50"], "iqm")
             gain = "" if law else _ci(r["gain"], "gain", "{:+.0f}", 100) + " %"
             poi = "" if law else f"{r['probability_of_improvement']['p']:.2f}"
