@@ -267,3 +267,45 @@ def test_a_saved_episode_branches_into_push_trials_bit_for_bit(drive):
     core.clear_saved()
     with pytest.raises(ValueError, match="no saved environment 0"):
         core.restore(0, 0)
+
+
+def test_stepping_some_sub_envs_leaves_the_others_and_changes_no_trajectory():
+    """`step(actions, env_ids)` (EnvPool's `env_id`) steps only those sub-envs, rows in `env_ids` order:
+    each one's trajectory, autoreset included, is bit for bit the one stepping every sub-env gives, and
+    the sub-envs left out do not move; bad `env_ids` are named errors."""
+    n, steps = 4, 160
+    full = make_vec("floatbase/NaoOneLeg-v2", n, num_threads=2, max_episode_steps=45).core
+    some = make_vec("floatbase/NaoOneLeg-v2", n, num_threads=2, max_episode_steps=45).core
+    dim = full.action_dim
+    acts = np.random.default_rng(3).uniform(-1, 1, (steps, n, dim)).astype(np.float32)
+    full.reset(seed=11)
+    some.reset(seed=11)
+    # Sub-env 0 steps every time, 1 every other step, 2 every third step, 3 never; each meets its own k-th
+    # action row on its k-th step, as the full vector env's sub-envs do.
+    runs_full = [[] for _ in range(n)]
+    for k in range(steps):
+        obs, rew, term, trunc, info = full.step(acts[k])
+        for i in range(n):
+            runs_full[i].append((obs[i].tobytes(), rew[i], term[i], trunc[i], sorted(info[i].items())[:3]))
+    runs_some = [[] for _ in range(n)]
+    count = [0] * n
+    frozen = some.observations()[3].tobytes()
+    for k in range(steps):
+        ids = [i for i, every in ((0, 1), (1, 2), (2, 3)) if k % every == 0][::-1]  # not in index order
+        obs, rew, term, trunc, info = some.step(np.stack([acts[count[i], i] for i in ids]), env_ids=ids)
+        assert obs.shape == (len(ids), full.observation_dim) and len(info) == len(ids)
+        for r, i in enumerate(ids):
+            runs_some[i].append((obs[r].tobytes(), rew[r], term[r], trunc[r], sorted(info[r].items())[:3]))
+            count[i] += 1
+    for i in range(3):
+        assert runs_some[i] == runs_full[i][:count[i]], f"sub-env {i}"
+    assert count[0] == steps and sum(t for _, _, _, t, _ in runs_full[0]) >= 3, "the run should cross autoresets"
+    assert some.observations()[3].tobytes() == frozen
+    with pytest.raises(ValueError, match="distinct"):
+        some.step(np.zeros((2, dim), np.float32), env_ids=[1, 1])
+    with pytest.raises(IndexError, match="out of range"):
+        some.step(np.zeros((1, dim), np.float32), env_ids=[4])
+    with pytest.raises(ValueError, match=r"shape \(2, "):
+        some.step(np.zeros((3, dim), np.float32), env_ids=[0, 1])
+    with pytest.raises(ValueError, match="env_ids"):
+        some.step(np.zeros((1, dim), np.float32), env_ids="0")

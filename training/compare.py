@@ -239,22 +239,24 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
         def start(i):
             j = next(queue, None)
             job[i] = j
-            if j is None:
-                obs[i] = core.reset_one(i, seed=0, pushes=[])  # idle until the others end
-                return
-            obs[i], acc[i] = begin(i, j)
-            stop[i] = j["stop"]
+            if j is not None:  # else the slot idles (is not stepped) until the others end
+                obs[i], acc[i] = begin(i, j)
+                stop[i] = j["stop"]
 
         for i in range(slots):
             start(i)
-        while any(j is not None for j in job):
-            obs[:], rewards, terminated, truncated, infos = core.step(policy.act(obs))
-            for i in range(slots):
-                if job[i] is None:
-                    continue
-                acc[i] += (rewards[i], -infos[i]["reward_effort"] / 0.01, 1)
-                if terminated[i] or truncated[i] or acc[i, 2] >= stop[i]:
-                    finish(job[i], bool(terminated[i]), acc[i].copy())
+        while True:
+            active = [i for i in range(slots) if job[i] is not None]
+            if not active:
+                break
+            # The policy sees every slot (idle ones hold their last observation): its batch, and so each
+            # row's floating-point result, is the same however many slots are busy.
+            actions = policy.act(obs)[active]
+            obs[active], rewards, terminated, truncated, infos = core.step(actions, env_ids=active)
+            for k, i in enumerate(active):
+                acc[i] += (rewards[k], -infos[k]["reward_effort"] / 0.01, 1)
+                if terminated[k] or truncated[k] or acc[i, 2] >= stop[i]:
+                    finish(job[i], bool(terminated[k]), acc[i].copy())
                     start(i)
 
     # Every episode of a cell is the same until its push: each cell's trunk (no push) runs once up to the

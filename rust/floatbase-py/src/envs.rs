@@ -449,7 +449,8 @@ impl NaoEnvCore {
 ///
 /// `reset(seed=None, pushes=None)` seeds environment `i` with `seed + i`; `step(actions)` takes `(N,
 /// action_dim)` and returns `(observations (N, obs_dim) float32, rewards (N,) float64, terminated (N,),
-/// truncated (N,), infos)` with `infos` a list of per-environment dicts. `reset_done()` resets at once the
+/// truncated (N,), infos)` with `infos` a list of per-environment dicts; `step(actions, env_ids)` steps only
+/// those environments (EnvPool's `env_id`). `reset_done()` resets at once the
 /// environments whose episode just ended (same-step autoreset, for Stable-Baselines3). The GIL is
 /// released during `reset`, `step` and `reset_done`.
 #[pyclass(module = "floatbase._floatbase", name = "VecEnvCore")]
@@ -598,23 +599,57 @@ impl VecEnvCore {
 
     /// One step of every environment with its row of `actions` (`(N, action_dim)`, real, finite, clipped to
     /// [−1, 1]); an environment whose episode ended at the previous step is reset instead (its info is
-    /// empty). Returns `(observations, rewards, terminated, truncated, infos)`.
-    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
+    /// empty). Returns `(observations, rewards, terminated, truncated, infos)`. With `env_ids` (distinct
+    /// indices, as EnvPool's `step(action, env_id)`), only those environments step, row `k` of `actions`
+    /// (`(len(env_ids), action_dim)`) going to `env_ids[k]`; the others stay as they are, and the results
+    /// are theirs, in `env_ids` order. An environment's trajectory is the same whichever others step.
+    #[pyo3(signature = (actions, env_ids = None))]
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>, env_ids: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.vec.len();
-        let a = actions_arg(actions, "actions", &[n, self.vec.envs[0].action_dim()])?;
-        let resetting: Vec<bool> = self.vec.pending_resets();
+        let ids: Vec<usize> = match env_ids {
+            None => (0..n).collect(),
+            Some(o) if o.is_none() => (0..n).collect(),
+            Some(o) => {
+                if o.is_instance_of::<pyo3::types::PyString>() {
+                    return Err(PyValueError::new_err("env_ids must be a sequence of environment indices (int)"));
+                }
+                let raw: Vec<i64> = o.extract().map_err(|_| PyValueError::new_err("env_ids must be a sequence of environment indices (int)"))?;
+                let mut seen = vec![false; n];
+                let mut ids = Vec::with_capacity(raw.len());
+                for i in raw {
+                    let i = self.index(i)?;
+                    if std::mem::replace(&mut seen[i], true) {
+                        return Err(PyValueError::new_err(format!("env_ids must be distinct: {i} appears twice")));
+                    }
+                    ids.push(i);
+                }
+                ids
+            }
+        };
+        let a = actions_arg(actions, "actions", &[ids.len(), self.vec.envs[0].action_dim()])?;
+        let pending = self.vec.pending_resets();
+        let resetting: Vec<bool> = ids.iter().map(|&i| pending[i]).collect();
         let vec = &mut self.vec;
-        let outs = py.detach(|| catch_unwind(AssertUnwindSafe(|| vec.step(&a)))).map_err(internal)?.map_err(PyValueError::new_err)?;
-        let obs = self.observations_out(py)?;
+        let all = env_ids.is_none_or(|o| o.is_none());
+        let outs = py
+            .detach(|| catch_unwind(AssertUnwindSafe(|| if all { vec.step(&a) } else { vec.step_some(&ids, &a) })))
+            .map_err(internal)?
+            .map_err(PyValueError::new_err)?;
+        let d = self.low.len();
+        let mut obs = vec![0.0f32; ids.len() * d];
+        for (k, &i) in ids.iter().enumerate() {
+            clip_into(&mut obs[k * d..(k + 1) * d], self.vec.envs[i].observation(), &self.low, &self.high);
+        }
+        let obs = matrix_f32(py, &obs, ids.len(), d)?;
         let rewards: Vec<f64> = outs.iter().map(|o| o.reward).collect();
         let terminated: Vec<bool> = outs.iter().map(|o| o.terminated).collect();
         let truncated: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
         let infos = PyList::empty(py);
-        for (i, o) in outs.iter().enumerate() {
-            if resetting[i] {
+        for (k, o) in outs.iter().enumerate() {
+            if resetting[k] {
                 infos.append(PyDict::new(py))?;
             } else {
-                infos.append(info_dict(py, o, self.vec.envs[i].sim().time())?)?;
+                infos.append(info_dict(py, o, self.vec.envs[ids[k]].sim().time())?)?;
             }
         }
         PyTuple::new(

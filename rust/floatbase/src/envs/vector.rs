@@ -68,6 +68,38 @@ impl VecEnv {
         results.into_iter().collect()
     }
 
+    /// Steps only the sub-environments `ids` (distinct indices), row `k` of `actions` (`ids.len() ×
+    /// action_dim`) going to `ids[k]`, as EnvPool's `step(action, env_id)` does; the others do not move.
+    /// Returns the outcomes in `ids` order. Each sub-environment's trajectory is the same whichever others
+    /// step beside it.
+    pub fn step_some(&mut self, ids: &[usize], actions: &[f32]) -> Result<Vec<StepOutcome>, String> {
+        let dim = self.envs[0].action_dim();
+        let n = self.envs.len();
+        if actions.len() != dim * ids.len() {
+            return Err(format!("actions must have shape ({}, {dim}), got {} numbers", ids.len(), actions.len()));
+        }
+        let mut slots: Vec<Option<&mut NaoEnv>> = self.envs.iter_mut().map(Some).collect();
+        let mut chosen: Vec<&mut NaoEnv> = Vec::with_capacity(ids.len());
+        for &i in ids {
+            let slot = slots.get_mut(i).ok_or_else(|| format!("sub-environment index {i} out of range for {n} environments"))?;
+            chosen.push(slot.take().ok_or_else(|| format!("env_ids must be distinct: {i} appears twice"))?);
+        }
+        let results: Vec<Result<StepOutcome, String>> = self.pool.install(|| {
+            chosen
+                .into_par_iter()
+                .zip(actions.par_chunks(dim))
+                .map(|(env, a)| {
+                    if env.is_done() {
+                        env.reset(None, None)?;
+                        return Ok(StepOutcome::default());
+                    }
+                    env.step(a)
+                })
+                .collect()
+        });
+        results.into_iter().collect()
+    }
+
     /// Resets sub-environment `i` now (seeded when `seed` is given, else continuing its stream; `pushes`
     /// as in [`NaoEnv::reset`]) and cancels its pending next-step reset.
     pub fn reset_one(&mut self, i: usize, seed: Option<u64>, pushes: Option<Vec<super::ScriptedPush>>) -> Result<(), String> {
