@@ -123,7 +123,9 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     expect, _ = policy.model.predict(manual, deterministic=True)
     a = policy.act(obs)
     assert a.shape == env.action_space.shape and a.dtype == np.float32 and np.array_equal(a, expect)
-    assert policy.act(np.stack([obs, obs])).shape == (2,) + env.action_space.shape
+    batch = np.stack([obs, obs + 0.1, obs - 0.3])  # act() is SB3's predict, bit for bit, on a batch too
+    expect, _ = policy.model.predict(policy.normalize(batch), deterministic=True)
+    assert policy.act(batch).shape == (3,) + env.action_space.shape and policy.act(batch).tobytes() == expect.tobytes()
     with pytest.raises(ValueError, match="obs must have shape"):
         policy.act(obs[:-1])
     with pytest.raises(ValueError, match="NaN"):
@@ -146,6 +148,8 @@ def test_sac_trains_and_exports_a_loadable_policy(tmp_path):
     obs, _ = env.reset(seed=1)
     a = policy.act(obs)
     assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1)
+    expect, _ = policy.model.predict(policy.normalize(obs), deterministic=True)  # squashed, as SB3's predict
+    assert a.tobytes() == np.asarray(expect, np.float32).tobytes()
     assert "replay_buffer" not in __import__("zipfile").ZipFile(out / "model.zip").namelist()
 
 
@@ -242,11 +246,12 @@ def test_shipped_checkpoints_load_and_match_their_configs(name):
 
 
 def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_aside(tmp_path):
-    """Reproducing the results leaves the tracked files byte for byte as they were: every run-dependent
-    figure (wall times, the machine) goes to the untracked run.json."""
+    """Reproducing the results leaves the tracked files byte for byte as they were, in one process on two
+    Rust threads as in two worker processes on one each: every run-dependent figure (wall times, the
+    machine) goes to the untracked run.json."""
     outs = [tmp_path / "a", tmp_path / "b"]
-    for out in outs:
-        compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=1, stances=("double",),
+    for out, jobs, threads in zip(outs, (1, 2), (2, 1)):
+        compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=threads, jobs=jobs, stances=("double",),
                         suites=("position",))
     tracked = ("comparison.json", "comparison.md", "survival.png", "learning_curves.png")
     for name in tracked:

@@ -20,7 +20,8 @@ end + duration + watch). Every controller and every seed of a learned one meets 
 random numbers). A cell's episodes are the same until the push, so each cell's trunk runs once up to just
 before the push time, is saved whole (`VecEnvCore.save`) and branches into its episodes
 (`VecEnvCore.restore` with the push as the rest of the schedule): bit for bit the whole episodes
-(tested), 3.9x faster on the one-foot protocol.
+(tested), 3.9x faster on the one-foot protocol. A sub-env with no episode left to run is not stepped
+(`VecEnvCore.step(actions, env_ids)`), and the evaluations run in one process per core.
 
 Reported per stance and controller: the episodes lost with no push (robustness to model error, apart
 from push recovery); the success rate per impulse with 95 % bootstrap intervals; the 50 % impulse (where
@@ -367,34 +368,81 @@ def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[st
     return out
 
 
-def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = None,
-            stances=tuple(STANCES), suites=DEFAULT_SUITES) -> dict[str, Any]:
+def _worker_init() -> None:
     import torch
 
-    # The policies' small MLPs on one thread: the cores step the vector env (a second torch thread only
-    # contends with them: a one-foot protocol slice took 11.95 s with two, 8.89 s with one).
-    torch.set_num_threads(1)
+    torch.set_num_threads(1)  # the policies' small MLPs: a second thread only contends with the sim's
+
+
+def _evaluate(job: dict[str, Any]) -> dict[str, Any]:
+    """One controller (one seed) through one stance's protocol, in a worker process."""
+    t0 = time.time()
+    if job["policy"] is None:
+        policy = AnalyticPolicy(job["env_id"], job["law_kwargs"])
+    else:
+        from policies import load_policy
+
+        policy = load_policy(job["policy"])
+    survived, returns, effort = run_protocol(policy, job["env_id"], job["protocol"], job["threads"])
+    return {"survived": survived, "returns": returns, "effort": effort, "wall": time.time() - t0}
+
+
+def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = 1,
+            stances=tuple(STANCES), suites=DEFAULT_SUITES, jobs: int | None = None) -> dict[str, Any]:
+    """`jobs` evaluations (one controller's seed through one stance's protocol) at a time, each in its own
+    process with `num_threads` Rust threads (default: as many processes as cores, one thread each: the
+    cores stay busy while a process runs its policy's forward pass, and no step waits for the slowest of
+    a few sub-envs; the one-foot torque suite took 111 s instead of 140 s in one process on two threads,
+    idle 2-core machine). The figures do not depend on either (tested)."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    _worker_init()
+    jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
     bounds = lip_ankle_bounds()
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
-    run: dict[str, Any] = {"eval_wall_s": {}}  # what this run took: written beside, untracked
+    run: dict[str, Any] = {"eval_wall_s": {}, "jobs": jobs}  # what this run took: written beside, untracked
     start = time.time()
-    for si, stance in enumerate(stances):
+    # Every evaluation of every stance, queued at once, the longer protocol's first (the run ends on short ones).
+    ctrl = {stance: controllers(stance, checkpoints, suites) for stance in stances}
+    plan = [{"stance": stance, "name": name, "seed_index": k, "env_id": eid, "protocol": protos[stance],
+             "threads": num_threads, "law_kwargs": policy.env_kwargs if name in LAWS else None,
+             "policy": None if name in LAWS else str(policy.directory)}
+            for stance in stances for name, (eid, seeds) in ctrl[stance].items() for k, policy in enumerate(seeds)]
+    plan.sort(key=lambda j: -protos[j["stance"]].max_episode_steps(1.0))  # stable: seeds stay in order
+    done: dict[tuple[str, str], dict[int, dict[str, Any]]] = {}
+    pool = None if jobs == 1 else cf.ProcessPoolExecutor(jobs, mp.get_context("spawn"), initializer=_worker_init)
+    try:
+        if pool is None:
+            finished = ((j, _evaluate(j)) for j in plan)
+        else:
+            futures = {pool.submit(_evaluate, j): j for j in plan}
+            finished = ((futures[f], f.result()) for f in cf.as_completed(futures))
+        for j, res in finished:
+            stance, name = j["stance"], j["name"]
+            seeds = done.setdefault((stance, name), {})
+            seeds[j["seed_index"]] = res
+            if len(seeds) == len(ctrl[stance][name][1]):
+                wall = sum(r["wall"] for r in seeds.values())
+                run["eval_wall_s"].setdefault(stance, {})[name] = round(wall, 1)
+                print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} evaluated: {len(seeds)} seed(s) in "
+                      f"{wall:.0f} s  ({time.time() - start:.0f} s into the run)", flush=True)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    for stance in stances:
+        si = list(STANCES).index(stance)  # the bootstrap's seeds follow the stance, not its place in this run
         proto = protos[stance]
         report["protocol"][stance] = {"env_ids": {s: env_id(stance, s) for s in suites_of(stance, suites)},
                                       **proto.describe(), "lip_ankle_bound": bounds[stance]}
         report["results"][stance] = {}
         raw: dict[str, list[dict[str, np.ndarray]]] = {}
-        for ci, (name, (eid, seeds)) in enumerate(controllers(stance, checkpoints, suites).items()):
-            t0 = time.time()
-            raw[name] = []
-            for policy in seeds:
-                survived, returns, effort = run_protocol(policy, eid, proto, num_threads)
-                raw[name].append({"survived": survived, "returns": returns, "effort": effort})
+        for name, (eid, seeds) in ctrl[stance].items():
+            by_seed = done[(stance, name)]
+            raw[name] = [{k: by_seed[i][k] for k in ("survived", "returns", "effort")} for i in sorted(by_seed)]
             row = {"suite": SUITE_OF[name], "env_id": eid, **analyse(raw[name], proto, seed=1000 * si + CONTROLLERS.index(name))}
-            wall = round(time.time() - t0, 1)
-            run["eval_wall_s"].setdefault(stance, {})[name] = wall
             report["results"][stance][name] = row
             if name not in LAWS:
                 report["policies"][f"{stance}/{name}"] = [
@@ -403,7 +451,7 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             i50 = row["impulse_50"]
             print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} 50 % impulse {i50['iqm']:5.2f} N·s "
                   f"[{i50['low']:.2f}, {i50['high']:.2f}] over {row['seeds']} seed(s)  lost with no push "
-                  f"{row['no_push_lost']}  ({wall:.0f} s)", flush=True)
+                  f"{row['no_push_lost']}", flush=True)
         results = report["results"][stance]
         for name, row in results.items():
             suite = SUITES[row["suite"]]
@@ -608,7 +656,9 @@ def main(argv=None) -> None:
     p.add_argument("--stance", choices=tuple(STANCES), action="append", help="only this stance (repeatable)")
     p.add_argument("--suite", choices=tuple(SUITES), action="append",
                    help="this suite of controllers (repeatable; default: all)")
-    p.add_argument("--threads", type=int, default=None, help="Rust threads of the vector env (default: all cores)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="evaluations run at once, each in its own process (default: one per core)")
+    p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
     a = p.parse_args(argv)
     if a.retrain:
         import sweep
@@ -616,7 +666,10 @@ def main(argv=None) -> None:
         start = time.time()
         sweep.main(["--shipped", "--seeds", "0-4", "--out", a.checkpoints])
         print(f"[compare] retrained the shipped settings in {(time.time() - start) / 60:.1f} min", flush=True)
-    compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads,
+    for flag, v in (("--jobs", a.jobs), ("--threads", a.threads)):
+        if v is not None and v < 1:
+            p.error(f"{flag} must be at least 1, got {v}")
+    compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads, jobs=a.jobs,
             stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else DEFAULT_SUITES)
 
 

@@ -54,6 +54,11 @@ class Policy:
         self.env_kwargs: dict[str, Any] = dict(meta["env_kwargs"])
         self.algorithm: str = meta["algorithm"]
         self.model = getattr(stable_baselines3, self.algorithm).load(model_path, device="cpu")
+        self.model.policy.set_training_mode(False)
+        import torch
+
+        self._torch = torch
+        self._low, self._high = self.model.action_space.low, self.model.action_space.high
         self._mean = np.asarray(norm["mean"], np.float64)
         self._std = np.sqrt(np.asarray(norm["var"], np.float64) + float(norm["epsilon"]))
         self._clip = float(norm["clip_obs"])
@@ -75,8 +80,19 @@ class Policy:
             raise ValueError(f"obs must have shape ({self.observation_dim},) or (n, {self.observation_dim}), got {obs.shape}")
         if not np.isfinite(obs).all():
             raise ValueError("obs contains NaN or inf")
-        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
-        return np.asarray(action, np.float32)
+        # What SB3's `predict(obs, deterministic=True)` computes, without its per-call checks and mode
+        # switches (a sixth of the comparison's wall time with the vector env on two threads): the same
+        # forward pass, then the squashing or clipping to the action space.
+        policy = self.model.policy
+        batch = obs.reshape(-1, self.observation_dim)
+        with self._torch.inference_mode():
+            action = policy._predict(self._torch.as_tensor(self.normalize(batch)), deterministic=True).numpy()
+        action = action.reshape(-1, self.action_dim)
+        if policy.squash_output:
+            action = policy.unscale_action(action)
+        else:
+            action = np.clip(action, self._low, self._high)
+        return np.asarray(action.reshape(obs.shape[:-1] + (self.action_dim,)), np.float32)
 
     def __repr__(self) -> str:
         return f"Policy({self.name!r}: {self.algorithm} on {self.env_id} {self.env_kwargs})"
