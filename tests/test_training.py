@@ -324,3 +324,26 @@ def test_the_lip_ankle_bound_is_the_largest_impulse_the_pendulum_captures_with_i
         assert final_offset(0.98 * b["min"]) < d and final_offset(1.02 * b["min"]) > d
         assert b["min"] <= b["median"] <= b["max"]
     assert bounds["single"]["median"] < bounds["double"]["median"]  # one sole is a smaller polygon
+
+
+def test_the_training_trend_tells_a_rising_curve_from_a_flat_one(tmp_path):
+    """training_trend: per seed, the change of the training return over the budget's last fifth against
+    the fifth before; a curve rising 1 % per 10 % of the budget gives about +2 % with an interval above 0,
+    a flat one (noise only) an interval around 0."""
+    rng = np.random.default_rng(0)
+    t = np.linspace(4096, 1_000_000, 200)
+    for setting, slope in (("one_leg_target_ppo", 0.1), ("one_leg_pose_ppo", 0.0)):
+        for k in range(5):
+            d = tmp_path / setting / f"seed{k}"
+            d.mkdir(parents=True)
+            (d / "model.zip").write_bytes(b"")
+            r = 500 * (1 + slope * t / 1e6) + rng.normal(0, 2, t.size)
+            curve = [{"timesteps": float(a), "mean_return": float(b), "mean_length": 400.0} for a, b in zip(t, r)]
+            (d / "policy.json").write_text(json.dumps({"total_timesteps": 1_000_000, "training_curve": curve}))
+    trend = compare.training_trend(tmp_path)
+    assert set(trend) == {"one_leg_target_ppo", "one_leg_pose_ppo"}
+    rising, flat = trend["one_leg_target_ppo"], trend["one_leg_pose_ppo"]
+    # 500 (1 + 0.1 x 0.9) against 500 (1 + 0.1 x 0.7): +1.8 %.
+    assert rising["change"]["low"] > 0 and abs(rising["change"]["value"] - 0.2 / 10.7) < 0.002
+    assert rising["rising_seeds"] == 5 and rising["seeds"] == 5
+    assert flat["change"]["low"] < 0 < flat["change"]["high"] and abs(flat["change"]["value"]) < 0.002

@@ -475,6 +475,7 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
                 mine = outcome_matrix(r["survived"], proto)
                 lost += int((law_ok[0] & ~mine[0]).sum() + (law_ok[1][:, 0] & ~mine[1][:, 0]).sum())
             row["loses_where_the_law_survives"] = lost
+    report["training_trend"] = training_trend(checkpoints)
     run["wall_s"] = round(time.time() - start, 1)
     run["machine"] = {"platform": platform.platform(), "processor": platform.processor(), "cpus": os.cpu_count(),
                       "python": platform.python_version(), "threads": num_threads}
@@ -534,6 +535,19 @@ def markdown(report: dict[str, Any]) -> str:
     lines.append("Success rate (%) per torso impulse (N·s, 0.1 s push) with its 95 % bootstrap interval over the "
                  "(seed, cell) units; torque effort: mean (τ/τ_max)² over joints and 1 kHz steps; intervals over "
                  "seeds are degenerate with one seed.")
+    trend = report.get("training_trend")
+    if trend:
+        f = next(iter(trend.values()))["fraction"]
+        lines.append("")
+        lines.append(f"**Do the training curves still rise?** The mean training return over the last "
+                     f"{100 * f:.0f} % of the budget against the {100 * f:.0f} % before it, per seed; mean over seeds "
+                     f"[95 % bootstrap CI]:\n")
+        lines.append("| setting | seeds | training return at the end | change over the last "
+                     f"{100 * f:.0f} % (%) [95 % CI] | seeds rising |")
+        lines.append("|---" * 5 + "|")
+        for name, t in trend.items():
+            lines.append(f"| `{name}` | {t['seeds']} | {t['final_return']:.0f} | {_ci(t['change'], 'value', '{:+.1f}', 100)} "
+                         f"| {t['rising_seeds']} of {t['seeds']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -600,6 +614,40 @@ def _curves_over_seeds(infos: list[dict], key: str, field: str):
     boot = np.stack([ys[rng.integers(0, len(ys), len(ys))].mean(axis=0) for _ in range(1000)])
     lo, hi = np.percentile(boot, [2.5, 97.5], axis=0)
     return grid, ys.mean(axis=0), lo, hi
+
+
+def training_trend(checkpoints: Path, fraction: float = 0.2) -> dict[str, dict[str, Any]]:
+    """Per shipped learned setting with checkpoints: does its training curve still rise at the end of the
+    budget? Per seed, the relative change of the mean training return (last 100 episodes, after each
+    rollout) from the `fraction` of the budget before the last one to the last; its mean over seeds with a
+    95 % bootstrap interval (seeds resampled). An interval above 0 says: train longer."""
+    out = {}
+    for stance in STANCES:
+        for c, pattern in CHECKPOINT.items():
+            name = pattern.format(STANCES[stance][1])
+            dirs = seed_directories(checkpoints / name)
+            if name in out or not dirs:
+                continue
+            changes, last = [], []
+            for d in dirs:
+                info = json.loads((d / "policy.json").read_text())
+                t = np.array([e["timesteps"] for e in info.get("training_curve", [])], float)
+                r = np.array([e["mean_return"] for e in info.get("training_curve", [])], float)
+                if len(t) < 10:
+                    continue
+                end = float(info["total_timesteps"])
+                prev = r[(t >= (1 - 2 * fraction) * end) & (t < (1 - fraction) * end)]
+                tail = r[t >= (1 - fraction) * end]
+                if len(prev) and len(tail):
+                    changes.append(tail.mean() / prev.mean() - 1.0)
+                    last.append(tail.mean())
+            if not changes:
+                continue
+            ci = stats.bootstrap_statistic(np.array(changes)[:, None], lambda u: float(u.mean()),
+                                           seed=5000 + sorted(CHECKPOINT).index(c))
+            out[name] = {"seeds": len(changes), "final_return": float(np.mean(last)), "change": ci,
+                         "rising_seeds": int(sum(x > 0 for x in changes)), "fraction": fraction}
+    return out
 
 
 def plot_learning_curves(checkpoints: Path, path: Path) -> None:
