@@ -9,6 +9,7 @@ pub mod cog_ik;
 pub mod contacts;
 pub mod householder;
 pub mod inverse_dynamics;
+pub mod min_jerk;
 pub mod osc;
 pub(crate) mod workspace;
 
@@ -16,6 +17,7 @@ pub use balance::{BalanceController, BalanceGains, BalanceTargets, ControlError,
 pub use cog_ik::{CogIk, FrameRow, JointRow};
 pub use contacts::ContactSet;
 pub use actuation::Reduction;
+pub use min_jerk::min_jerk;
 pub use inverse_dynamics::{distribute_internal_forces, force_law, project_consistent, project_keeping_couplings, qr_law, ContactQr, IdSolution};
 pub mod stepping;
 pub use stepping::{SteppingLaw, SteppingParams, StepRecord};

@@ -21,6 +21,7 @@ use super::{BalanceController, BalanceTargets};
 use crate::algorithms::{com_jacobian, forward_kinematics, update_frame_placements};
 use crate::model::Shape;
 use crate::model::{Data, Model, ModelError};
+use crate::spatial::polygon::{hull_of as convex_hull, nearest_point, signed_distance};
 use crate::spatial::{Mat3, Vec3, SE3};
 use nalgebra::Vector2;
 
@@ -60,88 +61,6 @@ pub fn quintic_to_rest(x0: f64, v0: f64, x1: f64, duration: f64, t: f64) -> (f64
     let x = x0 + v0 * t + a3 * t.powi(3) + a4 * t.powi(4) + a5 * t.powi(5);
     let v = v0 + 3.0 * a3 * t * t + 4.0 * a4 * t.powi(3) + 5.0 * a5 * t.powi(4);
     (x, v)
-}
-
-/// Convex hull (counter-clockwise) of points in the plane (Andrew's monotone chain).
-pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
-    let mut p: Vec<Vec2> = points.to_vec();
-    p.sort_by(|a, b| a.x.partial_cmp(&b.x).unwrap().then(a.y.partial_cmp(&b.y).unwrap()));
-    if p.len() < 3 {
-        return p;
-    }
-    let cross = |o: &Vec2, a: &Vec2, b: &Vec2| (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
-    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
-        for q in iter {
-            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(*q);
-        }
-        hull.pop();
-    }
-    hull
-}
-
-fn nearest_on_segment(a: &Vec2, b: &Vec2, p: &Vec2) -> Vec2 {
-    let ab = b - a;
-    let s = ((p - a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
-    a + ab * s
-}
-
-/// Signed distance of `p` to the convex CCW polygon: positive outside, negative inside.
-pub fn signed_distance(poly: &[Vec2], p: &Vec2) -> f64 {
-    let n = poly.len();
-    let mut inside = n >= 3;
-    let mut dmin = f64::INFINITY;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        let e = b - a;
-        if e.x * (p.y - a.y) - e.y * (p.x - a.x) < 0.0 {
-            inside = false;
-        }
-        dmin = dmin.min((nearest_on_segment(&a, &b, p) - p).norm());
-    }
-    if inside {
-        -dmin
-    } else {
-        dmin
-    }
-}
-
-/// The point of the convex polygon nearest to `p` (`p` itself if inside).
-pub fn nearest_point(poly: &[Vec2], p: &Vec2) -> Vec2 {
-    if signed_distance(poly, p) <= 0.0 {
-        return *p;
-    }
-    let n = poly.len();
-    let mut best = poly[0];
-    for i in 0..n {
-        let q = nearest_on_segment(&poly[i], &poly[(i + 1) % n], p);
-        if (q - p).norm() < (best - p).norm() {
-            best = q;
-        }
-    }
-    best
-}
-
-/// Whether two convex polygons overlap (separating axis test).
-pub fn polygons_overlap(a: &[Vec2], b: &[Vec2]) -> bool {
-    for poly in [a, b] {
-        for i in 0..poly.len() {
-            let e = poly[(i + 1) % poly.len()] - poly[i];
-            let axis = Vec2::new(-e.y, e.x);
-            let proj = |s: &[Vec2]| s.iter().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
-            let (a0, a1) = proj(a);
-            let (b0, b1) = proj(b);
-            if a1 < b0 || b1 < a0 {
-                return false;
-            }
-        }
-    }
-    true
 }
 
 /// The yaw-only part of a rotation (a level sole with the same heading).
@@ -677,7 +596,7 @@ impl SteppingLaw {
                 let mut position = Vec3::zeros();
                 let mut velocity = Vec3::zeros();
                 for a in 0..3 {
-                    let (x, vel, _) = crate::tasks::min_jerk(from[a], to[a], p.swing_time, tau);
+                    let (x, vel, _) = super::min_jerk(from[a], to[a], p.swing_time, tau);
                     position[a] = x;
                     velocity[a] = vel;
                 }
@@ -737,19 +656,6 @@ mod tests {
         assert!((lc - c).norm() < 1e-6 && (lcd - cd).norm() < 1e-5, "{lc:?} {c:?}");
         // A capture point on the centre of pressure stays put.
         assert!((predicted_capture_point(&p, &p, omega, 1.0) - p).norm() < 1e-15);
-    }
-
-    #[test]
-    fn polygon_helpers() {
-        let sq = convex_hull(&[Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0), Vec2::new(0.5, 0.5)]);
-        assert_eq!(sq.len(), 4);
-        assert!((signed_distance(&sq, &Vec2::new(0.5, 0.5)) + 0.5).abs() < 1e-12);
-        assert!((signed_distance(&sq, &Vec2::new(2.0, 0.5)) - 1.0).abs() < 1e-12);
-        assert!((nearest_point(&sq, &Vec2::new(2.0, 2.0)) - Vec2::new(1.0, 1.0)).norm() < 1e-12);
-        let moved: Vec<Vec2> = sq.iter().map(|v| v + Vec2::new(1.01, 0.0)).collect();
-        assert!(!polygons_overlap(&sq, &moved));
-        let near: Vec<Vec2> = sq.iter().map(|v| v + Vec2::new(0.99, 0.5)).collect();
-        assert!(polygons_overlap(&sq, &near));
     }
 
     #[test]

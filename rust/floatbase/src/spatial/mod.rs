@@ -54,6 +54,7 @@ macro_rules! impl_six_vector_ops {
 pub(crate) use impl_six_vector_ops;
 
 mod force;
+pub mod polygon;
 mod inertia;
 mod motion;
 mod se3;

@@ -3,7 +3,7 @@
 //! balance on one foot, put the foot down (back to the pose it was released at, along a min-jerk line),
 //! restore the constraint and shift the COG back; then the same on the other side.
 
-use super::min_jerk::min_jerk;
+use crate::control::min_jerk;
 use crate::algorithms::{center_of_mass, forward_kinematics, frame_placement, update_frame_placements};
 use crate::control::{BalanceTargets, FrameRow};
 use crate::model::{Data, Model, ModelError};

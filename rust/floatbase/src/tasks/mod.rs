@@ -5,7 +5,6 @@ pub mod balance_run;
 pub mod balance_task;
 pub mod closed_loop;
 mod kwargs;
-pub mod min_jerk;
 pub mod push_recovery;
 pub mod support;
 
@@ -14,7 +13,7 @@ pub use balance_task::{BalanceTask, BalanceTaskParams, Phase, Side};
 pub use closed_loop::{ClosedLoop, Drives, LoopLaw, Plan, Residual, Stand, TickError};
 pub use support::{convex_hull, convex_hull_into, polygon_margin, SupportPolygon};
 pub use kwargs::{BalanceGainsKwargs, BalanceTaskKwargs};
-pub use min_jerk::min_jerk;
+pub use crate::control::min_jerk;
 pub use push_recovery::{largest_survived_impulse, survives, PushTrial, Stance};
 pub mod push_stepping;
 pub use push_stepping::{largest_survived_impulse_with, run_push, survives_with, PushOutcome, SteppingPlan};

@@ -7,7 +7,8 @@ use super::balance_task::Phase;
 use super::closed_loop::{Plan, Residual, Stand};
 use super::push_recovery::{fallen, standing_trial, PushTrial, Stance, StandingTrial};
 use super::support::tilt;
-use crate::control::stepping::{polygons_overlap, SteppingLaw, SteppingParams, StepRecord, Vec2};
+use crate::control::stepping::{SteppingLaw, SteppingParams, StepRecord, Vec2};
+use crate::spatial::polygon::{polygons_overlap, signed_distance};
 use crate::control::{BalanceController, BalanceGains, BalanceTargets};
 use crate::model::{Model, ModelError};
 use crate::sim::{Sim, SimOptions};
@@ -130,7 +131,7 @@ pub fn run_push(options: &SimOptions, gains: BalanceGains, trial: &PushTrial, st
         let law = &mut plan.law;
         if law.steps.is_empty() {
             let (_, _, xi) = law.measure(&model, sim.q(), sim.v());
-            out.max_xi_outside = out.max_xi_outside.max(crate::control::stepping::signed_distance(&poly0, &xi));
+            out.max_xi_outside = out.max_xi_outside.max(signed_distance(&poly0, &xi));
         }
         let fz = plan.sole_forces(&sim);
         lp.command(&sim, &mut plan, &Residual::default()).map_err(|e| ModelError::Invalid(e.to_string()))?;

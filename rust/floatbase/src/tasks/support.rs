@@ -1,8 +1,9 @@
-//! The support polygon and the trunk's tilt, the one implementation the balance run, the push trials, the
+//! The support polygon and the trunk's tilt (the polygon geometry is `spatial::polygon`), the one implementation the balance run, the push trials, the
 //! environments and (through the bindings) the Python side use: which ground contacts bear load, the
 //! convex hull of their points on the ground plane, the signed distance of a point (the COG's ground
 //! projection) to its edge, and the tilt of the trunk or of a sole from the vertical.
 
+pub use crate::spatial::polygon::{convex_hull, convex_hull_into, polygon_margin};
 use crate::sim::ContactForce;
 use crate::spatial::Mat3;
 
@@ -14,56 +15,6 @@ pub const LOAD_THRESHOLD: f64 = 1e-3;
 pub fn normal_load(c: &ContactForce) -> Option<f64> {
     let f = c.force.dot(&c.normal);
     (f > LOAD_THRESHOLD).then_some(f)
-}
-
-/// Counter-clockwise convex hull (Andrew's monotone chain); fewer than 3 distinct points come back
-/// sorted (a point or an edge).
-pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    let mut hull = Vec::new();
-    convex_hull_into(&mut p, &mut hull);
-    hull
-}
-
-/// [`convex_hull`] of `points` (sorted and deduplicated in place) into `hull`, allocating nothing when
-/// `hull` has the capacity (at most `points.len() + 1` entries are used).
-pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
-    hull.clear();
-    // Unstable sort (no buffer): points equal under this order are bit-identical, and dedup drops them.
-    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    points.dedup();
-    let p = &points[..];
-    if p.len() < 3 {
-        hull.extend_from_slice(p);
-        return;
-    }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    for pass in 0..2 {
-        let start = hull.len();
-        for i in 0..p.len() {
-            let q = if pass == 0 { p[i] } else { p[p.len() - 1 - i] };
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-}
-
-/// Signed distance from `x` to the edge of a counter-clockwise convex polygon (> 0 inside; −∞ for fewer
-/// than 3 vertices: no support).
-pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
-    if hull.len() < 3 {
-        return f64::NEG_INFINITY;
-    }
-    let mut m = f64::INFINITY;
-    for i in 0..hull.len() {
-        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let len = (ex * ex + ey * ey).sqrt();
-        m = m.min((ex * (x[1] - a[1]) - ey * (x[0] - a[0])) / len);
-    }
-    m
 }
 
 /// A support polygon in reused buffers (no allocation once they have the capacity).
@@ -115,16 +66,6 @@ pub fn tilt(rot: &Mat3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn hull_and_margin() {
-        let h = convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [1.0, 1.0]]);
-        assert_eq!(h, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
-        assert!((polygon_margin(&h, [0.5, 0.5]) - 0.5).abs() < 1e-12);
-        assert!((polygon_margin(&h, [1.5, 0.5]) + 0.5).abs() < 1e-12);
-        assert_eq!(convex_hull(vec![[1.0, 0.0], [0.0, 0.0]]), vec![[0.0, 0.0], [1.0, 0.0]]);
-        assert_eq!(polygon_margin(&[[0.0, 0.0], [1.0, 0.0]], [0.5, 0.0]), f64::NEG_INFINITY);
-    }
 
     #[test]
     fn tilts() {

@@ -1,0 +1,149 @@
+//! Convex polygons in the ground plane, the one implementation every support polygon uses (the balance
+//! run's, the push trials', the environments', the stepping law's and, through the bindings, Python's):
+//! the convex hull, the margin of a point to a hull's edge lines, and for the stepping law the distance
+//! to a polygon, its nearest point and whether two polygons overlap.
+
+use nalgebra::Vector2;
+
+/// Counter-clockwise convex hull (Andrew's monotone chain); fewer than 3 distinct points come back
+/// sorted (a point or an edge).
+pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    let mut hull = Vec::new();
+    convex_hull_into(&mut p, &mut hull);
+    hull
+}
+
+/// [`convex_hull`] of `points` (sorted and deduplicated in place) into `hull`, allocating nothing when
+/// `hull` has the capacity (at most `points.len() + 1` entries are used).
+pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
+    hull.clear();
+    // Unstable sort (no buffer): points equal under this order are bit-identical, and dedup drops them.
+    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.dedup();
+    let p = &points[..];
+    if p.len() < 3 {
+        hull.extend_from_slice(p);
+        return;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    for pass in 0..2 {
+        let start = hull.len();
+        for i in 0..p.len() {
+            let q = if pass == 0 { p[i] } else { p[p.len() - 1 - i] };
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+}
+
+/// Signed distance from `x` to the edge of a counter-clockwise convex polygon (> 0 inside; −∞ for fewer
+/// than 3 vertices: no support).
+pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
+    if hull.len() < 3 {
+        return f64::NEG_INFINITY;
+    }
+    let mut m = f64::INFINITY;
+    for i in 0..hull.len() {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = (ex * ex + ey * ey).sqrt();
+        m = m.min((ex * (x[1] - a[1]) - ey * (x[0] - a[0])) / len);
+    }
+    m
+}
+
+/// [`convex_hull`] of nalgebra points (the stepping law's), counter-clockwise.
+pub fn hull_of(points: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+    convex_hull(points.iter().map(|p| [p.x, p.y]).collect()).into_iter().map(|[x, y]| Vector2::new(x, y)).collect()
+}
+
+fn nearest_on_segment(a: &Vector2<f64>, b: &Vector2<f64>, p: &Vector2<f64>) -> Vector2<f64> {
+    let ab = b - a;
+    let s = ((p - a).dot(&ab) / ab.norm_squared().max(1e-18)).clamp(0.0, 1.0);
+    a + ab * s
+}
+
+/// Signed distance of `p` to the convex CCW polygon: positive outside, negative inside.
+pub fn signed_distance(poly: &[Vector2<f64>], p: &Vector2<f64>) -> f64 {
+    let n = poly.len();
+    let mut inside = n >= 3;
+    let mut dmin = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let e = b - a;
+        if e.x * (p.y - a.y) - e.y * (p.x - a.x) < 0.0 {
+            inside = false;
+        }
+        dmin = dmin.min((nearest_on_segment(&a, &b, p) - p).norm());
+    }
+    if inside {
+        -dmin
+    } else {
+        dmin
+    }
+}
+
+/// The point of the convex polygon nearest to `p` (`p` itself if inside).
+pub fn nearest_point(poly: &[Vector2<f64>], p: &Vector2<f64>) -> Vector2<f64> {
+    if signed_distance(poly, p) <= 0.0 {
+        return *p;
+    }
+    let n = poly.len();
+    let mut best = poly[0];
+    for i in 0..n {
+        let q = nearest_on_segment(&poly[i], &poly[(i + 1) % n], p);
+        if (q - p).norm() < (best - p).norm() {
+            best = q;
+        }
+    }
+    best
+}
+
+/// Whether two convex polygons overlap (separating axis test).
+pub fn polygons_overlap(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> bool {
+    for poly in [a, b] {
+        for i in 0..poly.len() {
+            let e = poly[(i + 1) % poly.len()] - poly[i];
+            let axis = Vector2::new(-e.y, e.x);
+            let proj = |s: &[Vector2<f64>]| s.iter().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            let (a0, a1) = proj(a);
+            let (b0, b1) = proj(b);
+            if a1 < b0 || b1 < a0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hull_and_margin() {
+        let h = convex_hull(vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5], [1.0, 1.0]]);
+        assert_eq!(h, vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        assert!((polygon_margin(&h, [0.5, 0.5]) - 0.5).abs() < 1e-12);
+        assert!((polygon_margin(&h, [1.5, 0.5]) + 0.5).abs() < 1e-12);
+        assert_eq!(convex_hull(vec![[1.0, 0.0], [0.0, 0.0]]), vec![[0.0, 0.0], [1.0, 0.0]]);
+        assert_eq!(polygon_margin(&[[0.0, 0.0], [1.0, 0.0]], [0.5, 0.0]), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn polygon_helpers() {
+        let sq = hull_of(&[Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(1.0, 1.0), Vector2::new(0.0, 1.0), Vector2::new(0.5, 0.5)]);
+        assert_eq!(sq.len(), 4);
+        assert!((signed_distance(&sq, &Vector2::new(0.5, 0.5)) + 0.5).abs() < 1e-12);
+        assert!((signed_distance(&sq, &Vector2::new(2.0, 0.5)) - 1.0).abs() < 1e-12);
+        assert!((nearest_point(&sq, &Vector2::new(2.0, 2.0)) - Vector2::new(1.0, 1.0)).norm() < 1e-12);
+        let moved: Vec<Vector2<f64>> = sq.iter().map(|v| v + Vector2::new(1.01, 0.0)).collect();
+        assert!(!polygons_overlap(&sq, &moved));
+        let near: Vec<Vector2<f64>> = sq.iter().map(|v| v + Vector2::new(0.99, 0.5)).collect();
+        assert!(polygons_overlap(&sq, &near));
+    }
+
+}
