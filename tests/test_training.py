@@ -347,3 +347,45 @@ def test_the_training_trend_tells_a_rising_curve_from_a_flat_one(tmp_path):
     assert rising["change"]["low"] > 0 and abs(rising["change"]["value"] - 0.2 / 10.7) < 0.002
     assert rising["rising_seeds"] == 5 and rising["seeds"] == 5
     assert flat["change"]["low"] < 0 < flat["change"]["high"] and abs(flat["change"]["value"]) < 0.002
+
+
+def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
+    """A training process killed after a periodic checkpoint, run again with the same config and run
+    directory, goes on from that checkpoint (not from step 0) to the full budget; policy.json says where
+    it resumed; a finished run, or another config, starts over."""
+    import signal
+    import subprocess
+    import time as _time
+
+    cfg = small(total_timesteps=12288, checkpoint_every=4096, eval={"every": 4096, "episodes": 2})
+    cfg_path = tmp_path / "cfg.json"
+    cfg_path.write_text(json.dumps(cfg))
+    run_dir, out = tmp_path / "run", tmp_path / "policy"
+    cmd = [sys.executable, "-c", "import json, train; from pathlib import Path; "
+           f"cfg = json.loads(Path({str(cfg_path)!r}).read_text()); "
+           f"train.train(cfg, out=Path({str(out)!r}), progress=False, run_dir=Path({str(run_dir)!r}))"]
+    env = {**__import__("os").environ, "PYTHONPATH": str(TRAINING) + ":" + __import__("os").environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    first = run_dir / "checkpoints" / f"{cfg['name']}_4096_steps.zip"
+    deadline = _time.time() + 300
+    while not (first.is_file() and (run_dir / "progress.json").is_file()) and proc.poll() is None and _time.time() < deadline:
+        _time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before it could be interrupted:\n" + proc.communicate()[0]
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "policy.json").exists()
+    point = train.resume_point(cfg, run_dir)
+    assert point is not None and point[0] in (4096, 8192)
+    # Another config (another seed) does not resume from it.
+    assert train.resume_point(train.merge(cfg, {"seed": 5}), run_dir) is None
+    rerun = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    assert rerun.returncode == 0, rerun.stdout + rerun.stderr
+    assert f"resuming from the checkpoint at {point[0]} steps" in rerun.stdout
+    meta = json.loads((out / "policy.json").read_text())
+    assert meta["resumed_from"] == [point[0]] and meta["total_timesteps"] >= 12288
+    assert [e["timesteps"] for e in meta["evaluations"]][-1] == meta["total_timesteps"]
+    assert sorted({e["timesteps"] for e in meta["evaluations"]}) == [e["timesteps"] for e in meta["evaluations"]]
+    assert meta["training_curve"][-1]["timesteps"] <= meta["total_timesteps"]
+    load_policy(out).act(np.zeros(load_policy(out).observation_dim))
+    assert train.resume_point(cfg, run_dir) is None  # finished: a rerun starts over
+

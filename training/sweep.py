@@ -14,8 +14,9 @@ seed<k>/`, Ray's own records to `training/runs/ray/`.
 
 Resumable: a trial whose `policy.json` already records the full budget is not run again, so a sweep cut
 short (a session's end) continues where it stopped when the same command is given again, and finished
-trials can be committed as they complete. The work is split at trial granularity: one trial of the
-shipped budget takes well under the length of a session.
+trials can be committed as they complete. A trial cut short goes on from its last periodic checkpoint
+in `training/runs/<setting>/seed<k>/` (every 250 k steps; `train.resume_point`: same config, PPO), so a
+session's end loses at most that much of it; its `policy.json` lists where it was resumed.
 
 Ray is an optional dependency (`pip install -e ".[sweep]"`; `scripts/setup.sh` installs it). With
 `--address`, `ray.init(address=...)` joins an existing cluster: then `--out` must be a path every node

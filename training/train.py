@@ -143,8 +143,10 @@ def machine() -> str:
     return f"{os.cpu_count()} cores, {cpu}, {platform.system()}"
 
 
-def build(cfg: dict[str, Any], run_dir: Path | None = None):
-    """The model (zero-initialised residual if asked), its VecNormalize'd vector env and the eval env."""
+def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, Path, Path] | None = None):
+    """The model (zero-initialised residual if asked), its VecNormalize'd vector env and the eval env; with
+    `resume` = (steps, model.zip, vecnormalize.pkl) of a periodic checkpoint, the model and the
+    normalisation statistics as they were there."""
     import torch
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.utils import set_random_seed
@@ -155,9 +157,12 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None):
     set_random_seed(int(cfg["seed"]))
     norm = cfg.get("normalize", {})
     venv = make_venv(cfg, cfg["num_envs"], cfg.get("num_threads"))
-    venv.seed(int(cfg["seed"]))
-    venv = VecNormalize(venv, norm_obs=norm.get("obs", True), norm_reward=norm.get("reward", True),
-                        clip_obs=norm.get("clip_obs", 10.0), gamma=norm.get("gamma", 0.99))
+    venv.seed(int(cfg["seed"]) + (resume[0] if resume else 0))  # a resumed run starts fresh episodes
+    if resume:
+        venv = VecNormalize.load(str(resume[2]), venv)
+    else:
+        venv = VecNormalize(venv, norm_obs=norm.get("obs", True), norm_reward=norm.get("reward", True),
+                            clip_obs=norm.get("clip_obs", 10.0), gamma=norm.get("gamma", 0.99))
     ev = cfg.get("eval", {})
     eval_env = VecNormalize(make_venv(cfg, min(int(ev.get("episodes", 8)), 8), 1), training=False, norm_reward=False,
                             norm_obs=norm.get("obs", True), clip_obs=norm.get("clip_obs", 10.0))
@@ -167,6 +172,11 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None):
     if "log_std_init" in pol and cfg["algorithm"] == "PPO":  # SAC's log std is a network output
         policy_kwargs["log_std_init"] = float(pol["log_std_init"])
     algo = {"PPO": PPO, "SAC": SAC}[cfg["algorithm"]]
+    if resume:
+        model = algo.load(str(resume[1]), env=venv, device="cpu",
+                          tensorboard_log=str(run_dir / "tb") if run_dir is not None else None)
+        model.set_random_seed(int(cfg["seed"]) + resume[0])
+        return model, venv, eval_env
     model = algo("MlpPolicy", venv, seed=int(cfg["seed"]), device="cpu", verbose=0, policy_kwargs=policy_kwargs,
                  tensorboard_log=str(run_dir / "tb") if run_dir is not None else None,
                  **dict(cfg.get("hyperparameters", {})))
@@ -175,9 +185,34 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None):
     return model, venv, eval_env
 
 
+def resume_point(cfg: dict[str, Any], run_dir: Path) -> tuple[int, Path, Path] | None:
+    """The last periodic checkpoint (steps, model, normalisation statistics) in `run_dir` of an unfinished
+    run of this very config (`run_dir/config.json` equal to `cfg`, budget and seed included), or None. PPO
+    only: SAC's checkpoints keep no replay buffer, so an interrupted SAC run starts over."""
+    saved = Path(run_dir) / "config.json"
+    if cfg["algorithm"] != "PPO" or not saved.is_file() or (Path(run_dir) / "finished.json").is_file():
+        return None
+    try:
+        if json.loads(saved.read_text()) != json.loads(json.dumps(cfg)):
+            return None
+    except ValueError:
+        return None
+    best = None
+    for z in (Path(run_dir) / "checkpoints").glob(f"{cfg['name']}_*_steps.zip"):
+        steps = z.stem.rsplit("_", 2)[-2]
+        pkl = z.with_name(f"{cfg['name']}_vecnormalize_{steps}_steps.pkl")
+        if steps.isdigit() and pkl.is_file() and int(steps) < cfg["total_timesteps"] and (best is None or int(steps) > best[0]):
+            best = (int(steps), z, pkl)
+    return best
+
+
 def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = None, seed: int | None = None,
-          progress: bool = True, run_dir: Path | None = None) -> Path:
-    """Trains one config; returns the directory of the exported policy."""
+          progress: bool = True, run_dir: Path | None = None, resume: bool = True) -> Path:
+    """Trains one config; returns the directory of the exported policy. With `resume` (the default) an
+    interrupted run of the same config in the same `run_dir` goes on from its last periodic checkpoint
+    (`checkpoint_every` steps) instead of starting over: the steps before it are not retrained, and
+    policy.json's `resumed_from` lists where it picked up (such a run is not bit for bit the uninterrupted
+    one: its episodes after the checkpoint start afresh)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 
     cfg = copy.deepcopy(cfg)
@@ -190,31 +225,65 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     out = Path(out) if out is not None else CHECKPOINTS / name
     run_dir = Path(run_dir) if run_dir is not None else RUNS / name
     run_dir.mkdir(parents=True, exist_ok=True)
-    model, venv, eval_env = build(cfg, run_dir)
+    point = resume_point(cfg, run_dir) if resume else None
+    progress_file = run_dir / "progress.json"  # per checkpoint: wall time so far, the resumes before it
+    history = json.loads(progress_file.read_text()) if point and progress_file.is_file() else {}
+    at = history.get(str(point[0]), {"wall": 0.0, "resumed_from": []}) if point else {"wall": 0.0, "resumed_from": []}
+    resumed_from = at["resumed_from"] + ([point[0]] if point else [])
+    if not point:
+        for stale in (run_dir / "checkpoints").glob("*"):
+            stale.unlink()  # another config's or a finished run's: not this run's
+        (run_dir / "finished.json").unlink(missing_ok=True)
+    (run_dir / "config.json").write_text(json.dumps(cfg, indent=1))
+    model, venv, eval_env = build(cfg, run_dir, point)
+    done = point[0] if point else 0
     max_steps = int(venv.get_attr("config")[0]["max_episode_steps"])
     ev = cfg.get("eval", {})
-    start = time.time()
+    start = time.time() - at["wall"]
     log = Evaluations(max_steps, run_dir / "evaluations.json", start)
+    if point and log.out.is_file():
+        log.rows = [r for r in json.loads(log.out.read_text()) if r["timesteps"] <= done]
     every = max(int(ev.get("every", 100_000)) // cfg["num_envs"], 1)
     ckpt = max(int(cfg.get("checkpoint_every", 250_000)) // cfg["num_envs"], 1)
     evaluation = EvalCallback(eval_env, n_eval_episodes=int(ev.get("episodes", 8)), eval_freq=every,
                               deterministic=True, verbose=0, callback_after_eval=_Hook(log), log_path=str(run_dir))
-    callbacks = CallbackList([
-        evaluation, CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)])
+    checkpoint = CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)
+    record = _Progress(ckpt, progress_file, history, start, resumed_from)
+    callbacks = CallbackList([evaluation, checkpoint, record])
+    for c in (evaluation, checkpoint, record):
+        c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
     print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
-          f"{cfg['total_timesteps']} steps, {cfg['num_envs']} envs, seed {cfg['seed']}", flush=True)
-    model.learn(cfg["total_timesteps"], callback=callbacks, progress_bar=progress, tb_log_name="run")
+          f"{cfg['total_timesteps']} steps, {cfg['num_envs']} envs, seed {cfg['seed']}"
+          + (f"; resuming from the checkpoint at {done} steps" if point else ""), flush=True)
+    model.learn(cfg["total_timesteps"] - done, callback=callbacks, progress_bar=progress, tb_log_name="run",
+                reset_num_timesteps=not point)
     wall = time.time() - start
     if not log.rows or log.rows[-1]["timesteps"] != model.num_timesteps:
         # A last evaluation at the end of the budget, so the learning curve ends where training did.
         evaluation.eval_freq = 1
         evaluation.on_step()
     model.logger.close() if hasattr(model.logger, "close") else None  # flush TensorBoard
-    export(model, venv, cfg, out, wall, log.rows, run_dir)
+    export(model, venv, cfg, out, wall, log.rows, run_dir, resumed_from)
+    (run_dir / "finished.json").write_text(json.dumps({"timesteps": int(model.num_timesteps), "policy": str(out)}))
     print(f"[train] {name}: done in {wall:.0f} s, policy in {out}", flush=True)
     venv.close()
     eval_env.close()
     return out
+
+
+def _Progress(every: int, path: Path, history: dict, start: float, resumed_from: list[int]):
+    """Records at each periodic checkpoint the wall time so far and the resumes before it (what a resumed
+    run's policy.json reports)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Progress(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.n_calls % every == 0:
+                history[str(self.num_timesteps)] = {"wall": time.time() - start, "resumed_from": resumed_from}
+                path.write_text(json.dumps(history, indent=1))
+            return True
+
+    return Progress()
 
 
 def _Hook(log: Evaluations):
@@ -245,7 +314,7 @@ def training_curve(run_dir: Path) -> list[dict[str, float]]:
 
 
 def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict],
-           run_dir: Path | None = None) -> None:
+           run_dir: Path | None = None, resumed_from: list[int] | None = None) -> None:
     """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads)."""
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip", exclude=["replay_buffer"])
@@ -256,7 +325,8 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
     (out / "policy.json").write_text(json.dumps({
         "name": cfg["name"], "env_id": cfg["env_id"], "env_kwargs": cfg.get("env_kwargs", {}),
         "algorithm": cfg["algorithm"], "total_timesteps": int(model.num_timesteps), "seed": cfg["seed"],
-        "wall_time_s": round(wall, 1), "machine": machine(), "config": cfg, "evaluations": evaluations,
+        "wall_time_s": round(wall, 1), "machine": machine(), **({"resumed_from": resumed_from} if resumed_from else {}),
+        "config": cfg, "evaluations": evaluations,
         "training_curve": training_curve(run_dir) if run_dir is not None else [],
         "versions": versions()}, indent=1))
 
