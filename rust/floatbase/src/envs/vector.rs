@@ -6,6 +6,15 @@ use super::config::EnvConfig;
 use super::nao_env::{NaoEnv, StepOutcome};
 use rayon::prelude::*;
 
+/// One sub-environment's step with `a`, or its next-step autoreset if its episode ended at the last one.
+fn step_or_reset(env: &mut NaoEnv, a: &[f32]) -> Result<StepOutcome, String> {
+    if env.is_done() {
+        env.reset(None, None)?;
+        return Ok(StepOutcome::default());
+    }
+    env.step(a)
+}
+
 pub struct VecEnv {
     pub envs: Vec<NaoEnv>,
     pool: rayon::ThreadPool,
@@ -56,13 +65,7 @@ impl VecEnv {
             self.envs
                 .par_iter_mut()
                 .zip(actions.par_chunks(dim))
-                .map(|(env, a)| {
-                    if env.is_done() {
-                        env.reset(None, None)?;
-                        return Ok(StepOutcome::default());
-                    }
-                    env.step(a)
-                })
+                .map(|(env, a)| step_or_reset(env, a))
                 .collect()
         });
         results.into_iter().collect()
@@ -88,13 +91,7 @@ impl VecEnv {
             chosen
                 .into_par_iter()
                 .zip(actions.par_chunks(dim))
-                .map(|(env, a)| {
-                    if env.is_done() {
-                        env.reset(None, None)?;
-                        return Ok(StepOutcome::default());
-                    }
-                    env.step(a)
-                })
+                .map(|(env, a)| step_or_reset(env, a))
                 .collect()
         });
         results.into_iter().collect()
