@@ -253,7 +253,7 @@ def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_a
     for out, jobs, threads in zip(outs, (1, 2), (2, 1)):
         compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=threads, jobs=jobs, stances=("double",),
                         suites=("position",))
-    tracked = ("comparison.json", "comparison.md", "survival.png", "learning_curves.png")
+    tracked = ("comparison.json", "comparison.md", "survival.png", "impulse_50.png", "learning_curves.png")
     for name in tracked:
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
     text = (outs[0] / "comparison.json").read_text()

@@ -32,7 +32,8 @@ improvement over it, with intervals, and over the suite's pure-RL baseline; mean
 effort. A suite whose learned checkpoints are missing is reported with what it has.
 
 Writes to `--out` (default `training/results/`): `comparison.json` (every number), `comparison.md` (the
-tables), `survival.png` (survival against impulse, with bands) and `learning_curves.png` (the
+tables), `survival.png` (survival against impulse, with bands), `impulse_50.png` (each controller's 50 %
+impulse with its interval and its seeds) and `learning_curves.png` (the
 checkpoints' training curves, mean over seeds with a 95 % bootstrap band). These depend on the checkpoints and the
 protocol only, so rerunning on the shipped checkpoints leaves them as they are (and `git status` clean).
 What depends on the run (wall times, the machine) goes to `run.json` beside them, which git ignores.
@@ -484,9 +485,10 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     table = markdown(report)
     (out / "comparison.md").write_text(table)
     plot_survival(report, out / "survival.png")
+    plot_impulses(report, out / "impulse_50.png")
     plot_learning_curves(checkpoints, out / "learning_curves.png")
     print(table)
-    print(f"[compare] wrote {out / 'comparison.md'}, comparison.json, survival.png, learning_curves.png "
+    print(f"[compare] wrote {out / 'comparison.md'}, comparison.json, survival.png, impulse_50.png, learning_curves.png "
           f"({run['wall_s']:.0f} s; its wall times in run.json)")
     return report
 
@@ -594,6 +596,51 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
         ax.set_ylim(-3, 103)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, title="controller (50 % impulse, IQM); dotted: stepping, dashed: position drives", title_fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
+    plt.close(fig)
+
+
+def plot_impulses(report: dict[str, Any], path: Path) -> None:
+    """Per stance, the 50 % impulse of every controller: the IQM over seeds with its 95 % stratified-
+    bootstrap interval (a law: its value with the interval over the protocol's cells), each seed's own
+    value as a dot, the suite's law as a thin line, and the LIP's ankle-strategy bound (no step)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    stances = list(report["results"])
+    rows = max(len(report["results"][s]) for s in stances)
+    fig, axes = plt.subplots(1, len(stances), figsize=(5.5 * len(stances), 0.45 * rows + 1.6), squeeze=False)
+    for ax, stance in zip(axes[0], stances):
+        results = report["results"][stance]
+        names = list(results)
+        for k, name in enumerate(names):
+            r, y = results[name], len(names) - 1 - k
+            color = f"C{CONTROLLERS.index(name)}"
+            law = name in LAWS
+            c = r["impulse_50_episodes"] if law else r["impulse_50"]
+            mid = c["value"] if law else c["iqm"]
+            ax.plot([c["low"], c["high"]], [y, y], color=color, lw=6, alpha=0.35, solid_capstyle="butt")
+            ax.plot([mid], [y], "|", color=color, ms=14, mew=2)
+            if not law:
+                ax.plot(r["impulse_50_per_seed"], [y] * len(r["impulse_50_per_seed"]), "o", color=color, ms=3.5,
+                        mfc="none")
+            else:
+                ax.axvline(mid, color=color, lw=0.6, ls=LINESTYLE[r["suite"]], alpha=0.6)
+        bound = report["protocol"][stance].get("lip_ankle_bound")
+        title = f"NAO, {STANCES[stance][2]}"
+        if bound:
+            ax.axvline(bound["median"], color="0.3", lw=1, ls="-.")
+            title += f"; dash-dot: LIP no-step bound {bound['median']:.2f} N·s"
+        ax.set_yticks(range(len(names)), [f"{LABELS[n]} ({results[n]['seeds']})" if n not in LAWS else LABELS[n]
+                                          for n in reversed(names)], fontsize=7)
+        ax.set_xlabel("50 % impulse (N·s)")
+        ax.set_title(title, fontsize=8.5)
+        ax.grid(axis="x", alpha=0.3)
+    fig.suptitle("50 % impulse: bar, the 95 % CI (learned: stratified bootstrap over seeds, the IQM marked; laws: over "
+                 "the protocol's cells); dots: the seeds; thin lines: the laws", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})  # no version stamp: same inputs, same bytes
     plt.close(fig)
