@@ -41,7 +41,7 @@ def test_every_config_loads_and_makes_its_env(path):
     cfg = train.load_config(path)
     train.check_config(cfg)
     assert cfg["name"] == path.stem
-    assert cfg["algorithm"] in ("PPO", "SAC") and cfg["algorithm"].lower() == path.stem.rsplit("_", 1)[1]
+    assert cfg["algorithm"] in train.ALGORITHMS and cfg["algorithm"].lower() == path.stem.rsplit("_", 1)[1]
     env = gym.make(cfg["env_id"], **cfg["env_kwargs"])
     config = env.unwrapped.config
     base = {"pure": "none", "pose": "pose"}.get(path.stem.split("_")[-2], "qr")
@@ -81,7 +81,7 @@ def test_bad_configs_are_rejected(tmp_path):
                             "total_timesteps": 1, "num_envs": 0})
 
 
-@pytest.mark.parametrize("name", ["balance_cog_ppo", "one_leg_torque_sac"])
+@pytest.mark.parametrize("name", ["balance_cog_ppo", "one_leg_torque_sac", "one_leg_target_tqc"])
 def test_an_untrained_residual_policy_is_the_analytic_controller(name):
     """Zero last layer: the deterministic residual is exactly 0, so the env follows the analytic law
     bit for bit (same observations and rewards as residual_scale=0)."""
@@ -137,13 +137,16 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert survived.all() and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
 
-def test_sac_trains_and_exports_a_loadable_policy(tmp_path):
-    cfg = small("one_leg_cog_sac", total_timesteps=800)
+@pytest.mark.parametrize("name", ["one_leg_cog_sac", "one_leg_target_tqc"])
+def test_sac_and_tqc_train_and_export_a_loadable_policy(tmp_path, name):
+    cfg = small(name, total_timesteps=800)
     cfg["hyperparameters"].update(learning_starts=200, buffer_size=2000, batch_size=64)
+    cfg["policy"]["critic_burn_in"] = 0
     cfg["eval"].update(every=400)
     out = train.train(cfg, out=tmp_path / "sac", progress=False, run_dir=tmp_path / "run")
     policy = load_policy(out)
-    assert policy.algorithm == "SAC" and policy.env_kwargs["residual"] == "cog"
+    assert policy.algorithm == cfg["algorithm"] and policy.env_kwargs["residual"] == cfg["env_kwargs"]["residual"]
+    assert np.any(policy.model.policy.actor.mu.weight.detach().numpy()), "the actor trained"
     env = gym.make(policy.env_id, **policy.env_kwargs)
     obs, _ = env.reset(seed=1)
     a = policy.act(obs)
@@ -389,3 +392,29 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
     load_policy(out).act(np.zeros(load_policy(out).observation_dim))
     assert train.resume_point(cfg, run_dir) is None  # finished: a rerun starts over
 
+
+
+@pytest.mark.parametrize("name", ["one_leg_torque_sac", "one_leg_target_tqc"])
+def test_an_off_policy_residual_starts_at_the_law_with_a_small_noise_and_its_actor_waits_for_the_critics(tmp_path, name):
+    """SAC and TQC residuals start as PPO's do: mean 0 (the analytic law) and an action std of
+    exp(log_std_init) = 0.37, not the std of about 1 of a fresh log-std layer; during `critic_burn_in` the
+    actor does not move while the critics learn."""
+    import torch
+
+    cfg = small(name, total_timesteps=600)
+    cfg["hyperparameters"].update(learning_starts=100, buffer_size=2000, batch_size=64)
+    cfg["policy"]["critic_burn_in"] = 10_000  # longer than the run
+    cfg["eval"].update(every=10_000)
+    model, venv, eval_env = train.build(cfg)
+    obs = torch.as_tensor(np.random.default_rng(0).normal(size=(32, venv.observation_space.shape[0])), dtype=torch.float32)
+    mean, log_std, _ = model.policy.actor.get_action_dist_params(obs)
+    assert torch.all(mean == 0) and torch.allclose(log_std, torch.full_like(log_std, cfg["policy"]["log_std_init"]))
+    venv.close()
+    eval_env.close()
+    out = train.train(cfg, out=tmp_path / "p", progress=False, run_dir=tmp_path / "run")
+    trained = load_policy(out).model
+    actor = {k: v for k, v in trained.policy.actor.state_dict().items()}
+    assert not torch.any(actor["mu.weight"]) and not torch.any(actor["mu.bias"]), "the actor moved during the burn-in"
+    fresh = train.build(cfg)[0]
+    critic = [(k, v) for k, v in trained.policy.critic.state_dict().items() if k.endswith("weight")]
+    assert any(not torch.equal(v, fresh.policy.critic.state_dict()[k]) for k, v in critic), "the critics trained"

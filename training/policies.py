@@ -20,7 +20,18 @@ from typing import Any
 
 import numpy as np
 
-ALGORITHMS = ("PPO", "SAC")
+ALGORITHMS = ("PPO", "SAC", "TQC")
+
+
+def algorithm_class(name: str):
+    """The SB3 class of an algorithm name: PPO and SAC from stable-baselines3, TQC from sb3-contrib."""
+    if name == "TQC":
+        from sb3_contrib import TQC
+
+        return TQC
+    import stable_baselines3
+
+    return getattr(stable_baselines3, name)
 
 
 class Policy:
@@ -42,7 +53,6 @@ class Policy:
                 raise ValueError(f"{str(meta_path)!r} has no {key!r}")
         if meta["algorithm"] not in ALGORITHMS:
             raise ValueError(f"{str(meta_path)!r}: unknown algorithm {meta['algorithm']!r} (expected one of {ALGORITHMS})")
-        import stable_baselines3
 
         self.directory = directory
         self.info: dict[str, Any] = meta
@@ -53,7 +63,7 @@ class Policy:
         self.env_id: str = current_version(meta["env_id"])
         self.env_kwargs: dict[str, Any] = dict(meta["env_kwargs"])
         self.algorithm: str = meta["algorithm"]
-        self.model = getattr(stable_baselines3, self.algorithm).load(model_path, device="cpu")
+        self.model = algorithm_class(self.algorithm).load(model_path, device="cpu")
         self.model.policy.set_training_mode(False)
         import torch
 

@@ -1,4 +1,4 @@
-"""Trains a policy on a floatbase environment with Stable-Baselines3 (PPO or SAC), from a config file.
+"""Trains a policy on a floatbase environment with Stable-Baselines3 (PPO, SAC; TQC from sb3-contrib), from a config file.
 
     python training/train.py training/configs/balance_torque_ppo.toml            # one run
     python training/train.py training/configs/balance_torque_ppo.toml --timesteps 20000 --out /tmp/x
@@ -32,6 +32,9 @@ from typing import Any
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from policies import ALGORITHMS, algorithm_class  # noqa: E402
 CONFIGS = HERE / "configs"
 RUNS = HERE / "runs"
 CHECKPOINTS = HERE / "checkpoints"
@@ -46,7 +49,6 @@ SHIPPED = (
     "one_leg_target_ppo", "balance_target_ppo", "one_leg_pose_ppo", "balance_pose_ppo",
 )
 
-ALGORITHMS = ("PPO", "SAC")
 TOP_KEYS = {"extends", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed", "num_envs", "num_threads",
             "torch_threads", "checkpoint_every", "normalize", "policy", "hyperparameters", "eval", "name"}
 
@@ -101,14 +103,21 @@ def make_venv(cfg: dict[str, Any], num_envs: int, num_threads: int | None):
     return VecMonitor(SB3VecEnv(cfg["env_id"], num_envs=num_envs, num_threads=num_threads, **cfg.get("env_kwargs", {})))
 
 
-def zero_last_layer(model) -> None:
-    """The action-mean layer set to zero: the residual starts at 0, the policy at the analytic law."""
+def zero_last_layer(model, log_std_init: float | None = None) -> None:
+    """The action-mean layer set to zero: the residual starts at 0, the policy at the analytic law. For
+    SAC and TQC, whose log std is a network output (about 0 at initialisation: a std of 1, full-scale
+    residual noise that fells the law in its first steps), also the log-std layer's weights, and its bias
+    to `log_std_init` when given (as PPO's state-independent `log_std_init`)."""
     import torch
 
-    layer = model.policy.action_net if type(model).__name__ == "PPO" else model.policy.actor.mu
+    on_policy = type(model).__name__ == "PPO"
+    layer = model.policy.action_net if on_policy else model.policy.actor.mu
     with torch.no_grad():
         layer.weight.zero_()
         layer.bias.zero_()
+        if not on_policy and log_std_init is not None:
+            model.policy.actor.log_std.weight.zero_()
+            model.policy.actor.log_std.bias.fill_(float(log_std_init))
 
 
 class Evaluations:
@@ -148,7 +157,6 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, P
     `resume` = (steps, model.zip, vecnormalize.pkl) of a periodic checkpoint, the model and the
     normalisation statistics as they were there."""
     import torch
-    from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -169,9 +177,9 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, P
     eval_env.seed(int(ev.get("seed", 10_000)))
     pol = cfg.get("policy", {})
     policy_kwargs = {"net_arch": list(pol.get("net_arch", [128, 128]))}
-    if "log_std_init" in pol and cfg["algorithm"] == "PPO":  # SAC's log std is a network output
+    if "log_std_init" in pol and cfg["algorithm"] == "PPO":  # SAC's and TQC's: the log-std layer's bias
         policy_kwargs["log_std_init"] = float(pol["log_std_init"])
-    algo = {"PPO": PPO, "SAC": SAC}[cfg["algorithm"]]
+    algo = algorithm_class(cfg["algorithm"])
     if resume:
         model = algo.load(str(resume[1]), env=venv, device="cpu",
                           tensorboard_log=str(run_dir / "tb") if run_dir is not None else None)
@@ -181,7 +189,7 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, P
                  tensorboard_log=str(run_dir / "tb") if run_dir is not None else None,
                  **dict(cfg.get("hyperparameters", {})))
     if pol.get("zero_init_last_layer", False):
-        zero_last_layer(model)
+        zero_last_layer(model, pol.get("log_std_init"))
     return model, venv, eval_env
 
 
@@ -249,7 +257,7 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
                               deterministic=True, verbose=0, callback_after_eval=_Hook(log), log_path=str(run_dir))
     checkpoint = CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)
     record = _Progress(ckpt, progress_file, history, start, resumed_from)
-    callbacks = CallbackList([evaluation, checkpoint, record])
+    callbacks = CallbackList([evaluation, checkpoint, record, _BurnIn(int(cfg.get("policy", {}).get("critic_burn_in", 0)))])
     for c in (evaluation, checkpoint, record):
         c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
     print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
@@ -269,6 +277,30 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     venv.close()
     eval_env.close()
     return out
+
+
+def _BurnIn(steps: int):
+    """SAC and TQC: the actor is held where it starts (the analytic law, a small residual noise) for the
+    first `steps` environment steps, while the critics learn its values from its own transitions; then it
+    trains. (Without it the actor follows a critic that knows nothing yet, and the residual fells the law
+    before the critic has seen the law keep the robot up.) The entropy temperature adapts throughout."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class BurnIn(BaseCallback):
+        def _frozen(self, frozen: bool) -> None:
+            actor = getattr(self.model.policy, "actor", None)
+            if actor is not None:
+                actor.requires_grad_(not frozen)
+
+        def _on_training_start(self) -> None:
+            self._frozen(self.model.num_timesteps < steps)
+
+        def _on_step(self) -> bool:
+            if steps and self.model.num_timesteps >= steps:
+                self._frozen(False)
+            return True
+
+    return BurnIn()
 
 
 def _Progress(every: int, path: Path, history: dict, start: float, resumed_from: list[int]):
