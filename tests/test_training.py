@@ -418,3 +418,21 @@ def test_an_off_policy_residual_starts_at_the_law_with_a_small_noise_and_its_act
     fresh = train.build(cfg)[0]
     critic = [(k, v) for k, v in trained.policy.critic.state_dict().items() if k.endswith("weight")]
     assert any(not torch.equal(v, fresh.policy.critic.state_dict()[k]) for k, v in critic), "the critics trained"
+
+
+def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_same_protocol(tmp_path):
+    """compare.evaluate (`compare.py --evaluate DIR`): a policy directory's 50 % impulse and no-push losses
+    per seed, and its law's, the same figures compare() reports for them on the same protocol."""
+    d = TRAINING / "checkpoints" / "one_leg_target_ppo"
+    if not seed_directories(d):
+        pytest.skip("one_leg_target_ppo is not trained")
+    (row,) = compare.evaluate([seed_directories(d)[0]], quick=True)
+    one = tmp_path / "checkpoints" / "one_leg_target_ppo"  # only that seed, so compare() runs it and its law
+    one.mkdir(parents=True)
+    (one / "seed0").symlink_to(seed_directories(d)[0])
+    report = compare.compare(tmp_path / "checkpoints", tmp_path / "out", quick=True, stances=("single",),
+                             suites=("position",), jobs=1)
+    law, learned = report["results"]["single"]["analytic_position"], report["results"]["single"]["residual_target"]
+    assert row["stance"] == "single" and row["algorithm"] == "PPO"
+    assert row["law_impulse_50"] == law["impulse_50_per_seed"][0] and row["impulse_50_per_seed"][0] == learned["impulse_50_per_seed"][0]
+    assert row["law_no_push_lost"] == law["no_push_lost"]

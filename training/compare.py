@@ -4,6 +4,7 @@ interval estimates over training seeds and over the protocol's episodes.
     python training/compare.py              # the shipped checkpoints (training/checkpoints/), a few minutes
     python training/compare.py --retrain    # first train every shipped setting x 5 seeds (sweep.py --shipped)
     python training/compare.py --quick      # a coarser protocol (CI-sized)
+    python training/compare.py --evaluate DIR...   # other policies on the protocol, beside their law
 
 For each stance (double support: `NaoBalance`; one foot: `NaoOneLeg`, pushes during the one-foot
 balance) and each suite of controllers, all on the `-v2` robot (one hip yaw-pitch motor) — the lecture's
@@ -741,6 +742,39 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
     plt.close(fig)
 
 
+def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1) -> list[dict[str, Any]]:
+    """Policies outside the shipped set (a probe, a recipe trial) on the comparison's protocol of the
+    stance their env trains: per policy directory (a seed's, or a setting's with its seeds), its 50 %
+    impulse per seed and the episodes lost with no push, beside the same figures of the law it rides on
+    (the analytic base of its env and drive, residual 0). Writes nothing."""
+    protos = protocols(quick)
+    out = []
+    laws: dict[tuple, float] = {}
+    for d in directories:
+        seeds = load_seeds(d)
+        if not seeds:
+            raise ValueError(f"{str(d)!r} holds no policy")
+        p0 = seeds[0]
+        stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
+        proto = protos[stance]
+        runs = [dict(zip(("survived", "returns", "effort"), run_protocol(p, p.env_id, proto, num_threads))) for p in seeds]
+        law_kwargs = {k: v for k, v in p0.env_kwargs.items() if k in ("drive", "base", "residual", "stepping")}
+        key = (p0.env_id, tuple(sorted(law_kwargs.items())))
+        if key not in laws:
+            s, _, _ = run_protocol(AnalyticPolicy(p0.env_id, law_kwargs), p0.env_id, proto, num_threads)
+            laws[key] = (impulse_at_half(proto.impulses, outcome_matrix(s, proto)[1].mean(axis=0)), int((~outcome_matrix(s, proto)[0]).sum()))
+        per_seed = [impulse_at_half(proto.impulses, outcome_matrix(r["survived"], proto)[1].mean(axis=0)) for r in runs]
+        row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
+               "total_timesteps": [p.info.get("total_timesteps") for p in seeds],
+               "impulse_50_per_seed": per_seed, "no_push_lost": [int((~outcome_matrix(r["survived"], proto)[0]).sum()) for r in runs],
+               "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1]}
+        out.append(row)
+        print(f"[evaluate] {d}: {p0.algorithm} on {p0.env_id} ({STANCES[stance][2]}): 50 % impulse per seed "
+              + ", ".join(f"{x:.2f}" for x in per_seed) + f" N·s (its law {laws[key][0]:.2f}); lost with no push "
+              + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells} (its law {laws[key][1]})", flush=True)
+    return out
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--checkpoints", default=str(HERE / "checkpoints"), help="policy directories (default training/checkpoints)")
@@ -754,7 +788,12 @@ def main(argv=None) -> None:
     p.add_argument("--jobs", type=int, default=None,
                    help="evaluations run at once, each in its own process (default: one per core)")
     p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
+    p.add_argument("--evaluate", nargs="+", metavar="DIR",
+                   help="instead: these policy directories on the protocol, beside their law (writes nothing)")
     a = p.parse_args(argv)
+    if a.evaluate:
+        evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads)
+        return
     if a.retrain:
         import sweep
 
