@@ -323,13 +323,19 @@ def outcome_matrix(values: np.ndarray, protocol: Protocol) -> tuple[np.ndarray, 
     return v[:, 0], v[:, 1:]
 
 
+def seed_figures(survived: np.ndarray, protocol: Protocol) -> tuple[float, int]:
+    """One run's 50 % impulse and its episodes lost with no push."""
+    no_push, pushed = outcome_matrix(survived, protocol)
+    return impulse_at_half(protocol.impulses, pushed.mean(axis=0)), int((~no_push.astype(bool)).sum())
+
+
 def analyse(runs: list[dict[str, np.ndarray]], protocol: Protocol, seed: int) -> dict[str, Any]:
     """The figures of one controller from its runs (one per training seed; the analytic law: one)."""
     no_push = np.stack([outcome_matrix(r["survived"], protocol)[0] for r in runs])  # seeds x cells
     pushed = np.stack([outcome_matrix(r["survived"], protocol)[1] for r in runs])  # seeds x cells x impulses
     units = pushed.reshape(-1, len(protocol.impulses))  # (seed, cell) units
     rates = stats.rate_intervals(units, seed=seed)
-    per_seed = [impulse_at_half(protocol.impulses, p.mean(axis=0)) for p in pushed]
+    per_seed = [seed_figures(r["survived"], protocol)[0] for r in runs]
     # The protocol's own sampling error of the 50 % impulse: cells resampled, all seeds pooled per cell.
     by_cell = pushed.transpose(1, 0, 2).reshape(protocol.cells, -1)
     episodes_ci = stats.bootstrap_statistic(
@@ -749,7 +755,7 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     (the analytic base of its env and drive, residual 0). Writes nothing."""
     protos = protocols(quick)
     out = []
-    laws: dict[tuple, float] = {}
+    laws: dict[tuple, tuple[float, int]] = {}
     for d in directories:
         seeds = load_seeds(d)
         if not seeds:
@@ -757,21 +763,20 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         p0 = seeds[0]
         stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
         proto = protos[stance]
-        runs = [dict(zip(("survived", "returns", "effort"), run_protocol(p, p.env_id, proto, num_threads))) for p in seeds]
+        figures = [seed_figures(run_protocol(p, p.env_id, proto, num_threads)[0], proto) for p in seeds]
         law_kwargs = {k: v for k, v in p0.env_kwargs.items() if k in ("drive", "base", "residual", "stepping")}
         key = (p0.env_id, tuple(sorted(law_kwargs.items())))
         if key not in laws:
-            s, _, _ = run_protocol(AnalyticPolicy(p0.env_id, law_kwargs), p0.env_id, proto, num_threads)
-            laws[key] = (impulse_at_half(proto.impulses, outcome_matrix(s, proto)[1].mean(axis=0)), int((~outcome_matrix(s, proto)[0]).sum()))
-        per_seed = [impulse_at_half(proto.impulses, outcome_matrix(r["survived"], proto)[1].mean(axis=0)) for r in runs]
+            laws[key] = seed_figures(run_protocol(AnalyticPolicy(p0.env_id, law_kwargs), p0.env_id, proto, num_threads)[0], proto)
         row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
                "total_timesteps": [p.info.get("total_timesteps") for p in seeds],
-               "impulse_50_per_seed": per_seed, "no_push_lost": [int((~outcome_matrix(r["survived"], proto)[0]).sum()) for r in runs],
+               "impulse_50_per_seed": [f[0] for f in figures], "no_push_lost": [f[1] for f in figures],
                "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1]}
         out.append(row)
         print(f"[evaluate] {d}: {p0.algorithm} on {p0.env_id} ({STANCES[stance][2]}): 50 % impulse per seed "
-              + ", ".join(f"{x:.2f}" for x in per_seed) + f" N·s (its law {laws[key][0]:.2f}); lost with no push "
-              + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells} (its law {laws[key][1]})", flush=True)
+              + ", ".join(f"{x:.2f}" for x in row["impulse_50_per_seed"]) + f" N·s (its law {laws[key][0]:.2f}); "
+              + "lost with no push " + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells} (its law {laws[key][1]})",
+              flush=True)
     return out
 
 

@@ -88,6 +88,8 @@ def check_config(cfg: dict[str, Any]) -> None:
             raise ValueError(f"config {cfg.get('name')!r}: missing {key!r}")
     if cfg["algorithm"] not in ALGORITHMS:
         raise ValueError(f"config {cfg['name']!r}: algorithm must be one of {ALGORITHMS}, got {cfg['algorithm']!r}")
+    if cfg.get("policy", {}).get("critic_burn_in") and cfg["algorithm"] == "PPO":
+        raise ValueError(f"config {cfg['name']!r}: critic_burn_in is an option of SAC and TQC only")
     for key in ("total_timesteps", "num_envs"):
         v = cfg[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -234,17 +236,17 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     run_dir = Path(run_dir) if run_dir is not None else RUNS / name
     run_dir.mkdir(parents=True, exist_ok=True)
     point = resume_point(cfg, run_dir) if resume else None
+    done = point[0] if point else 0
     progress_file = run_dir / "progress.json"  # per checkpoint: wall time so far, the resumes before it
     history = json.loads(progress_file.read_text()) if point and progress_file.is_file() else {}
-    at = history.get(str(point[0]), {"wall": 0.0, "resumed_from": []}) if point else {"wall": 0.0, "resumed_from": []}
-    resumed_from = at["resumed_from"] + ([point[0]] if point else [])
+    at = history.get(str(done), {"wall": 0.0, "resumed_from": []})
+    resumed_from = at["resumed_from"] + ([done] if point else [])
     if not point:
         for stale in (run_dir / "checkpoints").glob("*"):
             stale.unlink()  # another config's or a finished run's: not this run's
         (run_dir / "finished.json").unlink(missing_ok=True)
     (run_dir / "config.json").write_text(json.dumps(cfg, indent=1))
     model, venv, eval_env = build(cfg, run_dir, point)
-    done = point[0] if point else 0
     max_steps = int(venv.get_attr("config")[0]["max_episode_steps"])
     ev = cfg.get("eval", {})
     start = time.time() - at["wall"]
@@ -257,7 +259,8 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
                               deterministic=True, verbose=0, callback_after_eval=_Hook(log), log_path=str(run_dir))
     checkpoint = CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)
     record = _Progress(ckpt, progress_file, history, start, resumed_from)
-    callbacks = CallbackList([evaluation, checkpoint, record, _BurnIn(int(cfg.get("policy", {}).get("critic_burn_in", 0)))])
+    burn_in = int(cfg.get("policy", {}).get("critic_burn_in", 0))
+    callbacks = CallbackList([evaluation, checkpoint, record] + ([_BurnIn(burn_in)] if burn_in else []))
     for c in (evaluation, checkpoint, record):
         c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
     print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
@@ -287,17 +290,12 @@ def _BurnIn(steps: int):
     from stable_baselines3.common.callbacks import BaseCallback
 
     class BurnIn(BaseCallback):
-        def _frozen(self, frozen: bool) -> None:
-            actor = getattr(self.model.policy, "actor", None)
-            if actor is not None:
-                actor.requires_grad_(not frozen)
-
         def _on_training_start(self) -> None:
-            self._frozen(self.model.num_timesteps < steps)
+            self.model.policy.actor.requires_grad_(self.model.num_timesteps >= steps)
 
         def _on_step(self) -> bool:
-            if steps and self.model.num_timesteps >= steps:
-                self._frozen(False)
+            if self.model.num_timesteps >= steps:
+                self.model.policy.actor.requires_grad_(True)
             return True
 
     return BurnIn()

@@ -458,21 +458,19 @@ pub struct VecEnvCore {
     vec: VecEnv,
     low: Vec<f32>,
     high: Vec<f32>,
-    buffer: Vec<f32>,
     data: Data,
     threads_asked: usize,
 }
 
 impl VecEnvCore {
-    fn observations_out<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let d = self.low.len();
-        let n = self.vec.len();
-        let mut out = vec![0.0f32; n * d];
-        self.vec.observations(&mut self.buffer);
-        for i in 0..n {
-            clip_into(&mut out[i * d..(i + 1) * d], &self.buffer[i * d..(i + 1) * d], &self.low, &self.high);
+    /// The observations of environments `ids`, clipped to the space's bounds, one row each.
+    fn observations_out<'py>(&self, py: Python<'py>, ids: impl ExactSizeIterator<Item = usize>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (d, rows) = (self.low.len(), ids.len());
+        let mut out = vec![0.0f32; rows * d];
+        for (k, i) in ids.enumerate() {
+            clip_into(&mut out[k * d..(k + 1) * d], self.vec.envs[i].observation(), &self.low, &self.high);
         }
-        matrix_f32(py, &out, n, d)
+        matrix_f32(py, &out, rows, d)
     }
 
     fn index(&self, i: i64) -> PyResult<usize> {
@@ -508,7 +506,7 @@ impl VecEnvCore {
         let vec = py.detach(|| catch_unwind(AssertUnwindSafe(|| VecEnv::new(cfg, n, threads)))).map_err(internal)?.map_err(PyValueError::new_err)?;
         let (low, high) = observation_bounds(&vec.envs[0]);
         let data = Data::new(&vec.envs[0].sim().model());
-        Ok(VecEnvCore { vec, low, high, buffer: Vec::new(), data, threads_asked: threads })
+        Ok(VecEnvCore { vec, low, high, data, threads_asked: threads })
     }
 
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
@@ -550,7 +548,7 @@ impl VecEnvCore {
         })
         .map_err(internal)?
         .map_err(PyValueError::new_err)?;
-        self.observations_out(py)
+        self.observations_out(py, 0..self.vec.len())
     }
 
     /// Resets environment `i` now (seeded when `seed` is given; `pushes` as in `reset`) and cancels its
@@ -606,50 +604,39 @@ impl VecEnvCore {
     #[pyo3(signature = (actions, env_ids = None))]
     fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>, env_ids: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyTuple>> {
         let n = self.vec.len();
-        let ids: Vec<usize> = match env_ids {
-            None => (0..n).collect(),
-            Some(o) if o.is_none() => (0..n).collect(),
-            Some(o) => {
+        // `env_ids` as indices (negative ones from the end); their distinctness is the core's check.
+        let ids: Option<Vec<usize>> = match env_ids {
+            Some(o) if !o.is_none() => {
+                let bad = || PyValueError::new_err("env_ids must be a sequence of environment indices (int)");
                 if o.is_instance_of::<pyo3::types::PyString>() {
-                    return Err(PyValueError::new_err("env_ids must be a sequence of environment indices (int)"));
+                    return Err(bad());
                 }
-                let raw: Vec<i64> = o.extract().map_err(|_| PyValueError::new_err("env_ids must be a sequence of environment indices (int)"))?;
-                let mut seen = vec![false; n];
-                let mut ids = Vec::with_capacity(raw.len());
-                for i in raw {
-                    let i = self.index(i)?;
-                    if std::mem::replace(&mut seen[i], true) {
-                        return Err(PyValueError::new_err(format!("env_ids must be distinct: {i} appears twice")));
-                    }
-                    ids.push(i);
-                }
-                ids
+                let raw: Vec<i64> = o.extract().map_err(|_| bad())?;
+                Some(raw.into_iter().map(|i| self.index(i)).collect::<PyResult<_>>()?)
             }
+            _ => None,
         };
-        let a = actions_arg(actions, "actions", &[ids.len(), self.vec.envs[0].action_dim()])?;
+        let rows: Vec<usize> = ids.clone().unwrap_or_else(|| (0..n).collect());
+        let a = actions_arg(actions, "actions", &[rows.len(), self.vec.envs[0].action_dim()])?;
         let pending = self.vec.pending_resets();
-        let resetting: Vec<bool> = ids.iter().map(|&i| pending[i]).collect();
         let vec = &mut self.vec;
-        let all = env_ids.is_none_or(|o| o.is_none());
         let outs = py
-            .detach(|| catch_unwind(AssertUnwindSafe(|| if all { vec.step(&a) } else { vec.step_some(&ids, &a) })))
+            .detach(|| catch_unwind(AssertUnwindSafe(|| match &ids {
+                None => vec.step(&a),
+                Some(ids) => vec.step_some(ids, &a),
+            })))
             .map_err(internal)?
             .map_err(PyValueError::new_err)?;
-        let d = self.low.len();
-        let mut obs = vec![0.0f32; ids.len() * d];
-        for (k, &i) in ids.iter().enumerate() {
-            clip_into(&mut obs[k * d..(k + 1) * d], self.vec.envs[i].observation(), &self.low, &self.high);
-        }
-        let obs = matrix_f32(py, &obs, ids.len(), d)?;
+        let obs = self.observations_out(py, rows.iter().copied())?;
         let rewards: Vec<f64> = outs.iter().map(|o| o.reward).collect();
         let terminated: Vec<bool> = outs.iter().map(|o| o.terminated).collect();
         let truncated: Vec<bool> = outs.iter().map(|o| o.truncated).collect();
         let infos = PyList::empty(py);
-        for (k, o) in outs.iter().enumerate() {
-            if resetting[k] {
+        for (o, &i) in outs.iter().zip(&rows) {
+            if pending[i] {
                 infos.append(PyDict::new(py))?;
             } else {
-                infos.append(info_dict(py, o, self.vec.envs[ids[k]].sim().time())?)?;
+                infos.append(info_dict(py, o, self.vec.envs[i].sim().time())?)?;
             }
         }
         PyTuple::new(
@@ -666,7 +653,7 @@ impl VecEnvCore {
 
     /// The current observations `(N, obs_dim)`.
     fn observations<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        self.observations_out(py)
+        self.observations_out(py, 0..self.vec.len())
     }
 
     /// Which environments reset at their next step (bool `(N,)`).
