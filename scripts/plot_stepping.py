@@ -69,7 +69,7 @@ def main(argv: list[str]) -> int:
         ax.grid(alpha=0.3)
     axes[0][0].plot([], [], "x", color="tab:green", label="planned foothold")
     axes[0][0].legend(fontsize=7, loc="lower left")
-    fig.suptitle("Capture-point stepping (NAO, torso push 0.1 s at t = 1 s; thin outlines: initial feet)", fontsize=10)
+    fig.suptitle("Capture-point stepping (NAO, torso push 0.1 s at t = 1 s)\nthin outlines: initial feet", fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=90)
     return 0

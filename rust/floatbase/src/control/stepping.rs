@@ -22,7 +22,7 @@ use crate::algorithms::{com_jacobian, forward_kinematics, update_frame_placement
 use crate::model::Shape;
 use crate::model::{Data, Model, ModelError};
 use crate::spatial::polygon::{hull_of as convex_hull, nearest_point, signed_distance};
-use crate::spatial::{Mat3, Vec3, SE3};
+use crate::spatial::{tilt, Mat3, Vec3, SE3};
 use nalgebra::Vector2;
 
 pub type Vec2 = Vector2<f64>;
@@ -490,7 +490,7 @@ impl SteppingLaw {
                 if let Some(rec) = self.steps.last_mut() {
                     rec.touchdown_time = Some(t);
                     rec.landed = Some(landed);
-                    rec.landed_tilt = Some(poses[swing].rot[(2, 2)].clamp(-1.0, 1.0).acos());
+                    rec.landed_tilt = Some(tilt(&poses[swing].rot));
                 }
                 self.reanchor(ctrl, q);
                 let centres = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];

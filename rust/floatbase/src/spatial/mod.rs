@@ -69,6 +69,12 @@ pub type Mat3 = nalgebra::Matrix3<f64>;
 pub type Vec6 = nalgebra::Vector6<f64>;
 pub type Mat6 = nalgebra::Matrix6<f64>;
 
+/// The tilt (rad) of a frame (a sole, the trunk) with rotation `rot` from level: the angle between its z axis and the world's.
+#[inline]
+pub fn tilt(rot: &Mat3) -> f64 {
+    rot[(2, 2)].clamp(-1.0, 1.0).acos()
+}
+
 /// The skew-symmetric matrix `[a]×` with `[a]× b = a × b`.
 #[inline]
 pub fn skew(a: &Vec3) -> Mat3 {

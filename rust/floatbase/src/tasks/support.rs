@@ -4,8 +4,8 @@
 //! projection) to its edge, and the tilt of the trunk or of a sole from the vertical.
 
 pub use crate::spatial::polygon::{convex_hull, convex_hull_into, polygon_margin};
+pub use crate::spatial::tilt;
 use crate::sim::ContactForce;
-use crate::spatial::Mat3;
 
 /// The least normal force (N) of a contact that bears load.
 pub const LOAD_THRESHOLD: f64 = 1e-3;
@@ -57,11 +57,6 @@ pub fn trunk_cos_tilt(q: &[f64]) -> f64 {
     1.0 - 2.0 * (x * x + y * y)
 }
 
-/// The tilt (rad) of a frame with rotation `rot` from level: the angle between its z axis and the world's.
-#[inline]
-pub fn tilt(rot: &Mat3) -> f64 {
-    rot[(2, 2)].clamp(-1.0, 1.0).acos()
-}
 
 #[cfg(test)]
 mod tests {
