@@ -246,6 +246,10 @@ def test_shipped_checkpoints_load_and_match_their_configs(name):
         obs, _ = env.reset(seed=0)
         a = policy.act(obs)
         assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1) and np.isfinite(a).all()
+        # act() is SB3's deterministic predict bit for bit on the trained weights, on a batch.
+        batch = obs + np.random.default_rng(seed).normal(0.0, 0.5, (5, obs.size))
+        expect, _ = policy.model.predict(policy.normalize(batch), deterministic=True)
+        assert policy.act(batch).tobytes() == np.asarray(expect, np.float32).tobytes()
 
 
 def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_aside(tmp_path):

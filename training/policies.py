@@ -65,6 +65,12 @@ class Policy:
         self.algorithm: str = meta["algorithm"]
         self.model = algorithm_class(self.algorithm).load(model_path, device="cpu")
         self.model.policy.set_training_mode(False)
+        from stable_baselines3.common.distributions import DiagGaussianDistribution
+        from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+
+        self._extract_features = BasePolicy.extract_features  # the actor's own extractor, shared or not
+        self._gaussian_actor = (isinstance(self.model.policy, ActorCriticPolicy)
+                                and type(self.model.policy.action_dist) is DiagGaussianDistribution)
         import torch
 
         self._torch = torch
@@ -96,7 +102,14 @@ class Policy:
         policy = self.model.policy
         batch = obs.reshape(-1, self.observation_dim)
         with self._torch.inference_mode():
-            action = policy._predict(self._torch.as_tensor(self.normalize(batch)), deterministic=True).numpy()
+            x = self._torch.as_tensor(self.normalize(batch))
+            if self._gaussian_actor:
+                # PPO's deterministic action is its Gaussian's mean: the actor's forward pass alone, without
+                # building the distribution `_predict` takes the mode of (5 % of a residual's evaluation).
+                features = self._extract_features(policy, x, policy.pi_features_extractor)
+                action = policy.action_net(policy.mlp_extractor.forward_actor(features)).numpy()
+            else:
+                action = policy._predict(x, deterministic=True).numpy()
         action = action.reshape(-1, self.action_dim)
         if policy.squash_output:
             action = policy.unscale_action(action)
