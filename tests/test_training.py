@@ -440,3 +440,40 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert row["stance"] == "single" and row["algorithm"] == "PPO"
     assert row["law_impulse_50"] == law["impulse_50_per_seed"][0] and row["impulse_50_per_seed"][0] == learned["impulse_50_per_seed"][0]
     assert row["law_no_push_lost"] == law["no_push_lost"]
+
+
+def test_a_periodic_checkpoint_exports_as_a_policy_that_acts_as_the_model_saved_there(tmp_path):
+    """train.export_checkpoint: a run's checkpoint part of the way through its budget becomes a policy
+    directory whose act() is that checkpoint's model on observations normalised with the statistics saved
+    beside it; `train.py --export-checkpoint` refuses a run trained with another config."""
+    import pickle
+    import subprocess
+
+    from stable_baselines3 import PPO
+
+    cfg = small(total_timesteps=8192, checkpoint_every=4096, eval={"every": 4096, "episodes": 2})
+    run_dir = tmp_path / "run"
+    train.train(cfg, out=tmp_path / "final", progress=False, run_dir=run_dir)
+    zips = sorted((run_dir / "checkpoints").glob(f"{cfg['name']}_*_steps.zip"))
+    steps = min(int(z.stem.rsplit("_", 2)[-2]) for z in zips)
+    out = train.export_checkpoint(run_dir, steps, tmp_path / "early")
+    policy = load_policy(out)
+    assert policy.info["exported_from"] == {"run": str(run_dir), "steps": steps}
+    assert policy.info["total_timesteps"] <= steps < 8192 and policy.env_kwargs == cfg["env_kwargs"]
+    model = PPO.load(str(run_dir / "checkpoints" / f"{cfg['name']}_{steps}_steps.zip"), device="cpu")
+    with open(run_dir / "checkpoints" / f"{cfg['name']}_vecnormalize_{steps}_steps.pkl", "rb") as f:
+        norm = pickle.load(f)
+    env = gym.make(policy.env_id, **policy.env_kwargs)
+    obs = np.stack([env.reset(seed=s)[0] for s in range(3)])
+    manual = np.clip((obs - norm.obs_rms.mean) / np.sqrt(norm.obs_rms.var + norm.epsilon), -norm.clip_obs, norm.clip_obs)
+    expect, _ = model.predict(manual.astype(np.float32), deterministic=True)
+    assert policy.act(obs).tobytes() == expect.tobytes()
+    final = load_policy(tmp_path / "final")
+    assert not np.array_equal(final.act(obs), policy.act(obs)), "the checkpoint is not the final policy"
+    with pytest.raises(ValueError, match="no checkpoint at 123 steps"):
+        train.export_checkpoint(run_dir, 123, tmp_path / "none")
+    # The command line: a run trained with another config (another seed) is refused.
+    cli = [sys.executable, str(TRAINING / "train.py"), str(TRAINING / "configs" / f"{cfg['name']}.toml"),
+           "--export-checkpoint", str(run_dir), str(steps), "--out", str(tmp_path / "cli")]
+    bad = subprocess.run(cli, capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "trained with another config" in bad.stderr

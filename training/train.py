@@ -2,6 +2,7 @@
 
     python training/train.py training/configs/balance_torque_ppo.toml            # one run
     python training/train.py training/configs/balance_torque_ppo.toml --timesteps 20000 --out /tmp/x
+    python training/train.py CONFIG --seed 2 --export-checkpoint training/runs/<name>/seed2 500000 --out DIR
 
 A config (TOML, `training/configs/`) names the environment id and its keyword arguments, the algorithm,
 its hyperparameters, the policy network, `VecNormalize`, the seed and the evaluation schedule; it may
@@ -361,6 +362,35 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         "versions": versions()}, indent=1))
 
 
+def export_checkpoint(run_dir: Path, steps: int, out: Path, cfg: dict[str, Any] | None = None) -> Path:
+    """Exports the periodic checkpoint of `run_dir` at `steps` (model and VecNormalize statistics) as a
+    policy directory `load_policy` reads, so `compare.py --evaluate` scores a run part of the way through
+    its budget. `cfg`: the run's config (default its `config.json`). policy.json's `total_timesteps` is
+    the checkpoint's; its `exported_from` names the run and the step."""
+    import pickle
+
+    run_dir, out = Path(run_dir), Path(out)
+    if cfg is None:
+        saved = run_dir / "config.json"
+        if not saved.is_file():
+            raise ValueError(f"{str(saved)!r} is missing: pass the run's config")
+        cfg = json.loads(saved.read_text())
+    name = cfg["name"]
+    zip_path = run_dir / "checkpoints" / f"{name}_{int(steps)}_steps.zip"
+    pkl_path = run_dir / "checkpoints" / f"{name}_vecnormalize_{int(steps)}_steps.pkl"
+    for f in (zip_path, pkl_path):
+        if not f.is_file():
+            raise ValueError(f"no checkpoint at {steps} steps: {str(f)!r} is missing")
+    model = algorithm_class(cfg["algorithm"]).load(str(zip_path), device="cpu")
+    with open(pkl_path, "rb") as f:
+        norm = pickle.load(f)  # VecNormalize without its env: only its statistics are read
+    export(model, norm, cfg, out, 0.0, [])
+    meta = json.loads((out / "policy.json").read_text())
+    meta["exported_from"] = {"run": str(run_dir), "steps": int(steps)}
+    (out / "policy.json").write_text(json.dumps(meta, indent=1))
+    return out
+
+
 def versions() -> dict[str, str]:
     import gymnasium
     import stable_baselines3
@@ -375,6 +405,8 @@ def versions() -> dict[str, str]:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("config", help="a config file (training/configs/*.toml); every shipped setting x seeds: sweep.py --shipped")
+    p.add_argument("--export-checkpoint", nargs=2, metavar=("RUN_DIR", "STEPS"),
+                   help="train nothing: export RUN_DIR's periodic checkpoint at STEPS (trained with this config) to --out")
     p.add_argument("--timesteps", type=int, help="override total_timesteps")
     p.add_argument("--seed", type=int, help="override the seed")
     p.add_argument("--out", help="where to export the policy (default training/checkpoints/<name>/)")
@@ -385,6 +417,22 @@ def main(argv=None) -> None:
         check_config(cfg)
     except ValueError as e:
         p.error(str(e))
+    if a.export_checkpoint:
+        if a.out is None:
+            p.error("--export-checkpoint needs --out")
+        run_dir, steps = a.export_checkpoint
+        if not steps.isdigit():
+            p.error(f"--export-checkpoint: STEPS must be a step count, got {steps!r}")
+        if a.seed is not None:
+            cfg["seed"] = a.seed
+        saved = Path(run_dir) / "config.json"
+        if saved.is_file() and json.loads(saved.read_text()) != json.loads(json.dumps(cfg)):
+            p.error(f"{run_dir} was trained with another config than {a.config} (its seed? --seed)")
+        try:
+            print(export_checkpoint(Path(run_dir), int(steps), Path(a.out), cfg))
+        except ValueError as e:
+            p.error(str(e))
+        return
     train(cfg, out=a.out, timesteps=a.timesteps, seed=a.seed, progress=not a.no_progress)
 
 
