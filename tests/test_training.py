@@ -440,6 +440,13 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert row["stance"] == "single" and row["algorithm"] == "PPO"
     assert row["law_impulse_50"] == law["impulse_50_per_seed"][0] and row["impulse_50_per_seed"][0] == learned["impulse_50_per_seed"][0]
     assert row["law_no_push_lost"] == law["no_push_lost"]
+    # --protocol-seed: the same protocol on other cells (a validation set), what run_protocol gives there.
+    (other,) = compare.evaluate([seed_directories(d)[0]], quick=True, protocol_seed=1)
+    proto = compare.protocols(quick=True)["single"]
+    proto.seed = 1
+    assert [c["seed"] for c in proto.cell_draws()] != [c["seed"] for c in compare.protocols(quick=True)["single"].cell_draws()]
+    policy = load_policy(seed_directories(d)[0])
+    assert other["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
 
 
 def test_a_periodic_checkpoint_exports_as_a_policy_that_acts_as_the_model_saved_there(tmp_path):

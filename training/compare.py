@@ -5,6 +5,7 @@ interval estimates over training seeds and over the protocol's episodes.
     python training/compare.py --retrain    # first train every shipped setting x 5 seeds (sweep.py --shipped)
     python training/compare.py --quick      # a coarser protocol (CI-sized)
     python training/compare.py --evaluate DIR...   # other policies on the protocol, beside their law
+    python training/compare.py --evaluate DIR... --protocol-seed 1   # the same on 32 other cells
 
 For each stance (double support: `NaoBalance`; one foot: `NaoOneLeg`, pushes during the one-foot
 balance) and each suite of controllers, all on the `-v2` robot (one hip yaw-pitch motor) — the lecture's
@@ -748,12 +749,17 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
     plt.close(fig)
 
 
-def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1) -> list[dict[str, Any]]:
+def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1,
+             protocol_seed: int | None = None) -> list[dict[str, Any]]:
     """Policies outside the shipped set (a probe, a recipe trial) on the comparison's protocol of the
     stance their env trains: per policy directory (a seed's, or a setting's with its seeds), its 50 %
     impulse per seed and the episodes lost with no push, beside the same figures of the law it rides on
-    (the analytic base of its env and drive, residual 0). Writes nothing."""
+    (the analytic base of its env and drive, residual 0). `protocol_seed`: the same protocol with other
+    cells (robots, directions, push times), a validation set beside the reported one. Writes nothing."""
     protos = protocols(quick)
+    if protocol_seed is not None:
+        for proto in protos.values():
+            proto.seed = int(protocol_seed)
     out = []
     laws: dict[tuple, tuple[float, int]] = {}
     for d in directories:
@@ -795,9 +801,13 @@ def main(argv=None) -> None:
     p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
     p.add_argument("--evaluate", nargs="+", metavar="DIR",
                    help="instead: these policy directories on the protocol, beside their law (writes nothing)")
+    p.add_argument("--protocol-seed", type=int, default=None,
+                   help=f"with --evaluate: the protocol's cells drawn from this seed (default {Protocol.seed}, the reported ones)")
     a = p.parse_args(argv)
+    if a.protocol_seed is not None and not a.evaluate:
+        p.error("--protocol-seed goes with --evaluate (the reported comparison keeps its cells)")
     if a.evaluate:
-        evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads)
+        evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads, protocol_seed=a.protocol_seed)
         return
     if a.retrain:
         import sweep
