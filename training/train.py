@@ -200,21 +200,36 @@ def resume_point(cfg: dict[str, Any], run_dir: Path) -> tuple[int, Path, Path] |
     """The last periodic checkpoint (steps, model, normalisation statistics) in `run_dir` of an unfinished
     run of this very config (`run_dir/config.json` equal to `cfg`, budget and seed included), or None. PPO
     only: SAC's checkpoints keep no replay buffer, so an interrupted SAC run starts over."""
-    saved = Path(run_dir) / "config.json"
-    if cfg["algorithm"] != "PPO" or not saved.is_file() or (Path(run_dir) / "finished.json").is_file():
-        return None
-    try:
-        if json.loads(saved.read_text()) != json.loads(json.dumps(cfg)):
-            return None
-    except ValueError:
+    if cfg["algorithm"] != "PPO" or run_config(run_dir) != _as_json(cfg) or (Path(run_dir) / "finished.json").is_file():
         return None
     best = None
     for z in (Path(run_dir) / "checkpoints").glob(f"{cfg['name']}_*_steps.zip"):
         steps = z.stem.rsplit("_", 2)[-2]
-        pkl = z.with_name(f"{cfg['name']}_vecnormalize_{steps}_steps.pkl")
-        if steps.isdigit() and pkl.is_file() and int(steps) < cfg["total_timesteps"] and (best is None or int(steps) > best[0]):
+        if not steps.isdigit():
+            continue
+        _, pkl = checkpoint_files(run_dir, cfg["name"], int(steps))
+        if pkl.is_file() and int(steps) < cfg["total_timesteps"] and (best is None or int(steps) > best[0]):
             best = (int(steps), z, pkl)
     return best
+
+
+def checkpoint_files(run_dir: Path, name: str, steps: int) -> tuple[Path, Path]:
+    """The model and the VecNormalize statistics of `run_dir`'s periodic checkpoint at `steps`, as SB3's
+    CheckpointCallback (`name_prefix=name`, `save_vecnormalize`) names them."""
+    folder = Path(run_dir) / "checkpoints"
+    return folder / f"{name}_{steps}_steps.zip", folder / f"{name}_vecnormalize_{steps}_steps.pkl"
+
+
+def run_config(run_dir: Path) -> dict[str, Any] | None:
+    """The config `run_dir` was trained with (its `config.json`), or None if it has none (or no readable one)."""
+    try:
+        return json.loads((Path(run_dir) / "config.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _as_json(cfg: dict[str, Any]) -> Any:
+    return json.loads(json.dumps(cfg))  # as config.json holds it (tuples as lists)
 
 
 def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = None, seed: int | None = None,
@@ -345,7 +360,8 @@ def training_curve(run_dir: Path) -> list[dict[str, float]]:
 
 
 def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict],
-           run_dir: Path | None = None, resumed_from: list[int] | None = None) -> None:
+           run_dir: Path | None = None, resumed_from: list[int] | None = None,
+           exported_from: dict[str, Any] | None = None) -> None:
     """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads)."""
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip", exclude=["replay_buffer"])
@@ -357,6 +373,7 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         "name": cfg["name"], "env_id": cfg["env_id"], "env_kwargs": cfg.get("env_kwargs", {}),
         "algorithm": cfg["algorithm"], "total_timesteps": int(model.num_timesteps), "seed": cfg["seed"],
         "wall_time_s": round(wall, 1), "machine": machine(), **({"resumed_from": resumed_from} if resumed_from else {}),
+        **({"exported_from": exported_from} if exported_from else {}),
         "config": cfg, "evaluations": evaluations,
         "training_curve": training_curve(run_dir) if run_dir is not None else [],
         "versions": versions()}, indent=1))
@@ -365,29 +382,26 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
 def export_checkpoint(run_dir: Path, steps: int, out: Path, cfg: dict[str, Any] | None = None) -> Path:
     """Exports the periodic checkpoint of `run_dir` at `steps` (model and VecNormalize statistics) as a
     policy directory `load_policy` reads, so `compare.py --evaluate` scores a run part of the way through
-    its budget. `cfg`: the run's config (default its `config.json`). policy.json's `total_timesteps` is
-    the checkpoint's; its `exported_from` names the run and the step."""
+    its budget. `cfg`: the run's config (default its `config.json`; a `cfg` other than that is refused).
+    policy.json's `total_timesteps` is the checkpoint's; its `exported_from` names the run and the step."""
     import pickle
 
     run_dir, out = Path(run_dir), Path(out)
+    saved = run_config(run_dir)
     if cfg is None:
-        saved = run_dir / "config.json"
-        if not saved.is_file():
-            raise ValueError(f"{str(saved)!r} is missing: pass the run's config")
-        cfg = json.loads(saved.read_text())
-    name = cfg["name"]
-    zip_path = run_dir / "checkpoints" / f"{name}_{int(steps)}_steps.zip"
-    pkl_path = run_dir / "checkpoints" / f"{name}_vecnormalize_{int(steps)}_steps.pkl"
+        if saved is None:
+            raise ValueError(f"{str(run_dir / 'config.json')!r} is missing: pass the run's config")
+        cfg = saved
+    elif saved is not None and saved != _as_json(cfg):
+        raise ValueError(f"{run_dir} was trained with another config than {cfg['name']!r} (its seed?)")
+    zip_path, pkl_path = checkpoint_files(run_dir, cfg["name"], int(steps))
     for f in (zip_path, pkl_path):
         if not f.is_file():
             raise ValueError(f"no checkpoint at {steps} steps: {str(f)!r} is missing")
     model = algorithm_class(cfg["algorithm"]).load(str(zip_path), device="cpu")
     with open(pkl_path, "rb") as f:
         norm = pickle.load(f)  # VecNormalize without its env: only its statistics are read
-    export(model, norm, cfg, out, 0.0, [])
-    meta = json.loads((out / "policy.json").read_text())
-    meta["exported_from"] = {"run": str(run_dir), "steps": int(steps)}
-    (out / "policy.json").write_text(json.dumps(meta, indent=1))
+    export(model, norm, cfg, out, 0.0, [], exported_from={"run": str(run_dir), "steps": int(steps)})
     return out
 
 
@@ -425,9 +439,6 @@ def main(argv=None) -> None:
             p.error(f"--export-checkpoint: STEPS must be a step count, got {steps!r}")
         if a.seed is not None:
             cfg["seed"] = a.seed
-        saved = Path(run_dir) / "config.json"
-        if saved.is_file() and json.loads(saved.read_text()) != json.loads(json.dumps(cfg)):
-            p.error(f"{run_dir} was trained with another config than {a.config} (its seed? --seed)")
         try:
             print(export_checkpoint(Path(run_dir), int(steps), Path(a.out), cfg))
         except ValueError as e:

@@ -57,7 +57,6 @@ pub fn trunk_cos_tilt(q: &[f64]) -> f64 {
     1.0 - 2.0 * (x * x + y * y)
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
