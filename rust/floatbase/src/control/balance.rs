@@ -93,6 +93,8 @@ pub enum ControlError {
     PostureOffset { expected: usize, got: usize },
     /// `dt` must be positive and finite.
     Dt(f64),
+    /// The feed-forward of the plan has no measured wrenches to use: the QR law only.
+    FeedforwardLaw,
 }
 
 impl std::fmt::Display for ControlError {
@@ -105,6 +107,7 @@ impl std::fmt::Display for ControlError {
             }
             ControlError::PostureOffset { expected, got } => write!(f, "posture_offset must have {expected} entries, got {got}"),
             ControlError::Dt(dt) => write!(f, "dt must be a positive finite time, got {dt}"),
+            ControlError::FeedforwardLaw => write!(f, "the plan's feed-forward is the QR law's (it has no measured wrenches)"),
         }
     }
 }
@@ -157,6 +160,9 @@ pub struct BalanceController {
     /// The posture the controller holds (`nq`): the start configuration, then the IK's configuration at
     /// each change of the constraints. The IK's posture is set to it plus the tick's posture offset.
     posture_nominal: Vec<f64>,
+    /// The IK's state for [`BalanceController::feedforward`] (`nq`, `nv`).
+    plan_q: Vec<f64>,
+    plan_v: Vec<f64>,
 }
 
 impl BalanceController {
@@ -196,6 +202,8 @@ impl BalanceController {
             measured: DVector::zeros(0),
             measured_parked: Vec::new(),
             posture_nominal: q0.to_vec(),
+            plan_q: Vec::with_capacity(model.nq),
+            plan_v: Vec::with_capacity(nv),
             model,
             gains,
             contacts,
@@ -391,6 +399,35 @@ impl BalanceController {
     pub fn compute(&mut self, q: &[f64], v: &[f64], inputs: &ControlInputs) -> Result<&IdSolution, ControlError> {
         self.check(q, v, inputs)?;
         self.step_ik(inputs);
+        self.inverse_dynamics(q, v, inputs);
+        Ok(&self.last)
+    }
+
+    /// The feed-forward half of a tick: the COG IK advanced as in [`BalanceController::kinematic_plan`],
+    /// then the law's torques at the IK's own state `(q_des, v_des)` rather than a measured one — the
+    /// inverse dynamics of the planned motion with its contact forces (computed-torque feed-forward: no
+    /// feedback, the PD and COG errors are zero there). What a position-controlled robot adds to its
+    /// targets so that its stiff-capped drives hold the plan instead of sagging under the weight.
+    pub fn feedforward(&mut self, inputs: &ControlInputs) -> Result<&IdSolution, ControlError> {
+        self.check_inputs(inputs)?;
+        if matches!(inputs.law, InverseDynamicsLaw::ForceMeasurement { .. }) {
+            return Err(ControlError::FeedforwardLaw);
+        }
+        self.step_ik(inputs);
+        // The state buffers are taken out of `self` for the call (no allocation: a taken Vec is empty).
+        let (mut q, mut v) = (std::mem::take(&mut self.plan_q), std::mem::take(&mut self.plan_v));
+        q.clear();
+        q.extend_from_slice(self.ik.q_des.as_slice());
+        v.clear();
+        v.extend_from_slice(self.ik.v_des.as_slice());
+        self.inverse_dynamics(&q, &v, inputs);
+        (self.plan_q, self.plan_v) = (q, v);
+        Ok(&self.last)
+    }
+
+    /// The inverse dynamics of a tick at the state `q, v` (inputs checked, the IK stepped): the joint PD
+    /// about the IK's state, the law, the internal forces, friction compensation, into `self.last`.
+    fn inverse_dynamics(&mut self, q: &[f64], v: &[f64], inputs: &ControlInputs) {
         let model = &self.model;
         let nv = model.nv;
         // q̈_des = a_des + K_d (v_des − v) + K_p (q_des ⊖ q), then consistent with the contacts.
@@ -443,7 +480,6 @@ impl BalanceController {
             let coulomb = if qd.abs() < vs { self.gains.coulomb * qd / vs } else { self.gains.coulomb * qd.signum() };
             *tau += self.gains.damping * qd + coulomb;
         }
-        Ok(&self.last)
     }
 }
 

@@ -139,6 +139,10 @@ pub struct EnvConfig {
     /// The analytic base takes capture-point steps when a push drives the capture point out of the feet
     /// (`control::stepping`; `NaoBalance` with `base="qr"` or `"force"`).
     pub stepping: bool,
+    /// The pose base adds the plan's feed-forward to its targets: the QR law's inverse dynamics of the
+    /// planned motion at the plan's own state (no measured state), through the drive model, so the capped
+    /// drives hold the plan rather than sag under the robot's weight (`base="pose"` only).
+    pub pose_feedforward: bool,
 }
 
 impl EnvConfig {
@@ -158,6 +162,7 @@ impl EnvConfig {
             shared_hip_yaw_pitch: true,
             drive: Drive::Torque,
             stepping: false,
+            pose_feedforward: false,
         }
     }
 
@@ -209,6 +214,9 @@ impl EnvConfig {
         }
         if self.stepping && self.task != TaskKind::Balance {
             return Err("stepping=True is for the double-support task (task='balance'): in the one-leg task it is not available yet".into());
+        }
+        if self.pose_feedforward && self.base != BaseLaw::Pose {
+            return Err(format!("pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='{}'", self.base.name()));
         }
         let range = |name: &str, (a, b): (f64, f64), min: f64| {
             if a.is_finite() && b.is_finite() && a >= min && b >= a {
@@ -315,6 +323,9 @@ pub struct EnvKwargs {
     /// False (the default) or True: the analytic base's capture-point steps (`task="balance"`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
     pub stepping: Option<bool>,
+    /// False (the default) or True: the pose base's targets carry the plan's feed-forward (`base="pose"`).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
+    pub pose_feedforward: Option<bool>,
 }
 
 impl EnvKwargs {
@@ -411,6 +422,9 @@ impl EnvConfig {
         if let Some(b) = k.stepping {
             c.stepping = b;
         }
+        if let Some(b) = k.pose_feedforward {
+            c.pose_feedforward = b;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -446,6 +460,7 @@ impl EnvConfig {
             shared_hip_yaw_pitch: Some(self.shared_hip_yaw_pitch),
             drive: Some(self.drive.name().into()),
             stepping: Some(self.stepping),
+            pose_feedforward: Some(self.pose_feedforward),
         }
     }
 }
@@ -554,6 +569,7 @@ mod tests {
             (EnvKwargs { drive: Some("position".into()), base: Some("pose".into()), residual: Some("cog".into()), ..Default::default() }, "residual='cog' needs an analytic base"),
             (EnvKwargs { base: Some("none".into()), stepping: Some(true), ..Default::default() }, "stepping=True is the analytic base's"),
             (EnvKwargs { task: Some("one_leg".into()), stepping: Some(true), ..Default::default() }, "stepping=True is for the double-support task"),
+            (EnvKwargs { pose_feedforward: Some(true), ..Default::default() }, "pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='qr'"),
         ];
         for (k, msg) in bad {
             let e = EnvConfig::from_kwargs(&k).unwrap_err();
@@ -578,11 +594,12 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 24);
+        assert_eq!(names.len(), 25);
         assert_eq!(names[0], "task");
         assert_eq!(names[20], "max_episode_steps");
         assert_eq!(names[21], "shared_hip_yaw_pitch");
         assert_eq!(names[22], "drive");
         assert_eq!(names[23], "stepping");
+        assert_eq!(names[24], "pose_feedforward");
     }
 }

@@ -120,6 +120,7 @@ impl NaoEnv {
             BaseLaw::None => LoopLaw::Open,
             BaseLaw::Pose => LoopLaw::Pose,
         };
+        lp.pose_feedforward = config.pose_feedforward;
         // With position drives the law runs once per control step (the DCM's cycle); with torque drives
         // at every simulator step.
         if config.drive == Drive::Position {

@@ -174,6 +174,9 @@ pub struct ClosedLoop {
     /// Ticks per run of the law (the command is held in between): 1 with torque drives; with position
     /// drives the ticks of 10 ms, the NAO V5 DCM's cycle (the V6's LoLA: 12 ms).
     pub control_period: usize,
+    /// With the pose base: add the plan's feed-forward (its inverse dynamics at its own state, through the
+    /// drive model) to the targets, so the capped drives hold the plan rather than sag under the load.
+    pub pose_feedforward: bool,
     /// The simulator's drive, and its nominal PD gains `(kp, kd)`: the loop's model of the drive.
     drive: Drive,
     drive_gains: (f64, f64),
@@ -226,6 +229,7 @@ impl ClosedLoop {
         Ok(ClosedLoop {
             ctrl,
             law: LoopLaw::Qr,
+            pose_feedforward: false,
             drives: Drives::default(),
             control_period,
             drive: actuators.drive,
@@ -336,8 +340,21 @@ impl ClosedLoop {
             self.phase = phase;
             self.active = active;
             let inputs = ControlInputs { targets: &self.targets, active: &self.active, law: InverseDynamicsLaw::Qr, posture_offset: None, dt };
-            let q_des = self.ctrl.kinematic_plan(&inputs)?;
-            sim.actuator_positions_into(q_des, &mut self.command);
+            if self.pose_feedforward {
+                // The plan's inverse dynamics through the drive model at the plan's own state:
+                // q* = q_des + τ_ff / kp + (kd / kp + dt / 2) q̇_des (no measured state).
+                self.ctrl.feedforward(&inputs)?;
+                let tau = self.ctrl.last.tau.as_slice();
+                sim.actuator_positions_into(self.ctrl.ik.q_des.as_slice(), &mut self.command);
+                let (kp, kd) = self.drive_gains;
+                let lead = kd / kp + 0.5 * self.dt;
+                for ((x, t), &k) in self.command.iter_mut().zip(tau).zip(sim.actuated_dofs()) {
+                    *x += t / kp + lead * self.ctrl.ik.v_des[k];
+                }
+            } else {
+                let q_des = self.ctrl.kinematic_plan(&inputs)?;
+                sim.actuator_positions_into(q_des, &mut self.command);
+            }
         } else {
             let (phase, active) = plan.plan(t, sim, &mut self.ctrl, &mut self.targets);
             self.phase = phase;
