@@ -1,5 +1,6 @@
 """The environments' modes the env tests run over: each id with the torque drives (a torque or a COG
-residual) and with the position drives (a target or a COG residual on the law, and the pose base)."""
+residual) and with the position drives (a target or a COG residual on the law, and the pose base, with and
+without the plan's feed-forward)."""
 
 from floatbase.envs import ENV_IDS
 
@@ -10,6 +11,7 @@ MODE_KWARGS = {
     "position": dict(drive="position"),
     "position_cog": dict(drive="position", residual="cog"),
     "pose": dict(drive="position", base="pose"),
+    "pose_ff": dict(drive="position", base="pose", pose_feedforward=True),
 }
 
 MODES = [(env_id, mode) for env_id in ENV_IDS for mode in MODE_KWARGS]

@@ -44,10 +44,13 @@ def test_every_config_loads_and_makes_its_env(path):
     assert cfg["algorithm"] in train.ALGORITHMS and cfg["algorithm"].lower() == path.stem.rsplit("_", 1)[1]
     env = gym.make(cfg["env_id"], **cfg["env_kwargs"])
     config = env.unwrapped.config
-    base = {"pure": "none", "pose": "pose"}.get(path.stem.split("_")[-2], "qr")
+    kind = next((k for k in ("pure", "pose", "target") if f"_{k}_" in path.stem), None)
+    base = {"pure": "none", "pose": "pose"}.get(kind, "qr")
     assert config["base"] == base
     # Position-drive settings (the residual on targets, and pure RL over the pose) train on them.
-    assert config["drive"] == ("position" if path.stem.split("_")[-2] in ("target", "pose") else "torque")
+    assert config["drive"] == ("position" if kind in ("target", "pose") else "torque")
+    # The pose base's feed-forward is the `_pose_ff_` settings' (and only theirs).
+    assert config["pose_feedforward"] == ("_pose_ff_" in path.stem)
     # Residual policies start at their base (zero last layer); so does pure RL over the pose (at the pose);
     # pure RL on raw torques starts from a random policy.
     assert cfg["policy"]["zero_init_last_layer"] == (base != "none")

@@ -97,6 +97,9 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       ``base="none"`` or ``"pose"``);
     - ``shared_hip_yaw_pitch`` (True: one hip yaw-pitch motor, 25 actuators, as on the robot);
       ``stepping`` (False; True: the analytic base takes capture-point steps, ``task="balance"`` only);
+      ``pose_feedforward`` (False; True, ``base="pose"`` only: the targets carry the plan's feed-forward,
+      its inverse dynamics at its own state through the drive model, so the capped drives hold the pose
+      rather than sag under the weight; still no feedback from the measured state);
     - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
       ``push_duration`` s, ``push_bodies=("torso",)``;
     - domain randomization of the simulated robot (the controller keeps the nominal model):

@@ -6,6 +6,7 @@
 
 use floatbase::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, ControlInputs};
 use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode};
+use floatbase::sim::Drive;
 use floatbase::model::nao::nao;
 use floatbase::sim::{Sim, SimOptions};
 use floatbase::tasks::BalanceTask;
@@ -150,6 +151,28 @@ fn the_env_control_step_does_not_allocate() {
                 if total > 0 {
                     failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
                 }
+            }
+        }
+    }
+    // Position drives: the law (or the pose base, with and without the plan's feed-forward) once a
+    // control step, the target residual.
+    for task in ["balance", "one_leg"] {
+        for (base, feedforward) in [(BaseLaw::Qr, false), (BaseLaw::Pose, false), (BaseLaw::Pose, true)] {
+            let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
+            config.drive = Drive::Position;
+            config.residual = ResidualMode::Target;
+            config.base = base;
+            config.pose_feedforward = feedforward;
+            config.pushes.interval = (1e6, 1e6);
+            let mut env = NaoEnv::new(config).unwrap();
+            let steps = if task == "balance" { 100 } else { 450 };
+            let label = format!("{task} position {base:?} feed-forward {feedforward}");
+            env_run(&mut env, steps, &label);
+            let counts = env_run(&mut env, steps, &label);
+            let total: usize = counts.iter().sum();
+            eprintln!("{label}: {:.2} allocations per control step over {} steps", total as f64 / counts.len() as f64, counts.len());
+            if total > 0 {
+                failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
             }
         }
     }

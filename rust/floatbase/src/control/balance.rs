@@ -605,4 +605,39 @@ mod tests {
         eprintln!("COG tracking error {worst:.2e} m, max |tau| {max_tau:.2}");
         assert!(worst < 2e-3);
     }
+
+    /// The plan's feed-forward at a standing plan (no motion): a static equilibrium of the nominal robot,
+    /// `h(q, 0) = Sᵀτ + J_cᵀλ` with the contact forces carrying the weight (Σ f_z = m g), and the IK
+    /// advanced exactly as `kinematic_plan` advances it.
+    #[test]
+    fn the_feedforward_is_the_static_equilibrium_of_a_standing_plan() {
+        let (sim, mut ctrl) = standing();
+        let model = ctrl.model.clone();
+        let mut twin = ctrl.clone();
+        let com = crate::algorithms::center_of_mass(&model, &mut Data::new(&model), sim.q());
+        let targets = BalanceTargets { com, ..Default::default() };
+        let both = [true, true];
+        let inputs = ControlInputs::new(&targets, &both, 1e-3);
+        let sol = ctrl.feedforward(&inputs).unwrap().clone();
+        twin.kinematic_plan(&inputs).unwrap();
+        assert_eq!(ctrl.ik.q_des, twin.ik.q_des);
+        let q = ctrl.ik.q_des.as_slice().to_vec();
+        let mut data = Data::new(&model);
+        crate::algorithms::rnea::rnea(&model, &mut data, &q, &vec![0.0; model.nv], &vec![0.0; model.nv]);
+        let h = DVector::from_column_slice(&data.tau);
+        let mut jc = DMatrix::zeros(12, model.nv);
+        ctrl.contacts.jacobian(&model, &mut data, &q, &mut jc);
+        let mut rhs = jc.transpose() * &sol.lambda;
+        for (i, &k) in model.actuated_dofs().iter().enumerate() {
+            rhs[k] += sol.tau[i];
+        }
+        // Every row but the two hip yaw-pitch joints (one motor: their rows also carry the coupling's
+        // constraint force): the base's six and each other joint's.
+        let coupled = |k: usize| model.joints[model.dof_joint[k]].name.contains("HipYawPitch");
+        let err = (0..model.nv).filter(|&k| !coupled(k)).map(|k| (h[k] - rhs[k]).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-6 * h.amax(), "h - (S'tau + Jc' lambda): {err} (|h| {})", h.amax());
+        let weight = model.total_mass() * 9.81;
+        let fz = sol.lambda[2] + sol.lambda[8];
+        assert!((fz - weight).abs() < 1e-3 * weight, "vertical contact force {fz}, weight {weight}");
+    }
 }

@@ -701,4 +701,34 @@ mod tests {
             }
         }
     }
+
+    /// The pose base follows the one-leg task's plan with no feedback. Its capped drives sag under the
+    /// weight (the base sinks ≈ 2 cm), so without the plan's feed-forward the lifted sole still bears
+    /// load when the one-foot balance starts and the episode ends there (the task failed); with it the
+    /// zero action lifts the foot and the robot is still up when the balance starts. On 4 default-
+    /// randomised robots, no pushes.
+    #[test]
+    fn the_pose_feedforward_lets_the_zero_action_lift_the_foot() {
+        let start = 401; // the control step after the one-foot balance begins (0.5 + 2 + 1.5 s)
+        for ff in [false, true] {
+            let config = EnvConfig { base: BaseLaw::Pose, residual_scale: 1.0, pose_feedforward: ff, ..position(EnvConfig::one_leg()) };
+            let mut env = NaoEnv::new(config).unwrap();
+            for seed in 0..4 {
+                env.reset(Some(seed), Some(vec![])).unwrap();
+                let zero = vec![0.0f32; env.action_dim()];
+                let mut ended = None;
+                for step in 1..=start + 20 {
+                    if env.step(&zero).unwrap().terminated {
+                        ended = Some(step);
+                        break;
+                    }
+                }
+                if ff {
+                    assert_eq!(ended, None, "seed {seed}: with the feed-forward the robot fell or kept the foot down");
+                } else {
+                    assert_eq!(ended, Some(start), "seed {seed}: without the feed-forward the sole should still be loaded at the balance's start");
+                }
+            }
+        }
+    }
 }
