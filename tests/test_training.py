@@ -281,14 +281,14 @@ def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_p
     report = compare.compare(TRAINING / "checkpoints", tmp_path, quick=True, num_threads=1, stances=("single",),
                              suites=("position",))
     rows = report["results"]["single"]
-    assert list(rows)[0] == "analytic_position" and set(rows) <= {"analytic_position", "residual_target", "pose_rl"}
+    assert list(rows)[0] == "analytic_position" and set(rows) <= {"analytic_position", "residual_target", "pose_ff_rl"}
     assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v2"}
     for name, row in rows.items():
         assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v2"
         assert ("gain" in row) == (name != "analytic_position")
-    if "residual_target" in rows and "pose_rl" in rows:
+    if "residual_target" in rows and "pose_ff_rl" in rows:
         assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
-        assert "probability_of_improvement_over_pure_rl" not in rows["pose_rl"]
+        assert "probability_of_improvement_over_pure_rl" not in rows["pose_ff_rl"]
     assert "analytic law, position drives" in (tmp_path / "comparison.md").read_text()
 
 
@@ -306,7 +306,7 @@ def test_each_stance_meets_the_suites_that_cover_it_and_the_torque_residuals_mee
         if stance == "double":
             (law,) = ctrl["analytic_stepping"][1]
             assert law.env_kwargs == {"base": "qr", "residual": "torque", "stepping": True, "residual_scale": 0.0}
-    assert {s["pure"] for s in compare.SUITES.values()} == {"pose_rl"}
+    assert {s["pure"] for s in compare.SUITES.values()} == {"pose_ff_rl"}
 
 
 def test_the_lip_ankle_bound_is_the_largest_impulse_the_pendulum_captures_with_its_cop_at_the_edge():

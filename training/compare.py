@@ -12,7 +12,8 @@ balance) and each suite of controllers, all on the `-v2` robot (one hip yaw-pitc
 torque drives at 1 kHz (the analytic QR balance law alone; the residual policies on its torques and on its
 COG reference), the same with the capture-point stepping law (double support only), and the NAO's
 position drives at the DCM's 100 Hz (the analytic law through targets; the residual on its targets; pure
-RL over the PD-held pose, `base="pose"`, the suites' common pure-RL baseline) — the protocol
+RL over the PD-held pose with the plan's feed-forward, `base="pose", pose_feedforward=True`, the suites'
+common pure-RL baseline) — the protocol
 draws `cells`: each a randomised robot (the env's domain randomisation and sensor noise, by its seed), a
 push direction (stratified over the circle: cell c's direction is uniform in [c, c + 1) x 2 pi / cells)
 and a push time uniform in the stance's window. Every cell meets every impulse of the protocol (one
@@ -69,19 +70,20 @@ STANCES = {
 #: The controllers compared, by suite: the env version they run on, the stances it covers, the analytic
 #: law's keyword arguments, and each learned controller's checkpoint pattern (`<prefix>` filled in per
 #: stance); `pure` names the pure-RL baseline the suite's residuals are also compared with: pure RL over
-#: the PD-held pose (`base="pose"`, the position suite's), the baseline legged-robot practitioners use,
-#: trained on the same pushes and budget.
+#: the PD-held pose (`base="pose"`, the position suite's), the baseline legged-robot practitioners use, its
+#: targets carrying the plan's feed-forward (`pose_feedforward=True`: without it the capped drives sag and
+#: no policy trained on it ever lifted the foot), trained on the same pushes and budget.
 SUITES = {
     "torque": {"version": "v2", "stances": ("double", "single"),
                "analytic": ("analytic", {"base": "qr", "residual": "torque"}),
-               "learned": {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo"}, "pure": "pose_rl"},
+               "learned": {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo"}, "pure": "pose_ff_rl"},
     "stepping": {"version": "v2", "stances": ("double",),
                  "analytic": ("analytic_stepping", {"base": "qr", "residual": "torque", "stepping": True}),
                  "learned": {"residual_torque_stepping": "{}_torque_stepping_ppo",
-                             "residual_cog_stepping": "{}_cog_stepping_ppo"}, "pure": "pose_rl"},
+                             "residual_cog_stepping": "{}_cog_stepping_ppo"}, "pure": "pose_ff_rl"},
     "position": {"version": "v2", "stances": ("double", "single"),
                  "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
-                 "learned": {"residual_target": "{}_target_ppo", "pose_rl": "{}_pose_ppo"}, "pure": "pose_rl"},
+                 "learned": {"residual_target": "{}_target_ppo", "pose_ff_rl": "{}_pose_ff_ppo"}, "pure": "pose_ff_rl"},
 }
 #: What `bash scripts/main.sh` compares: every suite.
 DEFAULT_SUITES = tuple(SUITES)
@@ -94,7 +96,7 @@ LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (t
           "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
           "residual_cog_stepping": "residual (COG) PPO, stepping",
           "analytic_position": "analytic law, position drives", "residual_target": "residual (targets) PPO, position",
-          "pose_rl": "pure RL over the pose PPO, position"}
+          "pose_ff_rl": "pure RL over the pose + feed-forward PPO, position"}
 #: Line styles of the plots, by suite.
 LINESTYLE = {"torque": "-", "stepping": ":", "position": "--"}
 

@@ -43,11 +43,12 @@ CHECKPOINTS = HERE / "checkpoints"
 # The settings compare.py compares and the repository ships, five seeds each (`training/sweep.py --shipped`
 # writes training/checkpoints/<name>/seed<k>/): the lecture's torque drives at 1 kHz (the residual on the QR
 # law's torques and on its COG reference, both envs; on NaoBalance also with the capture-point stepping),
-# and the NAO's position drives at 100 Hz (the residual on the law's targets; pure RL over the PD-held pose).
+# and the NAO's position drives at 100 Hz (the residual on the law's targets; pure RL over the PD-held pose
+# with the plan's feed-forward).
 SHIPPED = (
     "one_leg_torque_ppo", "balance_torque_ppo", "one_leg_cog_ppo", "balance_cog_ppo",
     "balance_torque_stepping_ppo", "balance_cog_stepping_ppo",
-    "one_leg_target_ppo", "balance_target_ppo", "one_leg_pose_ppo", "balance_pose_ppo",
+    "one_leg_target_ppo", "balance_target_ppo", "one_leg_pose_ff_ppo", "balance_pose_ff_ppo",
 )
 
 TOP_KEYS = {"extends", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed", "num_envs", "num_threads",

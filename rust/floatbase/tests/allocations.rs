@@ -121,59 +121,49 @@ fn env_run(env: &mut NaoEnv, steps: usize, label: &str) -> Vec<usize> {
 #[test]
 fn the_env_control_step_does_not_allocate() {
     let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let mut failures = Vec::new();
+    // Torque drives: both residuals on both laws at every simulator step. Position drives: the target
+    // residual on the law once a control step, or on the pose base with and without the plan's
+    // feed-forward.
+    let mut cases = Vec::new();
     for task in ["balance", "one_leg"] {
         for residual in [ResidualMode::Torque, ResidualMode::Cog] {
             for base in [BaseLaw::Qr, BaseLaw::Force] {
-                let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
-                config.residual = residual;
-                config.base = base;
-                // A push allocates its record (`StepOutcome::pushes` names the body): none in the window.
-                config.pushes.interval = (1e6, 1e6);
-                let mut env = NaoEnv::new(config).unwrap();
-                // One-leg: 450 control steps (4.5 s) cross pause, shift, the lift (a contact switch) and
-                // reach the one-foot balance.
-                let steps = if task == "balance" { 100 } else { 450 };
-                let label = format!("{task} {residual:?} {base:?}");
-                // Warm-up: the same episode once (the first contact switch and the first contact counts
-                // the simulator meets size buffers), then the measured one, after its first step.
-                let first = env_run(&mut env, steps, &label);
-                let counts = env_run(&mut env, steps, &label);
-                let total: usize = counts.iter().sum();
-                let first_total: usize = first.iter().sum();
-                eprintln!(
-                    "{label}: {:.2} allocations per control step over {} steps (warm-up episode: {:.2}, at most {} in a step)",
-                    total as f64 / counts.len() as f64,
-                    counts.len(),
-                    first_total as f64 / first.len() as f64,
-                    first.iter().max().unwrap()
-                );
-                if total > 0 {
-                    failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
-                }
+                cases.push((task, Drive::Torque, residual, base, false));
             }
         }
-    }
-    // Position drives: the law (or the pose base, with and without the plan's feed-forward) once a
-    // control step, the target residual.
-    for task in ["balance", "one_leg"] {
         for (base, feedforward) in [(BaseLaw::Qr, false), (BaseLaw::Pose, false), (BaseLaw::Pose, true)] {
-            let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
-            config.drive = Drive::Position;
-            config.residual = ResidualMode::Target;
-            config.base = base;
-            config.pose_feedforward = feedforward;
-            config.pushes.interval = (1e6, 1e6);
-            let mut env = NaoEnv::new(config).unwrap();
-            let steps = if task == "balance" { 100 } else { 450 };
-            let label = format!("{task} position {base:?} feed-forward {feedforward}");
-            env_run(&mut env, steps, &label);
-            let counts = env_run(&mut env, steps, &label);
-            let total: usize = counts.iter().sum();
-            eprintln!("{label}: {:.2} allocations per control step over {} steps", total as f64 / counts.len() as f64, counts.len());
-            if total > 0 {
-                failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
-            }
+            cases.push((task, Drive::Position, ResidualMode::Target, base, feedforward));
+        }
+    }
+    let mut failures = Vec::new();
+    for (task, drive, residual, base, feedforward) in cases {
+        let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
+        config.drive = drive;
+        config.residual = residual;
+        config.base = base;
+        config.pose_feedforward = feedforward;
+        // A push allocates its record (`StepOutcome::pushes` names the body): none in the window.
+        config.pushes.interval = (1e6, 1e6);
+        let mut env = NaoEnv::new(config).unwrap();
+        // One-leg: 450 control steps (4.5 s) cross pause, shift, the lift (a contact switch) and
+        // reach the one-foot balance.
+        let steps = if task == "balance" { 100 } else { 450 };
+        let label = format!("{task} {drive:?} {residual:?} {base:?}{}", if feedforward { " feed-forward" } else { "" });
+        // Warm-up: the same episode once (the first contact switch and the first contact counts
+        // the simulator meets size buffers), then the measured one, after its first step.
+        let first = env_run(&mut env, steps, &label);
+        let counts = env_run(&mut env, steps, &label);
+        let total: usize = counts.iter().sum();
+        let first_total: usize = first.iter().sum();
+        eprintln!(
+            "{label}: {:.2} allocations per control step over {} steps (warm-up episode: {:.2}, at most {} in a step)",
+            total as f64 / counts.len() as f64,
+            counts.len(),
+            first_total as f64 / first.len() as f64,
+            first.iter().max().unwrap()
+        );
+        if total > 0 {
+            failures.push((label, counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| (k + 2, *n)).collect::<Vec<_>>()));
         }
     }
     assert!(failures.is_empty(), "allocations after the first step (step, count): {failures:?}");
