@@ -342,7 +342,7 @@ def test_the_training_trend_tells_a_rising_curve_from_a_flat_one(tmp_path):
     a flat one (noise only) an interval around 0."""
     rng = np.random.default_rng(0)
     t = np.linspace(4096, 1_000_000, 200)
-    for setting, slope in (("one_leg_target_ppo", 0.1), ("one_leg_pose_ppo", 0.0)):
+    for setting, slope in (("one_leg_target_ppo", 0.1), ("one_leg_pose_ff_ppo", 0.0)):
         for k in range(5):
             d = tmp_path / setting / f"seed{k}"
             d.mkdir(parents=True)
@@ -351,8 +351,8 @@ def test_the_training_trend_tells_a_rising_curve_from_a_flat_one(tmp_path):
             curve = [{"timesteps": float(a), "mean_return": float(b), "mean_length": 400.0} for a, b in zip(t, r)]
             (d / "policy.json").write_text(json.dumps({"total_timesteps": 1_000_000, "training_curve": curve}))
     trend = compare.training_trend(tmp_path)
-    assert set(trend) == {"one_leg_target_ppo", "one_leg_pose_ppo"}
-    rising, flat = trend["one_leg_target_ppo"], trend["one_leg_pose_ppo"]
+    assert set(trend) == {"one_leg_target_ppo", "one_leg_pose_ff_ppo"}
+    rising, flat = trend["one_leg_target_ppo"], trend["one_leg_pose_ff_ppo"]
     # 500 (1 + 0.1 x 0.9) against 500 (1 + 0.1 x 0.7): +1.8 %.
     assert rising["change"]["low"] > 0 and abs(rising["change"]["value"] - 0.2 / 10.7) < 0.002
     assert rising["rising_seeds"] == 5 and rising["seeds"] == 5
