@@ -452,6 +452,16 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert other["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
 
 
+def test_evaluate_puts_each_shipped_policy_beside_its_own_base():
+    """The law `evaluate` puts beside a policy is its env with residual 0: every keyword of a shipped
+    setting that shapes the base (drive, base, residual, stepping, the pose's feed-forward) is kept; only
+    the training pushes and the residual's scale are dropped."""
+    for name in train.SHIPPED:
+        kwargs = train.load_config(TRAINING / "configs" / f"{name}.toml")["env_kwargs"]
+        dropped = set(kwargs) - set(compare.LAW_KEYWORDS)
+        assert dropped <= {"push_impulse", "push_interval", "residual_scale"}, (name, dropped)
+
+
 def test_a_periodic_checkpoint_exports_as_a_policy_that_acts_as_the_model_saved_there(tmp_path):
     """train.export_checkpoint: a run's checkpoint part of the way through its budget becomes a policy
     directory whose act() is that checkpoint's model on observations normalised with the statistics saved

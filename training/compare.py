@@ -91,6 +91,8 @@ CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["l
 CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}
 SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"])}
 LAWS = frozenset(s["analytic"][0] for s in SUITES.values())  # the analytic laws: no seeds, no gain
+#: The env keywords that make a policy's base (its "law" in `evaluate`: the same base with residual 0).
+LAW_KEYWORDS = ("drive", "base", "residual", "stepping", "pose_feedforward")
 LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (torque) PPO",
           "residual_cog": "residual (COG) PPO",
           "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
@@ -772,7 +774,7 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
         proto = protos[stance]
         figures = [seed_figures(run_protocol(p, p.env_id, proto, num_threads)[0], proto) for p in seeds]
-        law_kwargs = {k: v for k, v in p0.env_kwargs.items() if k in ("drive", "base", "residual", "stepping")}
+        law_kwargs = {k: v for k, v in p0.env_kwargs.items() if k in LAW_KEYWORDS}
         key = (p0.env_id, tuple(sorted(law_kwargs.items())))
         if key not in laws:
             laws[key] = seed_figures(run_protocol(AnalyticPolicy(p0.env_id, law_kwargs), p0.env_id, proto, num_threads)[0], proto)
