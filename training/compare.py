@@ -98,7 +98,7 @@ LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (t
           "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
           "residual_cog_stepping": "residual (COG) PPO, stepping",
           "analytic_position": "analytic law, position drives", "residual_target": "residual (targets) PPO, position",
-          "pose_ff_rl": "pure RL over the pose + feed-forward PPO, position"}
+          "pose_ff_rl": "pure RL, pose + feed-forward PPO, position"}
 #: Line styles of the plots, by suite.
 LINESTYLE = {"torque": "-", "stepping": ":", "position": "--"}
 
@@ -624,7 +624,7 @@ def plot_impulses(report: dict[str, Any], path: Path) -> None:
 
     stances = list(report["results"])
     rows = max(len(report["results"][s]) for s in stances)
-    fig, axes = plt.subplots(1, len(stances), figsize=(5.5 * len(stances), 0.45 * rows + 1.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(stances), figsize=(6.8 * len(stances), 0.45 * rows + 1.6), squeeze=False)
     for ax, stance in zip(axes[0], stances):
         results = report["results"][stance]
         names = list(results)
