@@ -145,6 +145,11 @@ pub struct BalanceController {
     /// The least share of the weight each sole is given in double support (0.15): a sole the controller
     /// holds as a contact never carries zero planned load, where any torque error would tilt it on its edge.
     pub min_load_share: f64,
+    /// The force-measurement law's wrenches: `w λ_measured + (1 − w) λ_QR`, with `λ_QR` the QR law's
+    /// wrenches of the same tick (1, the default: the measured ones alone, the lecture's law). In a closed
+    /// loop the measured wrenches answer the previous tick's torques, and with `w = 1` that loop is
+    /// unstable on robots whose model or motors differ from the controller's (`ClosedLoop` sets 0.5).
+    pub measured_weight: f64,
     qr: ContactQr,
     /// The couplings' `G` and the law's matrices in the coupled coordinates (`M_r, h_r, J_r, ν̈_ref`;
     /// unused without couplings).
@@ -192,6 +197,7 @@ impl BalanceController {
             last_joint_rows: Vec::with_capacity(nv),
             last_frame_rows: Vec::with_capacity(8),
             min_load_share: 0.15,
+            measured_weight: 1.0,
             qr: ContactQr::default(),
             m_r: DMatrix::zeros(reduction.nr(), reduction.nr()),
             h_r: DVector::zeros(reduction.nr()),
@@ -469,6 +475,13 @@ impl BalanceController {
             // (`check` matched its length to the active contacts' rows.)
             crate::control::workspace::resize_vector(&mut self.measured, &mut self.measured_parked, measured.len());
             self.measured.copy_from_slice(measured);
+            let w = self.measured_weight;
+            if w != 1.0 {
+                // `last.lambda` holds the QR law's wrenches of this tick (after the distribution).
+                for (x, p) in self.measured.iter_mut().zip(self.last.lambda.iter()) {
+                    *x = w * *x + (1.0 - w) * p;
+                }
+            }
             let (m, h, jc, qdd) = if coupled { (&self.m_r, &self.h_r, &self.jc_r.m, &self.qdd_r) } else { (&self.m, &self.h, &self.jc.m, &self.qdd_ref) };
             self.force.solve(&self.model, m, h, jc, &self.measured, qdd, &mut self.last.tau);
             self.last.lambda.copy_from(&self.measured);

@@ -435,6 +435,13 @@ impl NaoEnv {
         out.phase = PHASES[self.lp.phase().code().min(6) as usize];
     }
 
+    /// The force base's weight of the measured sole wrenches against the QR law's planned ones
+    /// (`ClosedLoop::measured_wrench_weight`, 0.5), for experiments: `examples/force_base_probe.rs`.
+    #[doc(hidden)]
+    pub fn set_measured_wrench_weight(&mut self, w: f64) {
+        self.lp.measured_wrench_weight = w;
+    }
+
     /// The observation, reward and termination of the current state without stepping (what a control
     /// step computes after its simulator steps, with zero effort and the last action): for benchmarks.
     #[doc(hidden)]
@@ -697,6 +704,26 @@ mod tests {
                 assert!((got - want).abs() < 1e-12, "{base:?}, actuator {i}: offset {got}, want {want}");
                 if base == BaseLaw::Pose {
                     assert!((a.sim().targets()[i] - standing[i]).abs() < 1e-12);
+                }
+            }
+        }
+    }
+
+    /// The force base (`base="force"`) stands on default-randomised robots with the zero action and no
+    /// push, on two feet and through the one-leg task's lift, with the measured wrenches weighted against
+    /// the QR law's planned ones; with the measured wrenches alone the same robots fall (seeds that fell
+    /// within 1.4 s on two feet and at the lift on one leg).
+    #[test]
+    fn the_force_base_stands_on_randomised_robots() {
+        for (config, seeds, steps) in [(EnvConfig::balance(), [1u64, 4, 6], 300), (EnvConfig::one_leg(), [0, 1, 2], 450)] {
+            let mut env = NaoEnv::new(EnvConfig { base: BaseLaw::Force, ..config }).unwrap();
+            let zero = vec![0.0f32; env.action_dim()];
+            for weight in [0.5, 1.0] {
+                for &seed in &seeds {
+                    env.reset(Some(seed), Some(vec![])).unwrap();
+                    env.lp.measured_wrench_weight = weight;
+                    let fell = (0..steps).any(|_| env.step(&zero).unwrap().terminated);
+                    assert_eq!(fell, weight == 1.0, "seed {seed}, measured wrench weight {weight}: fell {fell}");
                 }
             }
         }

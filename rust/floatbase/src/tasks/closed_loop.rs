@@ -177,6 +177,12 @@ pub struct ClosedLoop {
     /// With the pose base: add the plan's feed-forward (its inverse dynamics at its own state, through the
     /// drive model) to the targets, so the capped drives hold the plan rather than sag under the load.
     pub pose_feedforward: bool,
+    /// With the force-measurement law: the weight of the simulator's measured sole wrenches against the
+    /// QR law's planned ones (`BalanceController::measured_weight`). 0.5: with the measured wrenches alone
+    /// (1) the loop through the contacts is unstable on randomised robots: with the envs' default
+    /// randomisation, zero action and no push, 109 of 200 `NaoBalance` robots fall and 195 of 200 in
+    /// `NaoOneLeg`; with 0.5 none (`examples/force_base_probe.rs`; 0.7–0.9: 2 of 40 on one leg).
+    pub measured_wrench_weight: f64,
     /// The simulator's drive, and its nominal PD gains `(kp, kd)`: the loop's model of the drive.
     drive: Drive,
     drive_gains: (f64, f64),
@@ -230,6 +236,7 @@ impl ClosedLoop {
             ctrl,
             law: LoopLaw::Qr,
             pose_feedforward: false,
+            measured_wrench_weight: 0.5,
             drives: Drives::default(),
             control_period,
             drive: actuators.drive,
@@ -366,6 +373,7 @@ impl ClosedLoop {
             }
             let law = if self.law == LoopLaw::ForceMeasurement {
                 self.measure_wrenches(sim);
+                self.ctrl.measured_weight = self.measured_wrench_weight;
                 InverseDynamicsLaw::ForceMeasurement { measured: &self.measured }
             } else {
                 InverseDynamicsLaw::Qr
