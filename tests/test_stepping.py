@@ -20,6 +20,8 @@ def test_a_backward_push_is_survived_only_with_stepping():
 def test_small_pushes_are_the_same_with_and_without_stepping():
     assert fb.push_survives("double", (1.5, 0.0, 0.0), stepping=True)
     assert fb.push_survives("double", (1.5, 0.0, 0.0), stepping=False)
+    # The same: the stepping law lifts no foot for it.
+    assert pushed_episode(True, "torque", 1.5, 0.0) == (True, 0)
     j = fb.largest_survived_impulse("double", math.pi, high=3.0, tolerance=0.1, stepping=True)
     j0 = fb.largest_survived_impulse("double", math.pi, high=3.0, tolerance=0.1)
     # Stepping is never worse backward. (Its gain shrank with the shared hip yaw-pitch motor: +0.09 N·s
@@ -76,7 +78,7 @@ def test_the_env_base_with_stepping_survives_a_push_the_no_step_law_loses(drive)
     # 3.1 N·s toward 45° is past the no-step law's limit there (2.94 N·s); the stepping law holds it (here
     # without lifting a foot: the flags stay down).
     assert pushed_episode(False, drive, 3.1, 45.0) == (False, 0)
-    assert pushed_episode(True, drive, 3.1, 45.0)[0]
+    assert pushed_episode(True, drive, 3.1, 45.0) == (True, 0)
     # Below the ankle limit it takes no step.
     assert pushed_episode(True, drive, 1.0, 45.0) == (True, 0)
 
@@ -132,7 +134,7 @@ def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(drive
 def test_the_stepping_demo_shows_pushes_the_no_step_law_loses_and_the_stepping_law_survives(tmp_path):
     """`python -m floatbase balance --stepping-demo`: each of its pushes is lost without stepping and
     survived with it on the nominal robot; the top view and one GIF per push are written; the capture point
-    of the trial is the LIP's c + ċ/ω."""
+    of the trial is the LIP's c + ċ/ω (ċ = J_cog v, checked against a difference of the sampled COG)."""
     import numpy as np
 
     from floatbase import balance
@@ -145,8 +147,10 @@ def test_the_stepping_demo_shows_pushes_the_no_step_law_loses_and_the_stepping_l
     assert (tmp_path / "stepping_top.png").stat().st_size > 0
     tr = balance.stepping_trial(*balance.STEPPING_PUSHES["lateral"], seconds=1.5)
     s = tr["samples"]
+    # Against a central difference of the sampled COG (10 ms apart: O(dt²) error) during the push's recovery.
     k = int(np.searchsorted(s["time"], 1.2))
     v = (s["com"][k + 1] - s["com"][k - 1]) / (s["time"][k + 1] - s["time"][k - 1])
     xi = s["com"][k, :2] + v[:2] / np.sqrt(9.81 / s["com"][k, 2])
-    assert np.allclose(s["capture_point"][k, :2], xi, atol=1e-9)
+    assert np.linalg.norm(v[:2]) > 0.1  # moving: the velocity term matters
+    assert np.allclose(s["capture_point"][k, :2], xi, atol=5e-4), (s["capture_point"][k, :2], xi)  # seen: 0.09 mm
     assert s["phase"][k] in ("double support", "on the left foot", "on the right foot")

@@ -450,13 +450,14 @@ def stepping_trial(direction_deg: float, impulse: float, stepping: bool = True, 
     core = env.unwrapped._core
     model = fb.Model.nao()
     zero = np.zeros(env.action_space.shape, np.float32)
-    rows: dict[str, list] = {k: [] for k in ("time", "q", "com", "support", "phase")}
+    rows: dict[str, list] = {k: [] for k in ("time", "q", "v", "com", "support", "phase")}
     fell = False
 
     def record():
         st = core.render_state()
         rows["time"].append(st["time"])
         rows["q"].append(np.asarray(st["q"], float))
+        rows["v"].append(np.asarray(st["v"], float))
         rows["com"].append(np.asarray(st["com"], float))
         rows["support"].append(np.asarray(st["support"], float).reshape(-1, 2))
         # Each loaded contact point belongs to the nearer sole (their centres are 10 cm apart).
@@ -476,7 +477,8 @@ def stepping_trial(direction_deg: float, impulse: float, stepping: bool = True, 
             break
     env.close()
     s = {k: (np.asarray(v) if k not in ("support", "phase") else v) for k, v in rows.items()}
-    vel = np.gradient(s["com"], s["time"], axis=0) if len(s["time"]) > 1 else np.zeros_like(s["com"])
+    # The COG velocity of the state, J_cog(q) v (not a difference of the sampled COG).
+    vel = np.stack([model.com_jacobian(q) @ v for q, v in zip(s["q"], s["v"])])
     omega = np.sqrt(float(np.linalg.norm(model.gravity)) / s["com"][:, 2:3])
     s["capture_point"] = s["com"] + vel / omega
     s["capture_point"][:, 2] = 0.0

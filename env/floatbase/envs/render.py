@@ -10,7 +10,7 @@ the centre of mass's ground projection as a red dot. A push being applied is dra
 the pushed body. The camera looks at the centre of mass from a fixed direction and follows it, smoothed.
 
 ``NaoRenderer(width, height).render(state, pushes, text)`` returns an ``(height, width, 3)`` uint8 array;
-``state`` is the dict of ``NaoEnvCore.render_state()``: ``q``, ``com``, ``contacts`` (loaded contact
+``state`` is the dict of ``NaoEnvCore.render_state()``: ``q``, ``v``, ``com``, ``contacts`` (loaded contact
 points), ``support`` (their convex hull, the support polygon the reward measures, from the core) and
 ``time``.
 """

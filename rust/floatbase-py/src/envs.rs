@@ -233,12 +233,13 @@ fn info_dict<'py>(py: Python<'py>, out: &StepOutcome, time: f64) -> PyResult<Bou
     Ok(d)
 }
 
-/// What a renderer needs of one environment: `{q (nq,), com (3,), contacts (k, 3) loaded contact points,
-/// time}`, from the simulated (randomized) robot.
+/// What a renderer (or a plot) needs of one environment: `{q (nq,), v (nv,), com (3,), contacts (k, 3)
+/// loaded contact points, support, time}`, from the simulated (randomized) robot.
 fn render_state<'py>(py: Python<'py>, env: &NaoEnv, data: &mut Data) -> PyResult<Bound<'py, PyDict>> {
     let sim = env.sim();
     let d = PyDict::new(py);
     d.set_item("q", PyArray1::from_slice(py, sim.q()))?;
+    d.set_item("v", PyArray1::from_slice(py, sim.v()))?;
     let com = guarded(|| Ok(center_of_mass(&sim.model(), data, sim.q())))?;
     d.set_item("com", PyArray1::from_slice(py, com.as_slice()))?;
     let pts: Vec<f64> = sim
