@@ -102,7 +102,7 @@ fn the_controller_tick_does_not_allocate() {
 fn env_run(env: &mut NaoEnv, steps: usize, label: &str) -> Vec<usize> {
     env.reset(Some(1), None).unwrap();
     let dim = env.action_dim();
-    let action = |k: usize| -> Vec<f32> { (0..dim).map(|i| 0.3 * ((0.37 * (i + 1) as f64 * k as f64).sin() as f32)).collect() };
+    let action = |k: usize| -> Vec<f32> { (0..dim).map(|i| 0.05 * ((0.37 * (i + 1) as f64 * k as f64).sin() as f32)).collect() };
     let actions: Vec<Vec<f32>> = (0..=steps).map(action).collect();
     env.step(&actions[0]).unwrap();
     let mut counts = Vec::new();
@@ -153,6 +153,12 @@ fn the_env_control_step_does_not_allocate() {
         // the simulator meets size buffers), then the measured one, after its first step.
         let first = env_run(&mut env, steps, &label);
         let counts = env_run(&mut env, steps, &label);
+        // The measured window must reach what it is meant to cover: on one leg past the lift's contact
+        // switch (2.5 s: the 0.5 s pause and the 2 s shift; the bare pose ends at 4.0 s, its lifted sole
+        // still loaded), on two feet half a second of steps (the COG residual on the force law falls at
+        // step 57 under these actions).
+        let needed = if task == "balance" { 50 } else { 300 };
+        assert!(counts.len() >= needed, "{label}: the episode ended after {} measured steps, before {needed}", counts.len());
         let total: usize = counts.iter().sum();
         let first_total: usize = first.iter().sum();
         eprintln!(

@@ -38,6 +38,8 @@ fn a_backward_push_the_no_step_law_loses_is_survived_with_a_step() {
     let s = out.steps[0];
     let landed = s.landed.expect("touchdown");
     assert!(landed.x < -0.02, "landed at {landed:?}");
+    // The left sole stands at y = +5 cm, the right at −5 cm.
+    assert!(if s.swing == 0 { landed.y > 0.02 } else { landed.y < -0.02 }, "sole {} landed at {landed:?}", s.swing);
 }
 
 /// The landed sole should hold without slip (< 1 mm). Not met: after the touchdown of the 2.5 N·s
@@ -59,6 +61,7 @@ fn the_landing_holds_without_slip() {
 fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
     let out = stepping(&trial(180.0, 2.5), true);
     assert!(out.survived);
+    assert_eq!(out.steps.len(), 1, "steps {:?}", out.steps);
     eprintln!("landing slip {:.5} m, base speed 2 s after the last touchdown {:?} m/s", out.landing_slip, out.speed_2s_after);
     let v = out.speed_2s_after.expect("the trial runs 2 s past the touchdown");
     assert!(v < 0.01, "base speed {v} m/s");
@@ -120,7 +123,9 @@ fn stepping_never_loses_a_push_the_no_step_law_survives() {
     for deg in [90.0, 270.0] {
         for j in [2.3, 2.35, 2.375] {
             let t = trial(deg, j);
-            if survives(&o, g, &t).unwrap() && !stepping(&t, false).survived {
+            // Below the no-step law's sideways limit (2.61 N·s), so this checks something.
+            assert!(survives(&o, g, &t).unwrap(), "the no-step law loses {j} N·s toward {deg}°");
+            if !stepping(&t, false).survived {
                 lost.push((deg, j));
             }
         }

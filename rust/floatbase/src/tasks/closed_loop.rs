@@ -659,9 +659,12 @@ mod tests {
                 b.push(1, Vec3::new(5.0, 0.0, 0.0), 0.1).unwrap();
             }
             la.tick(&mut a, &mut task_a, &Residual::default()).unwrap();
-            let _ = lb.tick(&mut b, &mut task_b, &Residual::default());
+            lb.tick(&mut b, &mut task_b, &Residual::default()).unwrap();
             assert_eq!(la.last_command(), lb.last_command(), "tick {tick}");
         }
+        // ... while the push did move b: it is far from where a is.
+        let moved = a.q().iter().zip(b.q()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(moved > 0.05, "the push moved b by only {moved}");
         assert!(matches!(la.phase(), Phase::Balance(_)), "{:?}", la.phase());
         assert_eq!(la.active(), [true, false]);
         // The plan's configuration: COG over the left sole, right sole lifted.
