@@ -28,7 +28,7 @@ def test_the_nao_completes_the_balance_task(full_run):
     assert ss.shape == (2,) and np.all(ss >= 10.0), ss          # >= 10 s on each foot alone
     assert r["min_com_margin"] > 0.0                          # COG always over the support polygon
     assert r["max_stance_slip"] < 2e-3                         # the stance sole does not slip
-    assert r["max_torque_ratio"] <= 1.0                        # torques within their limits
+    assert r["max_torque_ratio"] <= 0.8                        # torque margin on one foot (issue 12: seen 0.763)
     assert r["max_com_error"] < 2e-3
     s = r["samples"]
     n = len(s["time"])

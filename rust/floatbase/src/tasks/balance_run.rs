@@ -143,23 +143,5 @@ pub fn run_balance_task(sim: &mut Sim, params: BalanceTaskParams, gains: Balance
     Ok(report)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::nao::nao;
-    use crate::sim::SimOptions;
-
-    #[test]
-    fn the_nao_completes_the_balance_task_on_both_feet() {
-        let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
-        sim.reset_standing().unwrap();
-        let r = run_balance_task(&mut sim, BalanceTaskParams::default(), BalanceGains::default(), 100).unwrap();
-        eprintln!(
-            "completed {} failure {:?} single {:?} margin {:.4} slip {:.2e} torque ratio {:.2} com err {:.2e}",
-            r.completed, r.failure, r.single_support_time, r.min_com_margin, r.max_stance_slip, r.max_torque_ratio, r.max_com_error
-        );
-        assert!(r.completed, "{:?}", r.failure);
-        assert!(r.single_support_time.iter().all(|t| *t >= 10.0));
-        assert!(r.min_com_margin > 0.0 && r.max_stance_slip < 2e-3 && r.max_torque_ratio <= 0.8, "{}", r.max_torque_ratio);
-    }
-}
+// Tested through the bindings: tests/test_control_tasks.py runs the whole task (36 s) and checks its
+// figures, samples and phases (one run of it, not two).
