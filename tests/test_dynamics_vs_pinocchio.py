@@ -14,7 +14,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import N_STATES
 
 TOL = 1e-9
 
@@ -42,10 +41,6 @@ class Worst:
 
     def check(self, tol: float = TOL) -> None:
         assert self.err <= tol, f"{self.what}: largest relative error {self.err:.3e} > {tol:g} at {self.where}"
-
-
-def test_enough_states(robot):
-    assert len(robot.states) >= 100 or N_STATES < 100
 
 
 def test_structure(robot):

@@ -434,7 +434,7 @@ def test_one_leg_ends_when_the_lifted_foot_comes_down():
         if term:
             break
     assert term and info["phase"] == "balance" and info["time"] > 4.5, (step, info["phase"])
-    gravity = obs[names.index("gravity_z")] if "gravity_z" in names else -1.0
+    gravity = obs[names.index("gravity_z")]
     assert gravity < -np.cos(0.3), "terminated upright (not a fall)"
     assert info["reward_fall"] == -10.0
 
@@ -486,7 +486,8 @@ def test_the_render_state_carries_the_cores_support_polygon():
 
 
 def test_record_video_writes_a_video(tmp_path):
-    pytest.importorskip("moviepy")
+    import moviepy  # noqa: F401  (a test dependency: RecordVideo needs it; missing is an error, not a skip)
+
     env = gym.make("floatbase/NaoBalance-v2", render_mode="rgb_array", render_width=160, render_height=120,
                    max_episode_steps=20)
     env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)

@@ -110,15 +110,19 @@ def test_the_keywords_are_the_cores_spec_and_numpy_values_convert():
 def test_a_client_probing_an_optional_keyword_falls_back_on_the_type_error():
     """What libraries do with an optional keyword: try it, and on ``TypeError: ... unexpected keyword
     argument`` construct without it. A ``ValueError`` would break them."""
+    fell_back = []
+
     def make_with_fallback(env_id, **optional):
         try:
             return gym.make(env_id, **optional)
         except TypeError as e:
             if "unexpected keyword argument" not in str(e):
                 raise
+            fell_back.append(str(e))
             return gym.make(env_id)
 
     env = make_with_fallback("floatbase/NaoBalance-v2", frame_skip=4)
+    assert fell_back and "unexpected keyword argument 'frame_skip'" in fell_back[0], fell_back
     obs, _ = env.reset(seed=0)
     assert obs in env.observation_space
     env.close()

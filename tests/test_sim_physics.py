@@ -290,16 +290,11 @@ def free_fall_energy_error(nao, pin_nao, seed=0):
     return de, ballistic, worst
 
 
-def test_energy_in_free_fall_drifts_by_the_ballistic_euler_error(nao, pin_nao):
-    """The floating base: over 10 s of free fall the energy drift is the ballistic Euler term within
-    10 % (seen: 0.01 %; 5 % before the COM was kept on the momentum)."""
-    de, ballistic, _ = free_fall_energy_error(nao, pin_nao)
-    assert de == pytest.approx(ballistic, rel=0.10), (de, ballistic)
-
-
 def test_energy_in_free_fall_drifts_only_by_the_ballistic_euler_error(nao, pin_nao):
-    """What is left after the ballistic term must be the small internal integration error (< 0.01 J
-    in 10 s; seen with the COM fix: 2.6e-4 J at 1 ms, halving with dt)."""
+    """The floating base over 10 s of free fall: the energy drift is the ballistic (semi-implicit) Euler
+    term `-m g^2 dt t / 2` (2.5 J at 1 ms) up to a small internal integration error (< 0.01 J at every
+    second; seen with the COM kept on the momentum: 2.6e-4 J at 1 ms, halving with dt; 5 % of the drift
+    before)."""
     _, _, worst = free_fall_energy_error(nao, pin_nao)
     assert worst < 0.01, worst
 
@@ -355,7 +350,8 @@ def test_an_impulse_changes_the_momentum_by_that_impulse_in_free_flight(nao, pin
     sim.push(body, impulse, duration)
     sim.step(tau, n=200)  # the push is over long before
     p, _, _ = pin_momentum(pm, pdata, sim.q, sim.v)
-    assert np.linalg.norm(p - p0 - impulse) < 0.02 * np.linalg.norm(impulse), p - p0
+    # The simulator keeps the momentum's book exactly (gravity, pushes and contact impulses, each step).
+    assert np.linalg.norm(p - p0 - impulse) < 1e-9 * (1.0 + np.linalg.norm(p0)), p - p0 - impulse
 
 
 def test_a_one_step_push_gives_the_angular_impulse_about_the_origin(nao, pin_nao):
@@ -383,4 +379,4 @@ def test_a_push_in_free_fall_adds_to_gravity(nao, pin_nao):
     sim.step(n=300)
     p, _, _ = pin_momentum(pm, pdata, sim.q, sim.v)
     expected = impulse + nao.total_mass * np.array([0.0, 0.0, -G]) * sim.time
-    assert np.linalg.norm(p - p0 - expected) < 0.02 * np.linalg.norm(impulse)
+    assert np.linalg.norm(p - p0 - expected) < 1e-9 * (1.0 + np.linalg.norm(p0) + np.linalg.norm(expected)), p - p0 - expected

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("ray")
-pytest.importorskip("stable_baselines3")
+import ray  # noqa: F401,E402  (the sweep extra: the set-up installs it; missing is an error, not a skip)
+import stable_baselines3  # noqa: F401,E402
 TRAINING = Path(__file__).resolve().parents[1] / "training"
 sys.path.insert(0, str(TRAINING))
 

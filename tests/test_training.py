@@ -14,7 +14,7 @@ import pytest
 
 import floatbase  # noqa: F401
 
-pytest.importorskip("stable_baselines3")
+import stable_baselines3  # noqa: F401,E402  (a test dependency: missing is an error, not a skip)
 TRAINING = Path(__file__).resolve().parents[1] / "training"
 sys.path.insert(0, str(TRAINING))
 
@@ -234,8 +234,7 @@ def test_shipped_checkpoints_load_and_match_their_configs(name):
     """Every trained seed of a shipped setting (training/checkpoints/<name>/seed<k>/) was trained with its
     config as it is now, on its seed, for the whole budget, and acts in its env."""
     dirs = seed_directories(TRAINING / "checkpoints" / name)
-    if not dirs:
-        pytest.skip(f"{name}: no seed trained yet (python training/sweep.py {name} --seeds 0-4)")
+    assert len(dirs) == 5, f"{name}: {len(dirs)} of 5 seeds shipped (python training/sweep.py {name} --seeds 0-4)"
     cfg = train.load_config(TRAINING / "configs" / f"{name}.toml")
     for d in dirs:
         assert d.parent.name == name and d.name.startswith("seed"), "a sweep trial's directory"
@@ -431,8 +430,7 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     """compare.evaluate (`compare.py --evaluate DIR`): a policy directory's 50 % impulse and no-push losses
     per seed, and its law's, the same figures compare() reports for them on the same protocol."""
     d = TRAINING / "checkpoints" / "one_leg_target_ppo"
-    if not seed_directories(d):
-        pytest.skip("one_leg_target_ppo is not trained")
+    assert seed_directories(d), "one_leg_target_ppo is shipped"
     (row,) = compare.evaluate([seed_directories(d)[0]], quick=True)
     one = tmp_path / "checkpoints" / "one_leg_target_ppo"  # only that seed, so compare() runs it and its law
     one.mkdir(parents=True)
