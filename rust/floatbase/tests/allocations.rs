@@ -155,9 +155,8 @@ fn the_env_control_step_does_not_allocate() {
         let counts = env_run(&mut env, steps, &label);
         // The measured window must reach what it is meant to cover: on one leg past the lift's contact
         // switch (2.5 s: the 0.5 s pause and the 2 s shift; the bare pose ends at 4.0 s, its lifted sole
-        // still loaded), on two feet half a second of steps (the COG residual on the force law falls at
-        // step 57 under these actions).
-        let needed = if task == "balance" { 50 } else { 300 };
+        // still loaded), on two feet all its steps.
+        let needed = if task == "balance" { steps } else { 300 };
         assert!(counts.len() >= needed, "{label}: the episode ended after {} measured steps, before {needed}", counts.len());
         let total: usize = counts.iter().sum();
         let first_total: usize = first.iter().sum();
