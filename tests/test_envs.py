@@ -554,3 +554,24 @@ def test_v2_has_one_hip_yaw_pitch_motor_and_v1_keeps_the_two_joints_independent(
     assert worst <= 1e-9 and moved > 0.01, (worst, moved)
     v2.close()
     v1.close()
+    # -v1 is -v2's code with the joints independent: bit for bit the same episode, and the same again.
+    def episode(env_id, **kwargs):
+        env = gym.make(env_id, **kwargs)
+        obs, _ = env.reset(seed=5)
+        rng = np.random.default_rng(5)
+        out = [obs.tobytes()]
+        for _ in range(60):
+            obs, reward, term, trunc, _ = env.step(rng.uniform(-1, 1, 26).astype(np.float32))
+            out.append(obs.tobytes() + np.float64(reward).tobytes())
+            if term or trunc:
+                break
+        env.close()
+        return out
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gymnasium: -v1 is out of date
+        first = episode(f"floatbase/{task}-v1")
+        assert first == episode(f"floatbase/{task}-v1")
+    assert first == episode(f"floatbase/{task}-v2", shared_hip_yaw_pitch=False)

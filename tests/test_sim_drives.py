@@ -97,8 +97,15 @@ def test_the_stiffness_caps_the_torque_at_its_fraction_of_the_effort_limit(stiff
     assert sim.drive_torques[0] == pytest.approx(cap, abs=1e-12)
     assert delivered_torque(sim, 0.1, -2.0) == pytest.approx(-cap, abs=1e-12)
     assert sim.drive_torques[0] == pytest.approx(-cap, abs=1e-12)
-    # The stiffness is kept across resets and snapshots.
+    # The stiffness is kept across resets (delivered_torque resets) and snapshots: a state saved here and
+    # restored into a simulator at another stiffness brings this one back, and the cap with it.
     np.testing.assert_array_equal(sim.stiffness, [stiffness])
+    saved = sim.get_state()
+    other = linear_sim(0.1, damping=0.0)
+    other.set_stiffness(0.75)
+    other.set_state(saved)
+    np.testing.assert_array_equal(other.stiffness, [stiffness])
+    assert delivered_torque(other, 0.1, 2.0) == pytest.approx(cap, abs=1e-12)
 
 
 def test_a_small_error_is_not_capped():
