@@ -436,10 +436,11 @@ impl NaoEnv {
     }
 
     /// The force base's weight of the measured sole wrenches against the QR law's planned ones
-    /// (`ClosedLoop::measured_wrench_weight`, 0.5), for experiments: `examples/force_base_probe.rs`.
+    /// (`BalanceController::measured_weight`, the loop's `MEASURED_WRENCH_WEIGHT`), for experiments:
+    /// `examples/force_base_probe.rs`.
     #[doc(hidden)]
     pub fn set_measured_wrench_weight(&mut self, w: f64) {
-        self.lp.measured_wrench_weight = w;
+        self.lp.ctrl.measured_weight = w;
     }
 
     /// The observation, reward and termination of the current state without stepping (what a control
@@ -721,7 +722,7 @@ mod tests {
             for weight in [0.5, 1.0] {
                 for &seed in &seeds {
                     env.reset(Some(seed), Some(vec![])).unwrap();
-                    env.lp.measured_wrench_weight = weight;
+                    env.set_measured_wrench_weight(weight);
                     let fell = (0..steps).any(|_| env.step(&zero).unwrap().terminated);
                     assert_eq!(fell, weight == 1.0, "seed {seed}, measured wrench weight {weight}: fell {fell}");
                 }

@@ -162,6 +162,14 @@ impl From<SimError> for TickError {
     }
 }
 
+/// With the force-measurement law, the loop's weight of the simulator's measured sole wrenches against
+/// the QR law's planned ones (`BalanceController::measured_weight`, set on the loop's controller and kept
+/// across restarts). With the measured wrenches alone (1) the loop through the contacts is unstable on
+/// randomised robots: with the envs' default randomisation, zero action and no push, 109 of 200
+/// `NaoBalance` robots fall and 195 of 200 in `NaoOneLeg`; with 0.5 none (`examples/force_base_probe.rs`;
+/// 0.7–0.9: 2 of 40 on one leg).
+pub const MEASURED_WRENCH_WEIGHT: f64 = 0.5;
+
 /// The balance controller on the NAO's soles, the drives and the loop's clock, ticking a simulator.
 ///
 /// The simulator is passed to every tick (the loop does not own it); the controller keeps the model it
@@ -177,12 +185,6 @@ pub struct ClosedLoop {
     /// With the pose base: add the plan's feed-forward (its inverse dynamics at its own state, through the
     /// drive model) to the targets, so the capped drives hold the plan rather than sag under the load.
     pub pose_feedforward: bool,
-    /// With the force-measurement law: the weight of the simulator's measured sole wrenches against the
-    /// QR law's planned ones (`BalanceController::measured_weight`). 0.5: with the measured wrenches alone
-    /// (1) the loop through the contacts is unstable on randomised robots: with the envs' default
-    /// randomisation, zero action and no push, 109 of 200 `NaoBalance` robots fall and 195 of 200 in
-    /// `NaoOneLeg`; with 0.5 none (`examples/force_base_probe.rs`; 0.7–0.9: 2 of 40 on one leg).
-    pub measured_wrench_weight: f64,
     /// The simulator's drive, and its nominal PD gains `(kp, kd)`: the loop's model of the drive.
     drive: Drive,
     drive_gains: (f64, f64),
@@ -217,7 +219,8 @@ impl ClosedLoop {
         let soles = [model.frame_id("l_sole")?, model.frame_id("r_sole")?];
         let sole_geoms = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
         let effort_limits = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
-        let ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+        let mut ctrl = BalanceController::new(model.clone(), ContactSet::nao_feet(&model)?, sim.q(), gains);
+        ctrl.measured_weight = MEASURED_WRENCH_WEIGHT;
         let nu = sim.nu();
         let actuators = &sim.options().actuators;
         let dt = sim.options().dt;
@@ -236,7 +239,6 @@ impl ClosedLoop {
             ctrl,
             law: LoopLaw::Qr,
             pose_feedforward: false,
-            measured_wrench_weight: 0.5,
             drives: Drives::default(),
             control_period,
             drive: actuators.drive,
@@ -373,7 +375,6 @@ impl ClosedLoop {
             }
             let law = if self.law == LoopLaw::ForceMeasurement {
                 self.measure_wrenches(sim);
-                self.ctrl.measured_weight = self.measured_wrench_weight;
                 InverseDynamicsLaw::ForceMeasurement { measured: &self.measured }
             } else {
                 InverseDynamicsLaw::Qr
