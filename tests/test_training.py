@@ -232,18 +232,26 @@ def test_the_analytic_policy_is_residual_scale_zero():
 @pytest.mark.parametrize("name", train.SHIPPED)
 def test_shipped_checkpoints_load_and_match_their_configs(name):
     """Every trained seed of a shipped setting (training/checkpoints/<name>/seed<k>/) was trained with its
-    config as it is now, on its seed, for the whole budget, and acts in its env."""
+    config as it is now, on its seed, for the whole budget, and acts in its env; so does each of the
+    config's snapshots (seed<k>/at_<steps>/: the config with that budget). The `snapshots` key itself
+    changes no training (test_a_snapshot_on_the_way_is_the_run_of_that_budget_bit_for_bit), so a run from
+    before it was set matches."""
     dirs = seed_directories(TRAINING / "checkpoints" / name)
     assert len(dirs) == 5, f"{name}: {len(dirs)} of 5 seeds shipped (python training/sweep.py {name} --seeds 0-4)"
-    cfg = train.load_config(TRAINING / "configs" / f"{name}.toml")
-    for d in dirs:
-        assert d.parent.name == name and d.name.startswith("seed"), "a sweep trial's directory"
+    full = train.load_config(TRAINING / "configs" / f"{name}.toml")
+    marks = full.pop("snapshots", [])
+    snaps = [(d / f"at_{m}", dict(full, total_timesteps=m)) for d in dirs for m in marks]
+    assert all(s.is_dir() for s, _ in snaps), "every seed has every snapshot of its config"
+    for d, cfg in [(d, full) for d in dirs] + snaps:
+        seed_dir = d if d.name.startswith("seed") else d.parent
+        assert seed_dir.parent.name == name and seed_dir.name.startswith("seed"), "a sweep trial's directory"
         policy = load_policy(d)
-        seed = int(d.name[4:])
-        assert policy.info["config"] == dict(cfg, seed=seed), f"{d}: trained with its config as it is now"
+        seed = int(seed_dir.name[4:])
+        saved = {k: v for k, v in policy.info["config"].items() if k != "snapshots"}
+        assert saved == dict(cfg, seed=seed), f"{d}: trained with its config as it is now"
         assert policy.env_id == cfg["env_id"] and policy.env_kwargs == cfg["env_kwargs"]
         assert policy.info["seed"] == seed and policy.info["total_timesteps"] >= cfg["total_timesteps"]
-        assert sum(f.stat().st_size for f in d.iterdir()) < 3e6
+        assert sum(f.stat().st_size for f in d.iterdir() if f.is_file()) < 3e6
         env = gym.make(policy.env_id, **policy.env_kwargs)
         obs, _ = env.reset(seed=0)
         a = policy.act(obs)
@@ -280,14 +288,18 @@ def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_p
     report = compare.compare(TRAINING / "checkpoints", tmp_path, quick=True, num_threads=1, stances=("single",),
                              suites=("position",))
     rows = report["results"]["single"]
-    assert list(rows)[0] == "analytic_position" and set(rows) <= {"analytic_position", "residual_target", "pose_ff_rl"}
+    assert list(rows)[0] == "analytic_position"
+    assert set(rows) <= {"analytic_position", "residual_target", "pose_ff_rl", "pose_ff_rl_1200k"}
     assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v2"}
     for name, row in rows.items():
         assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v2"
         assert ("gain" in row) == (name != "analytic_position")
     if "residual_target" in rows and "pose_ff_rl" in rows:
         assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
+        assert rows["residual_target"]["pure_rl"] == {"controller": "pose_ff_rl", "steps": 2_400_000, "equal_steps": True}
         assert "probability_of_improvement_over_pure_rl" not in rows["pose_ff_rl"]
+    if "pose_ff_rl_1200k" in rows:  # pure RL's snapshot: a controller of its own, no baseline of itself
+        assert rows["pose_ff_rl_1200k"]["training_steps"] == 1_200_000 and "pure_rl" not in rows["pose_ff_rl_1200k"]
     assert "analytic law, position drives" in (tmp_path / "comparison.md").read_text()
 
 
@@ -306,6 +318,26 @@ def test_each_stance_meets_the_suites_that_cover_it_and_the_torque_residuals_mee
             (law,) = ctrl["analytic_stepping"][1]
             assert law.env_kwargs == {"base": "qr", "residual": "torque", "stepping": True, "residual_scale": 0.0}
     assert {s["pure"] for s in compare.SUITES.values()} == {"pose_ff_rl"}
+
+
+def test_each_residual_meets_pure_rl_at_its_own_budget():
+    """On one foot pure RL ships at 2.4 M steps with a snapshot at 1.2 M, the torque-drive residuals' budget:
+    each residual is set against the pure RL of its own budget, and the snapshot is the 2.4 M runs' own."""
+    ctrl = compare.controllers("single", TRAINING / "checkpoints")
+    budgets = {name: compare.budget(seeds) for name, (eid, seeds) in ctrl.items()}
+    assert budgets["pose_ff_rl"] == 2_400_000 and budgets["pose_ff_rl_1200k"] == 1_200_000
+    assert budgets["analytic"] is None
+    for name in ("residual_torque", "residual_cog", "residual_target"):
+        pure = compare.pure_rl_at_equal_steps(compare.SUITES[compare.SUITE_OF[name]], budgets[name], budgets)
+        assert budgets[pure] == budgets[name], name
+    for full, snap in zip(ctrl["pose_ff_rl"][1], ctrl["pose_ff_rl_1200k"][1]):
+        assert snap.directory.parent == full.directory and snap.info["seed"] == full.info["seed"]
+        # The 2.4 M run's training curve passes through the 1.2 M one's (the same run up to there).
+        n = len(snap.info["training_curve"])
+        assert n > 250 and full.info["training_curve"][:n] == snap.info["training_curve"]
+    # Without a pure RL at a residual's budget, the shipped one (another budget), flagged by its steps.
+    assert compare.pure_rl_at_equal_steps(compare.SUITES["torque"], 600_000, budgets) == "pose_ff_rl"
+    assert "pose_ff_rl_1200k" not in compare.controllers("double", TRAINING / "checkpoints")
 
 
 def test_the_lip_ankle_bound_is_the_largest_impulse_the_pendulum_captures_with_its_cop_at_the_edge():
@@ -495,3 +527,66 @@ def test_a_periodic_checkpoint_exports_as_a_policy_that_acts_as_the_model_saved_
            "--export-checkpoint", str(run_dir), str(steps), "--out", str(tmp_path / "cli")]
     bad = subprocess.run(cli, capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "trained with another config" in bad.stderr
+
+
+def test_a_snapshot_on_the_way_is_the_run_of_that_budget_bit_for_bit(tmp_path):
+    """`snapshots = [n]` exports the policy where a run of budget n ends: the same weights, normalisation
+    and training curve as that run, its config that run's; the longer run goes on as it would without it."""
+    import torch
+
+    short = train.train(small(total_timesteps=3000), out=tmp_path / "short", progress=False, run_dir=tmp_path / "r1")
+    long = train.train(small(total_timesteps=6144, snapshots=[3000]), out=tmp_path / "long", progress=False,
+                       run_dir=tmp_path / "r2")
+    plain = train.train(small(total_timesteps=6144), out=tmp_path / "plain", progress=False, run_dir=tmp_path / "r3")
+    snap = long / "at_3000"
+
+    def weights(d):
+        return {k: v.clone() for k, v in load_policy(d).model.policy.state_dict().items()}
+
+    a, b = weights(short), weights(snap)
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert (short / "normalization.json").read_text() == (snap / "normalization.json").read_text()
+    ms, mn = (json.loads((d / "policy.json").read_text()) for d in (short, snap))
+    assert mn["config"] == ms["config"] and mn["total_timesteps"] == ms["total_timesteps"] == 3072
+    assert mn["snapshot_of"] == 6144 and "snapshot_of" not in ms
+    assert mn["training_curve"] == ms["training_curve"] and len(ms["training_curve"]) == 3
+    def scores(rows):
+        return [{k: v for k, v in e.items() if k != "wall_time"} for e in rows]
+
+    assert scores(mn["evaluations"]) == scores([e for e in ms["evaluations"] if e["timesteps"] <= 3000])
+    a, b = weights(long), weights(plain)  # the snapshot changes nothing in the run it is taken from
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    with pytest.raises(ValueError, match="snapshots must be"):
+        train.check_config(small(snapshots=[4096]))
+
+
+def test_each_seed_trains_in_its_own_run_directory_and_a_busy_one_is_refused(tmp_path, monkeypatch):
+    """train.py's default run directory is per seed (two seeds run at once would otherwise delete each
+    other's checkpoints and read each other's logs), each policy's curve is its own run's even when a newer
+    run lies in the same directory, and a run directory in use refuses a second run."""
+    import os
+
+    monkeypatch.setattr(train, "RUNS", tmp_path / "runs")
+    cfg = small(total_timesteps=2048, checkpoint_every=1024)
+    p0 = train.train(cfg, out=tmp_path / "p0", seed=0, progress=False)
+    d0, d1 = tmp_path / "runs" / cfg["name"] / "seed0", tmp_path / "runs" / cfg["name"] / "seed1"
+    assert (d0 / "finished.json").is_file() and list((d0 / "checkpoints").glob("*.zip"))
+    # A newer TensorBoard run of another seed beside seed 1's own (what two runs in one directory left).
+    (d1 / "tb").mkdir(parents=True)
+    import shutil
+
+    (newest,) = (d0 / "tb").glob("run_*")
+    shutil.copytree(newest, d1 / "tb" / "run_9")
+    future = __import__("time").time() + 3600
+    os.utime(d1 / "tb" / "run_9", (future, future))
+    p1 = train.train(cfg, out=tmp_path / "p1", seed=1, progress=False)
+    assert (d0 / "finished.json").is_file() and list((d0 / "checkpoints").glob("*.zip")), "seed 1 left seed 0's run alone"
+    c0, c1 = (json.loads((p / "policy.json").read_text())["training_curve"] for p in (p0, p1))
+    assert c0 and c1 and c0 != c1
+    assert c1 == train.training_curve(d1, d1 / "tb" / "run_10")
+    import fcntl
+
+    with open(d0 / ".lock", "w") as f:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(RuntimeError, match="in use by another training run"):
+            train.train(cfg, out=tmp_path / "p2", seed=0, progress=False)

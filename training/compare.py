@@ -60,7 +60,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import stats  # noqa: E402
-from policies import AnalyticPolicy, load_seeds, seed_directories  # noqa: E402
+from policies import AnalyticPolicy, load_policy, load_seeds, seed_directories  # noqa: E402
 
 STANCES = {
     # stance: (environment, checkpoint prefix, label)
@@ -72,7 +72,10 @@ STANCES = {
 #: stance); `pure` names the pure-RL baseline the suite's residuals are also compared with: pure RL over
 #: the PD-held pose (`base="pose"`, the position suite's), the baseline legged-robot practitioners use, its
 #: targets carrying the plan's feed-forward (`pose_feedforward=True`: without it the capped drives sag and
-#: no policy trained on it ever lifted the foot), trained on the same pushes and budget.
+#: no policy trained on it ever lifted the foot), trained on the same pushes. `snapshots`: a learned
+#: setting's policies part of the way through its budget (`train.py`'s config `snapshots`, exported at
+#: `seed<k>/at_<steps>/` as a run of that budget ends, bit for bit), compared as controllers of their own,
+#: so each residual meets pure RL at its own budget (equal environment steps) where the two differ.
 SUITES = {
     "torque": {"version": "v2", "stances": ("double", "single"),
                "analytic": ("analytic", {"base": "qr", "residual": "torque"}),
@@ -83,13 +86,15 @@ SUITES = {
                              "residual_cog_stepping": "{}_cog_stepping_ppo"}, "pure": "pose_ff_rl"},
     "position": {"version": "v2", "stances": ("double", "single"),
                  "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
-                 "learned": {"residual_target": "{}_target_ppo", "pose_ff_rl": "{}_pose_ff_ppo"}, "pure": "pose_ff_rl"},
+                 "learned": {"residual_target": "{}_target_ppo", "pose_ff_rl": "{}_pose_ff_ppo"}, "pure": "pose_ff_rl",
+                 "snapshots": {"pose_ff_rl_1200k": ("pose_ff_rl", 1_200_000)}},
 }
 #: What `bash scripts/main.sh` compares: every suite.
 DEFAULT_SUITES = tuple(SUITES)
-CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["learned"]))
-CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}
-SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"])}
+CONTROLLERS = tuple(n for s in SUITES.values() for n in (s["analytic"][0], *s["learned"], *s.get("snapshots", {})))
+CHECKPOINT = {n: pattern for s in SUITES.values() for n, pattern in s["learned"].items()}  # the trained settings
+SNAPSHOT = {n: v for s in SUITES.values() for n, v in s.get("snapshots", {}).items()}  # name -> (setting, steps)
+SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"], *s.get("snapshots", {}))}
 LAWS = frozenset(s["analytic"][0] for s in SUITES.values())  # the analytic laws: no seeds, no gain
 #: The env keywords that make a policy's base (its "law" in `evaluate`: the same base with residual 0).
 LAW_KEYWORDS = ("drive", "base", "residual", "stepping", "pose_feedforward")
@@ -98,7 +103,8 @@ LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (t
           "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
           "residual_cog_stepping": "residual (COG) PPO, stepping",
           "analytic_position": "analytic law, position drives", "residual_target": "residual (targets) PPO, position",
-          "pose_ff_rl": "pure RL, pose + feed-forward PPO, position"}
+          "pose_ff_rl": "pure RL, pose + feed-forward PPO, position",
+          "pose_ff_rl_1200k": "same pure RL at 1.2 M steps (snapshot)"}
 #: Line styles of the plots, by suite.
 LINESTYLE = {"torque": "-", "stepping": ":", "position": "--"}
 
@@ -378,7 +384,28 @@ def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[st
                 out[c] = (eid, load_seeds(d))
             else:
                 print(f"[compare] no checkpoint in {d}: {c} left out", flush=True)
+        for c, (setting, steps) in spec.get("snapshots", {}).items():
+            # Only where the stance has the setting at a longer budget and every seed a snapshot there.
+            dirs = [s / f"at_{steps}" for s in seed_directories(checkpoints / spec["learned"][setting].format(prefix))]
+            if dirs and all((d / "model.zip").is_file() for d in dirs):
+                out[c] = (eid, [load_policy(d) for d in dirs])
     return out
+
+
+def budget(policies: list[Any]) -> int | None:
+    """The training budget (config `total_timesteps`) of a learned controller's seeds, None for a law."""
+    steps = {p.info["config"]["total_timesteps"] for p in policies if not isinstance(p, AnalyticPolicy)}
+    return steps.pop() if len(steps) == 1 else None
+
+
+def pure_rl_at_equal_steps(suite: dict[str, Any], steps: int | None, budgets: dict[str, int | None]) -> str | None:
+    """The suite's pure-RL baseline at `steps` (the shipped one, or a snapshot of it), else the shipped
+    one (at another budget), else None."""
+    pure = suite["pure"]
+    candidates = [pure] + [n for n, (setting, _) in SNAPSHOT.items() if setting == pure]
+    present = [n for n in candidates if n in budgets]
+    same = [n for n in present if budgets[n] == steps]
+    return same[0] if same else (pure if pure in present else None)
 
 
 def _worker_init() -> None:
@@ -466,6 +493,9 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
                   f"[{i50['low']:.2f}, {i50['high']:.2f}] over {row['seeds']} seed(s)  lost with no push "
                   f"{row['no_push_lost']}", flush=True)
         results = report["results"][stance]
+        budgets = {name: budget(seeds) for name, (eid, seeds) in ctrl[stance].items()}
+        for name, row in results.items():
+            row["training_steps"] = budgets[name]
         for name, row in results.items():
             suite = SUITES[row["suite"]]
             law = suite["analytic"][0]
@@ -477,10 +507,11 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             row["gain"] = stats.ratio_iqm(row["impulse_50_per_seed"], ref, seed=2000 + 10 * si + ci)
             row["probability_of_improvement"] = stats.probability_of_improvement(
                 row["impulse_50_per_seed"], base["impulse_50_per_seed"], seed=3000 + 10 * si + ci)
-            pure = suite["pure"]
-            if name != pure and pure in results:
+            pure = pure_rl_at_equal_steps(suite, budgets[name], budgets)
+            if name != suite["pure"] and name not in SNAPSHOT and pure is not None:
                 row["probability_of_improvement_over_pure_rl"] = stats.probability_of_improvement(
                     row["impulse_50_per_seed"], results[pure]["impulse_50_per_seed"], seed=4000 + 10 * si + ci)
+                row["pure_rl"] = {"controller": pure, "steps": budgets[pure], "equal_steps": budgets[pure] == budgets[name]}
             # Robots the law keeps with no push and at the smallest impulse, lost by this controller.
             law_ok = outcome_matrix(raw[law][0]["survived"], proto)
             lost = 0
@@ -524,16 +555,20 @@ def markdown(report: dict[str, Any]) -> str:
             lines.append(f"The linear inverted pendulum's ankle-strategy bound on the nominal robot (COG at "
                          f"{100 * b['com_height']:.1f} cm, no step): median over directions {b['median']:.2f} N·s "
                          f"(min {b['min']:.2f}, max {b['max']:.2f}).\n")
-        lines.append("| controller | seeds | survived with no push (%) | 50 % impulse (N·s), IQM over seeds [95 % CI] "
+        lines.append("| controller | seeds x training steps | survived with no push (%) | 50 % impulse (N·s), IQM over seeds [95 % CI] "
                      "| same, CI over the protocol's cells | vs its analytic law [95 % CI] | P(better than its analytic law) "
-                     "| P(better than its pure RL) | loses where the law survives | mean return | torque effort |")
+                     "| P(better than pure RL at equal steps) | loses where the law survives | mean return | torque effort |")
         lines.append("|---" * 11 + "|")
         for name, r in rows.items():
             gain = r.get("gain")
             poi = r.get("probability_of_improvement")
             pure = r.get("probability_of_improvement_over_pure_rl")
+            if pure is not None and not r["pure_rl"]["equal_steps"]:
+                pure = None  # no pure RL at this budget: no figure at equal steps
+            steps = r.get("training_steps")
+            seeds = f"{r['seeds']}" + ("" if steps is None else f" x {steps / 1e6:g} M")
             lines.append(
-                f"| {LABELS[name]} | {r['seeds']} | {_ci(r['no_push_survival'], 'value', '{:.0f}', 100)} | "
+                f"| {LABELS[name]} | {seeds} | {_ci(r['no_push_survival'], 'value', '{:.0f}', 100)} | "
                 f"{_ci(r['impulse_50'], 'iqm')} | {_ci(r['impulse_50_episodes'], 'value')} | "
                 f"{'' if gain is None else _ci(gain, 'gain', '{:+.0f} %', 100).replace(' %', '') + ' %'} | "
                 f"{'' if poi is None else _ci(poi, 'p')} | {'' if pure is None else _ci(pure, 'p')} | "

@@ -7,11 +7,13 @@
 A config (TOML, `training/configs/`) names the environment id and its keyword arguments, the algorithm,
 its hyperparameters, the policy network, `VecNormalize`, the seed and the evaluation schedule; it may
 `extends` another config file, whose values it overrides. A run trains on the native vector environment
-(`floatbase.envs.SB3VecEnv`: Rust threads, GIL released) and writes to `training/runs/<name>/`:
-TensorBoard logs (`tb/`), periodic checkpoints (`checkpoints/`), the evaluations (`evaluations.json`)
-and the final policy, exported to the directory of `--out` (default `training/checkpoints/<name>/`) as
-`model.zip`, `normalization.json` (the observation statistics) and `policy.json` (env id, keyword
-arguments, algorithm, budget, wall time, evaluations), which `training/policies.py` loads.
+(`floatbase.envs.SB3VecEnv`: Rust threads, GIL released) and writes to `training/runs/<name>/seed<k>/`
+(one directory per seed, held by one process at a time): TensorBoard logs (`tb/`), periodic checkpoints
+(`checkpoints/`), the evaluations (`evaluations.json`) and the final policy, exported to the directory of
+`--out` (default `training/checkpoints/<name>/`) as `model.zip`, `normalization.json` (the observation
+statistics) and `policy.json` (env id, keyword arguments, algorithm, budget, wall time, evaluations, the
+training curve), which `training/policies.py` loads. A config's `snapshots = [steps, ...]` also exports
+the policy on the way, to `<out>/at_<steps>/`, bit for bit what a run of that budget would export.
 
 A residual policy starts as the analytic controller: the layer that outputs the action mean is
 initialised to zero (residual policy learning: Silver et al. 2018; Johannink et al. 2019).
@@ -20,6 +22,7 @@ initialised to zero (residual policy learning: Silver et al. 2018; Johannink et 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import json
 import os
@@ -52,7 +55,7 @@ SHIPPED = (
 )
 
 TOP_KEYS = {"extends", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed", "num_envs", "num_threads",
-            "torch_threads", "checkpoint_every", "normalize", "policy", "hyperparameters", "eval", "name"}
+            "torch_threads", "checkpoint_every", "normalize", "policy", "hyperparameters", "eval", "name", "snapshots"}
 
 
 def merge(base: dict, over: dict) -> dict:
@@ -96,6 +99,11 @@ def check_config(cfg: dict[str, Any]) -> None:
         v = cfg[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ValueError(f"config {cfg['name']!r}: {key} must be a positive integer, got {v!r}")
+    marks = cfg.get("snapshots", [])
+    if not isinstance(marks, list) or any(isinstance(m, bool) or not isinstance(m, int) or not 0 < m < cfg["total_timesteps"]
+                                          for m in marks) or len(set(marks)) != len(marks):
+        raise ValueError(f"config {cfg['name']!r}: snapshots must be distinct step counts between 0 and "
+                         f"total_timesteps ({cfg['total_timesteps']}), got {marks!r}")
 
 
 def make_venv(cfg: dict[str, Any], num_envs: int, num_threads: int | None):
@@ -235,11 +243,18 @@ def _as_json(cfg: dict[str, Any]) -> Any:
 
 def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = None, seed: int | None = None,
           progress: bool = True, run_dir: Path | None = None, resume: bool = True) -> Path:
-    """Trains one config; returns the directory of the exported policy. With `resume` (the default) an
-    interrupted run of the same config in the same `run_dir` goes on from its last periodic checkpoint
-    (`checkpoint_every` steps) instead of starting over: the steps before it are not retrained, and
-    policy.json's `resumed_from` lists where it picked up (such a run is not bit for bit the uninterrupted
-    one: its episodes after the checkpoint start afresh)."""
+    """Trains one config; returns the directory of the exported policy. `run_dir` (default
+    `training/runs/<name>/seed<k>/`, one per seed, as `sweep.py` lays its trials out) holds the run's
+    periodic checkpoints, evaluations and TensorBoard logs; one process at a time may use it (a second
+    gets a RuntimeError). With `resume` (the default) an interrupted run of the same config in the same
+    `run_dir` goes on from its last periodic checkpoint (`checkpoint_every` steps) instead of starting
+    over: the steps before it are not retrained, and policy.json's `resumed_from` lists where it picked up
+    (such a run is not bit for bit the uninterrupted one: its episodes after the checkpoint start afresh).
+
+    The config's `snapshots` (step counts below the budget) export the policy on the way, to
+    `<out>/at_<steps>/`, where a run of that budget ends (after the update of the rollout that reaches
+    it): its model and normalisation are those of a run of that budget bit for bit, so one run gives a
+    setting at both budgets (pure RL at the residuals' budget, for a comparison at equal steps)."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 
     cfg = copy.deepcopy(cfg)
@@ -250,8 +265,33 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     check_config(cfg)
     name = cfg["name"]
     out = Path(out) if out is not None else CHECKPOINTS / name
-    run_dir = Path(run_dir) if run_dir is not None else RUNS / name
+    run_dir = Path(run_dir) if run_dir is not None else RUNS / name / f"seed{cfg['seed']}"
     run_dir.mkdir(parents=True, exist_ok=True)
+    with _exclusive(run_dir):
+        return _train(cfg, out, progress, run_dir, resume)
+
+
+@contextlib.contextmanager
+def _exclusive(run_dir: Path):
+    """Holds `run_dir` for one process: two runs in one directory would delete each other's checkpoints
+    and read each other's logs."""
+    import fcntl
+
+    with open(run_dir / ".lock", "w") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RuntimeError(f"{str(run_dir)!r} is in use by another training run (give each run its own run_dir)") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume: bool) -> Path:
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    name = cfg["name"]
     point = resume_point(cfg, run_dir) if resume else None
     done = point[0] if point else 0
     progress_file = run_dir / "progress.json"  # per checkpoint: wall time so far, the resumes before it
@@ -277,7 +317,8 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     checkpoint = CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)
     record = _Progress(ckpt, progress_file, history, start, resumed_from)
     burn_in = int(cfg.get("policy", {}).get("critic_burn_in", 0))
-    callbacks = CallbackList([evaluation, checkpoint, record] + ([_BurnIn(burn_in)] if burn_in else []))
+    snapshots = _Snapshots(cfg, venv, out, log, start, run_dir, resumed_from)
+    callbacks = CallbackList([evaluation, checkpoint, record, snapshots] + ([_BurnIn(burn_in)] if burn_in else []))
     for c in (evaluation, checkpoint, record):
         c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
     print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
@@ -297,6 +338,37 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     venv.close()
     eval_env.close()
     return out
+
+
+def _Snapshots(cfg: dict[str, Any], venv, out: Path, log: "Evaluations", start: float, run_dir: Path,
+               resumed_from: list[int]):
+    """Exports the policy at each of the config's `snapshots` as a run of that budget ends: at the start of
+    the first rollout after the budget is reached (SB3's loop stops there: the steps of that rollout, its
+    update), so the model and normalisation are that run's. Its policy.json is that run's config (budget
+    `steps`, no snapshots) with `snapshot_of` the whole run's budget; its evaluations and training curve
+    are the run's up to there (a run of that budget adds one evaluation at its very end)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Snapshots(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.todo = sorted(cfg.get("snapshots", []))
+
+        def _on_rollout_start(self) -> None:
+            while self.todo and self.model.num_timesteps >= self.todo[0]:
+                mark = self.todo.pop(0)
+                at = {k: v for k, v in cfg.items() if k != "snapshots"}
+                at["total_timesteps"] = mark
+                rows = [r for r in log.rows if r["timesteps"] <= self.model.num_timesteps]
+                for fmt in self.model.logger.output_formats:  # the curve so far, on disk
+                    getattr(fmt, "writer", None) and fmt.writer.flush()
+                export(self.model, venv, at, out / f"at_{mark}", time.time() - start, rows, run_dir,
+                       resumed_from, snapshot_of=int(cfg["total_timesteps"]))
+
+        def _on_step(self) -> bool:
+            return True
+
+    return Snapshots()
 
 
 def _BurnIn(steps: int):
@@ -343,11 +415,12 @@ def _Hook(log: Evaluations):
     return Hook()
 
 
-def training_curve(run_dir: Path) -> list[dict[str, float]]:
-    """The mean return and length of the last 100 training episodes after each rollout (TensorBoard)."""
+def training_curve(run_dir: Path, tb_dir: str | Path | None = None, upto: int | None = None) -> list[dict[str, float]]:
+    """The mean return and length of the last 100 training episodes after each rollout (TensorBoard), from
+    `tb_dir` (the run's own log directory) or else the newest `run_*` under `run_dir/tb`; up to `upto` steps."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    runs = sorted((Path(run_dir) / "tb").glob("run_*"), key=lambda p: p.stat().st_mtime)
+    runs = [Path(tb_dir)] if tb_dir is not None else sorted((Path(run_dir) / "tb").glob("run_*"), key=lambda p: p.stat().st_mtime)
     if not runs:
         return []
     acc = EventAccumulator(str(runs[-1]), size_guidance={"scalars": 0})
@@ -357,13 +430,15 @@ def training_curve(run_dir: Path) -> list[dict[str, float]]:
         return []
     lengths = {e.step: e.value for e in acc.Scalars("rollout/ep_len_mean")} if "rollout/ep_len_mean" in tags else {}
     return [{"timesteps": int(e.step), "mean_return": round(float(e.value), 3),
-             "mean_length": round(float(lengths.get(e.step, float("nan"))), 2)} for e in acc.Scalars("rollout/ep_rew_mean")]
+             "mean_length": round(float(lengths.get(e.step, float("nan"))), 2)} for e in acc.Scalars("rollout/ep_rew_mean")
+            if upto is None or e.step <= upto]
 
 
 def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict],
            run_dir: Path | None = None, resumed_from: list[int] | None = None,
-           exported_from: dict[str, Any] | None = None) -> None:
-    """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads)."""
+           exported_from: dict[str, Any] | None = None, snapshot_of: int | None = None) -> None:
+    """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads). The
+    training curve is read from the model's own TensorBoard run (so never another run's in `run_dir`)."""
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip", exclude=["replay_buffer"])
     rms = venv.obs_rms
@@ -375,9 +450,16 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         "algorithm": cfg["algorithm"], "total_timesteps": int(model.num_timesteps), "seed": cfg["seed"],
         "wall_time_s": round(wall, 1), "machine": machine(), **({"resumed_from": resumed_from} if resumed_from else {}),
         **({"exported_from": exported_from} if exported_from else {}),
+        **({"snapshot_of": snapshot_of} if snapshot_of else {}),
         "config": cfg, "evaluations": evaluations,
-        "training_curve": training_curve(run_dir) if run_dir is not None else [],
+        "training_curve": training_curve(run_dir, _tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
         "versions": versions()}, indent=1))
+
+
+def _tb_dir(model) -> str | None:
+    """The TensorBoard directory SB3's logger writes this model's run to, if it has one."""
+    logger = getattr(model, "_logger", None)
+    return logger.get_dir() if logger is not None and logger.get_dir() else None
 
 
 def export_checkpoint(run_dir: Path, steps: int, out: Path, cfg: dict[str, Any] | None = None) -> Path:
