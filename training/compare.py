@@ -603,10 +603,10 @@ def markdown(report: dict[str, Any]) -> str:
 def headline(report: dict[str, Any]) -> str:
     """The front page's table (README.md, tested equal): per stance and controller, the seeds, the 50 %
     impulse (IQM over seeds; the analytic laws: over the protocol's cells) with its 95 % interval, the gain
-    over the suite's law with its interval and the probability of improvement, and the episodes lost with
-    no push."""
-    lines = ["| stance | controller | seeds | 50 % impulse (N·s) [95 % CI] | vs its law [95 % CI] "
-             "| P(better than its law) | lost with no push |", "|---" * 7 + "|"]
+    over the suite's law with its interval and the probability of improvement, that over pure RL at equal
+    steps, and the episodes lost with no push."""
+    lines = ["| stance | controller | seeds x steps | 50 % impulse (N·s) [95 % CI] | vs its law [95 % CI] "
+             "| P(better than its law) | P(better than pure RL, equal steps) | lost with no push |", "|---" * 8 + "|"]
     for stance, rows in report["results"].items():
         cells = report["protocol"][stance]["cells"]
         for name, r in rows.items():
@@ -614,8 +614,11 @@ def headline(report: dict[str, Any]) -> str:
             i50 = _ci(r["impulse_50_episodes"], "value") if law else _ci(r["impulse_50"], "iqm")
             gain = "" if law else _ci(r["gain"], "gain", "{:+.0f}", 100) + " %"
             poi = "" if law else f"{r['probability_of_improvement']['p']:.2f}"
-            lines.append(f"| {STANCES[stance][2]} | {LABELS[name]} | {'—' if law else r['seeds']} | {i50} | {gain} | "
-                         f"{poi} | {r['no_push_lost']} of {r['seeds'] * cells} |")
+            pure = r.get("probability_of_improvement_over_pure_rl")
+            pure = _ci(pure, "p") if pure is not None and r["pure_rl"]["equal_steps"] else ""
+            seeds = "—" if law else f"{r['seeds']} x {r['training_steps'] / 1e6:g} M"
+            lines.append(f"| {STANCES[stance][2]} | {LABELS[name]} | {seeds} | {i50} | {gain} | "
+                         f"{poi} | {pure} | {r['no_push_lost']} of {r['seeds'] * cells} |")
     return "\n".join(lines) + "\n"
 
 
