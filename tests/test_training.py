@@ -398,7 +398,7 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
     import subprocess
     import time as _time
 
-    cfg = small(total_timesteps=12288, checkpoint_every=4096, eval={"every": 4096, "episodes": 2})
+    cfg = small(total_timesteps=12288, checkpoint_every=4096, eval={"every": 4096, "episodes": 2}, snapshots=[5000])
     cfg_path = tmp_path / "cfg.json"
     cfg_path.write_text(json.dumps(cfg))
     run_dir, out = tmp_path / "run", tmp_path / "policy"
@@ -407,7 +407,8 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
            f"train.train(cfg, out=Path({str(out)!r}), progress=False, run_dir=Path({str(run_dir)!r}))"]
     env = {**__import__("os").environ, "PYTHONPATH": str(TRAINING) + ":" + __import__("os").environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    first = run_dir / "checkpoints" / f"{cfg['name']}_4096_steps.zip"
+    # Killed after the checkpoint at 8192 steps, past the snapshot at 5000 (exported before the kill).
+    first = run_dir / "checkpoints" / f"{cfg['name']}_8192_steps.zip"
     deadline = _time.time() + 300
     while not (first.is_file() and (run_dir / "progress.json").is_file()) and proc.poll() is None and _time.time() < deadline:
         _time.sleep(0.2)
@@ -427,6 +428,11 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
     assert [e["timesteps"] for e in meta["evaluations"]][-1] == meta["total_timesteps"]
     assert sorted({e["timesteps"] for e in meta["evaluations"]}) == [e["timesteps"] for e in meta["evaluations"]]
     assert meta["training_curve"][-1]["timesteps"] <= meta["total_timesteps"]
+    # The snapshot is where a 5000-step run ends, whether it was exported before the kill (resumed from
+    # 8192 steps: not again) or after the resume (from 4096 steps).
+    snap = json.loads((out / "at_5000" / "policy.json").read_text())
+    assert snap["total_timesteps"] == 5120 and snap["config"]["total_timesteps"] == 5000
+    assert snap.get("resumed_from", []) == ([point[0]] if point[0] < 5000 else [])
     load_policy(out).act(np.zeros(load_policy(out).observation_dim))
     assert train.resume_point(cfg, run_dir) is None  # finished: a rerun starts over
 

@@ -317,7 +317,7 @@ def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume
     checkpoint = CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)
     record = _Progress(ckpt, progress_file, history, start, resumed_from)
     burn_in = int(cfg.get("policy", {}).get("critic_burn_in", 0))
-    snapshots = _Snapshots(cfg, venv, out, log, start, run_dir, resumed_from)
+    snapshots = _Snapshots(cfg, venv, out, log, start, run_dir, resumed_from, done)
     callbacks = CallbackList([evaluation, checkpoint, record, snapshots] + ([_BurnIn(burn_in)] if burn_in else []))
     for c in (evaluation, checkpoint, record):
         c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
@@ -341,18 +341,20 @@ def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume
 
 
 def _Snapshots(cfg: dict[str, Any], venv, out: Path, log: "Evaluations", start: float, run_dir: Path,
-               resumed_from: list[int]):
+               resumed_from: list[int], done: int = 0):
     """Exports the policy at each of the config's `snapshots` as a run of that budget ends: at the start of
     the first rollout after the budget is reached (SB3's loop stops there: the steps of that rollout, its
     update), so the model and normalisation are that run's. Its policy.json is that run's config (budget
     `steps`, no snapshots) with `snapshot_of` the whole run's budget; its evaluations and training curve
-    are the run's up to there (a run of that budget adds one evaluation at its very end)."""
+    are the run's up to there (a run of that budget adds one evaluation at its very end). A run resumed
+    from a checkpoint at `done` steps exports only the snapshots after it: those before were exported
+    before the interruption (a resumed snapshot is, like the run, not bit for bit the uninterrupted one)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Snapshots(BaseCallback):
         def __init__(self):
             super().__init__()
-            self.todo = sorted(cfg.get("snapshots", []))
+            self.todo = sorted(m for m in cfg.get("snapshots", []) if m > done)
 
         def _on_rollout_start(self) -> None:
             while self.todo and self.model.num_timesteps >= self.todo[0]:
