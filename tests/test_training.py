@@ -556,6 +556,7 @@ def test_a_snapshot_on_the_way_is_the_run_of_that_budget_bit_for_bit(tmp_path):
     assert mn["config"] == ms["config"] and mn["total_timesteps"] == ms["total_timesteps"] == 3072
     assert mn["snapshot_of"] == 6144 and "snapshot_of" not in ms
     assert mn["training_curve"] == ms["training_curve"] and len(ms["training_curve"]) == 3
+
     def scores(rows):
         return [{k: v for k, v in e.items() if k != "wall_time"} for e in rows]
 

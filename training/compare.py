@@ -398,6 +398,12 @@ def budget(policies: list[Any]) -> int | None:
     return steps.pop() if len(steps) == 1 else None
 
 
+def pure_rl_p_at_equal_steps(row: dict[str, Any]) -> dict[str, float] | None:
+    """A result row's probability of improvement over pure RL, if that pure RL had the row's budget."""
+    p = row.get("probability_of_improvement_over_pure_rl")
+    return p if p is not None and row["pure_rl"]["equal_steps"] else None
+
+
 def pure_rl_at_equal_steps(suite: dict[str, Any], steps: int | None, budgets: dict[str, int | None]) -> str | None:
     """The suite's pure-RL baseline at `steps` (the shipped one, or a snapshot of it), else the shipped
     one (at another budget), else None."""
@@ -496,7 +502,6 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
         budgets = {name: budget(seeds) for name, (eid, seeds) in ctrl[stance].items()}
         for name, row in results.items():
             row["training_steps"] = budgets[name]
-        for name, row in results.items():
             suite = SUITES[row["suite"]]
             law = suite["analytic"][0]
             if name == law:
@@ -562,9 +567,7 @@ def markdown(report: dict[str, Any]) -> str:
         for name, r in rows.items():
             gain = r.get("gain")
             poi = r.get("probability_of_improvement")
-            pure = r.get("probability_of_improvement_over_pure_rl")
-            if pure is not None and not r["pure_rl"]["equal_steps"]:
-                pure = None  # no pure RL at this budget: no figure at equal steps
+            pure = pure_rl_p_at_equal_steps(r)
             steps = r.get("training_steps")
             seeds = f"{r['seeds']}" + ("" if steps is None else f" x {steps / 1e6:g} M")
             lines.append(
@@ -614,8 +617,8 @@ def headline(report: dict[str, Any]) -> str:
             i50 = _ci(r["impulse_50_episodes"], "value") if law else _ci(r["impulse_50"], "iqm")
             gain = "" if law else _ci(r["gain"], "gain", "{:+.0f}", 100) + " %"
             poi = "" if law else f"{r['probability_of_improvement']['p']:.2f}"
-            pure = r.get("probability_of_improvement_over_pure_rl")
-            pure = _ci(pure, "p") if pure is not None and r["pure_rl"]["equal_steps"] else ""
+            pure = pure_rl_p_at_equal_steps(r)
+            pure = "" if pure is None else _ci(pure, "p")
             seeds = "—" if law else f"{r['seeds']} x {r['training_steps'] / 1e6:g} M"
             lines.append(f"| {STANCES[stance][2]} | {LABELS[name]} | {seeds} | {i50} | {gain} | "
                          f"{poi} | {pure} | {r['no_push_lost']} of {r['seeds'] * cells} |")

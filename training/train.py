@@ -255,8 +255,6 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     `<out>/at_<steps>/`, where a run of that budget ends (after the update of the rollout that reaches
     it): its model and normalisation are those of a run of that budget bit for bit, so one run gives a
     setting at both budgets (pure RL at the residuals' budget, for a comparison at equal steps)."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
-
     cfg = copy.deepcopy(cfg)
     if timesteps is not None:
         cfg["total_timesteps"] = int(timesteps)
@@ -363,7 +361,8 @@ def _Snapshots(cfg: dict[str, Any], venv, out: Path, log: "Evaluations", start: 
                 at["total_timesteps"] = mark
                 rows = [r for r in log.rows if r["timesteps"] <= self.model.num_timesteps]
                 for fmt in self.model.logger.output_formats:  # the curve so far, on disk
-                    getattr(fmt, "writer", None) and fmt.writer.flush()
+                    if hasattr(fmt, "writer"):
+                        fmt.writer.flush()
                 export(self.model, venv, at, out / f"at_{mark}", time.time() - start, rows, run_dir,
                        resumed_from, snapshot_of=int(cfg["total_timesteps"]))
 
@@ -461,7 +460,7 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
 def _tb_dir(model) -> str | None:
     """The TensorBoard directory SB3's logger writes this model's run to, if it has one."""
     logger = getattr(model, "_logger", None)
-    return logger.get_dir() if logger is not None and logger.get_dir() else None
+    return (logger.get_dir() or None) if logger is not None else None
 
 
 def export_checkpoint(run_dir: Path, steps: int, out: Path, cfg: dict[str, Any] | None = None) -> Path:
