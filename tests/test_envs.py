@@ -190,7 +190,7 @@ def test_random_pushes_are_reported_and_scripted_ones_replace_them():
 
 def test_the_core_truncates_at_max_episode_steps_once():
     assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["max_episode_steps"] == 1000
-    assert gym.make("floatbase/NaoOneLeg-v2").unwrapped.config["max_episode_steps"] == 1200
+    assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["max_episode_steps"] == 1200
     # gym.make's own max_episode_steps is Gymnasium's TimeLimit, over the core's limit: it shortens.
     env = gym.make("floatbase/NaoBalance-v2", max_episode_steps=5)
     env.reset(seed=0)
@@ -210,7 +210,7 @@ def test_the_core_truncates_at_max_episode_steps_once():
 # ---------------------------------------------------------------------------------------------------------
 
 def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
-    env = gym.make("floatbase/NaoOneLeg-v2", residual="cog", push_interval=(0.1, 0.2)).unwrapped
+    env = gym.make("floatbase/NaoOneLeg-v3", residual="cog", push_interval=(0.1, 0.2)).unwrapped
     env.reset(seed=4)
     for a in actions(env, 15):
         env.step(a)
@@ -329,7 +329,7 @@ def test_bad_kwargs_raise_value_error_naming_them(kwargs, message):
         with pytest.raises(ValueError, match=message):
             gym.make("floatbase/NaoBalance-v2", **kwargs)
     with pytest.raises(ValueError, match=message):
-        gym.make_vec("floatbase/NaoOneLeg-v2", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+        gym.make_vec("floatbase/NaoOneLeg-v3", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
 
 
 BAD_OPTIONS = [
@@ -408,7 +408,7 @@ def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, surv
 
 def test_zero_residual_one_leg_survives_a_push_on_one_foot():
     assert fb.push_survives("single", impulse=(1.0, 0, 0))
-    env = gym.make("floatbase/NaoOneLeg-v2", **EXACT)
+    env = gym.make("floatbase/NaoOneLeg-v3", **EXACT)
     env.reset(seed=0, options={"pushes": [{"time": 6.0, "body": "torso", "impulse": [1.0, 0, 0], "duration": 0.1}]})
     phases = []
     for _ in range(900):
@@ -421,7 +421,7 @@ def test_zero_residual_one_leg_survives_a_push_on_one_foot():
 def test_one_leg_ends_when_the_lifted_foot_comes_down():
     """On one foot, putting the lifted (right) foot down is the task failing, not a recovery: the episode
     terminates while the robot is still upright. Straighten the right leg with the residual at 4.5 s."""
-    env = gym.make("floatbase/NaoOneLeg-v2", **{**EXACT, "residual_scale": 1.0})
+    env = gym.make("floatbase/NaoOneLeg-v3", **{**EXACT, "residual_scale": 1.0})
     names = env.unwrapped.observation_names
     first = names.index("q_HeadYaw")
     down = np.zeros(env.action_space.shape, np.float32)
@@ -441,7 +441,7 @@ def test_one_leg_ends_when_the_lifted_foot_comes_down():
 
 def test_pure_rl_one_leg_observes_the_task_phase():
     """With no analytic law the task's clock still sets the phase in the observation."""
-    env = gym.make("floatbase/NaoOneLeg-v2", base="none")
+    env = gym.make("floatbase/NaoOneLeg-v3", base="none")
     names = env.unwrapped.observation_names
     first, nu = names.index("q_HeadYaw"), env.action_space.shape[0]
     obs, _ = env.reset(seed=0)
@@ -575,3 +575,44 @@ def test_v2_has_one_hip_yaw_pitch_motor_and_v1_keeps_the_two_joints_independent(
         first = episode(f"floatbase/{task}-v1")
         assert first == episode(f"floatbase/{task}-v1")
     assert first == episode(f"floatbase/{task}-v2", shared_hip_yaw_pitch=False)
+
+
+def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was():
+    """NaoOneLeg-v3 (CHANGELOG.md): from half-way through the lift the lifted sole bearing load ends the
+    episode as failed, as it does in the one-foot balance. A torque residual that holds the right ankle
+    pitch at its limit through the lift (2.5-4 s) keeps a sole corner on the ground; v3 ends that episode
+    half-way through the lift (3.25 s), v2 (`lift_clear_after=1`, kept for the checkpoints trained on
+    it) lets it through, bit for bit as v3 with `lift_clear_after=1`. The keyword is checked."""
+    import warnings
+
+    assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["lift_clear_after"] == 0.5
+    with pytest.raises(ValueError, match="lift_clear_after=0.3 is the one-leg task's"):
+        gym.make("floatbase/NaoBalance-v2", lift_clear_after=0.3)
+    with pytest.raises(ValueError, match="lift_clear_after must be at most 1, got 1.5"):
+        gym.make("floatbase/NaoOneLeg-v3", lift_clear_after=1.5)
+    with pytest.raises(ValueError, match="lift_clear_after must be a number, got str"):
+        gym.make("floatbase/NaoOneLeg-v3", lift_clear_after="half")
+
+    def episode(env_id, **kwargs):
+        env = gym.make(env_id, residual_scale=0.3, **kwargs)
+        ankle = list(env.unwrapped.core.actuated_joint_names).index("RAnklePitch")
+        obs, _ = env.reset(seed=0, options={"pushes": []})
+        out, a = [obs.tobytes()], np.zeros(env.action_space.shape, np.float32)
+        for step in range(450):
+            a[ankle] = 1.0 if 250 <= step < 400 else 0.0
+            obs, reward, term, trunc, info = env.step(a)
+            out.append(obs.tobytes() + np.float64(reward).tobytes())
+            if term or trunc:
+                break
+        env.close()
+        return out, (round(info["time"], 2), info["phase"], term)
+
+    v3, end3 = episode("floatbase/NaoOneLeg-v3")
+    assert end3 == (3.25, "lift", True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium: -v2 is out of date
+        assert gym.make("floatbase/NaoOneLeg-v2").unwrapped.config["lift_clear_after"] == 1.0
+        v2, end2 = episode("floatbase/NaoOneLeg-v2")
+    assert end2 == (4.5, "balance", False), "v2 lets the lift through"
+    assert v2 == episode("floatbase/NaoOneLeg-v3", lift_clear_after=1.0)[0]
+    assert v2[:len(v3) - 1] == v3[:-1], "the same episode until v3 ends it"

@@ -180,7 +180,7 @@ def test_sb3_ppo_and_sac_train_on_the_adapter():
     assert all(ep["l"] <= 50 for ep in model.ep_info_buffer)
     act, _ = model.predict(venv.reset(), deterministic=True)
     assert act.shape == (4, 28)
-    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v2", num_envs=2, max_episode_steps=40), learning_starts=64,
+    sac = SAC("MlpPolicy", SB3VecEnv("floatbase/NaoOneLeg-v3", num_envs=2, max_episode_steps=40), learning_starts=64,
               batch_size=64, buffer_size=2000, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu")
     sac.learn(total_timesteps=256)
     assert sac.num_timesteps >= 256
@@ -236,7 +236,7 @@ def test_a_saved_episode_branches_into_push_trials_bit_for_bit(drive):
     """save/restore copy a sub-env's whole state: an episode saved before its push time and restored with
     the push as the rest of its schedule is, step by step, the episode reset with that push (what the
     comparison's protocol relies on), and not the episode without it; bad handles are named errors."""
-    venv = make_vec("floatbase/NaoOneLeg-v2", 3, num_threads=1, drive=drive)
+    venv = make_vec("floatbase/NaoOneLeg-v3", 3, num_threads=1, drive=drive)
     core = venv.core
     push = {"time": 0.57, "body": "torso", "impulse": [1.2, -0.4, 0.0], "duration": 0.1}
     rng = np.random.default_rng(5)
@@ -271,8 +271,8 @@ def test_stepping_some_sub_envs_leaves_the_others_and_changes_no_trajectory():
     each one's trajectory, autoreset included, is bit for bit the one stepping every sub-env gives, and
     the sub-envs left out do not move; bad `env_ids` are named errors."""
     n, steps = 4, 160
-    full = make_vec("floatbase/NaoOneLeg-v2", n, num_threads=2, max_episode_steps=45).core
-    some = make_vec("floatbase/NaoOneLeg-v2", n, num_threads=2, max_episode_steps=45).core
+    full = make_vec("floatbase/NaoOneLeg-v3", n, num_threads=2, max_episode_steps=45).core
+    some = make_vec("floatbase/NaoOneLeg-v3", n, num_threads=2, max_episode_steps=45).core
     dim = full.action_dim
     acts = np.random.default_rng(3).uniform(-1, 1, (steps, n, dim)).astype(np.float32)
     full.reset(seed=11)

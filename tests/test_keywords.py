@@ -38,12 +38,12 @@ def _sb3_existing(**kw):
 # (name in the message, a callable taking the keyword arguments, one accepted keyword listed in the message)
 CONSTRUCTORS = [
     ("NaoEnv", lambda **kw: gym.make("floatbase/NaoBalance-v2", **kw), "residual_scale"),
-    ("NaoEnv", lambda **kw: gym.make("floatbase/NaoOneLeg-v2", **kw), "push_impulse"),
+    ("NaoEnv", lambda **kw: gym.make("floatbase/NaoOneLeg-v3", **kw), "push_impulse"),
     ("NaoEnv", lambda **kw: NaoEnv(task="one_leg", **kw), "render_mode"),
     ("NaoVectorEnv", lambda **kw: gym.make_vec("floatbase/NaoBalance-v2", 2, vectorization_mode="vector_entry_point",
                                               **kw), "latency"),
     ("NaoVectorEnv", lambda **kw: NaoVectorEnv(2, "one_leg", **kw), "base"),
-    ("NaoEnv", lambda **kw: gym.make_vec("floatbase/NaoOneLeg-v2", 2, vectorization_mode="sync", **kw), "base"),
+    ("NaoEnv", lambda **kw: gym.make_vec("floatbase/NaoOneLeg-v3", 2, vectorization_mode="sync", **kw), "base"),
     ("NaoVectorEnv", _sb3, "friction"),
     ("SB3VecEnv", _sb3_existing, "environment id"),
     ("Sim", lambda **kw: fb.Sim(fb.Model.nao(), **kw), "solver_iterations"),
@@ -67,7 +67,7 @@ def test_an_unknown_keyword_is_a_type_error_worded_as_pythons(name, make, accept
 @pytest.mark.parametrize("name,make,bad,message", [
     ("env", lambda **kw: gym.make("floatbase/NaoBalance-v2", **kw), dict(residual_scale=float("nan")), "residual_scale must be finite"),
     ("env", lambda **kw: gym.make("floatbase/NaoBalance-v2", **kw), dict(base="pd"), "base must be one of"),
-    ("env", lambda **kw: gym.make("floatbase/NaoOneLeg-v2", **kw), dict(push_impulse=(3.0, 1.0)), "push_impulse must be a range"),
+    ("env", lambda **kw: gym.make("floatbase/NaoOneLeg-v3", **kw), dict(push_impulse=(3.0, 1.0)), "push_impulse must be a range"),
     ("vector env", lambda **kw: NaoVectorEnv(2, **kw), dict(latency=-1), "latency must be an integer in"),
     ("Sim", lambda **kw: fb.Sim(fb.Model.nao(), **kw), dict(kp=-1.0), "kp must be >= 0"),
     ("Sim", lambda **kw: fb.Sim(fb.Model.nao(), **kw), dict(dt=float("inf")), "dt must be finite"),

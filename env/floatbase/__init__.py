@@ -74,8 +74,8 @@ def nao_urdf_path() -> str:
     return path
 
 
-# Gymnasium environments (issue 5): `floatbase/NaoBalance-v1` and `floatbase/NaoOneLeg-v1` are registered
-# on import when gymnasium is installed (`floatbase.envs`).
+# Gymnasium environments (issue 5): `floatbase/NaoBalance-v2`, `floatbase/NaoOneLeg-v3` and the live older
+# versions are registered on import when gymnasium is installed (`floatbase.envs`).
 def _register_envs() -> None:
     import importlib.util
 

@@ -1,11 +1,12 @@
 """Gymnasium environments of the NAO (issue 5), registered when ``floatbase`` is imported:
 
 - ``floatbase/NaoBalance-v2``: standing on both feet while random pushes hit the torso;
-- ``floatbase/NaoOneLeg-v2``: the balance task's sequence (COG shift, lift, one-foot balance), with
-  smaller random pushes;
-- ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: the same on the previous robot, whose two hip
-  yaw-pitch joints are independent (26 actuators; the v2 NAO has one motor for both, 25), kept for the
-  checkpoints trained on it.
+- ``floatbase/NaoOneLeg-v3``: the balance task's sequence (COG shift, lift, one-foot balance), with
+  smaller random pushes; the lifted sole must be off the ground from half-way through the lift;
+- ``floatbase/NaoOneLeg-v2``: the same with the lifted sole checked from the one-foot balance on only
+  (``lift_clear_after=1``), kept for the checkpoints trained on it;
+- ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: ``-v2`` on the previous robot, whose two hip
+  yaw-pitch joints are independent (26 actuators; the v2 NAO has one motor for both, 25).
 
 >>> import gymnasium as gym, floatbase
 >>> env = gym.make("floatbase/NaoBalance-v2", residual="cog")
@@ -22,10 +23,15 @@ from .nao import NaoEnv
 from .retired import RETIRED
 from .vector import NaoVectorEnv
 
-ENV_IDS = ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v2")
-# The previous robot, kept registered because the shipped checkpoints were trained on it: the two hip
-# yaw-pitch joints independent (26 actuators); everything else as -v2 (CHANGELOG.md).
-LEGACY_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1")
+ENV_IDS = ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3")
+# Earlier versions whose results the current code reproduces, kept live (CHANGELOG.md), each with the
+# keywords that make it: NaoOneLeg-v2 checks the lifted sole from the one-foot balance on only (the
+# shipped one-foot checkpoints were trained on it); -v1 is -v2 with the two hip yaw-pitch joints
+# independent (26 actuators).
+LEGACY_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1", "floatbase/NaoOneLeg-v2")
+_LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False},
+                  "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0},
+                  "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0}}
 
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]
 
@@ -34,10 +40,10 @@ def register_envs() -> None:
     """Registers the environments with Gymnasium (idempotent)."""
     import gymnasium as gym
 
-    for ids, extra in ((ENV_IDS, {}), (LEGACY_IDS, {"shared_hip_yaw_pitch": False})):
-        for env_id, task in zip(ids, ("balance", "one_leg")):
-            if env_id in gym.registry:
-                continue
+    for env_id in ENV_IDS + LEGACY_IDS:
+        if env_id not in gym.registry:
+            task = "one_leg" if "/NaoOneLeg-" in env_id else "balance"
+            extra = _LEGACY_KWARGS.get(env_id, {})
             # No `max_episode_steps` here: the core truncates episodes itself (`max_episode_steps`
             # keyword), so Gymnasium adds no TimeLimit (which would count the same limit twice).
             gym.register(

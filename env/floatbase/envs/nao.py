@@ -1,4 +1,4 @@
-"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v2`` and ``floatbase/NaoOneLeg-v2``.
+"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v2`` and ``floatbase/NaoOneLeg-v3``.
 
 The policy acts at ``control_hz`` (100 Hz); under it the analytic balance controller (``base="qr"`` or
 ``"force"``) and the simulator run at ``1 / sim_dt`` (1 kHz), and the action is a *residual* added to what
@@ -100,6 +100,9 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       ``pose_feedforward`` (False; True, ``base="pose"`` only: the targets carry the plan's feed-forward,
       its inverse dynamics at its own state through the drive model, so the capped drives hold the pose
       rather than sag under the weight; still no feedback from the measured state);
+      ``lift_clear_after`` (0.5; the one-leg task's, the balance task takes only the default: from this
+      fraction of the lift on, the lifted sole bearing load ends the episode as failed, as in the one-foot
+      balance; 1 as ``NaoOneLeg-v2``);
     - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
       ``push_duration`` s, ``push_bodies=("torso",)``;
     - domain randomization of the simulated robot (the controller keeps the nominal model):

@@ -143,7 +143,17 @@ pub struct EnvConfig {
     /// planned motion at the plan's own state (no measured state), through the drive model, so the capped
     /// drives hold the plan rather than sag under the robot's weight (`base="pose"` only).
     pub pose_feedforward: bool,
+    /// The one-leg task's lift must lift: from this fraction of the lift phase on, the lifted sole bearing
+    /// load ends the episode as failed, as it does in the one-foot balance after it (`-v3`: 0.5, when the
+    /// plan has the sole half-way up; 1: only from the balance on, as `-v2`, where a policy could keep a
+    /// sole corner on the ground through the lift as a third support). In [0, 1]; the balance task has no
+    /// lift and takes only the default.
+    pub lift_clear_after: f64,
 }
+
+/// [`EnvConfig::lift_clear_after`] of `NaoOneLeg-v3`: the lifted sole clear of the ground from half-way
+/// through the lift (the plan's min-jerk lift has it 7 mm up by then, on the nominal robot).
+pub const LIFT_CLEAR_AFTER: f64 = 0.5;
 
 impl EnvConfig {
     /// `NaoBalance-v1`: both feet, random torso pushes.
@@ -163,6 +173,7 @@ impl EnvConfig {
             drive: Drive::Torque,
             stepping: false,
             pose_feedforward: false,
+            lift_clear_after: LIFT_CLEAR_AFTER,
         }
     }
 
@@ -217,6 +228,12 @@ impl EnvConfig {
         }
         if self.pose_feedforward && self.base != BaseLaw::Pose {
             return Err(format!("pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='{}'", self.base.name()));
+        }
+        if !(0.0..=1.0).contains(&self.lift_clear_after) {
+            return Err(format!("lift_clear_after must be a fraction of the lift in [0, 1], got {}", self.lift_clear_after));
+        }
+        if self.task == TaskKind::Balance && self.lift_clear_after != LIFT_CLEAR_AFTER {
+            return Err(format!("lift_clear_after={} is the one-leg task's (task='one_leg'): the balance task has no lift", self.lift_clear_after));
         }
         let range = |name: &str, (a, b): (f64, f64), min: f64| {
             if a.is_finite() && b.is_finite() && a >= min && b >= a {
@@ -326,6 +343,10 @@ pub struct EnvKwargs {
     /// False (the default) or True: the pose base's targets carry the plan's feed-forward (`base="pose"`).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
     pub pose_feedforward: Option<bool>,
+    /// In [0, 1]: the fraction of the one-leg task's lift from which the lifted sole must be off the ground
+    /// (0.5 by default; 1 as `NaoOneLeg-v2`); the balance task, which has no lift, takes only the default.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub lift_clear_after: Option<f64>,
 }
 
 impl EnvKwargs {
@@ -425,6 +446,9 @@ impl EnvConfig {
         if let Some(b) = k.pose_feedforward {
             c.pose_feedforward = b;
         }
+        if let Some(x) = k.lift_clear_after {
+            c.lift_clear_after = spec::at_most("lift_clear_after", spec::at_least("lift_clear_after", x, 0.0)?, 1.0, "")?;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -461,6 +485,7 @@ impl EnvConfig {
             drive: Some(self.drive.name().into()),
             stepping: Some(self.stepping),
             pose_feedforward: Some(self.pose_feedforward),
+            lift_clear_after: Some(self.lift_clear_after),
         }
     }
 }
@@ -570,6 +595,8 @@ mod tests {
             (EnvKwargs { base: Some("none".into()), stepping: Some(true), ..Default::default() }, "stepping=True is the analytic base's"),
             (EnvKwargs { task: Some("one_leg".into()), stepping: Some(true), ..Default::default() }, "stepping=True is for the double-support task"),
             (EnvKwargs { pose_feedforward: Some(true), ..Default::default() }, "pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='qr'"),
+            (EnvKwargs { lift_clear_after: Some(0.3), ..Default::default() }, "lift_clear_after=0.3 is the one-leg task's (task='one_leg'): the balance task has no lift"),
+            (EnvKwargs { task: Some("one_leg".into()), lift_clear_after: Some(1.5), ..Default::default() }, "lift_clear_after must be at most 1, got 1.5"),
         ];
         for (k, msg) in bad {
             let e = EnvConfig::from_kwargs(&k).unwrap_err();
@@ -594,12 +621,13 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 25);
+        assert_eq!(names.len(), 26);
         assert_eq!(names[0], "task");
         assert_eq!(names[20], "max_episode_steps");
         assert_eq!(names[21], "shared_hip_yaw_pitch");
         assert_eq!(names[22], "drive");
         assert_eq!(names[23], "stepping");
         assert_eq!(names[24], "pose_feedforward");
+        assert_eq!(names[25], "lift_clear_after");
     }
 }

@@ -455,10 +455,19 @@ impl NaoEnv {
         out
     }
 
-    /// On one foot (the balance phase of the one-leg task), the lifted sole bearing load: the task failed
-    /// (the robot saved itself with a step, or never lifted the foot).
+    /// On one foot (the one-leg task's balance, and its lift from [`EnvConfig::lift_clear_after`] of the
+    /// way on), the lifted sole bearing load: the task failed (the robot saved itself with a step, or
+    /// never lifted the foot).
     fn swing_foot_down(&self) -> bool {
-        let Phase::Balance(stance) = self.lp.phase() else { return false };
+        let stance = match self.lp.phase() {
+            Phase::Balance(stance) => stance,
+            Phase::Lift(stance) => match &self.task {
+                // 1: never in the lift (as `-v2`, whatever the rounding of the phase's progress).
+                Some(task) if self.config.lift_clear_after < 1.0 && task.phase_progress(self.sim.time()) >= self.config.lift_clear_after => stance,
+                _ => return false,
+            },
+            _ => return false,
+        };
         let swing = self.sole_geoms[stance.other().index()];
         self.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && normal_load(c).is_some())
     }
@@ -527,6 +536,7 @@ mod tests {
     use super::*;
     use crate::control::{BalanceController, BalanceTargets, ContactSet, ControlInputs};
     use crate::envs::VecEnv;
+    use crate::envs::config::LIFT_CLEAR_AFTER;
     use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
     use crate::model::nao::nao;
 
@@ -732,14 +742,14 @@ mod tests {
 
     /// The pose base follows the one-leg task's plan with no feedback. Its capped drives sag under the
     /// weight (the base sinks ≈ 2 cm), so without the plan's feed-forward the lifted sole still bears
-    /// load when the one-foot balance starts and the episode ends there (the task failed); with it the
-    /// zero action lifts the foot and the robot is still up when the balance starts. On 4 default-
-    /// randomised robots, no pushes.
+    /// load half-way through the lift and the episode ends there (the task failed; with `-v2`'s
+    /// `lift_clear_after = 1`, when the one-foot balance starts); with it the zero action lifts the foot
+    /// and the robot is still up when the balance starts. On 4 default-randomised robots, no pushes.
     #[test]
     fn the_pose_feedforward_lets_the_zero_action_lift_the_foot() {
         let start = 401; // the control step after the one-foot balance begins (0.5 + 2 + 1.5 s)
-        for ff in [false, true] {
-            let config = EnvConfig { base: BaseLaw::Pose, residual_scale: 1.0, pose_feedforward: ff, ..position(EnvConfig::one_leg()) };
+        for (ff, clear_after, ends) in [(false, LIFT_CLEAR_AFTER, 325), (false, 1.0, start), (true, LIFT_CLEAR_AFTER, 0)] {
+            let config = EnvConfig { base: BaseLaw::Pose, residual_scale: 1.0, pose_feedforward: ff, lift_clear_after: clear_after, ..position(EnvConfig::one_leg()) };
             let mut env = NaoEnv::new(config).unwrap();
             for seed in 0..4 {
                 env.reset(Some(seed), Some(vec![])).unwrap();
@@ -754,7 +764,51 @@ mod tests {
                 if ff {
                     assert_eq!(ended, None, "seed {seed}: with the feed-forward the robot fell or kept the foot down");
                 } else {
-                    assert_eq!(ended, Some(start), "seed {seed}: without the feed-forward the sole should still be loaded at the balance's start");
+                    assert_eq!(ended, Some(ends), "seed {seed}: without the feed-forward the sole should still be loaded (lift_clear_after {clear_after})");
+                }
+            }
+        }
+    }
+    /// A policy can keep the lifted sole on the ground through the lift as a third support: here the
+    /// right ankle pitch's residual at its limit through the lift (2.5–4 s), zero from the balance on, and
+    /// the sole's corner bears load through the lift's second half. `lift_clear_after = 1` (`-v2`) lets it
+    /// through, the foot coming up in time for the balance; `-v3`'s 0.5 ends the episode as failed half-way
+    /// through the lift (3.25 s). The zero action (the law) lifts the foot and completes under both.
+    #[test]
+    fn the_lifted_sole_must_be_clear_from_half_way_through_the_lift() {
+        let ankle = {
+            let env = NaoEnv::new(EnvConfig::one_leg()).unwrap();
+            let names: Vec<String> = env.observation_names().into_iter().filter_map(|n| n.strip_prefix("q_").map(String::from)).collect();
+            names.iter().position(|n| n == "RAnklePitch").unwrap()
+        };
+        for clear_after in [1.0, LIFT_CLEAR_AFTER] {
+            for exploit in [false, true] {
+                let config = EnvConfig { residual_scale: 0.3, lift_clear_after: clear_after, ..EnvConfig::one_leg() };
+                let mut env = NaoEnv::new(config).unwrap();
+                env.reset(Some(0), Some(vec![])).unwrap();
+                let swing = env.sole_geoms[1];
+                let mut action = vec![0.0f32; env.action_dim()];
+                let (mut ended, mut loaded_late_in_lift) = (None, 0);
+                for step in 1..=600 {
+                    let t = env.sim.time();
+                    action[ankle] = if exploit && (2.5..4.0).contains(&t) { 1.0 } else { 0.0 };
+                    let out = env.step(&action).unwrap();
+                    let loaded = env.sim.contacts().iter().any(|c| Some(c.contact.geometry) == swing && normal_load(c).is_some());
+                    if out.phase == "lift" && env.sim.time() > 3.3 && loaded {
+                        loaded_late_in_lift += 1;
+                    }
+                    if out.terminated {
+                        ended = Some((step, out.phase));
+                        break;
+                    }
+                }
+                match (exploit, clear_after == 1.0) {
+                    (false, _) => assert_eq!(ended, None, "the law alone should complete (lift_clear_after {clear_after})"),
+                    (true, true) => {
+                        assert_eq!(ended, None, "-v2 lets the sole stay down through the lift");
+                        assert!(loaded_late_in_lift > 30, "the sole should bear load late in the lift: {loaded_late_in_lift} control steps");
+                    }
+                    (true, false) => assert_eq!(ended, Some((325, "lift")), "-v3 fails the lift half-way through"),
                 }
             }
         }
