@@ -597,3 +597,45 @@ def test_each_seed_trains_in_its_own_run_directory_and_a_busy_one_is_refused(tmp
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         with pytest.raises(RuntimeError, match="in use by another training run"):
             train.train(cfg, out=tmp_path / "p2", seed=0, progress=False)
+
+
+def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
+    """training/lift_clearance.py (the figure of docs/training.md): on the standing robot the lifted
+    sole's lowest box corner is on the ground; the law lifts it clear (mm up by the lift's end, never
+    down late in the lift); a policy holding the right ankle pitch at its residual's limit through the
+    lift (its phase input) keeps a corner on the ground there, which `NaoOneLeg-v2` lets through (to fail
+    when the balance begins) and `-v3` ends half-way through the lift."""
+    import warnings
+
+    import floatbase as fb
+    import lift_clearance as lc
+
+    m = fb.Model.nao()
+    g = next(i for i, x in enumerate(m.geometries) if x["name"] == "r_sole")
+    sim = fb.Sim(m)
+    sim.reset()  # standing at rest, the lowest points on the ground
+    assert abs(lc.lowest_corner(m, np.asarray(sim.q), g, np.asarray(m.geometries[g]["size"]))) < 1e-3
+
+    class AnkleHeld:
+        def __init__(self, env_id):
+            self.env_id, self.env_kwargs = env_id, {"residual_scale": 0.3}
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DeprecationWarning)
+                env = gym.make(env_id, **self.env_kwargs).unwrapped
+            self.lift = env.observation_names.index("phase_lift")
+            self.ankle = list(env.core.actuated_joint_names).index("RAnklePitch")
+            self.action_dim = env.action_space.shape[0]
+
+        def act(self, obs):
+            a = np.zeros(self.action_dim, np.float32)
+            a[self.ankle] = float(obs[self.lift] == 1.0)
+            return a
+
+    law = lc.trace(AnalyticPolicy("floatbase/NaoOneLeg-v3", {}), cells=1)[0]
+    assert law["end"] == "ran" and not lc.down_late_in_lift(law) and law["height"][-1] > 5e-3
+    held2 = lc.trace(AnkleHeld("floatbase/NaoOneLeg-v2"), cells=1)[0]
+    # v2 lets the lift through; this robot raises the corner too late and the balance's check ends it at
+    # 4.01 s, as it did the comparison's lost robots.
+    assert lc.down_late_in_lift(held2) and held2["end"] == "terminated in balance at 4.01 s"
+    held3 = lc.trace(AnkleHeld("floatbase/NaoOneLeg-v3"), cells=1)[0]
+    assert held3["end"] == "terminated in lift at 3.25 s"
