@@ -31,10 +31,11 @@ DOWN = 5e-4  # m: a corner this close to the ground counts as on it (the contact
 
 
 def lowest_corner(model, q: np.ndarray, geometry: int, half: np.ndarray) -> float:
-    """The lowest bottom corner of box `geometry` (half sizes `half`) above the ground at `q` (m)."""
-    pose = model.geometry_placements(q)[geometry]
-    corners = np.array([[sx * half[0], sy * half[1], -half[2], 1.0] for sx in (-1, 1) for sy in (-1, 1)])
-    return float((corners @ pose.T)[:, 2].min())
+    """The lowest corner of box `geometry` (half sizes `half`) above the ground at `q` (m)."""
+    from floatbase.balance import shape_points
+
+    corners, _ = shape_points("box", half, model.geometry_placements(q)[geometry])
+    return float(corners[:, 2].min())
 
 
 def trace(policy, cells: int, until: float = 4.5) -> list[dict]:

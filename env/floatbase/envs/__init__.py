@@ -28,10 +28,10 @@ ENV_IDS = ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3")
 # keywords that make it: NaoOneLeg-v2 checks the lifted sole from the one-foot balance on only (the
 # shipped one-foot checkpoints were trained on it); -v1 is -v2 with the two hip yaw-pitch joints
 # independent (26 actuators).
-LEGACY_IDS = ("floatbase/NaoBalance-v1", "floatbase/NaoOneLeg-v1", "floatbase/NaoOneLeg-v2")
 _LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False},
                   "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0},
                   "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0}}
+LEGACY_IDS = tuple(_LEGACY_KWARGS)
 
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]
 

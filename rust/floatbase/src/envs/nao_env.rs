@@ -459,13 +459,10 @@ impl NaoEnv {
     /// way on), the lifted sole bearing load: the task failed (the robot saved itself with a step, or
     /// never lifted the foot).
     fn swing_foot_down(&self) -> bool {
+        let clear_after = self.config.lift_clear_after; // 1: never in the lift (as `-v2`, whatever the rounding)
         let stance = match self.lp.phase() {
             Phase::Balance(stance) => stance,
-            Phase::Lift(stance) => match &self.task {
-                // 1: never in the lift (as `-v2`, whatever the rounding of the phase's progress).
-                Some(task) if self.config.lift_clear_after < 1.0 && task.phase_progress(self.sim.time()) >= self.config.lift_clear_after => stance,
-                _ => return false,
-            },
+            Phase::Lift(stance) if clear_after < 1.0 && self.task.as_ref().is_some_and(|t| t.phase_progress(self.sim.time()) >= clear_after) => stance,
             _ => return false,
         };
         let swing = self.sole_geoms[stance.other().index()];
@@ -778,8 +775,9 @@ mod tests {
     fn the_lifted_sole_must_be_clear_from_half_way_through_the_lift() {
         let ankle = {
             let env = NaoEnv::new(EnvConfig::one_leg()).unwrap();
-            let names: Vec<String> = env.observation_names().into_iter().filter_map(|n| n.strip_prefix("q_").map(String::from)).collect();
-            names.iter().position(|n| n == "RAnklePitch").unwrap()
+            let m = env.sim.model();
+            let dof = m.joints[m.joint_id("RAnklePitch").unwrap()].idx_v;
+            env.sim.actuated_dofs().iter().position(|&k| k == dof).unwrap()
         };
         for clear_after in [1.0, LIFT_CLEAR_AFTER] {
             for exploit in [false, true] {
