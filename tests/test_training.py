@@ -313,11 +313,45 @@ def test_each_stance_meets_the_suites_that_cover_it_and_the_torque_residuals_mee
         assert ("analytic_stepping" in ctrl) == (stance == "double")
         assert {"analytic", "analytic_position"} <= set(ctrl)
         for name, (eid, policies) in ctrl.items():
-            assert eid == compare.env_id(stance, compare.SUITE_OF[name]) and eid.endswith("-v2")
+            assert eid == compare.env_id(stance, compare.SUITE_OF[name]) and {p.env_id for p in policies} == {eid}
         if stance == "double":
             (law,) = ctrl["analytic_stepping"][1]
             assert law.env_kwargs == {"base": "qr", "residual": "torque", "stepping": True, "residual_scale": 0.0}
     assert {s["pure"] for s in compare.SUITES.values()} == {"pose_ff_rl"}
+
+
+def test_the_comparison_runs_each_stance_on_its_configs_env_version(tmp_path, monkeypatch):
+    """A suite's env id is its learned settings' configs' (`env_id`): they must agree, and a checkpoint
+    trained on another version than its config's is refused rather than evaluated where it was not trained."""
+    import re
+    import shutil
+
+    configs = tmp_path / "configs"
+    shutil.copytree(TRAINING / "configs", configs)
+    monkeypatch.setattr(compare, "CONFIGS", configs)
+    old = train.load_config(configs / "one_leg_target_ppo.toml")["env_id"]
+    new = old[:-1] + str(int(old[-1]) + 1)  # the next version
+
+    def retarget(setting):  # the setting's own file names the new version (above any table)
+        path = configs / f"{setting}.toml"
+        text = re.sub(r"(?m)^env_id = .*\n", "", path.read_text())
+        path.write_text(re.sub(r"(?m)^(extends = .*\n)", lambda m: m.group(1) + f'env_id = "{new}"\n', text, count=1))
+        assert train.load_config(path)["env_id"] == new
+
+    compare.env_id.cache_clear()
+    try:
+        assert compare.env_id("single", "position") == old
+        retarget("one_leg_target_ppo")
+        compare.env_id.cache_clear()
+        with pytest.raises(ValueError, match="must share one floatbase/NaoOneLeg version"):
+            compare.env_id("single", "position")
+        retarget("one_leg_pose_ff_ppo")
+        compare.env_id.cache_clear()
+        assert compare.env_id("single", "position") == new and compare.env_id("single", "torque") == old
+        with pytest.raises(ValueError, match=f"trained on \\['{old}'\\], but its config's env.*is {new}"):
+            compare.controllers("single", TRAINING / "checkpoints", suites=("position",))
+    finally:
+        compare.env_id.cache_clear()
 
 
 def test_each_residual_meets_pure_rl_at_its_own_budget():

@@ -45,6 +45,7 @@ What depends on the run (wall times, the machine) goes to `run.json` beside them
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -63,11 +64,12 @@ import stats  # noqa: E402
 from policies import AnalyticPolicy, load_policy, load_seeds, seed_directories  # noqa: E402
 
 STANCES = {
-    # stance: (environment, checkpoint prefix, label)
+    # stance: (environment, checkpoint prefix, label); the version is the learned settings' (`env_id`)
     "double": ("floatbase/NaoBalance", "balance", "double support"),
     "single": ("floatbase/NaoOneLeg", "one_leg", "one foot (left)"),
 }
-#: The controllers compared, by suite: the env version they run on, the stances it covers, the analytic
+CONFIGS = HERE / "configs"
+#: The controllers compared, by suite: the stances it covers, the analytic
 #: law's keyword arguments, and each learned controller's checkpoint pattern (`<prefix>` filled in per
 #: stance); `pure` names the pure-RL baseline the suite's residuals are also compared with: pure RL over
 #: the PD-held pose (`base="pose"`, the position suite's), the baseline legged-robot practitioners use, its
@@ -77,14 +79,14 @@ STANCES = {
 #: `seed<k>/at_<steps>/` as a run of that budget ends, bit for bit), compared as controllers of their own,
 #: so each residual meets pure RL at its own budget (equal environment steps) where the two differ.
 SUITES = {
-    "torque": {"version": "v2", "stances": ("double", "single"),
+    "torque": {"stances": ("double", "single"),
                "analytic": ("analytic", {"base": "qr", "residual": "torque"}),
                "learned": {"residual_torque": "{}_torque_ppo", "residual_cog": "{}_cog_ppo"}, "pure": "pose_ff_rl"},
-    "stepping": {"version": "v2", "stances": ("double",),
+    "stepping": {"stances": ("double",),
                  "analytic": ("analytic_stepping", {"base": "qr", "residual": "torque", "stepping": True}),
                  "learned": {"residual_torque_stepping": "{}_torque_stepping_ppo",
                              "residual_cog_stepping": "{}_cog_stepping_ppo"}, "pure": "pose_ff_rl"},
-    "position": {"version": "v2", "stances": ("double", "single"),
+    "position": {"stances": ("double", "single"),
                  "analytic": ("analytic_position", {"drive": "position", "base": "qr"}),
                  "learned": {"residual_target": "{}_target_ppo", "pose_ff_rl": "{}_pose_ff_ppo"}, "pure": "pose_ff_rl",
                  "snapshots": {"pose_ff_rl_1200k": ("pose_ff_rl", 1_200_000)}},
@@ -114,8 +116,18 @@ def suites_of(stance: str, suites=tuple(SUITES)) -> tuple[str, ...]:
     return tuple(s for s in suites if stance in SUITES[s]["stances"])
 
 
+@functools.cache
 def env_id(stance: str, suite: str) -> str:
-    return f"{STANCES[stance][0]}-{SUITES[suite]['version']}"
+    """The env (with its version) a suite's controllers meet in a stance: the one its learned settings'
+    configs train on (`configs/<setting>.toml`'s `env_id`), which must agree, so the law is compared where
+    the residuals were trained and a new env version reaches the comparison with the configs alone."""
+    from train import load_config  # (train imports SB3 and torch: only when asked)
+
+    prefix = STANCES[stance][1]
+    ids = {load_config(CONFIGS / f"{p.format(prefix)}.toml")["env_id"] for p in SUITES[suite]["learned"].values()}
+    if len(ids) != 1 or not next(iter(ids)).startswith(STANCES[stance][0] + "-"):
+        raise ValueError(f"the {suite} suite's {stance}-stance configs must share one {STANCES[stance][0]} version, got {sorted(ids)}")
+    return ids.pop()
 
 
 @dataclass
@@ -381,7 +393,11 @@ def controllers(stance: str, checkpoints: Path, suites=tuple(SUITES)) -> dict[st
         for c, pattern in spec["learned"].items():
             d = checkpoints / pattern.format(prefix)
             if seed_directories(d):
-                out[c] = (eid, load_seeds(d))
+                seeds = load_seeds(d)
+                other = sorted({p.env_id for p in seeds} - {eid})
+                if other:
+                    raise ValueError(f"{d}: trained on {other}, but its config's env, where the comparison runs, is {eid}")
+                out[c] = (eid, seeds)
             else:
                 print(f"[compare] no checkpoint in {d}: {c} left out", flush=True)
         for c, (setting, steps) in spec.get("snapshots", {}).items():
