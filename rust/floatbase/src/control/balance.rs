@@ -6,6 +6,7 @@
 //! coordinates (`actuation`): the torques are the `nu` motor commands, `τ = B u`.
 
 use super::actuation::Reduction;
+use super::ik_tape::IkTape;
 use super::cog_ik::{CogIk, FrameRow, JointRow};
 use super::inverse_dynamics::{ContactQr, ForceLaw, IdSolution, InternalForces};
 use super::workspace::{Mat, Vector};
@@ -168,6 +169,9 @@ pub struct BalanceController {
     /// The IK's state for [`BalanceController::feedforward`] (`nq`, `nv`).
     plan_q: Vec<f64>,
     plan_v: Vec<f64>,
+    /// The IK's run since the last restart, replayed while a run repeats it (off unless
+    /// [`BalanceController::set_ik_tape`]).
+    tape: IkTape,
 }
 
 impl BalanceController {
@@ -210,6 +214,7 @@ impl BalanceController {
             posture_nominal: q0.to_vec(),
             plan_q: Vec::with_capacity(model.nq),
             plan_v: Vec::with_capacity(nv),
+            tape: IkTape::new(&model, 0),
             model,
             gains,
             contacts,
@@ -240,6 +245,20 @@ impl BalanceController {
         self.sole_centre = Vec3::new(0.02, 0.0, 0.0);
         self.measured.fill(0.0);
         self.posture_nominal.copy_from_slice(q0);
+        self.tape.restart(q0, &self.ik);
+    }
+
+    /// Records the COG IK's run since each restart, up to `capacity` ticks (0: off, the default), and
+    /// replays it while a later run's inputs repeat it exactly ([`IkTape`]: bit for bit what stepping the
+    /// IK gives; what an env restarted at the same pose with the same plan saves at every tick). Takes
+    /// effect from the next [`BalanceController::restart`]; the memory is reserved here.
+    pub fn set_ik_tape(&mut self, capacity: usize) {
+        self.tape = IkTape::new(&self.model, capacity);
+    }
+
+    /// The IK's tape (see [`BalanceController::set_ik_tape`]).
+    pub fn ik_tape(&self) -> &IkTape {
+        &self.tape
     }
 
     /// The contact frames, with the flags of the last `compute` (all active after `new` or `restart`).
@@ -390,6 +409,9 @@ impl BalanceController {
             }
             None => self.ik.posture.copy_from_slice(&self.posture_nominal),
         }
+        if self.tape.replay(model, &mut self.ik, inputs, self.gains.posture_gain) {
+            return;
+        }
         self.rows.clear();
         for &(dof, pos, vel) in &targets.joints {
             let iq = model.joints[model.dof_joint[dof]].idx_q;
@@ -397,6 +419,7 @@ impl BalanceController {
             self.rows.push(JointRow { dof, velocity: vel + self.gains.posture_gain * 10.0 * (pos - self.ik.q_des[iq]) });
         }
         self.ik.step(model, &self.contacts, &self.rows, &targets.frames, &targets.com, &targets.com_vel, dt);
+        self.tape.record(model, &self.ik);
     }
 
     /// Joint torques for the measured state `q, v` at one tick, from the tick's `inputs` (the targets,

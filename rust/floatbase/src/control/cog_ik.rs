@@ -278,23 +278,36 @@ impl CogIk {
         pinv_apply(&ws.jcc_t, fb, &mut ws.y3, &mut ws.tmp);
         ws.n_post -= &ws.tmp;
         ws.v += &ws.n_post;
-        // Integrate.
-        integrate(model, &self.q_des, ws.v.as_slice(), dt, &mut ws.q_next);
-        std::mem::swap(&mut self.q_des, &mut ws.q_next);
-        // q̈_des by difference, low-passed (time constant `accel_filter`) so a change of the constraint set
-        // (a foot released or restored) does not turn a step in v_des into an impulse.
+        let v = std::mem::take(&mut ws.v);
+        self.advance(model, v.as_slice(), dt);
+        self.ws.v = v;
+        &self.v_des
+    }
+
+    /// The end of a step, once its velocity `v` (`nv`) is known: `q_des` integrated along it, `v_des = v`,
+    /// and `q̈_des` by difference, low-passed (time constant `accel_filter`) so a change of the constraint
+    /// set (a foot released or restored) does not turn a step in `v_des` into an impulse. What
+    /// [`crate::control::ik_tape::IkTape`] replays a recorded step through, so a replayed step is a live
+    /// one bit for bit.
+    pub(crate) fn advance(&mut self, model: &Model, v: &[f64], dt: f64) {
+        integrate(model, &self.q_des, v, dt, &mut self.ws.q_next);
+        std::mem::swap(&mut self.q_des, &mut self.ws.q_next);
         if self.started {
             let alpha = (dt / self.accel_filter.max(dt)).min(1.0);
-            for i in 0..nv {
-                let raw = (ws.v[i] - self.v_des[i]) / dt;
+            for (i, &vi) in v.iter().enumerate() {
+                let raw = (vi - self.v_des[i]) / dt;
                 self.a_des[i] += (raw - self.a_des[i]) * alpha;
             }
         } else {
             self.a_des.fill(0.0);
         }
-        std::mem::swap(&mut self.v_des, &mut ws.v);
+        self.v_des.as_mut_slice().copy_from_slice(v);
         self.started = true;
-        &self.v_des
+    }
+
+    /// Whether the IK has taken a step since its last reset.
+    pub(crate) fn started(&self) -> bool {
+        self.started
     }
 }
 

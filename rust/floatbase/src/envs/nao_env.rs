@@ -58,6 +58,10 @@ pub struct StepOutcome {
     pub phase: &'static str,
 }
 
+/// The COG IK ticks an env's tape keeps at most (20 s at 1 kHz, ≈ 13 MB reserved): episodes longer than
+/// that step their IK live beyond it.
+const IK_TAPE_TICKS: usize = 20_000;
+
 const PHASES: [&str; 7] = ["pause", "shift", "lift", "balance", "put_down", "settle", "shift_back"];
 
 /// One NAO balancing environment.
@@ -125,6 +129,12 @@ impl NaoEnv {
         // at every simulator step.
         if config.drive == Drive::Position {
             lp.control_period = config.substeps();
+        }
+        // Where the COG IK's inputs are the plan's alone (no COG or posture residual, no stepping law
+        // re-anchoring it), every episode repeats its IK run: the controller replays it from a tape.
+        if config.residual != ResidualMode::Cog && !config.stepping && config.base != BaseLaw::None {
+            let per_step = if config.drive == Drive::Position { 1 } else { config.substeps() };
+            lp.ctrl.set_ik_tape(config.max_episode_steps.saturating_mul(per_step).min(IK_TAPE_TICKS));
         }
         let nu = sim.nu();
         let mut env = NaoEnv {
@@ -568,6 +578,29 @@ mod tests {
             assert!(ta.iter().all(|x| x.is_finite()));
             assert_eq!(a.observation().len(), a.observation_names().len());
         }
+    }
+
+    #[test]
+    fn the_ik_tape_replays_later_episodes_bit_for_bit() {
+        // Each env against a copy with its controller's IK tape off, over several episodes (truncated at
+        // 2 s, and falls), with random actions and the default randomisation and pushes.
+        let short = |c: EnvConfig| EnvConfig { max_episode_steps: 200, ..c };
+        let pose_ff = EnvConfig { base: BaseLaw::Pose, pose_feedforward: true, residual_scale: 0.2, ..position(EnvConfig::balance()) };
+        let force = EnvConfig { base: BaseLaw::Force, ..EnvConfig::one_leg() };
+        for config in [EnvConfig::one_leg(), EnvConfig::balance(), position(EnvConfig::one_leg()), pose_ff, force] {
+            let mut taped = NaoEnv::new(short(config.clone())).unwrap();
+            let mut live = NaoEnv::new(short(config)).unwrap();
+            live.lp.ctrl.set_ik_tape(0);
+            taped.reset(Some(3), None).unwrap();
+            live.reset(Some(3), None).unwrap();
+            let (a, b) = (run(&mut taped, 500, 2), run(&mut live, 500, 2));
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "the taped env's trajectory differs");
+            assert!(taped.sim().q().iter().zip(live.sim().q()).all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(taped.lp.ctrl.ik_tape().replayed() > 0 && live.lp.ctrl.ik_tape().replayed() == 0);
+        }
+        // The COG residual moves the IK: no tape.
+        let cog = NaoEnv::new(EnvConfig { residual: ResidualMode::Cog, ..EnvConfig::one_leg() }).unwrap();
+        assert!(!cog.lp.ctrl.ik_tape().is_on());
     }
 
     /// Every randomization off and no noise: the simulated robot is the nominal one.
