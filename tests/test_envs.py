@@ -157,22 +157,29 @@ def test_unseeded_first_reset_is_random_and_later_resets_continue_the_stream():
 TERMS = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort", "reward_residual", "reward_fall")
 
 
-def test_info_has_every_reward_term_the_pushes_the_phase_and_diverged():
+def test_info_has_every_reward_term_the_pushes_the_phase_diverged_and_the_failure():
     env = gym.make("floatbase/NaoBalance-v2")
     push = {"time": 0.053, "body": "torso", "impulse": [0.4, -0.2, 0.0], "duration": 0.05}
     env.reset(seed=0, options={"pushes": [push]})
     seen = []
     for k in range(10):
         obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
-        assert set(TERMS) <= set(info) and {"pushes", "phase", "diverged", "time"} <= set(info)
+        assert set(TERMS) <= set(info) and {"pushes", "phase", "diverged", "failure", "time"} <= set(info)
         assert r == pytest.approx(sum(info[t] for t in TERMS), abs=1e-12)
-        assert info["phase"] == "pause" and info["diverged"] is False
+        assert info["phase"] == "pause" and info["diverged"] is False and info["failure"] is None
         assert info["time"] == pytest.approx(0.01 * (k + 1))
         seen += [(k, p) for p in info["pushes"]]
     assert len(seen) == 1
     k, p = seen[0]
     assert k == 5 and p["body"] == "torso" and p["time"] == pytest.approx(0.053)
     assert np.allclose(p["impulse"], push["impulse"]) and p["duration"] == pytest.approx(0.05)
+    # A push far past what the law survives: the episode ends as fallen, the fall penalty with it.
+    env.reset(seed=0, options={"pushes": [{"time": 0.2, "body": "torso", "impulse": [8.0, 0.0, 0.0], "duration": 0.1}]})
+    for _ in range(300):
+        obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        if term or trunc:
+            break
+    assert term and info["failure"] == "fallen" and info["reward_fall"] == -10.0 and info["diverged"] is False
 
 
 def test_random_pushes_are_reported_and_scripted_ones_replace_them():
@@ -605,14 +612,14 @@ def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was
             if term or trunc:
                 break
         env.close()
-        return out, (round(info["time"], 2), info["phase"], term)
+        return out, (round(info["time"], 2), info["phase"], term, info["failure"])
 
     v3, end3 = episode("floatbase/NaoOneLeg-v3")
-    assert end3 == (3.25, "lift", True)
+    assert end3 == (3.25, "lift", True, "lifted_sole_down")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium: -v2 is out of date
         assert gym.make("floatbase/NaoOneLeg-v2").unwrapped.config["lift_clear_after"] == 1.0
         v2, end2 = episode("floatbase/NaoOneLeg-v2")
-    assert end2 == (4.5, "balance", False), "v2 lets the lift through"
+    assert end2 == (4.5, "balance", False, None), "v2 lets the lift through"
     assert v2 == episode("floatbase/NaoOneLeg-v3", lift_clear_after=1.0)[0]
     assert v2[:len(v3) - 1] == v3[:-1], "the same episode until v3 ends it"

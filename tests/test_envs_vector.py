@@ -95,7 +95,8 @@ def test_seed_lists_and_scripted_pushes_in_the_vector_env():
 
 def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
     """10^5 steps of uniform random actions over both ids and every mode (8 environments each on the
-    2 cores), plus a pure-RL batch that falls often: no NaN, no panic, observations in their space."""
+    2 cores), plus a pure-RL batch that falls often: no NaN, no panic, observations in their space, and a
+    failure named exactly where an episode ended as failed."""
     total, t0 = 0, time.perf_counter()
     ends = 0
     rng = np.random.default_rng(0)
@@ -112,6 +113,9 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
             ends += int(np.sum(term | trunc))
             if "diverged" in info:
                 assert not np.any(info["diverged"])
+                live = info["_failure"]  # a failure named exactly where an episode ended as failed
+                assert all((f is not None) == bool(t) for f, t in zip(info["failure"][live], term[live]))
+                assert set(info["failure"][live]) <= {None, "fallen", "lifted_sole_down"}
         total += steps * 8
         venv.close()
     elapsed = time.perf_counter() - t0

@@ -46,7 +46,7 @@ def completion(env_id: str = "floatbase/NaoOneLeg-v3", seeds: int = 200, start: 
             for i in np.flatnonzero(live):
                 if term[i]:
                     falls.append({"seed": start + ids[i], "phase": infos[i]["phase"], "time": round(float(infos[i]["time"]), 2),
-                                  "diverged": bool(infos[i]["diverged"])})
+                                  "diverged": bool(infos[i]["diverged"]), "failure": infos[i]["failure"]})
                     live[i] = False
                 elif trunc[i]:
                     live[i] = False
@@ -73,9 +73,9 @@ def main(argv=None) -> None:
     r["falls"].sort(key=lambda f: f["seed"])
     by_phase = collections.Counter(f["phase"] for f in r["falls"])
     if r["falls"]:
-        print("falls by phase:", dict(by_phase))
+        print("falls by phase:", dict(by_phase), "by cause:", dict(collections.Counter(f["failure"] for f in r["falls"])))
         for f in r["falls"][:20]:
-            print(f"  seed {f['seed']}: {f['phase']} at {f['time']} s{' (diverged)' if f['diverged'] else ''}")
+            print(f"  seed {f['seed']}: {f['phase']} at {f['time']} s: {f['failure'].replace('_', ' ')}")
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(r, fh, indent=1)

@@ -129,8 +129,10 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``info`` of a step: every reward term (``reward_alive``, ``reward_com_margin``, ``reward_upright``,
     ``reward_effort``, ``reward_residual``, ``reward_fall``; their sum is the reward), ``pushes`` applied
-    during the step (``{time, body, impulse, duration}``), the task ``phase``, ``diverged`` and the
-    simulated ``time``.
+    during the step (``{time, body, impulse, duration}``), the task ``phase``, ``diverged``, the
+    ``failure`` that ended the episode (``"diverged"``, ``"fallen"``: the COG out of the support or the
+    trunk past its tilt limit, ``"lifted_sole_down"``: the one-leg task's lifted sole bearing load; ``None``
+    while the episode goes on and when it is truncated) and the simulated ``time``.
 
     ``reset(seed=..., options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [jx, jy, jz],
     "duration": 0.1}]})`` replaces the episode's random pushes. Actions of the wrong shape or dtype, NaN

@@ -31,7 +31,7 @@ class NaoVectorEnv(VectorEnv):
     The keyword arguments are those of :class:`floatbase.envs.NaoEnv`; ``num_threads`` is the size of the
     Rust thread pool (``None``: all cores). ``infos`` follow Gymnasium's vector convention (a dict of
     arrays, each key ``k`` with its mask ``_k``): the reward terms, ``time`` and ``diverged`` as arrays,
-    ``phase`` and ``pushes`` as object arrays. ``render()`` returns one frame per sub-environment.
+    ``phase``, ``pushes`` and ``failure`` as object arrays. ``render()`` returns one frame per sub-environment.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 100}
@@ -111,7 +111,7 @@ class NaoVectorEnv(VectorEnv):
         a = np.zeros(n, bool)
         a[live] = [infos[i]["diverged"] for i in live]
         out["diverged"], out["_diverged"] = a, mask.copy()
-        for key in ("phase", "pushes"):
+        for key in ("phase", "pushes", "failure"):
             a = np.full(n, None, dtype=object)
             for i in live:
                 a[i] = infos[i][key]

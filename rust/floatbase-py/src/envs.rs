@@ -206,8 +206,9 @@ fn actions_arg(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<
 }
 
 /// The info dict of one step: every reward term (`reward_<term>`), the pushes applied during the step
-/// (`pushes`: dicts `{time, body, impulse, duration}`), the task `phase`, `diverged` and the simulated
-/// `time` at the step's end.
+/// (`pushes`: dicts `{time, body, impulse, duration}`), the task `phase`, `diverged`, the `failure` that
+/// ended the episode (`"diverged"`, `"fallen"`, `"lifted_sole_down"`; None while it goes on or when it is
+/// truncated) and the simulated `time` at the step's end.
 fn info_dict<'py>(py: Python<'py>, out: &StepOutcome, time: f64) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let t = &out.terms;
@@ -229,6 +230,7 @@ fn info_dict<'py>(py: Python<'py>, out: &StepOutcome, time: f64) -> PyResult<Bou
     d.set_item("pushes", pushes)?;
     d.set_item("phase", out.phase)?;
     d.set_item("diverged", out.diverged)?;
+    d.set_item("failure", out.failure.map(|f| f.name()))?;
     d.set_item("time", time)?;
     Ok(d)
 }

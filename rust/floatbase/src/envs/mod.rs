@@ -8,5 +8,5 @@ mod nao_env;
 mod vector;
 
 pub use config::{BaseLaw, EnvConfig, EnvKwargs, PushConfig, PushKwargs, Randomization, ResidualMode, ScriptedPush, SensorNoise, TaskKind};
-pub use nao_env::{NaoEnv, RewardTerms, StepOutcome};
+pub use nao_env::{Failure, NaoEnv, RewardTerms, StepOutcome};
 pub use vector::VecEnv;

@@ -56,6 +56,30 @@ pub struct StepOutcome {
     pub diverged: bool,
     pub pushes: Vec<AppliedPush>,
     pub phase: &'static str,
+    /// Why the episode failed, when it did (`terminated`).
+    pub failure: Option<Failure>,
+}
+
+/// What ends an episode as failed, in the order the step checks it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    /// The simulation diverged.
+    Diverged,
+    /// The robot fell: its COG left the support or its trunk tilted past the limit (`fallen_with_com`).
+    Fallen,
+    /// The one-leg task's lifted sole bore load: in the balance, or late in the lift (`lift_clear_after`).
+    LiftedSoleDown,
+}
+
+impl Failure {
+    /// The name the Python info dict gives it (`info["failure"]`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Failure::Diverged => "diverged",
+            Failure::Fallen => "fallen",
+            Failure::LiftedSoleDown => "lifted_sole_down",
+        }
+    }
 }
 
 /// The COG IK ticks an env's tape keeps at most (20 s at 1 kHz, ≈ 13 MB reserved): episodes longer than
@@ -429,7 +453,16 @@ impl NaoEnv {
     fn evaluate(&mut self, out: &mut StepOutcome, effort: f64) {
         self.observe();
         let (margin, cos_tilt, com) = self.support_and_tilt();
-        let fell = out.diverged || fallen_with_com(&self.sim, &self.sole_geoms, &com) || self.swing_foot_down();
+        out.failure = if out.diverged {
+            Some(Failure::Diverged)
+        } else if fallen_with_com(&self.sim, &self.sole_geoms, &com) {
+            Some(Failure::Fallen)
+        } else if self.swing_foot_down() {
+            Some(Failure::LiftedSoleDown)
+        } else {
+            None
+        };
+        let fell = out.failure.is_some();
         let a = &self.action;
         out.terms = RewardTerms {
             alive: 1.0,
@@ -830,8 +863,10 @@ mod tests {
                     }
                     if out.terminated {
                         ended = Some((step, out.phase));
+                        assert_eq!(out.failure, Some(Failure::LiftedSoleDown), "ended by the lifted sole, not a fall");
                         break;
                     }
+                    assert_eq!(out.failure, None);
                 }
                 match (exploit, clear_after == 1.0) {
                     (false, _) => assert_eq!(ended, None, "the law alone should complete (lift_clear_after {clear_after})"),
