@@ -130,8 +130,8 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
     ``info`` of a step: every reward term (``reward_alive``, ``reward_com_margin``, ``reward_upright``,
     ``reward_effort``, ``reward_residual``, ``reward_fall``; their sum is the reward), ``pushes`` applied
     during the step (``{time, body, impulse, duration}``), the task ``phase``, ``diverged``, the
-    ``failure`` that ended the episode (``"diverged"``, ``"fallen"``: the COG out of the support or the
-    trunk past its tilt limit, ``"lifted_sole_down"``: the one-leg task's lifted sole bearing load; ``None``
+    ``failure`` that ended the episode (``"diverged"``, ``"fallen"``: a body other than a sole on the
+    ground, the trunk tilted past 0.6 rad or the COG below 0.18 m, ``"lifted_sole_down"``: the one-leg task's lifted sole bearing load; ``None``
     while the episode goes on and when it is truncated) and the simulated ``time``.
 
     ``reset(seed=..., options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [jx, jy, jz],

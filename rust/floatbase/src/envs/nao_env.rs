@@ -65,7 +65,8 @@ pub struct StepOutcome {
 pub enum Failure {
     /// The simulation diverged.
     Diverged,
-    /// The robot fell: its COG left the support or its trunk tilted past the limit (`fallen_with_com`).
+    /// The robot fell: a body other than a sole touches the ground, the trunk tilts past 0.6 rad or the COG
+    /// drops below 0.18 m (`fallen_with_com`).
     Fallen,
     /// The one-leg task's lifted sole bore load: in the balance, or late in the lift (`lift_clear_after`).
     LiftedSoleDown,
