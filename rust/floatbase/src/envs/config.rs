@@ -152,7 +152,9 @@ pub struct EnvConfig {
 }
 
 /// [`EnvConfig::lift_clear_after`] of `NaoOneLeg-v3`: the lifted sole clear of the ground from half-way
-/// through the lift (the plan's min-jerk lift has it 7 mm up by then, on the nominal robot).
+/// through the lift (the plan's min-jerk lift has the sole frame 7 mm up by then on the nominal robot; the
+/// law's lifted sole, over the comparison's randomised one-foot robots, has its lowest box corner 4.4 mm
+/// up, median, and 12.9 mm at the lift's end: `training/lift_clearance.py --law`).
 pub const LIFT_CLEAR_AFTER: f64 = 0.5;
 
 impl EnvConfig {
