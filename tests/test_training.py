@@ -498,6 +498,33 @@ def test_an_off_policy_residual_starts_at_the_law_with_a_small_noise_and_its_act
     assert any(not torch.equal(v, fresh.policy.critic.state_dict()[k]) for k, v in critic), "the critics trained"
 
 
+def test_the_protocol_names_the_failure_of_each_lost_episode():
+    """run_protocol's per-episode failure is the env's `info["failure"]`: None where the episode survived,
+    a name where it was lost, in the report's counts of the no-push losses. A torque residual holding the
+    right ankle pitch at its limit keeps the lifted sole on the ground: NaoOneLeg-v3 fails those episodes
+    as `lifted_sole_down`."""
+
+    class Ankle:
+        env_kwargs, action_dim = {"residual_scale": 0.3}, None
+
+        def act(self, obs):
+            a = np.zeros((len(obs), self.action_dim), np.float32)
+            a[:, ankle] = 1.0
+            return a
+
+    env = gym.make("floatbase/NaoOneLeg-v3")
+    ankle = list(env.unwrapped.core.actuated_joint_names).index("RAnklePitch")
+    env.close()
+    proto = compare.protocols(quick=True)["single"]
+    survived, _, _, failure = compare.run_protocol(Ankle(), "floatbase/NaoOneLeg-v3", proto, num_threads=1)
+    assert (~survived).any() and all(f is None for f in failure[survived])
+    assert set(failure[~survived]) == {"lifted_sole_down"}, "the held ankle keeps the lifted sole down"
+    counts = compare.lost_by_failure([compare.outcome_matrix(failure, proto)[0]])
+    assert sum(counts.values()) == compare.seed_figures(survived, proto)[1]
+    assert compare.describe_failures({"fallen": 2, "lifted_sole_down": 1}) == " (2 fallen, 1 lifted sole down)"
+    assert compare.describe_failures({}) == ""
+
+
 def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_same_protocol(tmp_path):
     """compare.evaluate (`compare.py --evaluate DIR`): a policy directory's 50 % impulse and no-push losses
     per seed, and its law's, the same figures compare() reports for them on the same protocol."""
@@ -513,6 +540,8 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert row["stance"] == "single" and row["algorithm"] == "PPO"
     assert row["law_impulse_50"] == law["impulse_50_per_seed"][0] and row["impulse_50_per_seed"][0] == learned["impulse_50_per_seed"][0]
     assert row["law_no_push_lost"] == law["no_push_lost"]
+    assert row["no_push_lost_by_failure"] == learned["no_push_lost_by_failure"]
+    assert sum(row["no_push_lost_by_failure"].values()) == row["no_push_lost"][0]
     # --protocol-seed: the same protocol on other cells (a validation set), what run_protocol gives there.
     (other,) = compare.evaluate([seed_directories(d)[0]], quick=True, protocol_seed=1)
     proto = compare.protocols(quick=True)["single"]

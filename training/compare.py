@@ -45,6 +45,7 @@ What depends on the run (wall times, the machine) goes to `run.json` beside them
 from __future__ import annotations
 
 import argparse
+import collections
 import functools
 import json
 import os
@@ -228,7 +229,8 @@ def _ray_to_edge(polygon: np.ndarray, c: np.ndarray, theta: float) -> float:
 
 def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | None, batch: int = 64) -> tuple:
     """Runs every episode of `protocol` with `policy` on the native vector env (Rust threads); returns
-    (survived, returns, effort) per episode, in `protocol.episodes()` order."""
+    (survived, returns, effort, failure) per episode, in `protocol.episodes()` order (`failure`: the env's
+    `info["failure"]` of a lost episode, `"fallen"`, `"lifted_sole_down"` or `"diverged"`; None if survived)."""
     import gymnasium as gym
 
     import floatbase  # noqa: F401
@@ -248,6 +250,7 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     survived = np.zeros(n, bool)
     returns = np.zeros(n)
     effort = np.zeros(n)
+    failure = np.full(n, None, dtype=object)
     venv = gym.make_vec(env_id, num_envs=min(batch, n), vectorization_mode="vector_entry_point",
                         num_threads=num_threads, **kwargs)
     core, slots = venv.core, venv.num_envs
@@ -256,7 +259,8 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     def run_queue(jobs, begin, finish):
         """Runs `jobs` over the sub-envs as a queue (a sub-env whose job ends starts the next at once):
         `begin(slot, job)` starts a job (returns its observation and its (return, effort, steps) so far),
-        `finish(job, terminated, acc)` records one; a job ends on termination or at its `stop` step."""
+        `finish(job, failure, acc)` records one (`failure`: the env's, None if not terminated); a job ends on
+        termination or at its `stop` step."""
         queue = iter(jobs)
         job = [None] * slots
         acc = np.zeros((slots, 3))
@@ -282,7 +286,7 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
             for k, i in enumerate(active):
                 acc[i] += (rewards[k], -infos[k]["reward_effort"] / 0.01, 1)
                 if terminated[k] or truncated[k] or acc[i, 2] >= stop[i]:
-                    finish(job[i], bool(terminated[k]), acc[i].copy())
+                    finish(job[i], infos[k]["failure"] if terminated[k] else None, acc[i].copy())
                     start(i)
 
     # Every episode of a cell is the same until its push: each cell's trunk (no push) runs once up to the
@@ -297,11 +301,11 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
         trunk_slot[j["cell"]] = i
         return core.reset_one(i, seed=j["seed"], pushes=[]), np.zeros(3)
 
-    def finish_trunk(j, terminated, acc):
-        if terminated:  # fell before the push: every episode of the cell is lost, as it would have been
+    def finish_trunk(j, lost, acc):
+        if lost is not None:  # fell before the push: every episode of the cell is lost, as it would have been
             for k in range(per_cell):
                 e = j["cell"] * per_cell + k
-                survived[e], returns[e], effort[e] = False, acc[0], acc[1] / max(acc[2], 1)
+                survived[e], returns[e], effort[e], failure[e] = False, acc[0], acc[1] / max(acc[2], 1), lost
             return
         slot = trunk_slot[j["cell"]]
         saved[j["cell"]] = (core.save(slot), obs[slot].copy(), acc)
@@ -317,14 +321,14 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
         core.restore(handle, i, pushes=[e["push"]] if e["push"] else [])
         return o, acc
 
-    def finish_branch(j, terminated, acc):
+    def finish_branch(j, lost, acc):
         e = j["episode"]
-        survived[e], returns[e], effort[e] = not terminated, acc[0], acc[1] / max(acc[2], 1)
+        survived[e], returns[e], effort[e], failure[e] = lost is None, acc[0], acc[1] / max(acc[2], 1), lost
 
     run_queue(branches, begin_branch, finish_branch)
     core.clear_saved()
     venv.close()
-    return survived, returns, effort
+    return survived, returns, effort, failure
 
 
 def impulse_at_half(impulses, rates) -> float:
@@ -352,6 +356,19 @@ def seed_figures(survived: np.ndarray, protocol: Protocol) -> tuple[float, int]:
     return impulse_at_half(protocol.impulses, pushed.mean(axis=0)), int((~no_push.astype(bool)).sum())
 
 
+def lost_by_failure(failures) -> dict[str, int]:
+    """How many episodes each failure ended (`"fallen"`, `"lifted_sole_down"`, `"diverged"`), from arrays
+    of per-episode failures (None: survived), in name order."""
+    counts = collections.Counter(f for a in failures for f in a if f is not None)
+    return dict(sorted(counts.items()))
+
+
+def describe_failures(counts: dict[str, int]) -> str:
+    """`{"fallen": 2, "lifted_sole_down": 1}` -> `" (2 fallen, 1 lifted sole down)"`; none: `""`."""
+    parts = [f"{n} {name.replace('_', ' ')}" for name, n in counts.items()]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def analyse(runs: list[dict[str, np.ndarray]], protocol: Protocol, seed: int) -> dict[str, Any]:
     """The figures of one controller from its runs (one per training seed; the analytic law: one)."""
     no_push = np.stack([outcome_matrix(r["survived"], protocol)[0] for r in runs])  # seeds x cells
@@ -371,6 +388,7 @@ def analyse(runs: list[dict[str, np.ndarray]], protocol: Protocol, seed: int) ->
         "seeds": len(runs),
         "no_push_survival": no_push_ci,
         "no_push_lost": int((~no_push.astype(bool)).sum()),
+        "no_push_lost_by_failure": lost_by_failure([outcome_matrix(r["failure"], protocol)[0] for r in runs]),
         "success_rate": rates,
         "impulse_50_per_seed": per_seed,
         "impulse_50": stats.iqm(per_seed, seed=seed),
@@ -445,8 +463,8 @@ def _evaluate(job: dict[str, Any]) -> dict[str, Any]:
         from policies import load_policy
 
         policy = load_policy(job["policy"])
-    survived, returns, effort = run_protocol(policy, job["env_id"], job["protocol"], job["threads"])
-    return {"survived": survived, "returns": returns, "effort": effort, "wall": time.time() - t0}
+    survived, returns, effort, failure = run_protocol(policy, job["env_id"], job["protocol"], job["threads"])
+    return {"survived": survived, "returns": returns, "effort": effort, "failure": failure, "wall": time.time() - t0}
 
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = 1,
@@ -503,7 +521,7 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
         raw: dict[str, list[dict[str, np.ndarray]]] = {}
         for name, (eid, seeds) in ctrl[stance].items():
             by_seed = done[(stance, name)]
-            raw[name] = [{k: by_seed[i][k] for k in ("survived", "returns", "effort")} for i in sorted(by_seed)]
+            raw[name] = [{k: by_seed[i][k] for k in ("survived", "returns", "effort", "failure")} for i in sorted(by_seed)]
             row = {"suite": SUITE_OF[name], "env_id": eid, **analyse(raw[name], proto, seed=1000 * si + CONTROLLERS.index(name))}
             report["results"][stance][name] = row
             if name not in LAWS:
@@ -637,7 +655,7 @@ def headline(report: dict[str, Any]) -> str:
             pure = "" if pure is None else _ci(pure, "p")
             seeds = "—" if law else f"{r['seeds']} x {r['training_steps'] / 1e6:g} M"
             lines.append(f"| {STANCES[stance][2]} | {LABELS[name]} | {seeds} | {i50} | {gain} | "
-                         f"{poi} | {pure} | {r['no_push_lost']} of {r['seeds'] * cells} |")
+                         f"{poi} | {pure} | {r['no_push_lost']} of {r['seeds'] * cells}{describe_failures(r['no_push_lost_by_failure'])} |")
     return "\n".join(lines) + "\n"
 
 
@@ -830,7 +848,9 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         p0 = seeds[0]
         stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
         proto = protos[stance]
-        figures = [seed_figures(run_protocol(p, p.env_id, proto, num_threads)[0], proto) for p in seeds]
+        runs = [run_protocol(p, p.env_id, proto, num_threads) for p in seeds]
+        figures = [seed_figures(r[0], proto) for r in runs]
+        causes = lost_by_failure([outcome_matrix(r[3], proto)[0] for r in runs])
         law_kwargs = {k: v for k, v in p0.env_kwargs.items() if k in LAW_KEYWORDS}
         key = (p0.env_id, tuple(sorted(law_kwargs.items())))
         if key not in laws:
@@ -838,11 +858,12 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
                "total_timesteps": [p.info.get("total_timesteps") for p in seeds],
                "impulse_50_per_seed": [f[0] for f in figures], "no_push_lost": [f[1] for f in figures],
-               "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1]}
+               "no_push_lost_by_failure": causes, "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1]}
         out.append(row)
+        why = describe_failures(causes)
         print(f"[evaluate] {d}: {p0.algorithm} on {p0.env_id} ({STANCES[stance][2]}): 50 % impulse per seed "
               + ", ".join(f"{x:.2f}" for x in row["impulse_50_per_seed"]) + f" N·s (its law {laws[key][0]:.2f}); "
-              + "lost with no push " + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells} (its law {laws[key][1]})",
+              + "lost with no push " + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells}{why} (its law {laws[key][1]})",
               flush=True)
     return out
 
