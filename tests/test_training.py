@@ -699,6 +699,6 @@ def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
     held2 = lc.trace(AnkleHeld("floatbase/NaoOneLeg-v2"), cells=1)[0]
     # v2 lets the lift through; this robot raises the corner too late and the balance's check ends it at
     # 4.01 s, as it did the comparison's lost robots.
-    assert lc.down_late_in_lift(held2) and held2["end"] == "terminated in balance at 4.01 s"
+    assert lc.down_late_in_lift(held2) and held2["end"] == "lifted sole down in balance at 4.01 s"
     held3 = lc.trace(AnkleHeld("floatbase/NaoOneLeg-v3"), cells=1)[0]
-    assert held3["end"] == "terminated in lift at 3.25 s"
+    assert held3["end"] == "lifted sole down in lift at 3.25 s"

@@ -65,7 +65,8 @@ def trace(policy, cells: int, until: float = 4.5) -> list[dict]:
             t.append(info["time"])
             h.append(lowest_corner(model, np.asarray(env.unwrapped.core.q), g, half))
             if term or trunc:
-                end = f"{'terminated' if term else 'truncated'} in {info['phase']} at {info['time']:.2f} s"
+                how = info["failure"].replace("_", " ") if term else "truncated"
+                end = f"{how} in {info['phase']} at {info['time']:.2f} s"
                 break
         out.append({"cell": d["cell"], "time": t, "height": h, "end": end})
     env.close()
