@@ -53,6 +53,28 @@ def test_a_tiny_local_sweep_end_to_end_and_resumed(tmp_path):
     assert abs(st["from_scratch_wall_h"] - 3 * sum(walls) / 2 / 3600 / 2) < 1e-9
 
 
+def test_a_sweep_on_another_version_of_the_configs_env(tmp_path):
+    """--env-id: the settings trained on another version of their configs' env (a retrain before the
+    configs move to it); a policy of another version in the output is not a finished trial of this one."""
+    import train
+
+    config_id = train.load_config(TRAINING / "configs" / "one_leg_torque_ppo.toml")["env_id"]
+    other = "floatbase/NaoOneLeg-v2" if config_id.endswith("-v3") else "floatbase/NaoOneLeg-v3"
+    with pytest.raises(ValueError, match="is not a version of one_leg_torque_ppo's env"):
+        sweep.plan(["one_leg_torque_ppo"], [0], tmp_path, env_id="floatbase/NaoBalance-v2")
+    out, runs = tmp_path / "checkpoints", tmp_path / "runs"
+    (trial,) = sweep.sweep(["one_leg_torque_ppo"], [0], out=out, timesteps=2048, cpus=1, runs_dir=runs, env_id=other)
+    assert trial["env_id"] == other and trial["ran"]
+    d = out / "one_leg_torque_ppo" / "seed0"
+    info = json.loads((d / "policy.json").read_text())
+    assert load_policy(d).env_id == other and info["config"]["env_id"] == other
+    assert {k: v for k, v in info["config"].items() if k not in ("env_id", "seed", "total_timesteps")} == {
+        k: v for k, v in train.load_config(TRAINING / "configs" / "one_leg_torque_ppo.toml").items()
+        if k not in ("env_id", "seed", "total_timesteps")}, "the config as it is, but for the env id"
+    assert sweep.plan(["one_leg_torque_ppo"], [0], out, timesteps=2048, env_id=other)[0]["finished"]
+    assert not sweep.plan(["one_leg_torque_ppo"], [0], out, timesteps=2048)[0]["finished"], "another version's policy"
+
+
 def test_the_command_line_rejects_bad_arguments(capsys):
     with pytest.raises(SystemExit):
         sweep.main([])

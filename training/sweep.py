@@ -5,6 +5,7 @@
     python training/sweep.py one_leg_cog_ppo --seeds 0,1 --timesteps 20000 --out /tmp/sweep
     python training/sweep.py ... --address auto                                 # an existing Ray cluster
     python training/sweep.py --shipped --status                                 # what is done, what is left
+    python training/sweep.py one_leg_cog_ppo --env-id floatbase/NaoOneLeg-v3 --out training/staging  # a new env version
 
 Each trial is one `train.py` run (`train.train`: the config's algorithm, env and budget, with the trial's
 seed) on one CPU (one Rust thread, one torch thread), and exports its policy where `load_policy` finds it:
@@ -63,28 +64,45 @@ def trial_dir(out: Path, setting: str, seed: int) -> Path:
     return Path(out) / setting / f"seed{seed}"
 
 
-def is_finished(directory: Path, budget: int) -> bool:
-    """A trial is finished when its exported policy records at least the budget's steps."""
+def is_finished(directory: Path, budget: int, env_id: str | None = None) -> bool:
+    """A trial is finished when its exported policy records at least the budget's steps (and, given
+    `env_id`, was trained on that env: a policy of another version of it is not this trial)."""
     meta = Path(directory) / "policy.json"
     if not (meta.is_file() and (Path(directory) / "model.zip").is_file()):
         return False
     try:
-        return int(json.loads(meta.read_text()).get("total_timesteps", 0)) >= budget
+        info = json.loads(meta.read_text())
+        return int(info.get("total_timesteps", 0)) >= budget and (env_id is None or info.get("env_id") == env_id)
     except (ValueError, TypeError):
         return False
 
 
-def plan(settings: list[str], seeds: list[int], out: Path, timesteps: int | None = None) -> list[dict[str, Any]]:
-    """The sweep's trials, each `{setting, seed, timesteps, out, finished}`, in a fixed order."""
+def trial_config(setting: str, env_id: str | None = None) -> dict[str, Any]:
+    """A setting's config (`configs/<setting>.toml`), checked; with `env_id`, on that version of its env
+    instead of the config's (`floatbase/NaoOneLeg-v3` for a `floatbase/NaoOneLeg-v2` config): what a
+    retrain on a new env version runs before the configs move to it."""
+    cfg = train.load_config(train.CONFIGS / f"{setting}.toml")
+    if env_id is not None:
+        base = str(cfg["env_id"]).rsplit("-v", 1)[0]
+        if str(env_id).rsplit("-v", 1)[0] != base or not str(env_id).rsplit("-v", 1)[-1].isdigit():
+            raise ValueError(f"env_id {env_id!r} is not a version of {setting}'s env {cfg['env_id']!r} ({base}-v<N>)")
+        cfg["env_id"] = str(env_id)
+    train.check_config(cfg)
+    return cfg
+
+
+def plan(settings: list[str], seeds: list[int], out: Path, timesteps: int | None = None,
+         env_id: str | None = None) -> list[dict[str, Any]]:
+    """The sweep's trials, each `{setting, seed, timesteps, env_id, out, finished}`, in a fixed order
+    (`env_id`: see `trial_config`)."""
     trials = []
     for setting in settings:
-        cfg = train.load_config(train.CONFIGS / f"{setting}.toml")
-        train.check_config(cfg)
+        cfg = trial_config(setting, env_id)
         budget = int(timesteps if timesteps is not None else cfg["total_timesteps"])
         for seed in seeds:
             d = trial_dir(out, setting, seed)
-            trials.append({"setting": setting, "seed": seed, "timesteps": budget, "out": str(d),
-                           "finished": is_finished(d, budget)})
+            trials.append({"setting": setting, "seed": seed, "timesteps": budget, "env_id": cfg["env_id"], "out": str(d),
+                           "finished": is_finished(d, budget, cfg["env_id"])})
     return trials
 
 
@@ -130,6 +148,7 @@ def _run_trial(config: dict[str, Any]) -> None:
     import train as train_module  # the worker process imports it afresh
 
     cfg = train_module.load_config(Path(spec["training_dir"]) / "configs" / f"{spec['setting']}.toml")
+    cfg["env_id"] = spec["env_id"]  # the config's, or the version the sweep was given (checked in `plan`)
     out = train_module.train(cfg, out=Path(spec["out"]), timesteps=spec["timesteps"], seed=spec["seed"],
                              progress=False, run_dir=Path(spec["runs_dir"]) / spec["setting"] / f"seed{spec['seed']}")
     info = json.loads((out / "policy.json").read_text())
@@ -140,10 +159,12 @@ def _run_trial(config: dict[str, Any]) -> None:
 
 
 def sweep(settings: list[str], seeds: list[int], out: Path = train.CHECKPOINTS, timesteps: int | None = None,
-          address: str | None = None, cpus: int | None = None, runs_dir: Path = train.RUNS) -> list[dict[str, Any]]:
-    """Runs every unfinished trial of `settings` x `seeds` as a Ray Tune trial (1 CPU each); returns the
-    plan, each trial marked `finished` (before) and `ran` (now)."""
-    trials = plan(settings, seeds, Path(out), timesteps)
+          address: str | None = None, cpus: int | None = None, runs_dir: Path = train.RUNS,
+          env_id: str | None = None) -> list[dict[str, Any]]:
+    """Runs every unfinished trial of `settings` x `seeds` as a Ray Tune trial (1 CPU each), on `env_id`
+    if given (a version of each config's env, see `trial_config`); returns the plan, each trial marked
+    `finished` (before) and `ran` (now)."""
+    trials = plan(settings, seeds, Path(out), timesteps, env_id)
     todo = [t for t in trials if not t["finished"]]
     for t in trials:
         t["ran"] = False
@@ -163,7 +184,7 @@ def sweep(settings: list[str], seeds: list[int], out: Path = train.CHECKPOINTS, 
         ray.init(address=address, ignore_reinit_error=True)
     else:
         ray.init(num_cpus=cpus, include_dashboard=False, ignore_reinit_error=True)
-    specs = [{"setting": t["setting"], "seed": t["seed"], "timesteps": t["timesteps"],
+    specs = [{"setting": t["setting"], "seed": t["seed"], "timesteps": t["timesteps"], "env_id": t["env_id"],
               "out": str(Path(t["out"]).resolve()), "training_dir": str(HERE), "runs_dir": str(runs_dir)}
              for t in todo]
     tuner = tune.Tuner(
@@ -182,7 +203,7 @@ def sweep(settings: list[str], seeds: list[int], out: Path = train.CHECKPOINTS, 
             ray.shutdown()  # the local instance this call started
     failed = [r for r in results if r.error is not None]
     for t in todo:
-        t["ran"] = is_finished(Path(t["out"]), t["timesteps"])
+        t["ran"] = is_finished(Path(t["out"]), t["timesteps"], t["env_id"])
     if failed:
         raise SystemExit(f"[sweep] {len(failed)} trial(s) failed: " + "; ".join(str(r.error)[:200] for r in failed))
     return trials
@@ -197,6 +218,9 @@ def main(argv=None) -> None:
     p.add_argument("--out", default=str(train.CHECKPOINTS), help="where <setting>/seed<k>/ go (default training/checkpoints)")
     p.add_argument("--address", default=None, help="join an existing Ray cluster (e.g. auto or ray://host:10001)")
     p.add_argument("--cpus", type=int, default=None, help="CPUs of the local Ray instance (default: all)")
+    p.add_argument("--env-id", default=None,
+                   help="train on this version of each config's env (e.g. floatbase/NaoOneLeg-v3 for -v2 configs): a "
+                        "retrain on a new env version before the configs move to it")
     p.add_argument("--status", action="store_true",
                    help="run nothing: print what is finished, the wall times, and the whole sweep's estimated wall time")
     a = p.parse_args(argv)
@@ -206,9 +230,9 @@ def main(argv=None) -> None:
     try:
         seeds = parse_seeds(a.seeds)
         if a.status:
-            print_status(status(plan(settings, seeds, Path(a.out), a.timesteps), cpus=a.cpus or os.cpu_count() or 1))
+            print_status(status(plan(settings, seeds, Path(a.out), a.timesteps, a.env_id), cpus=a.cpus or os.cpu_count() or 1))
             return
-        sweep(settings, seeds, Path(a.out), a.timesteps, a.address, a.cpus)
+        sweep(settings, seeds, Path(a.out), a.timesteps, a.address, a.cpus, env_id=a.env_id)
     except ValueError as e:
         p.error(str(e))
 
