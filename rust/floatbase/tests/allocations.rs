@@ -150,8 +150,11 @@ fn the_env_control_step_does_not_allocate() {
         let steps = if task == "balance" { 100 } else { 450 };
         let label = format!("{task} {drive:?} {residual:?} {base:?}{}", if feedforward { " feed-forward" } else { "" });
         // Warm-up: the same episode once (the first contact switch and the first contact counts
-        // the simulator meets size buffers), then the measured one, after its first step.
-        let first = env_run(&mut env, steps, &label);
+        // the simulator meets size buffers), then the measured one, after its first step. On two feet
+        // the warm-up is half as long, so the measured episode's second half records its COG IK's run
+        // on the tape where the first half replays it (`control::ik_tape`: memory reserved up front).
+        let warm_up = if task == "balance" { steps / 2 } else { steps };
+        let first = env_run(&mut env, warm_up, &label);
         let counts = env_run(&mut env, steps, &label);
         // The measured window must reach what it is meant to cover: on one leg past the lift's contact
         // switch (2.5 s: the 0.5 s pause and the 2 s shift; the bare pose ends at 4.0 s, its lifted sole

@@ -27,7 +27,7 @@ use crate::model::Model;
 use std::sync::Arc;
 
 /// The recorded run: the restart it started from, then per tick its inputs' bits and the IK's velocity.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 struct Run {
     /// `q0`'s bits at the restart.
     start: Vec<u64>,
@@ -36,6 +36,19 @@ struct Run {
     ends: Vec<usize>,
     /// `v_des` after each tick (`nv` a tick).
     v: Vec<f64>,
+}
+
+/// A copy keeps the reservation, so a copy that records (an env's copy whose run goes on differently, or
+/// a vector env's sub-envs, copies of one) allocates no more than the original would.
+impl Clone for Run {
+    fn clone(&self) -> Run {
+        fn keep<T: Clone>(v: &Vec<T>) -> Vec<T> {
+            let mut out = Vec::with_capacity(v.capacity());
+            out.extend_from_slice(v);
+            out
+        }
+        Run { start: keep(&self.start), keys: keep(&self.keys), ends: keep(&self.ends), v: keep(&self.v) }
+    }
 }
 
 /// The COG IK's recorded run and the replay's place in it (see the module's doc).
