@@ -655,7 +655,7 @@ def headline(report: dict[str, Any]) -> str:
             pure = "" if pure is None else _ci(pure, "p")
             seeds = "—" if law else f"{r['seeds']} x {r['training_steps'] / 1e6:g} M"
             lines.append(f"| {STANCES[stance][2]} | {LABELS[name]} | {seeds} | {i50} | {gain} | "
-                         f"{poi} | {pure} | {r['no_push_lost']} of {r['seeds'] * cells}{describe_failures(r['no_push_lost_by_failure'])} |")
+                         f"{poi} | {pure} | {r['no_push_lost']} of {r['seeds'] * cells}{describe_failures(r.get('no_push_lost_by_failure', {}))} |")
     return "\n".join(lines) + "\n"
 
 
