@@ -136,8 +136,8 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
 
     # A few thousand steps leave the residual small: the policy still stands through a 1 N·s push.
     proto = compare.Protocol([1.0], (0.5, 0.5), cells=4, watch=1.0)
-    survived, returns, effort = compare.run_protocol(policy, policy.env_id, proto, num_threads=1)
-    assert survived.all() and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
+    survived, returns, effort, failure = compare.run_protocol(policy, policy.env_id, proto, num_threads=1)
+    assert survived.all() and not any(failure) and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
 
 @pytest.mark.parametrize("name", ["one_leg_cog_sac", "one_leg_target_tqc"])
