@@ -151,10 +151,8 @@ impl IkTape {
         if !self.is_on() {
             return false;
         }
-        if self.valid && !self.untouched(ik) {
-            self.valid = false; // moved from outside: no replay, no record until the next restart
-        }
-        if !self.valid {
+        if !self.valid || !self.untouched(ik) {
+            self.valid = false; // (moved from outside: no replay, no record until the next restart)
             return false;
         }
         self.encode(ik, inputs, posture_gain);
@@ -183,18 +181,15 @@ impl IkTape {
         let k = self.tick;
         if k < self.capacity {
             let nv = model.nv;
+            // A valid run has replayed or recorded every tick before `k`, so the tape holds at least `k`.
             let run = Arc::make_mut(&mut self.run);
-            if k < run.ends.len() {
-                let begin = if k == 0 { 0 } else { run.ends[k - 1] };
-                run.keys.truncate(begin);
-                run.ends.truncate(k);
-                run.v.truncate(k * nv);
-            }
-            if k == run.ends.len() {
-                run.keys.extend_from_slice(&self.key);
-                run.ends.push(run.keys.len());
-                run.v.extend_from_slice(ik.v_des.as_slice());
-            }
+            let begin = if k == 0 { 0 } else { run.ends[k - 1] };
+            run.keys.truncate(begin);
+            run.ends.truncate(k);
+            run.v.truncate(k * nv);
+            run.keys.extend_from_slice(&self.key);
+            run.ends.push(run.keys.len());
+            run.v.extend_from_slice(ik.v_des.as_slice());
         }
         self.tick += 1;
         self.leave(ik);
