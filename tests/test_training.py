@@ -282,17 +282,17 @@ def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_a
 
 
 def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_pose(tmp_path):
-    """The position-drive suite: its analytic law on position drives (the -v2 env), and each learned
-    setting found with its seeds; gains and probabilities of improvement are against the suite's own law,
+    """The position-drive suite: its analytic law on position drives (on the one-leg env version its configs
+    train on), and each learned setting found with its seeds; gains and probabilities of improvement are against the suite's own law,
     the residual's also against the suite's pure-RL baseline."""
     report = compare.compare(TRAINING / "checkpoints", tmp_path, quick=True, num_threads=1, stances=("single",),
                              suites=("position",))
     rows = report["results"]["single"]
     assert list(rows)[0] == "analytic_position"
     assert set(rows) <= {"analytic_position", "residual_target", "pose_ff_rl", "pose_ff_rl_1200k"}
-    assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v2"}
+    assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v3"}
     for name, row in rows.items():
-        assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v2"
+        assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v3"
         assert ("gain" in row) == (name != "analytic_position")
     if "residual_target" in rows and "pose_ff_rl" in rows:
         assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
@@ -702,3 +702,24 @@ def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
     assert lc.down_late_in_lift(held2) and held2["end"] == "lifted sole down in balance at 4.01 s"
     held3 = lc.trace(AnkleHeld("floatbase/NaoOneLeg-v3"), cells=1)[0]
     assert held3["end"] == "lifted sole down in lift at 3.25 s"
+
+
+def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_target_residuals_own_keep_it():
+    """training/exploration_probe.py (why one_leg_target_ppo starts at action std 0.05): the target
+    residual's law on NaoOneLeg-v3 with zero noise completes its episodes; with PPO's usual initial std
+    0.37 every episode fails in the lift (the lifted sole down or a fall); with the config's own std
+    (exp(log_std_init)) the law completes them. A bad std or episode count is a ValueError naming it."""
+    import math
+
+    import exploration_probe as ep
+
+    cfg = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
+    assert cfg["env_id"] == "floatbase/NaoOneLeg-v3"
+    assert ep.probe(cfg, 0.0, episodes=2)["completed"] == 2
+    noisy = ep.probe(cfg, 0.37, episodes=2)
+    assert noisy["completed"] == 0 and all(k.endswith(" in lift") for k in noisy["ends"]), noisy
+    assert ep.probe(cfg, math.exp(cfg["policy"]["log_std_init"]), episodes=2)["completed"] == 2
+    with pytest.raises(ValueError, match="std"):
+        ep.probe(cfg, -0.1)
+    with pytest.raises(ValueError, match="episodes"):
+        ep.probe(cfg, 0.1, episodes=0)
