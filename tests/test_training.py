@@ -282,9 +282,9 @@ def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_a
 
 
 def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_pose(tmp_path):
-    """The position-drive suite: its analytic law on position drives (on the one-leg env version its configs
-    train on), and each learned setting found with its seeds; gains and probabilities of improvement are against the suite's own law,
-    the residual's also against the suite's pure-RL baseline."""
+    """The position-drive suite: its analytic law on position drives (on the one-leg env version its
+    configs train on), and each learned setting found with its seeds; gains and probabilities of
+    improvement are against the suite's own law, the residual's also against the suite's pure-RL baseline."""
     report = compare.compare(TRAINING / "checkpoints", tmp_path, quick=True, num_threads=1, stances=("single",),
                              suites=("position",))
     rows = report["results"]["single"]

@@ -131,6 +131,12 @@ def env_id(stance: str, suite: str) -> str:
     return ids.pop()
 
 
+def without_training_pushes(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """A setting's env keywords without its random training pushes (`push_impulse`, `push_interval`): the
+    env a protocol, a probe or a trace meets with its own pushes, or none."""
+    return {k: v for k, v in env_kwargs.items() if k not in ("push_impulse", "push_interval")}
+
+
 @dataclass
 class Protocol:
     """The push protocol of one stance: `cells` random draws (robot, direction, push time in `window`),
@@ -236,9 +242,7 @@ def run_protocol(policy, env_id: str, protocol: Protocol, num_threads: int | Non
     import floatbase  # noqa: F401
 
     episodes = protocol.episodes()
-    kwargs = dict(policy.env_kwargs)
-    for k in ("push_impulse", "push_interval"):
-        kwargs.pop(k, None)  # scripted pushes replace the random ones
+    kwargs = without_training_pushes(policy.env_kwargs)  # scripted pushes replace the random ones
     probe = gym.make(env_id, **kwargs)
     hz = probe.unwrapped.config["control_hz"]
     if getattr(policy, "action_dim", None) is None:

@@ -32,13 +32,14 @@ def probe(cfg: dict[str, Any], std: float, episodes: int = 16, seed: int = 1000)
     (reset seeds `seed`, `seed + 1`, ...; the noise seeded per episode): completed episodes and the ends."""
     import gymnasium as gym
 
+    import compare
     import floatbase  # noqa: F401  (registers the envs)
 
     if not (std >= 0.0 and math.isfinite(std)):
         raise ValueError(f"std must be finite and >= 0, got {std!r}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes!r}")
-    kwargs = {k: v for k, v in cfg["env_kwargs"].items() if k not in ("push_impulse", "push_interval")}
+    kwargs = compare.without_training_pushes(cfg["env_kwargs"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         env = gym.make(cfg["env_id"], **kwargs)

@@ -46,7 +46,7 @@ def trace(policy, cells: int, until: float = 4.5) -> list[dict]:
     import floatbase as fb
 
     proto = compare.protocols()["single"]
-    kwargs = {k: v for k, v in policy.env_kwargs.items() if k not in ("push_impulse", "push_interval")}
+    kwargs = compare.without_training_pushes(policy.env_kwargs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # an older env version's "out of date" notice
         env = gym.make(policy.env_id, **kwargs)
