@@ -195,6 +195,27 @@ def test_random_pushes_are_reported_and_scripted_ones_replace_them():
     assert not any(env.step(np.zeros(env.action_space.shape, np.float32))[4]["pushes"] for _ in range(100))
 
 
+def test_push_phases_keep_the_random_pushes_of_the_phases_named_and_drop_the_others():
+    """The one-leg task with light, frequent pushes: with the lift left out, the pushes are the default
+    env's outside the lift, at the same times with the same impulses (the phase is the one the
+    observation reports after the step)."""
+    def pushes(**kw):
+        env = gym.make("floatbase/NaoOneLeg-v3", push_impulse=(0.05, 0.1), push_interval=(0.2, 0.4), **kw)
+        env.reset(seed=5)
+        out = []
+        for _ in range(650):
+            obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            assert not term
+            out += [(p["time"], tuple(p["impulse"]), info["phase"]) for p in info["pushes"]]
+        return out, env.unwrapped.config["push_phases"]
+    every, phases = pushes()
+    assert phases == ("pause", "shift", "lift", "balance", "put_down", "settle", "shift_back")
+    assert {"shift", "lift", "balance"} <= {p[2] for p in every}
+    no_lift, phases = pushes(push_phases=["balance", "shift", "pause", "put_down", "settle", "shift_back"])
+    assert phases == ("pause", "shift", "balance", "put_down", "settle", "shift_back")  # in the phases' order
+    assert no_lift == [p for p in every if p[2] != "lift"]
+
+
 def test_the_core_truncates_at_max_episode_steps_once():
     assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["max_episode_steps"] == 1000
     assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["max_episode_steps"] == 1200
@@ -308,6 +329,8 @@ BAD_KWARGS = [
     (dict(push_duration=0.0), "push_duration must be > 0"),
     (dict(push_bodies=("torso", "tail")), "unknown push body 'tail'"),
     (dict(push_bodies=()), "push_bodies must name at least one body"),
+    (dict(push_phases=("balance", "swing")), "push_phases must be one of 'pause', 'shift', 'lift'"),
+    (dict(push_phases=()), "push_phases must name at least one phase"),
     (dict(mass_randomization=1.0), r"mass_randomization must be in \[0, 1\)"),
     (dict(com_randomization=-1e-3), "com_randomization must be >= 0"),
     (dict(friction=(-0.1, 1.0)), "friction must be a range"),

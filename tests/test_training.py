@@ -723,3 +723,21 @@ def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_targ
         ep.probe(cfg, -0.1)
     with pytest.raises(ValueError, match="episodes"):
         ep.probe(cfg, 0.1, episodes=0)
+
+
+def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_setting_in_the_balance():
+    """`exploration_probe.probe(..., pushes=True)` keeps the config's random training pushes: the law of
+    one_leg_target_balance_pushes_ppo (pushes in the one-foot balance only) ends no episode before the
+    balance, while the shipped setting's pushes fell it in the shift or the lift on the same seeds."""
+    import exploration_probe as ep
+
+    base = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
+    held = train.load_config(TRAINING / "configs" / "one_leg_target_balance_pushes_ppo.toml")
+    assert held["env_kwargs"]["push_phases"] == ["balance"]
+    assert {k: v for k, v in held["env_kwargs"].items() if k != "push_phases"} == base["env_kwargs"]
+    kept = ep.probe(held, 0.0, episodes=4, seed=1000, pushes=True)
+    assert kept["pushes"] and kept["completed"] < 4
+    assert all(k == "completed" or k.endswith(" in balance") for k in kept["ends"]), kept
+    early = ep.probe(base, 0.0, episodes=4, seed=1000, pushes=True)
+    assert any(k.endswith((" in lift", " in shift")) for k in early["ends"]), early
+    assert ep.probe(held, 0.0, episodes=2, seed=1000)["completed"] == 2  # no push: the law completes the task

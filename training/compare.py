@@ -132,9 +132,9 @@ def env_id(stance: str, suite: str) -> str:
 
 
 def without_training_pushes(env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """A setting's env keywords without its random training pushes (`push_impulse`, `push_interval`): the
-    env a protocol, a probe or a trace meets with its own pushes, or none."""
-    return {k: v for k, v in env_kwargs.items() if k not in ("push_impulse", "push_interval")}
+    """A setting's env keywords without its random training pushes (`push_impulse`, `push_interval`,
+    `push_phases`): the env a protocol, a probe or a trace meets with its own pushes, or none."""
+    return {k: v for k, v in env_kwargs.items() if k not in ("push_impulse", "push_interval", "push_phases")}
 
 
 @dataclass

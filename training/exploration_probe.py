@@ -1,15 +1,19 @@
 """Does a residual's initial exploration noise leave its law able to do the task? The law of a config's env
 with Gaussian actions (each entry N(0, std²), clipped to the action space, as PPO samples them at the
 start of training, before it has learned anything), no push, over a few seeded episodes: how many run to
-the end, and how the others ended (`info["failure"]`, the phase).
+the end, and how the others ended (`info["failure"]`, the phase). With `--pushes`, under the config's own
+random training pushes: where the training episodes of the law end.
 
     python training/exploration_probe.py training/configs/one_leg_target_ppo.toml
+    python training/exploration_probe.py training/configs/one_leg_target_ppo.toml --stds 0 --pushes --episodes 32
 
 A residual policy starts at the law (its mean action is zero), but its first rollouts are the law plus this
 noise. If the noise alone fails the task, every early episode ends where it does, and what comes after is
 never seen by the learner: on `NaoOneLeg-v3` the target residual at PPO's usual std 0.37 completed no
 episode, and three of its first four seeds learned to fail the lift (docs/training.md). The default stds
-are PPO's 0.37 (`log_std_init = -1`), 0.2, 0.1, 0.05 and the config's own.
+are PPO's 0.37 (`log_std_init = -1`), 0.2, 0.1, 0.05 and the config's own. The same holds for pushes:
+where the law under the training pushes ends most episodes is where the learner spends them (why
+`push_phases` exists; training/configs/one_leg_target_balance_pushes_ppo.toml).
 """
 
 from __future__ import annotations
@@ -27,9 +31,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 
-def probe(cfg: dict[str, Any], std: float, episodes: int = 16, seed: int = 1000) -> dict[str, Any]:
-    """The config's env with the zero-mean noise of `std` on its actions, no push, `episodes` episodes
-    (reset seeds `seed`, `seed + 1`, ...; the noise seeded per episode): completed episodes and the ends."""
+def probe(cfg: dict[str, Any], std: float, episodes: int = 16, seed: int = 1000, pushes: bool = False) -> dict[str, Any]:
+    """The config's env with the zero-mean noise of `std` on its actions, `episodes` episodes (reset seeds
+    `seed`, `seed + 1`, ...; the noise seeded per episode), no push or (`pushes`) the config's random
+    training pushes: completed episodes and the ends."""
     import gymnasium as gym
 
     import compare
@@ -39,7 +44,7 @@ def probe(cfg: dict[str, Any], std: float, episodes: int = 16, seed: int = 1000)
         raise ValueError(f"std must be finite and >= 0, got {std!r}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes!r}")
-    kwargs = compare.without_training_pushes(cfg["env_kwargs"])
+    kwargs = dict(cfg["env_kwargs"]) if pushes else compare.without_training_pushes(cfg["env_kwargs"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
         env = gym.make(cfg["env_id"], **kwargs)
@@ -48,7 +53,7 @@ def probe(cfg: dict[str, Any], std: float, episodes: int = 16, seed: int = 1000)
     times = []
     for ep in range(episodes):
         rng = np.random.default_rng([seed, ep])
-        env.reset(seed=seed + ep, options={"pushes": []})
+        env.reset(seed=seed + ep, options=None if pushes else {"pushes": []})
         while True:
             a = np.clip(rng.normal(0.0, std, env.action_space.shape), lo, hi).astype(np.float32)
             _, _, term, trunc, info = env.step(a)
@@ -58,7 +63,7 @@ def probe(cfg: dict[str, Any], std: float, episodes: int = 16, seed: int = 1000)
                 times.append(float(info["time"]))
                 break
     env.close()
-    return {"std": std, "episodes": episodes, "completed": ends.get("completed", 0), "ends": ends,
+    return {"std": std, "pushes": pushes, "episodes": episodes, "completed": ends.get("completed", 0), "ends": ends,
             "mean_end_time_s": round(float(np.mean(times)), 2)}
 
 
@@ -70,6 +75,7 @@ def main(argv=None) -> None:
     p.add_argument("--stds", default=None, help="comma-separated action stds (default 0.37,0.2,0.1,0.05 and the config's)")
     p.add_argument("--episodes", type=int, default=16, help="episodes per std (default 16)")
     p.add_argument("--seed", type=int, default=1000, help="first reset seed (default 1000)")
+    p.add_argument("--pushes", action="store_true", help="under the config's random training pushes (default: no push)")
     a = p.parse_args(argv)
     try:
         cfg = train.load_config(a.config)
@@ -77,9 +83,10 @@ def main(argv=None) -> None:
         own = round(math.exp(float(cfg.get("policy", {}).get("log_std_init", 0.0))), 4)
         stds = [float(s) for s in a.stds.split(",")] if a.stds else sorted({0.37, 0.2, 0.1, 0.05, own}, reverse=True)
         for s in stds:
-            r = probe(cfg, s, a.episodes, a.seed)
+            r = probe(cfg, s, a.episodes, a.seed, a.pushes)
             mark = "  (the config's)" if abs(s - own) < 1e-4 else ""
-            print(f"[probe] {cfg['name']} on {cfg['env_id']}, std {s:g}{mark}: completed {r['completed']} of "
+            pushed = ", training pushes" if a.pushes else ""
+            print(f"[probe] {cfg['name']} on {cfg['env_id']}{pushed}, std {s:g}{mark}: completed {r['completed']} of "
                   f"{r['episodes']}, ends {r['ends']}, mean end {r['mean_end_time_s']} s", flush=True)
     except ValueError as e:
         p.error(str(e))

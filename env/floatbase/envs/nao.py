@@ -104,7 +104,10 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       fraction of the lift on, the lifted sole bearing load ends the episode as failed, as in the one-foot
       balance; 1 as ``NaoOneLeg-v2``);
     - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
-      ``push_duration`` s, ``push_bodies=("torso",)``;
+      ``push_duration`` s, ``push_bodies=("torso",)``, ``push_phases`` (all the task's phases, the names of
+      the observation's phase one-hot: ``"pause"``, ``"shift"``, ``"lift"``, ``"balance"``, ``"put_down"``,
+      ``"settle"``, ``"shift_back"``; a random push falling due in another phase is dropped, the others are
+      the default's at the same times; ``NaoBalance`` is in ``"pause"`` throughout);
     - domain randomization of the simulated robot (the controller keeps the nominal model):
       ``mass_randomization`` (each link's mass x [1 - m, 1 + m]), ``com_randomization`` (m per axis),
       ``friction=(lo, hi)``, ``motor_strength=(lo, hi)``, ``latency`` (simulator steps, uniform in

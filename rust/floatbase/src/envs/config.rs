@@ -82,6 +82,17 @@ pub struct PushConfig {
     pub duration: f64,
     /// Bodies (link or frame names) a push may hit.
     pub bodies: Vec<String>,
+    /// The task phases (names of [`PHASE_NAMES`]) in which random pushes apply: a push falling due in
+    /// another phase is drawn as usual (the random stream stays the same) and dropped. By default all.
+    pub phases: Vec<String>,
+}
+
+/// The task's phases by their code (`Phase::code`), as the observation's phase one-hot names them; the
+/// balance task's `"pause"` is also its `done`, and `NaoBalance` stands in `"pause"` throughout.
+pub const PHASE_NAMES: [&str; 7] = ["pause", "shift", "lift", "balance", "put_down", "settle", "shift_back"];
+
+fn all_phases() -> Vec<String> {
+    PHASE_NAMES.iter().map(|p| p.to_string()).collect()
 }
 
 /// A push an evaluation asks for at a given time.
@@ -168,7 +179,7 @@ impl EnvConfig {
             control_hz: 100.0,
             sim_dt: 0.001,
             max_episode_steps: 1000,
-            pushes: PushConfig { impulse: (0.5, 2.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()] },
+            pushes: PushConfig { impulse: (0.5, 2.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases() },
             randomization: Randomization { mass: 0.1, com_offset: 0.005, friction: (0.6, 1.0), motor_strength: (0.9, 1.1), latency: 2 },
             noise: SensorNoise { gyro: 0.01, accelerometer: 0.05, encoder: 0.001, encoder_velocity: 0.02, fsr: 0.2 },
             shared_hip_yaw_pitch: true,
@@ -184,7 +195,7 @@ impl EnvConfig {
         EnvConfig {
             task: TaskKind::OneLeg,
             max_episode_steps: 1200,
-            pushes: PushConfig { impulse: (0.3, 1.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()] },
+            pushes: PushConfig { impulse: (0.3, 1.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases() },
             ..EnvConfig::balance()
         }
     }
@@ -247,6 +258,12 @@ impl EnvConfig {
         range("push_impulse", self.pushes.impulse, 0.0)?;
         range("push_interval", self.pushes.interval, 1e-3)?;
         positive("push_duration", self.pushes.duration)?;
+        if let Some(p) = self.pushes.phases.iter().find(|p| !PHASE_NAMES.contains(&p.as_str())) {
+            return Err(format!("push_phases: unknown phase '{p}' (one of {PHASE_NAMES:?})"));
+        }
+        if self.pushes.phases.is_empty() {
+            return Err("push_phases must name at least one phase".into());
+        }
         range("friction", self.randomization.friction, 0.0)?;
         range("motor_strength", self.randomization.motor_strength, 0.0)?;
         let r = &self.randomization;
@@ -298,6 +315,9 @@ pub struct EnvKwargs {
     /// At least one link or frame name.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
     pub push_bodies: Option<Vec<String>>,
+    /// At least one of the phases of [`PHASE_NAMES`]; by default all.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
+    pub push_phases: Option<Vec<String>>,
     /// In [0, 1).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub mass_randomization: Option<f64>,
@@ -397,6 +417,16 @@ impl EnvConfig {
             }
             c.pushes.bodies = b.clone();
         }
+        if let Some(ps) = &k.push_phases {
+            if ps.is_empty() {
+                return Err(SpecError::new("push_phases", "push_phases must name at least one phase"));
+            }
+            for p in ps {
+                spec::choice("push_phases", p, &PHASE_NAMES)?;
+            }
+            // In PHASE_NAMES' order, each once: the configuration, not the spelling, is what is kept.
+            c.pushes.phases = PHASE_NAMES.iter().filter(|n| ps.iter().any(|p| p == *n)).map(|n| n.to_string()).collect();
+        }
         if let Some(m) = k.mass_randomization {
             if spec::at_least("mass_randomization", m, 0.0)? >= 1.0 {
                 return Err(SpecError::new(
@@ -470,6 +500,7 @@ impl EnvConfig {
             push_interval: Some(p.interval),
             push_duration: Some(p.duration),
             push_bodies: Some(p.bodies.clone()),
+            push_phases: Some(p.phases.clone()),
             mass_randomization: Some(r.mass),
             com_randomization: Some(r.com_offset),
             friction: Some(r.friction),
@@ -574,6 +605,7 @@ mod tests {
         let mut c = EnvConfig::one_leg();
         c.base = BaseLaw::Force;
         c.pushes.impulse = (1.0, 1.0);
+        c.pushes.phases = vec!["shift".into(), "balance".into()];
         c.randomization.latency = 0;
         assert_eq!(EnvConfig::from_kwargs(&c.to_kwargs()).unwrap(), c);
     }
@@ -588,6 +620,8 @@ mod tests {
             (EnvKwargs { sim_dt: Some(0.1), ..Default::default() }, "sim_dt must be at most 0.01 s"),
             (EnvKwargs { control_hz: Some(300.0), ..Default::default() }, "control_hz (300) must divide"),
             (EnvKwargs { push_bodies: Some(vec![]), ..Default::default() }, "push_bodies must name at least one body"),
+            (EnvKwargs { push_phases: Some(vec![]), ..Default::default() }, "push_phases must name at least one phase"),
+            (EnvKwargs { push_phases: Some(vec!["balance".into(), "swing".into()]), ..Default::default() }, "push_phases must be one of 'pause', 'shift', 'lift'"),
             (EnvKwargs { drive: Some("velocity".into()), ..Default::default() }, "drive must be one of 'torque', 'position', got 'velocity'"),
             (EnvKwargs { base: Some("pose".into()), ..Default::default() }, "base='pose' holds the pose through position drives"),
             (EnvKwargs { residual: Some("target".into()), ..Default::default() }, "residual='target' moves position targets"),
@@ -623,13 +657,14 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 26);
+        assert_eq!(names.len(), 27);
         assert_eq!(names[0], "task");
-        assert_eq!(names[20], "max_episode_steps");
-        assert_eq!(names[21], "shared_hip_yaw_pitch");
-        assert_eq!(names[22], "drive");
-        assert_eq!(names[23], "stepping");
-        assert_eq!(names[24], "pose_feedforward");
-        assert_eq!(names[25], "lift_clear_after");
+        assert_eq!(names[7..9], ["push_bodies", "push_phases"]);
+        assert_eq!(names[21], "max_episode_steps");
+        assert_eq!(names[22], "shared_hip_yaw_pitch");
+        assert_eq!(names[23], "drive");
+        assert_eq!(names[24], "stepping");
+        assert_eq!(names[25], "pose_feedforward");
+        assert_eq!(names[26], "lift_clear_after");
     }
 }

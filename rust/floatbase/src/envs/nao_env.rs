@@ -1,6 +1,6 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
-use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind, TARGET_RANGE};
+use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
 use crate::algorithms::center_of_mass;
 use crate::control::BalanceGains;
 use crate::model::nao::nao_with;
@@ -87,7 +87,7 @@ impl Failure {
 /// that step their IK live beyond it.
 const IK_TAPE_TICKS: usize = 20_000;
 
-const PHASES: [&str; 7] = ["pause", "shift", "lift", "balance", "put_down", "settle", "shift_back"];
+const PHASES: [&str; 7] = PHASE_NAMES;
 
 /// One NAO balancing environment.
 #[derive(Clone, Debug)]
@@ -359,8 +359,15 @@ impl NaoEnv {
             let magnitude = self.rng.range(cfg.impulse.0, cfg.impulse.1);
             let angle = self.rng.range(0.0, std::f64::consts::TAU);
             let body = self.push_joints[(self.rng.next_u64() % self.push_joints.len() as u64) as usize].0.clone();
-            due.push(AppliedPush { time: t, body, impulse: [magnitude * angle.cos(), magnitude * angle.sin(), 0.0], duration: cfg.duration });
             self.next_push = t + self.rng.range(cfg.interval.0, cfg.interval.1);
+            // Drawn in every phase, so that the pushes kept are those of the default configuration.
+            let phase = match &self.task {
+                Some(task) => task.phase_at(t).0,
+                None => self.lp.phase(),
+            };
+            if cfg.phases.iter().any(|p| p == PHASES[phase.code() as usize]) {
+                due.push(AppliedPush { time: t, body, impulse: [magnitude * angle.cos(), magnitude * angle.sin(), 0.0], duration: cfg.duration });
+            }
         }
         for p in due {
             let f = self.nominal.frame_id(&p.body).map_err(|e| e.to_string())?;
@@ -576,7 +583,7 @@ impl NaoEnv {
 mod tests {
     use super::*;
     use crate::control::{BalanceController, BalanceTargets, ContactSet, ControlInputs};
-    use crate::envs::VecEnv;
+    use crate::envs::{PushConfig, VecEnv};
     use crate::envs::config::LIFT_CLEAR_AFTER;
     use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
     use crate::model::nao::nao;
@@ -594,6 +601,48 @@ mod tests {
             }
         }
         trace
+    }
+
+    #[test]
+    fn push_phases_drop_the_random_pushes_of_other_phases_and_keep_the_rest() {
+        // Light, frequent pushes (no fall) through the one-leg task's shift, lift and balance: with the lift
+        // left out, the pushes are the default's outside the lift, the same times and impulses.
+        let pushes = |phases: Vec<String>| {
+            let base = EnvConfig::one_leg();
+            let config = EnvConfig { pushes: PushConfig { impulse: (0.05, 0.1), interval: (0.2, 0.4), phases, ..base.pushes.clone() }, ..base };
+            let mut env = NaoEnv::new(config).unwrap();
+            env.reset(Some(5), None).unwrap();
+            let zero = vec![0.0f32; env.action_dim()];
+            let mut applied = Vec::new();
+            for _ in 0..650 {
+                let out = env.step(&zero).unwrap();
+                assert!(!out.terminated, "{:?}", out.failure);
+                for p in out.pushes {
+                    let phase = PHASES[env.task.as_ref().unwrap().phase_at(p.time).0.code() as usize];
+                    applied.push((p.time.to_bits(), p.impulse.map(f64::to_bits), phase));
+                }
+            }
+            applied
+        };
+        let all = pushes(PHASE_NAMES.iter().map(|p| p.to_string()).collect());
+        let no_lift = pushes(PHASE_NAMES.iter().filter(|p| **p != "lift").map(|p| p.to_string()).collect());
+        for phase in ["shift", "lift", "balance"] {
+            assert!(all.iter().any(|p| p.2 == phase), "no push in the {phase}: {all:?}");
+        }
+        let expected: Vec<_> = all.iter().filter(|p| p.2 != "lift").cloned().collect();
+        assert_eq!(no_lift, expected);
+        let only_balance = pushes(vec!["balance".into()]);
+        assert_eq!(only_balance, all.iter().filter(|p| p.2 == "balance").cloned().collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn push_phases_are_validated() {
+        for (phases, message) in [(vec![], "at least one phase"), (vec!["lift".to_string(), "lfit".into()], "unknown phase 'lfit'")] {
+            let base = EnvConfig::one_leg();
+            let config = EnvConfig { pushes: PushConfig { phases, ..base.pushes.clone() }, ..base };
+            let err = NaoEnv::new(config).unwrap_err();
+            assert!(err.contains(message), "{err}");
+        }
     }
 
     fn position(config: EnvConfig) -> EnvConfig {
