@@ -418,9 +418,7 @@ impl EnvConfig {
             c.pushes.bodies = b.clone();
         }
         if let Some(ps) = &k.push_phases {
-            if ps.is_empty() {
-                return Err(SpecError::new("push_phases", "push_phases must name at least one phase"));
-            }
+            // An empty list is `validate`'s error.
             for p in ps {
                 spec::choice("push_phases", p, &PHASE_NAMES)?;
             }

@@ -87,8 +87,6 @@ impl Failure {
 /// that step their IK live beyond it.
 const IK_TAPE_TICKS: usize = 20_000;
 
-const PHASES: [&str; 7] = PHASE_NAMES;
-
 /// One NAO balancing environment.
 #[derive(Clone, Debug)]
 pub struct NaoEnv {
@@ -237,7 +235,7 @@ impl NaoEnv {
         }
         n.push("contact_l_sole".into());
         n.push("contact_r_sole".into());
-        n.extend(PHASES.iter().map(|p| format!("phase_{p}")));
+        n.extend(PHASE_NAMES.iter().map(|p| format!("phase_{p}")));
         n.push("phase_progress".into());
         for s in ["com", "com_target"] {
             for a in ["x", "y", "z"] {
@@ -365,7 +363,7 @@ impl NaoEnv {
                 Some(task) => task.phase_at(t).0,
                 None => self.lp.phase(),
             };
-            if cfg.phases.iter().any(|p| p == PHASES[phase.code() as usize]) {
+            if cfg.phases.iter().any(|p| p == PHASE_NAMES[phase.code() as usize]) {
                 due.push(AppliedPush { time: t, body, impulse: [magnitude * angle.cos(), magnitude * angle.sin(), 0.0], duration: cfg.duration });
             }
         }
@@ -483,7 +481,7 @@ impl NaoEnv {
         out.reward = out.terms.total();
         out.terminated = fell;
         out.truncated = !fell && self.steps >= self.config.max_episode_steps;
-        out.phase = PHASES[self.lp.phase().code().min(6) as usize];
+        out.phase = PHASE_NAMES[self.lp.phase().code().min(6) as usize];
     }
 
     /// The force base's weight of the measured sole wrenches against the QR law's planned ones
@@ -555,7 +553,7 @@ impl NaoEnv {
         obs.extend(self.fsr.iter().map(|x| *x as f32));
         obs.extend(self.lp.active().iter().map(|a| if *a { 1.0 } else { 0.0 }));
         let code = self.lp.phase().code() as usize;
-        obs.extend((0..PHASES.len()).map(|i| if i == code { 1.0 } else { 0.0 }));
+        obs.extend((0..PHASE_NAMES.len()).map(|i| if i == code { 1.0 } else { 0.0 }));
         let progress = self.task.as_ref().map_or(0.0, |task| task.phase_progress(self.sim.time()));
         obs.push(progress as f32);
         // COG and its target relative to the soles' midpoint, from the nominal kinematics at the measured
@@ -618,7 +616,7 @@ mod tests {
                 let out = env.step(&zero).unwrap();
                 assert!(!out.terminated, "{:?}", out.failure);
                 for p in out.pushes {
-                    let phase = PHASES[env.task.as_ref().unwrap().phase_at(p.time).0.code() as usize];
+                    let phase = PHASE_NAMES[env.task.as_ref().unwrap().phase_at(p.time).0.code() as usize];
                     applied.push((p.time.to_bits(), p.impulse.map(f64::to_bits), phase));
                 }
             }
