@@ -216,6 +216,32 @@ def test_push_phases_keep_the_random_pushes_of_the_phases_named_and_drop_the_oth
     assert no_lift == [p for p in every if p[2] != "lift"]
 
 
+def test_residual_phases_take_the_action_as_zero_outside_the_phases_named():
+    """The one-leg task into its balance with a constant action: with `residual_phases=["balance"]` the
+    run is the default env's fed zeros until the observation shows the balance and the action from then on,
+    bit for bit, and the observation's last action is the one applied."""
+    def make(**kw):
+        env = gym.make("floatbase/NaoOneLeg-v3", **kw)
+        obs, _ = env.reset(seed=3)
+        return env, obs
+    (gated, og), (fed, of) = make(residual_phases=["balance"]), make()
+    assert gated.unwrapped.config["residual_phases"] == ("balance",)
+    names = gated.unwrapped.observation_names
+    balance = names.index("phase_balance")
+    n = gated.action_space.shape[0]
+    a = np.full(n, 0.2, np.float32)
+    steps_in_balance = 0
+    for _ in range(460):
+        in_balance = og[balance] == 1.0
+        og, rg, tg, _, _ = gated.step(a)
+        of, rf, tf, _, _ = fed.step(a if in_balance else np.zeros(n, np.float32))
+        assert not tg and not tf
+        assert rg == rf and np.array_equal(og, of)
+        assert np.all(og[-n:] == (0.2 if in_balance else 0.0))
+        steps_in_balance += in_balance
+    assert steps_in_balance > 20
+
+
 def test_the_core_truncates_at_max_episode_steps_once():
     assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["max_episode_steps"] == 1000
     assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["max_episode_steps"] == 1200
@@ -331,6 +357,8 @@ BAD_KWARGS = [
     (dict(push_bodies=()), "push_bodies must name at least one body"),
     (dict(push_phases=("balance", "swing")), "push_phases must be one of 'pause', 'shift', 'lift'"),
     (dict(push_phases=()), "push_phases must name at least one phase"),
+    (dict(residual_phases=("lift", "stand")), "residual_phases must be one of 'pause', 'shift', 'lift'"),
+    (dict(residual_phases=()), "residual_phases must name at least one phase"),
     (dict(mass_randomization=1.0), r"mass_randomization must be in \[0, 1\)"),
     (dict(com_randomization=-1e-3), "com_randomization must be >= 0"),
     (dict(friction=(-0.1, 1.0)), "friction must be a range"),

@@ -102,7 +102,10 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       rather than sag under the weight; still no feedback from the measured state);
       ``lift_clear_after`` (0.5; the one-leg task's, the balance task takes only the default: from this
       fraction of the lift on, the lifted sole bearing load ends the episode as failed, as in the one-foot
-      balance; 1 as ``NaoOneLeg-v2``);
+      balance; 1 as ``NaoOneLeg-v2``); ``residual_phases`` (all the task's phases, named as for
+      ``push_phases`` below: the phases the action acts in; in the others it is taken as zero, the base
+      alone, and the observation's last action and the residual penalty see the zero; the phase is the one
+      the observation shows);
     - pushes: ``push_impulse=(lo, hi)`` N·s (horizontal, uniform direction), ``push_interval=(lo, hi)`` s,
       ``push_duration`` s, ``push_bodies=("torso",)``, ``push_phases`` (all the task's phases, the names of
       the observation's phase one-hot: ``"pause"``, ``"shift"``, ``"lift"``, ``"balance"``, ``"put_down"``,

@@ -160,6 +160,9 @@ pub struct EnvConfig {
     /// sole corner on the ground through the lift as a third support). In [0, 1]; the balance task has no
     /// lift and takes only the default.
     pub lift_clear_after: f64,
+    /// The task phases (names of [`PHASE_NAMES`]) in which the action acts: in the others it is taken as
+    /// zero (the base alone, and no residual penalty), as if the policy had sent zeros. By default all.
+    pub residual_phases: Vec<String>,
 }
 
 /// [`EnvConfig::lift_clear_after`] of `NaoOneLeg-v3`: the lifted sole clear of the ground from half-way
@@ -187,6 +190,7 @@ impl EnvConfig {
             stepping: false,
             pose_feedforward: false,
             lift_clear_after: LIFT_CLEAR_AFTER,
+            residual_phases: all_phases(),
         }
     }
 
@@ -258,11 +262,13 @@ impl EnvConfig {
         range("push_impulse", self.pushes.impulse, 0.0)?;
         range("push_interval", self.pushes.interval, 1e-3)?;
         positive("push_duration", self.pushes.duration)?;
-        if let Some(p) = self.pushes.phases.iter().find(|p| !PHASE_NAMES.contains(&p.as_str())) {
-            return Err(format!("push_phases: unknown phase '{p}' (one of {PHASE_NAMES:?})"));
-        }
-        if self.pushes.phases.is_empty() {
-            return Err("push_phases must name at least one phase".into());
+        for (name, phases) in [("push_phases", &self.pushes.phases), ("residual_phases", &self.residual_phases)] {
+            if let Some(p) = phases.iter().find(|p| !PHASE_NAMES.contains(&p.as_str())) {
+                return Err(format!("{name}: unknown phase '{p}' (one of {PHASE_NAMES:?})"));
+            }
+            if phases.is_empty() {
+                return Err(format!("{name} must name at least one phase"));
+            }
         }
         range("friction", self.randomization.friction, 0.0)?;
         range("motor_strength", self.randomization.motor_strength, 0.0)?;
@@ -369,6 +375,10 @@ pub struct EnvKwargs {
     /// (0.5 by default; 1 as `NaoOneLeg-v2`); the balance task, which has no lift, takes only the default.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub lift_clear_after: Option<f64>,
+    /// At least one of the phases of [`PHASE_NAMES`]: the phases the action acts in (by default all; in the
+    /// others it is taken as zero).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
+    pub residual_phases: Option<Vec<String>>,
 }
 
 impl EnvKwargs {
@@ -418,12 +428,7 @@ impl EnvConfig {
             c.pushes.bodies = b.clone();
         }
         if let Some(ps) = &k.push_phases {
-            // An empty list is `validate`'s error.
-            for p in ps {
-                spec::choice("push_phases", p, &PHASE_NAMES)?;
-            }
-            // In PHASE_NAMES' order, each once: the configuration, not the spelling, is what is kept.
-            c.pushes.phases = PHASE_NAMES.iter().filter(|n| ps.iter().any(|p| p == *n)).map(|n| n.to_string()).collect();
+            c.pushes.phases = phase_list("push_phases", ps)?;
         }
         if let Some(m) = k.mass_randomization {
             if spec::at_least("mass_randomization", m, 0.0)? >= 1.0 {
@@ -479,6 +484,9 @@ impl EnvConfig {
         if let Some(x) = k.lift_clear_after {
             c.lift_clear_after = spec::at_most("lift_clear_after", spec::at_least("lift_clear_after", x, 0.0)?, 1.0, "")?;
         }
+        if let Some(ps) = &k.residual_phases {
+            c.residual_phases = phase_list("residual_phases", ps)?;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -517,8 +525,18 @@ impl EnvConfig {
             stepping: Some(self.stepping),
             pose_feedforward: Some(self.pose_feedforward),
             lift_clear_after: Some(self.lift_clear_after),
+            residual_phases: Some(self.residual_phases.clone()),
         }
     }
+}
+
+/// A keyword's list of phase names, each one of [`PHASE_NAMES`], in their order and each once: the
+/// configuration, not the spelling, is what is kept (an empty list is `validate`'s error).
+fn phase_list(keyword: &str, names: &[String]) -> Result<Vec<String>, SpecError> {
+    for p in names {
+        spec::choice(keyword, p, &PHASE_NAMES)?;
+    }
+    Ok(PHASE_NAMES.iter().filter(|n| names.iter().any(|p| p == *n)).map(|n| n.to_string()).collect())
 }
 
 /// One scripted push of `reset(pushes=[...])`, each entry `None` when not given: `time` (s, >= 0),
@@ -604,6 +622,7 @@ mod tests {
         c.base = BaseLaw::Force;
         c.pushes.impulse = (1.0, 1.0);
         c.pushes.phases = vec!["shift".into(), "balance".into()];
+        c.residual_phases = vec!["balance".into(), "put_down".into()];
         c.randomization.latency = 0;
         assert_eq!(EnvConfig::from_kwargs(&c.to_kwargs()).unwrap(), c);
     }
@@ -620,6 +639,8 @@ mod tests {
             (EnvKwargs { push_bodies: Some(vec![]), ..Default::default() }, "push_bodies must name at least one body"),
             (EnvKwargs { push_phases: Some(vec![]), ..Default::default() }, "push_phases must name at least one phase"),
             (EnvKwargs { push_phases: Some(vec!["balance".into(), "swing".into()]), ..Default::default() }, "push_phases must be one of 'pause', 'shift', 'lift'"),
+            (EnvKwargs { residual_phases: Some(vec![]), ..Default::default() }, "residual_phases must name at least one phase"),
+            (EnvKwargs { residual_phases: Some(vec!["stand".into()]), ..Default::default() }, "residual_phases must be one of 'pause', 'shift', 'lift'"),
             (EnvKwargs { drive: Some("velocity".into()), ..Default::default() }, "drive must be one of 'torque', 'position', got 'velocity'"),
             (EnvKwargs { base: Some("pose".into()), ..Default::default() }, "base='pose' holds the pose through position drives"),
             (EnvKwargs { residual: Some("target".into()), ..Default::default() }, "residual='target' moves position targets"),
@@ -655,7 +676,7 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 27);
+        assert_eq!(names.len(), 28);
         assert_eq!(names[0], "task");
         assert_eq!(names[7..9], ["push_bodies", "push_phases"]);
         assert_eq!(names[21], "max_episode_steps");
@@ -664,5 +685,6 @@ mod tests {
         assert_eq!(names[24], "stepping");
         assert_eq!(names[25], "pose_feedforward");
         assert_eq!(names[26], "lift_clear_after");
+        assert_eq!(names[27], "residual_phases");
     }
 }

@@ -345,6 +345,15 @@ impl NaoEnv {
         Ok(())
     }
 
+    /// The name ([`PHASE_NAMES`]) of the task's phase at time `t`.
+    fn phase_name_at(&self, t: f64) -> &'static str {
+        let phase = match &self.task {
+            Some(task) => task.phase_at(t).0,
+            None => self.lp.phase(),
+        };
+        PHASE_NAMES[phase.code() as usize]
+    }
+
     /// Pushes due in `[t, t + dt)`.
     fn apply_pushes(&mut self, t: f64, dt: f64, out: &mut Vec<AppliedPush>) -> Result<(), String> {
         let mut due: Vec<AppliedPush> = Vec::new();
@@ -359,11 +368,8 @@ impl NaoEnv {
             let body = self.push_joints[(self.rng.next_u64() % self.push_joints.len() as u64) as usize].0.clone();
             self.next_push = t + self.rng.range(cfg.interval.0, cfg.interval.1);
             // Drawn in every phase, so that the pushes kept are those of the default configuration.
-            let phase = match &self.task {
-                Some(task) => task.phase_at(t).0,
-                None => self.lp.phase(),
-            };
-            if cfg.phases.iter().any(|p| p == PHASE_NAMES[phase.code() as usize]) {
+            let phase = self.phase_name_at(t);
+            if cfg.phases.iter().any(|p| p == phase) {
                 due.push(AppliedPush { time: t, body, impulse: [magnitude * angle.cos(), magnitude * angle.sin(), 0.0], duration: cfg.duration });
             }
         }
@@ -389,6 +395,12 @@ impl NaoEnv {
         }
         self.action.clear();
         self.action.extend(action.iter().map(|x| (*x as f64).clamp(-1.0, 1.0)));
+        // Outside `residual_phases` the action is taken as zero (the phase the observation shows: the last
+        // tick's).
+        let phase = PHASE_NAMES[self.lp.phase().code() as usize];
+        if !self.config.residual_phases.iter().any(|p| p == phase) {
+            self.action.fill(0.0);
+        }
         let dt = self.config.sim_dt;
         let nu = self.nu();
         let scale = self.config.residual_scale;
@@ -631,6 +643,47 @@ mod tests {
         assert_eq!(no_lift, expected);
         let only_balance = pushes(vec!["balance".into()]);
         assert_eq!(only_balance, all.iter().filter(|p| p.2 == "balance").cloned().collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn residual_phases_zero_the_action_outside_the_phases_named() {
+        // The one-leg task through its lift into the balance, the same constant action every step: with
+        // `residual_phases = ["balance"]` the run is, bit for bit, the default env's run fed zeros until the
+        // balance begins and the action from then on, and it differs from the default env fed the action
+        // throughout.
+        let env_with = |phases: Vec<String>| {
+            let base = EnvConfig::one_leg();
+            let mut env = NaoEnv::new(EnvConfig { residual_phases: phases, ..base }).unwrap();
+            env.reset(Some(3), None).unwrap();
+            env
+        };
+        let all: Vec<String> = PHASE_NAMES.iter().map(|p| p.to_string()).collect();
+        let (mut gated, mut fed, mut ungated) = (env_with(vec!["balance".into()]), env_with(all.clone()), env_with(all));
+        let a = vec![0.2f32; gated.action_dim()];
+        let zero = vec![0.0f32; gated.action_dim()];
+        let (mut in_balance, mut differed_before) = (0, false);
+        for _ in 0..460 {
+            let balance = PHASE_NAMES[gated.lp.phase().code() as usize] == "balance";
+            let g = gated.step(&a).unwrap();
+            let f = fed.step(if balance { &a } else { &zero }).unwrap();
+            let u = ungated.step(&a).unwrap();
+            assert!(!g.terminated && !f.terminated, "{:?} {:?}", g.failure, f.failure);
+            assert_eq!(g.reward.to_bits(), f.reward.to_bits());
+            assert_eq!(gated.observation(), fed.observation());
+            in_balance += balance as usize;
+            differed_before |= !balance && gated.observation() != ungated.observation();
+            if u.terminated {
+                break;
+            }
+        }
+        assert!(in_balance > 20, "the run reached the balance for {in_balance} steps");
+        assert!(differed_before, "the action changed nothing before the balance");
+        // The observation's last action is the action as applied: zero outside the phases named.
+        let mut gated = env_with(vec!["balance".into()]);
+        gated.step(&a).unwrap();
+        let n = gated.action_dim();
+        let obs = gated.observation();
+        assert!(obs[obs.len() - n..].iter().all(|x| *x == 0.0), "{:?}", &obs[obs.len() - n..]);
     }
 
     #[test]
