@@ -494,7 +494,7 @@ def test_one_leg_ends_when_the_lifted_foot_comes_down():
     assert term and info["phase"] == "balance" and info["time"] > 4.5, (step, info["phase"])
     gravity = obs[names.index("gravity_z")]
     assert gravity < -np.cos(0.3), "terminated upright (not a fall)"
-    assert info["reward_fall"] == -10.0
+    assert info["reward_fall"] == -10.0 and info["failure"] == "lifted_sole_down"
 
 
 def test_pure_rl_one_leg_observes_the_task_phase():

@@ -285,21 +285,27 @@ def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_p
     """The position-drive suite: its analytic law on position drives (on the one-leg env version its
     configs train on), and each learned setting found with its seeds; gains and probabilities of
     improvement are against the suite's own law, the residual's also against the suite's pure-RL baseline."""
+    import stats
     report = compare.compare(TRAINING / "checkpoints", tmp_path, quick=True, num_threads=1, stances=("single",),
                              suites=("position",))
     rows = report["results"]["single"]
     assert list(rows)[0] == "analytic_position"
-    assert set(rows) <= {"analytic_position", "residual_target", "pose_ff_rl", "pose_ff_rl_1200k"}
+    # The shipped checkpoints hold every learned setting of the suite, five seeds each.
+    assert set(rows) == {"analytic_position", "residual_target", "pose_ff_rl", "pose_ff_rl_1200k"}
     assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v3"}
+    law = rows["analytic_position"]["impulse_50"]["iqm"]
     for name, row in rows.items():
         assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v3"
         assert ("gain" in row) == (name != "analytic_position")
-    if "residual_target" in rows and "pose_ff_rl" in rows:
-        assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
-        assert rows["residual_target"]["pure_rl"] == {"controller": "pose_ff_rl", "steps": 2_400_000, "equal_steps": True}
-        assert "probability_of_improvement_over_pure_rl" not in rows["pose_ff_rl"]
-    if "pose_ff_rl_1200k" in rows:  # pure RL's snapshot: a controller of its own, no baseline of itself
-        assert rows["pose_ff_rl_1200k"]["training_steps"] == 1_200_000 and "pure_rl" not in rows["pose_ff_rl_1200k"]
+        if name != "analytic_position":
+            assert row["seeds"] == 5 and len(row["impulse_50_per_seed"]) == 5
+            iqm = stats.iqm(row["impulse_50_per_seed"])["iqm"]
+            assert row["gain"]["gain"] == pytest.approx(iqm / law - 1, abs=1e-12)  # against its own suite's law
+    assert "probability_of_improvement_over_pure_rl" in rows["residual_target"]
+    assert rows["residual_target"]["pure_rl"] == {"controller": "pose_ff_rl", "steps": 2_400_000, "equal_steps": True}
+    assert "probability_of_improvement_over_pure_rl" not in rows["pose_ff_rl"]
+    # Pure RL's snapshot: a controller of its own, no baseline of itself.
+    assert rows["pose_ff_rl_1200k"]["training_steps"] == 1_200_000 and "pure_rl" not in rows["pose_ff_rl_1200k"]
     assert "analytic law, position drives" in (tmp_path / "comparison.md").read_text()
 
 
@@ -555,10 +561,13 @@ def test_evaluate_puts_each_shipped_policy_beside_its_own_base():
     """The law `evaluate` puts beside a policy is its env with residual 0: every keyword of a shipped
     setting that shapes the base (drive, base, residual, stepping, the pose's feed-forward) is kept; only
     the training pushes and the residual's scale are dropped."""
+    training_only = {"push_impulse", "push_interval", "residual_scale"}
     for name in train.SHIPPED:
         kwargs = train.load_config(TRAINING / "configs" / f"{name}.toml")["env_kwargs"]
-        dropped = set(kwargs) - set(compare.LAW_KEYWORDS)
-        assert dropped <= {"push_impulse", "push_interval", "residual_scale"}, (name, dropped)
+        assert compare.law_kwargs(kwargs) == {k: v for k, v in kwargs.items() if k not in training_only}, name
+    # A probe's keywords of the policy's pushes and phases are not its base's either.
+    probe = train.load_config(TRAINING / "configs" / "one_leg_target_balance_only_ppo.toml")["env_kwargs"]
+    assert compare.law_kwargs(probe) == {"drive": "position", "base": "qr", "residual": "target"}
 
 
 def test_a_periodic_checkpoint_exports_as_a_policy_that_acts_as_the_model_saved_there(tmp_path):
@@ -695,7 +704,10 @@ def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
             return a
 
     law = lc.trace(AnalyticPolicy("floatbase/NaoOneLeg-v3", {}), cells=1)[0]
-    assert law["end"] == "ran" and not lc.down_late_in_lift(law) and law["height"][-1] > 5e-3
+    t, h = np.asarray(law["time"]), np.asarray(law["height"])
+    late = (t >= 3.9 - 1e-9) & (t <= 4.0 + 1e-9)  # the lift's last 0.1 s
+    assert law["end"] == "ran" and late.sum() >= 10 and not lc.down_late_in_lift(law)
+    assert (h[late] >= lc.DOWN).all() and h[np.argmin(abs(t - 4.0))] > 5e-3, h[late]  # clear, mm up at the lift's end
     held2 = lc.trace(AnkleHeld("floatbase/NaoOneLeg-v2"), cells=1)[0]
     # v2 lets the lift through; this robot raises the corner too late and the balance's check ends it at
     # 4.01 s, as it did the comparison's lost robots.
@@ -735,9 +747,11 @@ def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_set
     held = train.load_config(TRAINING / "configs" / "one_leg_target_balance_pushes_ppo.toml")
     assert held["env_kwargs"]["push_phases"] == ["balance"]
     assert {k: v for k, v in held["env_kwargs"].items() if k != "push_phases"} == base["env_kwargs"]
+    # No push, the law completes the task on these seeds; with the balance's pushes some end there, none
+    # before; with the shipped setting's pushes some end in the shift or the lift.
+    assert ep.probe(held, 0.0, episodes=4, seed=1000)["completed"] == 4
     kept = ep.probe(held, 0.0, episodes=4, seed=1000, pushes=True)
-    assert kept["pushes"] and kept["completed"] < 4
+    assert kept["completed"] < 4
     assert all(k == "completed" or k.endswith(" in balance") for k in kept["ends"]), kept
     early = ep.probe(base, 0.0, episodes=4, seed=1000, pushes=True)
     assert any(k.endswith((" in lift", " in shift")) for k in early["ends"]), early
-    assert ep.probe(held, 0.0, episodes=2, seed=1000)["completed"] == 2  # no push: the law completes the task

@@ -101,6 +101,13 @@ SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s
 LAWS = frozenset(s["analytic"][0] for s in SUITES.values())  # the analytic laws: no seeds, no gain
 #: The env keywords that make a policy's base (its "law" in `evaluate`: the same base with residual 0).
 LAW_KEYWORDS = ("drive", "base", "residual", "stepping", "pose_feedforward")
+
+
+def law_kwargs(env_kwargs: dict) -> dict:
+    """The keywords of a policy's env that make its base (`LAW_KEYWORDS`): its law is that env with
+    residual 0."""
+    return {k: v for k, v in env_kwargs.items() if k in LAW_KEYWORDS}
+
 LABELS = {"analytic": "analytic QR balance law", "residual_torque": "residual (torque) PPO",
           "residual_cog": "residual (COG) PPO",
           "analytic_stepping": "analytic law + stepping", "residual_torque_stepping": "residual (torque) PPO, stepping",
@@ -855,10 +862,10 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         runs = [run_protocol(p, p.env_id, proto, num_threads) for p in seeds]
         figures = [seed_figures(r[0], proto) for r in runs]
         causes = lost_by_failure([outcome_matrix(r[3], proto)[0] for r in runs])
-        law_kwargs = {k: v for k, v in p0.env_kwargs.items() if k in LAW_KEYWORDS}
-        key = (p0.env_id, tuple(sorted(law_kwargs.items())))
+        base_kwargs = law_kwargs(p0.env_kwargs)
+        key = (p0.env_id, tuple(sorted(base_kwargs.items())))
         if key not in laws:
-            laws[key] = seed_figures(run_protocol(AnalyticPolicy(p0.env_id, law_kwargs), p0.env_id, proto, num_threads)[0], proto)
+            laws[key] = seed_figures(run_protocol(AnalyticPolicy(p0.env_id, base_kwargs), p0.env_id, proto, num_threads)[0], proto)
         row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
                "total_timesteps": [p.info.get("total_timesteps") for p in seeds],
                "impulse_50_per_seed": [f[0] for f in figures], "no_push_lost": [f[1] for f in figures],

@@ -151,7 +151,7 @@ def main(argv=None) -> None:
         name = f"{label} ({seeds[0].env_id.split('/')[-1]}, {len(seeds)} seed{'s' if len(seeds) > 1 else ''})"
         results[name] = [e for s in seeds for e in trace(s, a.cells)]
     if a.law:
-        law = {k: v for k, v in first.env_kwargs.items() if k in compare.LAW_KEYWORDS}
+        law = compare.law_kwargs(first.env_kwargs)
         results[f"analytic law ({first.env_id.split('/')[-1]})"] = trace(AnalyticPolicy(first.env_id, law), a.cells)
     rows = [summarize(n, e) for n, e in results.items()]
     for r in rows:

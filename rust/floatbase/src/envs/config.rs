@@ -488,7 +488,7 @@ impl EnvConfig {
             c.residual_phases = phase_list("residual_phases", ps)?;
         }
         c.validate().map_err(|message| {
-            let first = message.split([' ', '=']).next().unwrap_or("");
+            let first = message.split([' ', '=', ':']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
         })?;
         Ok(c)
@@ -656,6 +656,9 @@ mod tests {
         for (k, msg) in bad {
             let e = EnvConfig::from_kwargs(&k).unwrap_err();
             assert!(e.message.starts_with(msg), "{} vs {msg}", e.message);
+            // The keyword named is a keyword of the env (not empty, not a word of the message) and the one
+            // the message begins with.
+            assert!(EnvKwargs::names().contains(&e.keyword.as_str()), "'{}' from {}", e.keyword, e.message);
             assert!(msg.starts_with(&e.keyword), "{}", e.keyword);
         }
     }
