@@ -688,13 +688,13 @@ mod tests {
 
     #[test]
     fn push_and_residual_phases_are_validated_with_their_keyword() {
-        for (phases, message) in [(vec![], "must name at least one phase"), (vec!["lift".to_string(), "lfit".into()], ": unknown phase 'lfit'")] {
+        for (phases, message) in [(vec![], " must name at least one phase"), (vec!["lift".to_string(), "lfit".into()], ": unknown phase 'lfit'")] {
             let base = EnvConfig::one_leg();
             let config = EnvConfig { pushes: PushConfig { phases: phases.clone(), ..base.pushes.clone() }, ..base.clone() };
             let err = NaoEnv::new(config).unwrap_err();
-            assert!(err.starts_with(&format!("push_phases{message}")) || err.starts_with(&format!("push_phases {message}")), "{err}");
+            assert!(err.starts_with(&format!("push_phases{message}")), "{err}");
             let err = NaoEnv::new(EnvConfig { residual_phases: phases, ..base }).unwrap_err();
-            assert!(err.starts_with(&format!("residual_phases{message}")) || err.starts_with(&format!("residual_phases {message}")), "{err}");
+            assert!(err.starts_with(&format!("residual_phases{message}")), "{err}");
         }
     }
 
