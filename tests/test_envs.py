@@ -242,6 +242,39 @@ def test_residual_phases_take_the_action_as_zero_outside_the_phases_named():
     assert steps_in_balance > 20
 
 
+def test_push_probability_pushes_that_share_of_episodes_and_leaves_the_rest_quiet():
+    """Frequent light pushes over the first 0.2 s of 30 seeded episodes of each env: at
+    `push_probability=0.5` an episode is pushed or quiet as a whole, and the share pushed is binomial's
+    (bounds > 3 standard deviations); the vector env's sub-env i of seed s is the single env of seed s + i."""
+    kw = dict(push_impulse=(0.05, 0.1), push_interval=(0.05, 0.1))
+    for env_id in ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3"):
+        env = gym.make(env_id, push_probability=0.5, **kw)
+        assert env.unwrapped.config["push_probability"] == 0.5
+        zero = np.zeros(env.action_space.shape, np.float32)
+        counts = []
+        for seed in range(30):
+            env.reset(seed=seed)
+            counts.append(sum(len(env.step(zero)[4]["pushes"]) for _ in range(20)))
+        pushed = sum(n > 0 for n in counts)
+        assert 6 <= pushed <= 24, counts
+        assert all(n == 0 or n >= 2 for n in counts), counts
+        vec = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", push_probability=0.5, **kw)
+        vec.reset(seed=7)
+        seen = np.zeros(3, int)
+        for _ in range(20):
+            *_, info = vec.step(np.zeros((3, *zero.shape), np.float32))
+            seen += [len(p) for p in info["pushes"]]
+        assert list(seen) == counts[7:10]
+        vec.close()
+        env.close()
+    # The default draws nothing for it: every episode pushed.
+    env = gym.make("floatbase/NaoBalance-v2", **kw)
+    assert env.unwrapped.config["push_probability"] == 1.0
+    for seed in range(5):
+        env.reset(seed=seed)
+        assert sum(len(env.step(np.zeros(env.action_space.shape, np.float32))[4]["pushes"]) for _ in range(20)) >= 2
+
+
 def test_the_core_truncates_at_max_episode_steps_once():
     assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["max_episode_steps"] == 1000
     assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["max_episode_steps"] == 1200
@@ -359,6 +392,8 @@ BAD_KWARGS = [
     (dict(push_phases=()), "push_phases must name at least one phase"),
     (dict(residual_phases=("lift", "stand")), "residual_phases must be one of 'pause', 'shift', 'lift'"),
     (dict(residual_phases=()), "residual_phases must name at least one phase"),
+    (dict(push_probability=1.5), "push_probability must be at most 1"),
+    (dict(push_probability="often"), "push_probability must be a number, got str"),
     (dict(mass_randomization=1.0), r"mass_randomization must be in \[0, 1\)"),
     (dict(com_randomization=-1e-3), "com_randomization must be >= 0"),
     (dict(friction=(-0.1, 1.0)), "friction must be a range"),

@@ -110,7 +110,9 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       ``push_duration`` s, ``push_bodies=("torso",)``, ``push_phases`` (all the task's phases, the names of
       the observation's phase one-hot: ``"pause"``, ``"shift"``, ``"lift"``, ``"balance"``, ``"put_down"``,
       ``"settle"``, ``"shift_back"``; a random push falling due in another phase is dropped, the others are
-      the default's at the same times; ``NaoBalance`` is in ``"pause"`` throughout);
+      the default's at the same times; ``NaoBalance`` is in ``"pause"`` throughout), ``push_probability``
+      (1: the probability, drawn at each reset, that an episode has random pushes at all; the others have
+      none);
     - domain randomization of the simulated robot (the controller keeps the nominal model):
       ``mass_randomization`` (each link's mass x [1 - m, 1 + m]), ``com_randomization`` (m per axis),
       ``friction=(lo, hi)``, ``motor_strength=(lo, hi)``, ``latency`` (simulator steps, uniform in

@@ -85,6 +85,10 @@ pub struct PushConfig {
     /// The task phases (names of [`PHASE_NAMES`]) in which random pushes apply: a push falling due in
     /// another phase is drawn as usual (the random stream stays the same) and dropped. By default all.
     pub phases: Vec<String>,
+    /// The probability that an episode has random pushes at all, drawn at each reset (only when below 1,
+    /// so that at the default 1 the random stream is that of every earlier version); the other episodes
+    /// have none, the condition the comparison counts losses to model error in. In [0, 1].
+    pub probability: f64,
 }
 
 /// The task's phases by their code (`Phase::code`), as the observation's phase one-hot names them; the
@@ -182,7 +186,7 @@ impl EnvConfig {
             control_hz: 100.0,
             sim_dt: 0.001,
             max_episode_steps: 1000,
-            pushes: PushConfig { impulse: (0.5, 2.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases() },
+            pushes: PushConfig { impulse: (0.5, 2.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases(), probability: 1.0 },
             randomization: Randomization { mass: 0.1, com_offset: 0.005, friction: (0.6, 1.0), motor_strength: (0.9, 1.1), latency: 2 },
             noise: SensorNoise { gyro: 0.01, accelerometer: 0.05, encoder: 0.001, encoder_velocity: 0.02, fsr: 0.2 },
             shared_hip_yaw_pitch: true,
@@ -199,7 +203,7 @@ impl EnvConfig {
         EnvConfig {
             task: TaskKind::OneLeg,
             max_episode_steps: 1200,
-            pushes: PushConfig { impulse: (0.3, 1.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases() },
+            pushes: PushConfig { impulse: (0.3, 1.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases(), probability: 1.0 },
             ..EnvConfig::balance()
         }
     }
@@ -262,6 +266,9 @@ impl EnvConfig {
         range("push_impulse", self.pushes.impulse, 0.0)?;
         range("push_interval", self.pushes.interval, 1e-3)?;
         positive("push_duration", self.pushes.duration)?;
+        if !(0.0..=1.0).contains(&self.pushes.probability) {
+            return Err(format!("push_probability must be in [0, 1], got {}", self.pushes.probability));
+        }
         for (name, phases) in [("push_phases", &self.pushes.phases), ("residual_phases", &self.residual_phases)] {
             if let Some(p) = phases.iter().find(|p| !PHASE_NAMES.contains(&p.as_str())) {
                 return Err(format!("{name}: unknown phase '{p}' (one of {PHASE_NAMES:?})"));
@@ -379,6 +386,9 @@ pub struct EnvKwargs {
     /// others it is taken as zero).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
     pub residual_phases: Option<Vec<String>>,
+    /// In [0, 1]: the probability that an episode has random pushes (1 by default; the others have none).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub push_probability: Option<f64>,
 }
 
 impl EnvKwargs {
@@ -487,6 +497,9 @@ impl EnvConfig {
         if let Some(ps) = &k.residual_phases {
             c.residual_phases = phase_list("residual_phases", ps)?;
         }
+        if let Some(x) = k.push_probability {
+            c.pushes.probability = spec::at_most("push_probability", spec::at_least("push_probability", x, 0.0)?, 1.0, "")?;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=', ':']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -526,6 +539,7 @@ impl EnvConfig {
             pose_feedforward: Some(self.pose_feedforward),
             lift_clear_after: Some(self.lift_clear_after),
             residual_phases: Some(self.residual_phases.clone()),
+            push_probability: Some(p.probability),
         }
     }
 }
@@ -623,6 +637,7 @@ mod tests {
         c.pushes.impulse = (1.0, 1.0);
         c.pushes.phases = vec!["shift".into(), "balance".into()];
         c.residual_phases = vec!["balance".into(), "put_down".into()];
+        c.pushes.probability = 0.7;
         c.randomization.latency = 0;
         assert_eq!(EnvConfig::from_kwargs(&c.to_kwargs()).unwrap(), c);
     }
@@ -640,6 +655,8 @@ mod tests {
             (EnvKwargs { push_phases: Some(vec![]), ..Default::default() }, "push_phases must name at least one phase"),
             (EnvKwargs { push_phases: Some(vec!["balance".into(), "swing".into()]), ..Default::default() }, "push_phases must be one of 'pause', 'shift', 'lift'"),
             (EnvKwargs { residual_phases: Some(vec![]), ..Default::default() }, "residual_phases must name at least one phase"),
+            (EnvKwargs { push_probability: Some(1.5), ..Default::default() }, "push_probability must be at most 1"),
+            (EnvKwargs { push_probability: Some(-0.1), ..Default::default() }, "push_probability must be >= 0, got -0.1"),
             (EnvKwargs { residual_phases: Some(vec!["stand".into()]), ..Default::default() }, "residual_phases must be one of 'pause', 'shift', 'lift'"),
             (EnvKwargs { drive: Some("velocity".into()), ..Default::default() }, "drive must be one of 'torque', 'position', got 'velocity'"),
             (EnvKwargs { base: Some("pose".into()), ..Default::default() }, "base='pose' holds the pose through position drives"),
@@ -679,7 +696,7 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 28);
+        assert_eq!(names.len(), 29);
         assert_eq!(names[0], "task");
         assert_eq!(names[7..9], ["push_bodies", "push_phases"]);
         assert_eq!(names[21], "max_episode_steps");
@@ -689,5 +706,6 @@ mod tests {
         assert_eq!(names[25], "pose_feedforward");
         assert_eq!(names[26], "lift_clear_after");
         assert_eq!(names[27], "residual_phases");
+        assert_eq!(names[28], "push_probability");
     }
 }

@@ -316,6 +316,10 @@ impl NaoEnv {
             }
         };
         self.next_push = if self.scripted.is_some() { f64::INFINITY } else { self.rng.range(self.config.pushes.interval.0, self.config.pushes.interval.1) };
+        // A quiet episode at probability 1 − `push_probability`; no draw at 1, so the default's stream stays.
+        if self.scripted.is_none() && self.config.pushes.probability < 1.0 && self.rng.uniform() >= self.config.pushes.probability {
+            self.next_push = f64::INFINITY;
+        }
         self.posture_residual.fill(0.0);
         self.steps = 0;
         self.done = false;
@@ -611,6 +615,34 @@ mod tests {
             }
         }
         trace
+    }
+
+    #[test]
+    fn push_probability_leaves_that_share_of_episodes_pushed_and_the_rest_quiet() {
+        // Frequent light pushes (every 0.05–0.1 s) over the first 0.2 s of 40 seeded episodes: an episode
+        // is pushed or quiet as a whole, about `push_probability` of them pushed (binomial, 40 draws: the
+        // bounds are > 3 standard deviations wide), the same episodes for the same seeds, and the default
+        // pushes every episode.
+        let pushed = |probability: f64| {
+            let base = EnvConfig::balance();
+            let config = EnvConfig { pushes: PushConfig { impulse: (0.05, 0.1), interval: (0.05, 0.1), probability, ..base.pushes.clone() }, ..base };
+            let mut env = NaoEnv::new(config).unwrap();
+            let zero = vec![0.0f32; env.action_dim()];
+            (0..40u64)
+                .map(|seed| {
+                    env.reset(Some(seed), None).unwrap();
+                    (0..20).map(|_| env.step(&zero).unwrap().pushes.len()).sum::<usize>()
+                })
+                .collect::<Vec<_>>()
+        };
+        let half = pushed(0.5);
+        let count = half.iter().filter(|n| **n > 0).count();
+        assert!((10..=30).contains(&count), "{count} of 40 pushed: {half:?}");
+        assert!(half.iter().all(|n| *n == 0 || *n >= 2), "an episode pushed only in part: {half:?}");
+        assert_eq!(pushed(0.5), half);
+        assert!(pushed(0.0).iter().all(|n| *n == 0));
+        assert!(pushed(1.0).iter().all(|n| *n >= 2));
+        assert_eq!(EnvConfig::balance().pushes.probability, 1.0);
     }
 
     #[test]
