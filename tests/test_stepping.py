@@ -91,7 +91,6 @@ def test_the_env_base_with_stepping_steps_after_a_large_backward_push():
 @pytest.mark.parametrize("kwargs, match", [
     (dict(stepping=True, base="none"), "stepping=True is the analytic base's"),
     (dict(stepping=True, drive="position", base="pose"), "stepping=True is the analytic base's"),
-    (dict(stepping=True, task="one_leg"), "stepping=True is for the double-support task"),
     (dict(stepping="yes"), "stepping must be True or False, got str"),
 ])
 def test_bad_env_stepping_values_raise_a_named_error(kwargs, match):
@@ -154,3 +153,71 @@ def test_the_stepping_demo_shows_pushes_the_no_step_law_loses_and_the_stepping_l
     assert np.linalg.norm(v[:2]) > 0.1  # moving: the velocity term matters
     assert np.allclose(s["capture_point"][k, :2], xi, atol=5e-4), (s["capture_point"][k, :2], xi)  # seen: 0.09 mm
     assert s["phase"][k] in ("double support", "on the left foot", "on the right foot")
+
+
+# ---------------------------------------------------------------------------------------------------------
+# NaoOneLeg's analytic base with stepping=True: steps in the task's double-support phases, then the task
+# starts over
+# ---------------------------------------------------------------------------------------------------------
+
+def one_leg_pushed(stepping: bool, impulse: float, degrees: float, time: float) -> tuple[str | None, int, int]:
+    """10 s of NaoOneLeg-v3 on the nominal robot with zero residual and one 0.1 s torso push: (the failure
+    or None, control steps in the balance, control steps with the right sole's flag off before 2.5 s)."""
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("floatbase/NaoOneLeg-v3", stepping=stepping, max_episode_steps=1000, **EXACT)
+    a = math.radians(degrees)
+    push = {"time": time, "body": "torso", "impulse": [impulse * math.cos(a), impulse * math.sin(a), 0.0], "duration": 0.1}
+    obs, _ = env.reset(seed=0, options={"pushes": [push]})
+    names = env.unwrapped.observation_names
+    left = names.index("contact_l_sole")
+    balance, lifted = 0, 0
+    for k in range(1000):
+        obs, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        balance += info["phase"] == "balance"
+        lifted += obs[left] < 0.5 and k < 150
+        if terminated or truncated:
+            break
+    env.close()
+    return info["failure"], balance, lifted
+
+
+def test_the_one_leg_base_with_stepping_steps_in_the_pause_and_starts_the_task_over():
+    # 2.4 N·s backward at 0.2 s, before the COG shift: the no-step law falls; with stepping the left sole
+    # steps back (its flag is off within the first 1.5 s, long before the task's lift at 2.5 s), the robot
+    # settles, and the task starts over into the one-foot balance, held to the end.
+    failure, balance, lifted = one_leg_pushed(False, 2.4, 180.0, 0.2)
+    assert failure == "fallen" and balance == 0 and lifted == 0
+    failure, balance, lifted = one_leg_pushed(True, 2.4, 180.0, 0.2)
+    assert failure is None and lifted > 0
+    assert 100 < balance < 600  # less than without a push (from 4 s on: 600), the task having started over
+
+
+def test_the_one_leg_base_with_stepping_passes_the_checkers_and_repeats_bit_for_bit():
+    import warnings
+
+    import gymnasium as gym
+    import numpy as np
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("floatbase/NaoOneLeg-v3", stepping=True)
+    assert env.unwrapped.config["stepping"] is True
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped, warn=True)
+    runs = []
+    for _ in range(2):
+        env = gym.make("floatbase/NaoOneLeg-v3", stepping=True, push_interval=(0.3, 0.6), push_impulse=(2.0, 3.0))
+        obs, _ = env.reset(seed=4)
+        rng = np.random.default_rng(0)
+        out = [obs]
+        for _ in range(300):
+            obs, r, term, trunc, _ = env.step(rng.uniform(-0.2, 0.2, env.action_space.shape).astype(np.float32))
+            out += [obs, np.array([r, term], np.float32)]
+            if term or trunc:
+                obs, _ = env.reset()
+        runs.append(np.concatenate(out).tobytes())
+    assert runs[0] == runs[1]

@@ -96,7 +96,8 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       the targets by ``residual_scale`` x 0.5 rad at ``|a| = 1``), ``residual_scale`` (0.1; 1 with
       ``base="none"`` or ``"pose"``);
     - ``shared_hip_yaw_pitch`` (True: one hip yaw-pitch motor, 25 actuators, as on the robot);
-      ``stepping`` (False; True: the analytic base takes capture-point steps, ``task="balance"`` only);
+      ``stepping`` (False; True: the analytic base takes capture-point steps; in the one-leg task while both
+      soles are down, after which the task starts over from where the feet are);
       ``pose_feedforward`` (False; True, ``base="pose"`` only: the targets carry the plan's feed-forward,
       its inverse dynamics at its own state through the drive model, so the capped drives hold the pose
       rather than sag under the weight; still no feedback from the measured state);

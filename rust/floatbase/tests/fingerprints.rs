@@ -68,6 +68,17 @@ fn print_fingerprints() {
             lines.push(format!("env {task} position {base:?} {residual:?} seed 3: {a:016x}"));
         }
     }
+    // NaoBalance with the stepping base, random pushes large enough to step (lines of their own).
+    for drive in [floatbase::sim::Drive::Torque, floatbase::sim::Drive::Position] {
+        let mut c = EnvConfig { stepping: true, drive, ..EnvConfig::balance() };
+        if drive == floatbase::sim::Drive::Position {
+            c.residual = ResidualMode::Target;
+        }
+        c.pushes.impulse = (2.5, 3.5);
+        c.pushes.interval = (0.5, 1.0);
+        let a = env_episode(c, 4, false);
+        lines.push(format!("env balance stepping {drive:?} seed 4: {a:016x}"));
+    }
     // Balance task run (both sides, and the left only).
     for sides in [vec![Side::Left, Side::Right], vec![Side::Left]] {
         let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();

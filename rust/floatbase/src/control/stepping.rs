@@ -253,6 +253,8 @@ pub struct SteppingLaw {
     /// The standing COG target (moved to the new polygon's centre after a step).
     pub stand_com: Vec3,
     pub steps: Vec<StepRecord>,
+    /// The index in `steps` of the first step since the last restart.
+    first_step: usize,
     data: Data,
     /// The controller's own joint PD gains (kp, kd), read at the first step.
     gains: Option<(f64, f64)>,
@@ -289,6 +291,7 @@ impl SteppingLaw {
             mode: Mode::Stand,
             stand_com: com0,
             steps: Vec::new(),
+            first_step: 0,
             data,
             gains: None,
             soft_until: f64::NEG_INFINITY,
@@ -296,6 +299,59 @@ impl SteppingLaw {
             com: com0,
             com_vel: Vec3::zeros(),
         })
+    }
+
+    /// A tick of another plan's standing on both soles (the balance task's pause and shift) at time `t`
+    /// and the measured `q, v`: the law's standing feedback (the joint PD softened while a sole rocks on
+    /// an edge, as in its own standing) and whether it would start a step now — the capture point more
+    /// than `trigger_margin` outside the two feet's polygon and a step left (`max_steps` since the last
+    /// [`SteppingLaw::restart`]). The plan is the caller's; if this returns true, hand the law this tick
+    /// (`update` measures the same state and starts the step).
+    pub fn standing_tick(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], ctrl: &mut BalanceController) -> bool {
+        let (_, _, xi) = self.measure(model, q, v);
+        let poses = self.sole_poses(model, q);
+        self.soften_when_rocking(t, &poses, ctrl);
+        self.steps.len() - self.first_step < self.params.max_steps && signed_distance(&self.support_polygon(&poses, [true, true]), &xi) > self.params.trigger_margin
+    }
+
+    /// The controller's own joint PD gains back (after [`SteppingLaw::standing_tick`] softened them), for
+    /// the phases the law has no part in.
+    pub fn restore_gains(&mut self, ctrl: &mut BalanceController) {
+        if let Some((kp, kd)) = self.gains {
+            ctrl.gains.kp = kp;
+            ctrl.gains.kd = kd;
+        }
+        self.soft_until = f64::NEG_INFINITY;
+    }
+
+    /// Standing, a sole rocking on an edge (its pitch more than `rock_tilt`; sideways rocking is left to
+    /// the PD) softens the joint PD (bandwidth × `rock_gain_scale`) until `rock_hold` s after it is flat
+    /// again: the stiff PD slams the heel or toe back down and rolls the unloaded foot.
+    fn soften_when_rocking(&mut self, t: f64, poses: &[SE3; 2], ctrl: &mut BalanceController) {
+        let p = &self.params;
+        let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
+        let tilt = poses.iter().map(|m| m.rot[(0, 2)].abs().min(1.0).asin()).fold(0.0, f64::max);
+        if tilt > p.rock_tilt {
+            self.soft_until = t + p.rock_hold;
+        }
+        let f = if t < self.soft_until { p.rock_gain_scale } else { 1.0 };
+        ctrl.gains.kp = kp * f * f;
+        ctrl.gains.kd = kd * f;
+    }
+
+    /// Whether the last step's settle is over at `t` (its `settle_time` past, no step under way) and the
+    /// COG's last measured horizontal speed is below `speed` (m/s).
+    pub fn settled(&self, t: f64, speed: f64) -> bool {
+        matches!(self.mode, Mode::Settle { start, .. } if t - start >= self.params.settle_time) && self.com_vel.xy().norm() < speed
+    }
+
+    /// Back to standing at COG target `com` with a fresh budget of `max_steps` (the records of the steps
+    /// taken are kept), the controller's own joint PD gains restored.
+    pub fn restart(&mut self, ctrl: &mut BalanceController, com: Vec3) {
+        self.restore_gains(ctrl);
+        self.mode = Mode::Stand;
+        self.stand_com = com;
+        self.first_step = self.steps.len();
     }
 
     /// Whether a step is in its swing.
@@ -510,7 +566,7 @@ impl SteppingLaw {
             Mode::Settle { start, .. } => t - start >= p.min_double_support,
             Mode::Swing { .. } => false,
         };
-        if can_step && self.steps.len() < p.max_steps {
+        if can_step && self.steps.len() - self.first_step < p.max_steps {
             let poly = self.support_polygon(&poses, [true, true]);
             if signed_distance(&poly, &xi) > p.trigger_margin {
                 let (swing, cop, xi_t, target, clamped) = self.plan(&xi, &poses);
@@ -534,20 +590,7 @@ impl SteppingLaw {
         let mut targets = BalanceTargets { com: self.stand_com, ..Default::default() };
         let mut flags = [true, true];
         match self.mode {
-            Mode::Stand => {
-                let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
-                // Pitch of the soles (rocking on the toes or heels; sideways rocking is left to the PD).
-                let tilt = poses.iter().map(|m| m.rot[(0, 2)].abs().min(1.0).asin()).fold(0.0, f64::max);
-                // Standing, a sole rocking on an edge (tilted more than `rock_tilt`) softens the joint PD
-                // (bandwidth × `rock_gain_scale`) until `rock_hold` s after it is flat again: the stiff PD
-                // slams the heel or toe back down and rolls the unloaded foot.
-                if tilt > p.rock_tilt {
-                    self.soft_until = t + p.rock_hold;
-                }
-                let f = if t < self.soft_until { p.rock_gain_scale } else { 1.0 };
-                ctrl.gains.kp = kp * f * f;
-                ctrl.gains.kd = kd * f;
-            }
+            Mode::Stand => self.soften_when_rocking(t, &poses, ctrl),
             Mode::Settle { start, c0, cd0, goal, z0, zd0 } => {
                 // A softer joint PD right after touchdown (bandwidth scaled by `settle_gain_scale`, back
                 // to the controller's own over the settle time): the stiff PD fighting the landing's

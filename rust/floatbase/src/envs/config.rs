@@ -152,7 +152,8 @@ pub struct EnvConfig {
     /// position targets and the law at the control rate, as the NAO's DCM takes them.
     pub drive: Drive,
     /// The analytic base takes capture-point steps when a push drives the capture point out of the feet
-    /// (`control::stepping`; `NaoBalance` with `base="qr"` or `"force"`).
+    /// (`control::stepping`; `base="qr"` or `"force"`): standing in `NaoBalance`, and in `NaoOneLeg`'s
+    /// double-support phases, after which the task starts over (`tasks::task_plan`).
     pub stepping: bool,
     /// The pose base adds the plan's feed-forward to its targets: the QR law's inverse dynamics of the
     /// planned motion at the plan's own state (no measured state), through the drive model, so the capped
@@ -243,9 +244,6 @@ impl EnvConfig {
         }
         if self.stepping && !matches!(self.base, BaseLaw::Qr | BaseLaw::Force) {
             return Err(format!("stepping=True is the analytic base's (base='qr' or 'force'), not base='{}'", self.base.name()));
-        }
-        if self.stepping && self.task != TaskKind::Balance {
-            return Err("stepping=True is for the double-support task (task='balance'): in the one-leg task it is not available yet".into());
         }
         if self.pose_feedforward && self.base != BaseLaw::Pose {
             return Err(format!("pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='{}'", self.base.name()));
@@ -372,7 +370,8 @@ pub struct EnvKwargs {
     /// `"torque"` (the default) or `"position"`.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::text")]
     pub drive: Option<String>,
-    /// False (the default) or True: the analytic base's capture-point steps (`task="balance"`).
+    /// False (the default) or True: the analytic base's capture-point steps (in the one-leg task, in its
+    /// double-support phases).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
     pub stepping: Option<bool>,
     /// False (the default) or True: the pose base's targets carry the plan's feed-forward (`base="pose"`).
@@ -665,7 +664,6 @@ mod tests {
             (EnvKwargs { drive: Some("position".into()), residual: Some("torque".into()), ..Default::default() }, "residual='torque' adds torques"),
             (EnvKwargs { drive: Some("position".into()), base: Some("pose".into()), residual: Some("cog".into()), ..Default::default() }, "residual='cog' needs an analytic base"),
             (EnvKwargs { base: Some("none".into()), stepping: Some(true), ..Default::default() }, "stepping=True is the analytic base's"),
-            (EnvKwargs { task: Some("one_leg".into()), stepping: Some(true), ..Default::default() }, "stepping=True is for the double-support task"),
             (EnvKwargs { pose_feedforward: Some(true), ..Default::default() }, "pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='qr'"),
             (EnvKwargs { lift_clear_after: Some(0.3), ..Default::default() }, "lift_clear_after=0.3 is the one-leg task's (task='one_leg'): the balance task has no lift"),
             (EnvKwargs { task: Some("one_leg".into()), lift_clear_after: Some(1.5), ..Default::default() }, "lift_clear_after must be at most 1, got 1.5"),

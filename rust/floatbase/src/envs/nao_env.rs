@@ -10,7 +10,8 @@ use crate::sim::{Drive, Sim, SimError, SimOptions};
 use crate::spatial::{Inertia, Vec3};
 use crate::tasks::push_recovery::fallen_with_com;
 use crate::tasks::support::{normal_load, trunk_cos_tilt, SupportPolygon};
-use crate::tasks::{BalanceTask, BalanceTaskParams, ClosedLoop, Drives, LoopLaw, Phase, Residual, Side, Stand, SteppingPlan, TickError};
+use crate::control::stepping::SteppingParams;
+use crate::tasks::{BalanceTaskParams, ClosedLoop, Drives, LoopLaw, Phase, Residual, Side, Stand, SteppingPlan, TaskPlan, TickError};
 
 /// The terms of one step's reward (their sum is the reward).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -96,7 +97,8 @@ pub struct NaoEnv {
     /// The balance controller's loop around `sim` (its drives carry the episode's motor strength and
     /// latency).
     lp: ClosedLoop,
-    task: Option<BalanceTask>,
+    /// The one-leg task's plan (with `stepping`, stepping in its double-support phases).
+    task: Option<TaskPlan>,
     /// With `stepping`, the double-support task's plan: standing, stepping when a push demands it.
     stepping: Option<Box<SteppingPlan>>,
     rng: Rng,
@@ -215,6 +217,11 @@ impl NaoEnv {
         self.config.substeps() as f64 * self.config.sim_dt
     }
 
+    /// The one-leg task's plan (its steps and restarts with `stepping`); `None` in the balance task.
+    pub fn task_plan(&self) -> Option<&TaskPlan> {
+        self.task.as_ref()
+    }
+
     pub fn sim(&self) -> &Sim {
         &self.sim
     }
@@ -300,9 +307,9 @@ impl NaoEnv {
         // The loop restarted in place: its controller keeps the buffers it has sized.
         self.lp.restart(&self.sim, BalanceGains::default());
         self.com0 = center_of_mass(&self.nominal, &mut self.data, &q);
-        self.stepping = match self.config.stepping {
+        let g = self.sim.options().gravity.norm();
+        self.stepping = match self.config.stepping && self.config.task == TaskKind::Balance {
             true => {
-                let g = self.sim.options().gravity.norm();
                 let plan = SteppingPlan::new(&self.nominal, &q, self.com0, g, Some(Default::default())).map_err(|e| e.to_string())?;
                 Some(Box::new(plan))
             }
@@ -312,7 +319,8 @@ impl NaoEnv {
             TaskKind::Balance => None,
             TaskKind::OneLeg => {
                 let params = BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() };
-                Some(BalanceTask::new(&self.nominal, &q, params).map_err(|e| e.to_string())?)
+                let stepping = self.config.stepping.then(SteppingParams::default);
+                Some(TaskPlan::new(&self.nominal, &q, self.com0, g, params, stepping).map_err(|e| e.to_string())?)
             }
         };
         self.next_push = if self.scripted.is_some() { f64::INFINITY } else { self.rng.range(self.config.pushes.interval.0, self.config.pushes.interval.1) };
@@ -352,7 +360,7 @@ impl NaoEnv {
     /// The name ([`PHASE_NAMES`]) of the task's phase at time `t`.
     fn phase_name_at(&self, t: f64) -> &'static str {
         let phase = match &self.task {
-            Some(task) => task.phase_at(t).0,
+            Some(task) => task.phase_at(t),
             None => self.lp.phase(),
         };
         PHASE_NAMES[phase.code() as usize]
@@ -660,7 +668,7 @@ mod tests {
                 let out = env.step(&zero).unwrap();
                 assert!(!out.terminated, "{:?}", out.failure);
                 for p in out.pushes {
-                    let phase = PHASE_NAMES[env.task.as_ref().unwrap().phase_at(p.time).0.code() as usize];
+                    let phase = PHASE_NAMES[env.task.as_ref().unwrap().phase_at(p.time).code() as usize];
                     applied.push((p.time.to_bits(), p.impulse.map(f64::to_bits), phase));
                 }
             }
@@ -1013,5 +1021,83 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// `NaoOneLeg` on the nominal robot, zero residual, with one torso push (N·s at `degrees`, at `time`
+    /// s), for 10 s or to the end: the failure, the control steps in the one-foot balance, the env.
+    fn one_leg_pushed(stepping: bool, impulse: f64, degrees: f64, time: f64) -> (Option<Failure>, usize, NaoEnv) {
+        let config = EnvConfig { residual_scale: 0.0, stepping, ..nominal(EnvConfig::one_leg()) };
+        let mut env = NaoEnv::new(config).unwrap();
+        let a = degrees.to_radians();
+        let push = ScriptedPush { time, body: "torso".into(), impulse: [impulse * a.cos(), impulse * a.sin(), 0.0], duration: 0.1 };
+        env.reset(Some(0), Some(vec![push])).unwrap();
+        let zero = vec![0.0f32; env.action_dim()];
+        let mut balance = 0;
+        for _ in 0..1000 {
+            let out = env.step(&zero).unwrap();
+            balance += (out.phase == "balance") as usize;
+            if out.terminated {
+                return (out.failure, balance, env);
+            }
+        }
+        (None, balance, env)
+    }
+
+    #[test]
+    fn one_leg_stepping_survives_a_push_in_the_pause_with_a_step_and_the_task_starts_over() {
+        // 2.4 N·s backward at 0.2 s (both soles down, before the shift) fells the no-step law; the stepping
+        // law steps the left sole back, settles, and the task starts over from where the feet are: its
+        // pause, shift and lift again, into the one-foot balance, which holds to the end (10 s).
+        let (failure, _, _) = one_leg_pushed(false, 2.4, 180.0, 0.2);
+        assert_eq!(failure, Some(Failure::Fallen));
+        let (failure, balance, env) = one_leg_pushed(true, 2.4, 180.0, 0.2);
+        assert_eq!(failure, None);
+        let plan = env.task.as_ref().unwrap();
+        let steps = &plan.stepping.as_ref().unwrap().law.steps;
+        assert_eq!((steps.len(), plan.restarts), (1, 1), "{steps:?}");
+        let step = steps[0];
+        let (landed, touchdown) = (step.landed.unwrap(), step.touchdown_time.unwrap());
+        assert!(step.swing == 0 && landed.x < -0.03, "{step:?}"); // the left sole, 3 cm or more behind where it stood
+        // The task started over once the COG came to rest after the touchdown (its settle time at least),
+        // and reached the balance a whole task-start (pause, shift, lift: 4 s) later.
+        assert!(plan.origin > touchdown + plan.stepping.as_ref().unwrap().law.params.settle_time, "{} {touchdown}", plan.origin);
+        assert_eq!(balance, 1000 - ((plan.origin + 4.0) * 100.0).ceil() as usize + 1, "origin {}", plan.origin);
+        // The stance foot of the task is now where the step put it.
+        let centre = plan.task.stance_com(Side::Left);
+        assert!((centre.x - landed.x).abs() < 0.03, "{centre:?} {landed:?}");
+    }
+
+    #[test]
+    fn one_leg_stepping_changes_nothing_without_a_push_nor_on_one_foot() {
+        // With no push the stepping law never steps nor softens the PD: every observation and reward is
+        // the no-step env's, bit for bit, through the pause, shift, lift and into the balance, on
+        // default-randomised robots.
+        for seed in 0..3u64 {
+            let run = |stepping: bool| {
+                let mut env = NaoEnv::new(EnvConfig { stepping, ..EnvConfig::one_leg() }).unwrap();
+                env.reset(Some(seed), Some(vec![])).unwrap();
+                let a = vec![0.05f32; env.action_dim()];
+                let mut trace = Vec::new();
+                for _ in 0..450 {
+                    let out = env.step(&a).unwrap();
+                    trace.extend(env.observation().iter().map(|x| x.to_bits()));
+                    trace.push(out.reward.to_bits() as u32);
+                    if out.terminated {
+                        break;
+                    }
+                }
+                (trace, env.task.as_ref().unwrap().restarts)
+            };
+            let (off, on) = (run(false), run(true));
+            assert_eq!(on.1, 0);
+            assert!(off.0 == on.0, "seed {seed}: the runs differ");
+        }
+        // A push on one foot (the balance, from 4 s) that ends the task is not met by a step: the episode
+        // ends as the no-step law's, at the same state.
+        let (failure, _, on) = one_leg_pushed(true, 2.5, 0.0, 5.0);
+        let (failure_off, _, off) = one_leg_pushed(false, 2.5, 0.0, 5.0);
+        assert!(failure.is_some() && failure == failure_off);
+        assert!(on.task.as_ref().unwrap().stepping.as_ref().unwrap().law.steps.is_empty());
+        assert!(on.observation() == off.observation() && on.sim.time() == off.sim.time());
     }
 }

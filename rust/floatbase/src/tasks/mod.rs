@@ -17,3 +17,5 @@ pub use crate::control::min_jerk;
 pub use push_recovery::{largest_survived_impulse, survives, PushTrial, Stance};
 pub mod push_stepping;
 pub use push_stepping::{largest_survived_impulse_with, run_push, survives_with, PushOutcome, SteppingPlan};
+pub mod task_plan;
+pub use task_plan::TaskPlan;

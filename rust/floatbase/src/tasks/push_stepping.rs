@@ -75,6 +75,12 @@ impl SteppingPlan {
         Ok(SteppingPlan { law, stepping: params.is_some(), stand: Stand { com: com0 }, model: model.clone(), soles })
     }
 
+    /// [`SteppingLaw::standing_tick`] at the simulator's state: another plan stands, the law softens the
+    /// PD when a sole rocks and says whether to step now.
+    pub fn standing_tick(&mut self, t: f64, sim: &Sim, ctrl: &mut BalanceController) -> bool {
+        self.law.standing_tick(&self.model, t, sim.q(), sim.v(), ctrl)
+    }
+
     /// The vertical ground force on each sole (N) in the simulator's contacts.
     pub fn sole_forces(&self, sim: &Sim) -> [f64; 2] {
         let mut fz = [0.0; 2];
