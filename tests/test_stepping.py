@@ -100,8 +100,13 @@ def test_bad_env_stepping_values_raise_a_named_error(kwargs, match):
         NaoEnv(**kwargs)
 
 
-@pytest.mark.parametrize("drive", ["torque", "position"])
-def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(drive):
+@pytest.mark.parametrize("env_id, drive, pushes, steps, amplitude", [
+    ("floatbase/NaoBalance-v2", "torque", dict(push_interval=(0.5, 1.0), push_impulse=(2.5, 3.5)), 200, 1.0),
+    ("floatbase/NaoBalance-v2", "position", dict(push_interval=(0.5, 1.0), push_impulse=(2.5, 3.5)), 200, 1.0),
+    # The one-leg task: pushes large enough to step in its pause and shift, small actions so that it gets there.
+    ("floatbase/NaoOneLeg-v3", "torque", dict(push_interval=(0.3, 0.6), push_impulse=(2.0, 3.0)), 300, 0.2),
+])
+def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(env_id, drive, pushes, steps, amplitude):
     import warnings
 
     import gymnasium as gym
@@ -109,20 +114,20 @@ def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(drive
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    env = gym.make("floatbase/NaoBalance-v2", drive=drive, stepping=True)
+    env = gym.make(env_id, drive=drive, stepping=True)
+    assert env.unwrapped.config["stepping"] is True
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped)
         sb3_check_env(env.unwrapped, warn=True)
     runs = []
     for _ in range(2):
-        env = gym.make("floatbase/NaoBalance-v2", drive=drive, stepping=True, push_interval=(0.5, 1.0),
-                       push_impulse=(2.5, 3.5))
+        env = gym.make(env_id, drive=drive, stepping=True, **pushes)
         obs, _ = env.reset(seed=4)
         rng = np.random.default_rng(0)
         out = [obs]
-        for _ in range(200):
-            obs, r, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        for _ in range(steps):
+            obs, r, term, trunc, _ = env.step(rng.uniform(-amplitude, amplitude, env.action_space.shape).astype(np.float32))
             out += [obs, np.array([r, term], np.float32)]
             if term or trunc:
                 obs, _ = env.reset()
@@ -192,32 +197,3 @@ def test_the_one_leg_base_with_stepping_steps_in_the_pause_and_starts_the_task_o
     failure, balance, lifted = one_leg_pushed(True, 2.4, 180.0, 0.2)
     assert failure is None and lifted > 0
     assert 100 < balance < 600  # less than without a push (from 4 s on: 600), the task having started over
-
-
-def test_the_one_leg_base_with_stepping_passes_the_checkers_and_repeats_bit_for_bit():
-    import warnings
-
-    import gymnasium as gym
-    import numpy as np
-    from gymnasium.utils.env_checker import check_env
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    env = gym.make("floatbase/NaoOneLeg-v3", stepping=True)
-    assert env.unwrapped.config["stepping"] is True
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env.unwrapped)
-        sb3_check_env(env.unwrapped, warn=True)
-    runs = []
-    for _ in range(2):
-        env = gym.make("floatbase/NaoOneLeg-v3", stepping=True, push_interval=(0.3, 0.6), push_impulse=(2.0, 3.0))
-        obs, _ = env.reset(seed=4)
-        rng = np.random.default_rng(0)
-        out = [obs]
-        for _ in range(300):
-            obs, r, term, trunc, _ = env.step(rng.uniform(-0.2, 0.2, env.action_space.shape).astype(np.float32))
-            out += [obs, np.array([r, term], np.float32)]
-            if term or trunc:
-                obs, _ = env.reset()
-        runs.append(np.concatenate(out).tobytes())
-    assert runs[0] == runs[1]
