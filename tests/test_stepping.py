@@ -121,17 +121,22 @@ def test_the_env_with_stepping_passes_the_checkers_and_repeats_bit_for_bit(env_i
         check_env(env.unwrapped)
         sb3_check_env(env.unwrapped, warn=True)
     runs = []
+    names = env.unwrapped.observation_names
+    flags = [names.index("contact_l_sole"), names.index("contact_r_sole")]
     for _ in range(2):
         env = gym.make(env_id, drive=drive, stepping=True, **pushes)
         obs, _ = env.reset(seed=4)
         rng = np.random.default_rng(0)
         out = [obs]
+        stepped = 0  # control steps with a sole lifted in the pause (by the stepping law; the task lifts only in its lift)
         for _ in range(steps):
-            obs, r, term, trunc, _ = env.step(rng.uniform(-amplitude, amplitude, env.action_space.shape).astype(np.float32))
+            obs, r, term, trunc, info = env.step(rng.uniform(-amplitude, amplitude, env.action_space.shape).astype(np.float32))
             out += [obs, np.array([r, term], np.float32)]
+            stepped += info["phase"] == "pause" and min(obs[flags]) < 0.5
             if term or trunc:
                 obs, _ = env.reset()
         runs.append(np.concatenate(out).tobytes())
+        assert stepped > 0  # the runs compared take steps
     assert runs[0] == runs[1]
 
 
@@ -167,7 +172,7 @@ def test_the_stepping_demo_shows_pushes_the_no_step_law_loses_and_the_stepping_l
 
 def one_leg_pushed(stepping: bool, impulse: float, degrees: float, time: float) -> tuple[str | None, int, int]:
     """10 s of NaoOneLeg-v3 on the nominal robot with zero residual and one 0.1 s torso push: (the failure
-    or None, control steps in the balance, control steps with the right sole's flag off before 2.5 s)."""
+    or None, control steps in the balance, control steps with the left sole's flag off in the first 1.5 s)."""
     import gymnasium as gym
     import numpy as np
 

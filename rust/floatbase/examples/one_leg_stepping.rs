@@ -36,9 +36,10 @@ fn run(env: &mut NaoEnv, steps: usize) -> Option<&'static str> {
 fn main() {
     let impulses = [1.5, 2.0, 2.5, 3.0];
     println!("nominal robot, one push, survived 10 s of {} (8 directions x {:?} N·s):", 8 * impulses.len(), impulses);
-    println!("push at | no step | stepping | gained | lost | episodes with a step | restarts");
+    println!("push at | no step | stepping | gained | of them with a step | lost | episodes with a step | task restarts");
     for time in [0.2, 1.0, 1.5, 2.2] {
-        let (mut off, mut on, mut gained, mut lost, mut stepped, mut restarts) = (0, 0, 0, 0, 0, 0);
+        let (mut off, mut on, mut gained, mut gained_stepping, mut lost, mut stepped, mut restarts) = (0, 0, 0, 0, 0, 0, 0);
+        let mut restarted = Vec::new();
         let mut envs = [NaoEnv::new(nominal(false)).unwrap(), NaoEnv::new(nominal(true)).unwrap()];
         for k in 0..8 {
             let a = (45.0 * k as f64).to_radians();
@@ -50,15 +51,20 @@ fn main() {
                     survived[i] = run(env, 1000).is_none();
                 }
                 let plan = envs[1].task_plan().unwrap();
-                stepped += !plan.stepping.as_ref().unwrap().law.steps.is_empty() as usize;
+                let took_step = !plan.stepping.as_ref().unwrap().law.steps.is_empty();
+                stepped += took_step as usize;
                 restarts += plan.restarts;
+                if plan.restarts > 0 {
+                    restarted.push(format!("{}° {j} N·s ({})", 45 * k, if survived[1] { "survived" } else { "lost" }));
+                }
+                gained_stepping += (survived[1] && !survived[0] && took_step) as usize;
                 off += survived[0] as usize;
                 on += survived[1] as usize;
                 gained += (survived[1] && !survived[0]) as usize;
                 lost += (survived[0] && !survived[1]) as usize;
             }
         }
-        println!("{time:.1} s | {off} | {on} | {gained} | {lost} | {stepped} | {restarts}");
+        println!("{time:.1} s | {off} | {on} | {gained} | {gained_stepping} | {lost} | {stepped} | {restarts} {restarted:?}");
     }
     println!("\ndefault randomisation and pushes, seeds 100-199, 12 s: episodes ended early, by cause");
     for stepping in [false, true] {

@@ -79,6 +79,12 @@ fn print_fingerprints() {
         let a = env_episode(c, 4, false);
         lines.push(format!("env balance stepping {drive:?} seed 4: {a:016x}"));
     }
+    // NaoOneLeg with the stepping base, pushed hard in its pause and shift.
+    let mut c = EnvConfig { stepping: true, ..EnvConfig::one_leg() };
+    c.pushes.impulse = (2.0, 3.0);
+    c.pushes.interval = (0.3, 0.6);
+    let a = env_episode(c, 4, false);
+    lines.push(format!("env one_leg stepping seed 4: {a:016x}"));
     // Balance task run (both sides, and the left only).
     for sides in [vec![Side::Left, Side::Right], vec![Side::Left]] {
         let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();

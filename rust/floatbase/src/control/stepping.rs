@@ -340,9 +340,15 @@ impl SteppingLaw {
     }
 
     /// Whether the last step's settle is over at `t` (its `settle_time` past, no step under way) and the
-    /// COG's last measured horizontal speed is below `speed` (m/s).
-    pub fn settled(&self, t: f64, speed: f64) -> bool {
-        matches!(self.mode, Mode::Settle { start, .. } if t - start >= self.params.settle_time) && self.com_vel.xy().norm() < speed
+    /// COG's last measured horizontal speed is below `speed` (m/s), or `patience` s more have passed.
+    pub fn settled(&self, t: f64, speed: f64, patience: f64) -> bool {
+        match self.mode {
+            Mode::Settle { start, .. } => {
+                let after = t - start - self.params.settle_time;
+                after >= 0.0 && (self.com_vel.xy().norm() < speed || after >= patience)
+            }
+            _ => false,
+        }
     }
 
     /// Back to standing at COG target `com` with a fresh budget of `max_steps` (the records of the steps

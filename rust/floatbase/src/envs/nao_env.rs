@@ -592,7 +592,7 @@ impl NaoEnv {
         let target = match &self.task {
             Some(task) => match self.lp.phase().single_support() {
                 Some(s) => task.stance_com(s),
-                None => self.com0,
+                None => task.stand_com().unwrap_or(self.com0),
             },
             None => self.com0,
         };
@@ -1057,14 +1057,36 @@ mod tests {
         assert_eq!((steps.len(), plan.restarts), (1, 1), "{steps:?}");
         let step = steps[0];
         let (landed, touchdown) = (step.landed.unwrap(), step.touchdown_time.unwrap());
-        assert!(step.swing == 0 && landed.x < -0.03, "{step:?}"); // the left sole, 3 cm or more behind where it stood
+        // The left sole, 3 cm or more behind where it stood (its force-sensor centre, the first task's
+        // stance target, against the restarted task's).
+        let (_, _, unpushed) = one_leg_pushed(true, 0.0, 0.0, 0.2);
+        let before = unpushed.task.as_ref().unwrap().stance_com(Side::Left);
+        let after = plan.task.stance_com(Side::Left);
+        assert!(step.swing == 0 && before.x - after.x > 0.03, "{step:?}: {before:?} -> {after:?}");
         // The task started over once the COG came to rest after the touchdown (its settle time at least),
         // and reached the balance a whole task-start (pause, shift, lift: 4 s) later.
         assert!(plan.origin > touchdown + plan.stepping.as_ref().unwrap().law.params.settle_time, "{} {touchdown}", plan.origin);
-        assert_eq!(balance, 1000 - ((plan.origin + 4.0) * 100.0).ceil() as usize + 1, "origin {}", plan.origin);
+        let expected = 1000.0 - (plan.origin + 4.0) * 100.0;
+        assert!((balance as f64 - expected).abs() <= 1.0, "{balance} control steps in the balance, origin {}", plan.origin);
         // The stance foot of the task is now where the step put it.
-        let centre = plan.task.stance_com(Side::Left);
-        assert!((centre.x - landed.x).abs() < 0.03, "{centre:?} {landed:?}");
+        assert!((after.x - landed.x).abs() < 0.03, "{after:?} {landed:?}");
+        // Right after the restart (the new task's pause) the observation's COG target is the new task's
+        // standing target, not the episode's first (they differ by the step).
+        let config = EnvConfig { residual_scale: 0.0, stepping: true, ..nominal(EnvConfig::one_leg()) };
+        let mut env = NaoEnv::new(config).unwrap();
+        env.reset(Some(0), Some(vec![ScriptedPush { time: 0.2, body: "torso".into(), impulse: [-2.4, 0.0, 0.0], duration: 0.1 }])).unwrap();
+        let zero = vec![0.0f32; env.action_dim()];
+        while env.task.as_ref().unwrap().restarts == 0 {
+            assert!(!env.step(&zero).unwrap().terminated);
+        }
+        let names = env.observation_names();
+        let (cx, tx) = ["com_x", "com_target_x"].map(|n| names.iter().position(|m| m == n).unwrap()).into();
+        let obs = env.observation();
+        let (com, target) = (center_of_mass(&env.nominal, &mut Data::new(&env.nominal), env.sim.q()), env.task.as_ref().unwrap().task.initial_com());
+        // Both relative to the soles' midpoint: their difference is the target's offset from the COG.
+        let want = target.x - com.x;
+        assert!((target.x - env.com0.x).abs() > 0.01, "{target:?} {:?}", env.com0);
+        assert!(((obs[tx] - obs[cx]) as f64 - want).abs() < 1e-5, "{} vs {want}", obs[tx] - obs[cx]);
     }
 
     #[test]

@@ -145,6 +145,9 @@ pub struct BalanceTask {
     /// sideways (left +, right −); and the stance arm's angle when its shift began.
     arms: [(usize, usize, f64); 2],
     arm_start: Option<(Side, f64)>,
+    /// The shoulder rolls (left, right) the arm is raised from, if not from where each shift finds it: see
+    /// [`BalanceTask::set_arm_rest`].
+    arm_rest: Option<[f64; 2]>,
     data: Data,
 }
 
@@ -199,7 +202,19 @@ impl BalanceTask {
             arms[side].0 = j.idx_v;
             arms[side].1 = j.idx_q;
         }
-        Ok(BalanceTask { params, segments, com0, foot_centres, legs, swing_start: [0.0; 6], swing_side: None, soles, release_pose: SE3::identity(), down_start: None, arms, arm_start: None, data })
+        Ok(BalanceTask { params, segments, com0, foot_centres, legs, swing_start: [0.0; 6], swing_side: None, soles, release_pose: SE3::identity(), down_start: None, arms, arm_start: None, arm_rest: None, data })
+    }
+
+    /// The shoulder rolls (left, right) at `q`.
+    pub fn shoulder_rolls(&self, q: &[f64]) -> [f64; 2] {
+        [q[self.arms[0].1], q[self.arms[1].1]]
+    }
+
+    /// The arm's raise in each shift goes from where the shift finds it to `rest` (the shoulder rolls,
+    /// left and right) plus the abduction, instead of adding the abduction to where it is: for a task
+    /// started over from a pose whose arm is already part raised (after a step in a shift).
+    pub fn set_arm_rest(&mut self, rest: [f64; 2]) {
+        self.arm_rest = Some(rest);
     }
 
     pub fn duration(&self) -> f64 {
@@ -336,6 +351,10 @@ impl BalanceTask {
                     }
                 };
                 let a = sign * self.params.arm_abduction;
+                let a = match self.arm_rest {
+                    Some(rest) => rest[s.index()] + a - q0,
+                    None => a,
+                };
                 out.joints.push((dof, q0 + a * x, a * v));
             }
             _ => self.arm_start = None,

@@ -23,6 +23,10 @@ use crate::spatial::Vec3;
 /// so that the sway of a randomised robot does not hold the task back).
 pub const RESUME_SPEED: f64 = 0.02;
 
+/// The longest the task waits (s) for that rest once a step's settle is over: then it starts over anyway
+/// (a robot still swaying falls or stands in the task, rather than idle in the pause to the episode's end).
+pub const RESUME_PATIENCE: f64 = 2.0;
+
 /// The balance task as a loop's plan, stepping in its double-support phases when a push demands it (with
 /// a stepping law), or exactly [`BalanceTask`]'s plan (without).
 #[derive(Clone, Debug)]
@@ -37,6 +41,8 @@ pub struct TaskPlan {
     recovering: bool,
     /// How many times the task started over.
     pub restarts: usize,
+    /// The shoulder rolls (left, right) of the pose the task first started from.
+    arm_rest: [f64; 2],
 }
 
 impl TaskPlan {
@@ -47,7 +53,9 @@ impl TaskPlan {
             Some(p) => Some(Box::new(SteppingPlan::new(model, q, com0, g, Some(p))?)),
             None => None,
         };
-        Ok(TaskPlan { task: BalanceTask::new(model, q, params)?, origin: 0.0, stepping, recovering: false, restarts: 0 })
+        let task = BalanceTask::new(model, q, params)?;
+        let arm_rest = task.shoulder_rolls(q);
+        Ok(TaskPlan { task, origin: 0.0, stepping, recovering: false, restarts: 0, arm_rest })
     }
 
     /// Whether the stepping law has the loop (a step, or the settle after it).
@@ -70,6 +78,16 @@ impl TaskPlan {
             0.0
         } else {
             self.task.phase_progress(t - self.origin)
+        }
+    }
+
+    /// The COG target standing on both feet, where it is not the episode's first: the stepping law's while
+    /// it has the loop, the restarted task's own after it started over (`None` before any step).
+    pub fn stand_com(&self) -> Option<Vec3> {
+        match (&self.stepping, self.recovering) {
+            (Some(s), true) => Some(s.law.stand_com),
+            _ if self.restarts > 0 => Some(self.task.initial_com()),
+            _ => None,
         }
     }
 
@@ -105,12 +123,15 @@ impl Plan for TaskPlan {
             self.recovering = true;
         }
         let (phase, flags) = stepping.plan(t, sim, ctrl, out);
-        if stepping.law.settled(t, RESUME_SPEED) {
+        if stepping.law.settled(t, RESUME_SPEED, RESUME_PATIENCE) {
             // At rest on both feet: the task starts over from the pose the IK holds (anchored at the landing).
             let com = stepping.law.stand_com;
             stepping.law.restart(ctrl, com);
             let params = self.task.params.clone();
             self.task = BalanceTask::new(&ctrl.model, &ctrl.ik.q_des, params).expect("the task was built on this model before");
+            // The re-anchored pose may hold the arm part raised (a step in the shift): the new shift raises
+            // it to where the first one did, not by the abduction again.
+            self.task.set_arm_rest(self.arm_rest);
             self.origin = t;
             self.recovering = false;
             self.restarts += 1;
@@ -120,5 +141,41 @@ impl Plan for TaskPlan {
 
     fn phase_at(&self, t: f64) -> Phase {
         TaskPlan::phase_at(self, t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::nao::{nao, standing_configuration};
+
+    #[test]
+    fn a_task_started_over_with_the_arm_part_raised_raises_it_to_where_the_first_did() {
+        // The shift's last instant: the stance (left) shoulder roll's target is the standing pose's plus
+        // the abduction; from a pose with that arm already 0.5 rad up, the task with the first pose's rest
+        // aims at the same angle, the task without it 0.5 rad beyond.
+        let model = nao();
+        let q0 = standing_configuration(&model);
+        let params = BalanceTaskParams { sides: vec![Side::Left], ..BalanceTaskParams::default() };
+        let end_of_shift = params.start_pause + params.shift_time - 1e-6;
+        let shoulder = |task: &mut BalanceTask, q: &[f64]| {
+            let dof = model.joints[model.joint_id("LShoulderRoll").unwrap()].idx_v;
+            task.targets_into(&model, params.start_pause + 0.01, q, &mut BalanceTargets::default());
+            let mut out = BalanceTargets::default();
+            task.targets_into(&model, end_of_shift, q, &mut out);
+            out.joints.iter().find(|(d, _, _)| *d == dof).unwrap().1
+        };
+        let mut first = BalanceTask::new(&model, &q0, params.clone()).unwrap();
+        let rest = first.shoulder_rolls(&q0);
+        let goal = shoulder(&mut first, &q0);
+        assert!((goal - (rest[0] + params.arm_abduction)).abs() < 1e-9, "{goal} {rest:?}");
+        let mut raised = q0.clone();
+        let iq = model.joints[model.joint_id("LShoulderRoll").unwrap()].idx_q;
+        raised[iq] += 0.5;
+        let mut again = BalanceTask::new(&model, &raised, params.clone()).unwrap();
+        assert!((shoulder(&mut again, &raised) - (goal + 0.5)).abs() < 1e-9);
+        let mut restarted = BalanceTask::new(&model, &raised, params.clone()).unwrap();
+        restarted.set_arm_rest(rest);
+        assert!((shoulder(&mut restarted, &raised) - goal).abs() < 1e-9);
     }
 }
