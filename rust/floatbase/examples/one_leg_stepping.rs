@@ -36,9 +36,9 @@ fn run(env: &mut NaoEnv, steps: usize) -> Option<&'static str> {
 fn main() {
     let impulses = [1.5, 2.0, 2.5, 3.0];
     println!("nominal robot, one push, survived 10 s of {} (8 directions x {:?} N·s):", 8 * impulses.len(), impulses);
-    println!("push at | no step | stepping | gained | of them with a step | lost | episodes with a step | task restarts");
+    println!("push at | no step | stepping | gained | of them with a step | lost | episodes with a step | of them needless (the no-step law survives) | task restarts");
     for time in [0.2, 1.0, 1.5, 2.2] {
-        let (mut off, mut on, mut gained, mut gained_stepping, mut lost, mut stepped, mut restarts) = (0, 0, 0, 0, 0, 0, 0);
+        let (mut off, mut on, mut gained, mut gained_stepping, mut lost, mut stepped, mut needless, mut restarts) = (0, 0, 0, 0, 0, 0, 0, 0);
         let mut restarted = Vec::new();
         let mut envs = [NaoEnv::new(nominal(false)).unwrap(), NaoEnv::new(nominal(true)).unwrap()];
         for k in 0..8 {
@@ -58,13 +58,14 @@ fn main() {
                     restarted.push(format!("{}° {j} N·s ({})", 45 * k, if survived[1] { "survived" } else { "lost" }));
                 }
                 gained_stepping += (survived[1] && !survived[0] && took_step) as usize;
+                needless += (survived[0] && took_step) as usize;
                 off += survived[0] as usize;
                 on += survived[1] as usize;
                 gained += (survived[1] && !survived[0]) as usize;
                 lost += (survived[0] && !survived[1]) as usize;
             }
         }
-        println!("{time:.1} s | {off} | {on} | {gained} | {gained_stepping} | {lost} | {stepped} | {restarts} {restarted:?}");
+        println!("{time:.1} s | {off} | {on} | {gained} | {gained_stepping} | {lost} | {stepped} | {needless} | {restarts} {restarted:?}");
     }
     println!("\ndefault randomisation and pushes, seeds 100-199, 12 s: episodes ended early, by cause");
     for stepping in [false, true] {
