@@ -351,12 +351,11 @@ impl SteppingLaw {
         }
     }
 
-    /// Back to standing at COG target `com` with a fresh budget of `max_steps` (the records of the steps
-    /// taken are kept), the controller's own joint PD gains restored.
-    pub fn restart(&mut self, ctrl: &mut BalanceController, com: Vec3) {
+    /// Back to standing at the last step's settle target with a fresh budget of `max_steps` (the records
+    /// of the steps taken are kept), the controller's own joint PD gains restored.
+    pub fn restart(&mut self, ctrl: &mut BalanceController) {
         self.restore_gains(ctrl);
         self.mode = Mode::Stand;
-        self.stand_com = com;
         self.first_step = self.steps.len();
     }
 

@@ -97,11 +97,6 @@ impl TaskPlan {
     }
 }
 
-/// Both soles held down in this phase of the task.
-fn double_support(phase: Phase) -> bool {
-    matches!(phase, Phase::Pause | Phase::Shift(_) | Phase::Settle(_) | Phase::ShiftBack(_) | Phase::Done)
-}
-
 impl Plan for TaskPlan {
     fn plan(&mut self, t: f64, sim: &Sim, ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
         let Some(stepping) = self.stepping.as_deref_mut() else {
@@ -109,7 +104,7 @@ impl Plan for TaskPlan {
         };
         if !self.recovering {
             let phase = self.task.phase_at(t - self.origin).0;
-            let step = if double_support(phase) {
+            let step = if phase.single_support().is_none() {
                 // Both soles down: the law's standing feedback, and its trigger.
                 stepping.standing_tick(t, sim, ctrl)
             } else {
@@ -125,8 +120,7 @@ impl Plan for TaskPlan {
         let (phase, flags) = stepping.plan(t, sim, ctrl, out);
         if stepping.law.settled(t, RESUME_SPEED, RESUME_PATIENCE) {
             // At rest on both feet: the task starts over from the pose the IK holds (anchored at the landing).
-            let com = stepping.law.stand_com;
-            stepping.law.restart(ctrl, com);
+            stepping.law.restart(ctrl);
             let params = self.task.params.clone();
             self.task = BalanceTask::new(&ctrl.model, &ctrl.ik.q_des, params).expect("the task was built on this model before");
             // The re-anchored pose may hold the arm part raised (a step in the shift): the new shift raises
