@@ -242,6 +242,62 @@ def test_residual_phases_take_the_action_as_zero_outside_the_phases_named():
     assert steps_in_balance > 20
 
 
+def test_set_random_pushes_changes_the_pushes_drawn_next_in_single_and_vector_envs_alike():
+    """Pushes of exactly 0.05 N·s every 0.05 s, then `set_random_pushes` to exactly 0.1 N·s: the pushes
+    after it have the new magnitude, in the single env and in the vector env's sub-envs (seed s + i), which
+    stay the single envs' bit for bit; bad keywords raise the constructor's errors and change nothing."""
+    kw = dict(push_impulse=(0.05, 0.05), push_interval=(0.05, 0.05))
+    for env_id in ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3"):
+        env = gym.make(env_id, **kw)
+        zero = np.zeros(env.action_space.shape, np.float32)
+
+        def run(step, n):
+            out, obs = [], None
+            for _ in range(n):
+                obs, *_, info = step()
+                out.append([float(np.hypot(*p["impulse"][:2])) for p in info["pushes"]])
+            return out, obs
+
+        singles = []
+        for seed in (3, 4):
+            env.reset(seed=seed)
+            before, _ = run(lambda: env.step(zero), 10)
+            env.unwrapped.set_random_pushes(push_impulse=(0.1, 0.1))
+            after, obs = run(lambda: env.step(zero), 10)
+            assert np.allclose(sum(before, []), 0.05) and np.allclose(sum(after, []), 0.1), (before, after)
+            assert env.unwrapped.config["push_impulse"] == (0.1, 0.1)
+            env.unwrapped.set_random_pushes(push_impulse=(0.05, 0.05))
+            singles.append((before, after, obs))
+        vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", **kw)
+        vec.reset(seed=3)
+        zeros = np.zeros((2, *zero.shape), np.float32)
+
+        def vrun(n):
+            out, obs = [[], []], None
+            for _ in range(n):
+                obs, *_, info = vec.step(zeros)
+                for i in range(2):
+                    out[i].append([float(np.hypot(*p["impulse"][:2])) for p in info["pushes"][i]])
+            return out, obs
+
+        before, _ = vrun(10)
+        vec.set_random_pushes(push_impulse=(0.1, 0.1))
+        after, obs = vrun(10)
+        for i in range(2):
+            assert (before[i], after[i]) == singles[i][:2]
+            assert np.array_equal(obs[i], singles[i][2])
+        assert vec.config["push_impulse"] == (0.1, 0.1)
+        with pytest.raises(TypeError, match="unexpected keyword argument 'push_bodies'"):
+            vec.set_random_pushes(push_bodies="torso")
+        with pytest.raises(ValueError, match="push_probability must be at most 1"):
+            env.unwrapped.set_random_pushes(push_probability=1.5)
+        with pytest.raises(ValueError, match="push_interval"):
+            vec.set_random_pushes(push_interval=(2.0, 1.0))
+        assert env.unwrapped.config["push_probability"] == 1.0 and vec.config["push_interval"] == (0.05, 0.05)
+        vec.close()
+        env.close()
+
+
 def test_push_probability_pushes_that_share_of_episodes_and_leaves_the_rest_quiet():
     """Frequent light pushes over the first 0.2 s of 30 seeded episodes of each env: at
     `push_probability=0.5` an episode is pushed or quiet as a whole, and the share pushed is binomial's

@@ -104,6 +104,51 @@ def test_an_untrained_residual_policy_is_the_analytic_controller(name):
     eval_env.close()
 
 
+def test_a_push_curriculum_ramps_the_training_pushes_to_the_envs_own_and_leaves_the_evaluation_env_alone(tmp_path, monkeypatch):
+    """`[curriculum]`: the training env starts at the curriculum's pushes (its first episodes included),
+    each rollout start sets them `curriculum_at` the steps done, linear in the steps, exactly the env's own
+    from `steps` on; the evaluation env keeps the env's own throughout; bad curricula are named errors."""
+    from floatbase.envs import SB3VecEnv
+
+    final = {"push_impulse": (0.8, 3.0), "push_interval": (1.5, 3.0), "push_probability": 1.0}
+    cfg = small("one_leg_torque_ppo", curriculum={"steps": 1000, "push_impulse": [0.2, 1.0], "push_probability": 0.5})
+    assert train.curriculum_at(cfg, final, 0) == {"push_impulse": [0.2, 1.0], "push_probability": 0.5}
+    mid = train.curriculum_at(cfg, final, 250)
+    assert np.allclose(mid["push_impulse"], [0.35, 1.5]) and np.isclose(mid["push_probability"], 0.625)
+    assert train.curriculum_at(cfg, final, 1000) == train.curriculum_at(cfg, final, 5000) == \
+        {"push_impulse": [0.8, 3.0], "push_probability": 1.0}
+    assert train.curriculum_at(small(), final, 10) == {}
+    for bad, message in [({"steps": 0, "push_impulse": [0, 1]}, "curriculum steps must be a positive integer"),
+                         ({"steps": 10}, "names none of"),
+                         ({"steps": 10, "push_bodies": "torso"}, "unknown curriculum key"),
+                         ([1, 2], "curriculum must be a table")]:
+        with pytest.raises(ValueError, match=message):
+            train.check_config(small(curriculum=bad))
+    with pytest.raises(ValueError, match="shape"):
+        train.curriculum_at(small(curriculum={"steps": 10, "push_impulse": 1.0}), final, 0)
+
+    calls = []
+    real = SB3VecEnv.set_random_pushes
+
+    def spy(self, **kw):  # records, then sets them for real
+        calls.append((self.num_envs, kw))
+        real(self, **kw)
+
+    monkeypatch.setattr(SB3VecEnv, "set_random_pushes", spy)
+    cfg = small("one_leg_torque_ppo", total_timesteps=4096, curriculum={"steps": 2048, "push_impulse": [0.2, 1.0]})
+    model, venv, eval_env = train.build(cfg)
+    assert venv.get_attr("config")[0]["push_impulse"] == (0.2, 1.0)
+    assert eval_env.get_attr("config")[0]["push_impulse"] == (0.8, 3.0)
+    venv.close(), eval_env.close()
+    calls.clear()
+    out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")
+    train_calls = [kw["push_impulse"] for n, kw in calls if n == cfg["num_envs"]]
+    assert all(n == cfg["num_envs"] for n, _ in calls), "the evaluation env is never set"
+    # n_steps 256 x 4 envs: rollouts start at 0, 1024, 2048, 3072 steps (the first set at build, too).
+    assert train_calls == [[0.2, 1.0], [0.2, 1.0], [0.5, 2.0], [0.8, 3.0], [0.8, 3.0]], train_calls
+    assert json.loads((out / "policy.json").read_text())["config"]["curriculum"]["steps"] == 2048
+
+
 def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     cfg = small()
     out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")

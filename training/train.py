@@ -55,7 +55,10 @@ SHIPPED = (
 )
 
 TOP_KEYS = {"extends", "env_id", "env_kwargs", "algorithm", "total_timesteps", "seed", "num_envs", "num_threads",
-            "torch_threads", "checkpoint_every", "normalize", "policy", "hyperparameters", "eval", "name", "snapshots"}
+            "torch_threads", "checkpoint_every", "normalize", "policy", "hyperparameters", "eval", "name", "snapshots",
+            "curriculum"}
+#: The keywords a config's `[curriculum]` ramps (the env's random pushes, `set_random_pushes`), besides `steps`.
+CURRICULUM_KEYS = ("push_impulse", "push_interval", "push_probability")
 
 
 def merge(base: dict, over: dict) -> dict:
@@ -99,11 +102,46 @@ def check_config(cfg: dict[str, Any]) -> None:
         v = cfg[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise ValueError(f"config {cfg['name']!r}: {key} must be a positive integer, got {v!r}")
+    cur = cfg.get("curriculum")
+    if cur is not None:
+        if not isinstance(cur, dict):
+            raise ValueError(f"config {cfg['name']!r}: curriculum must be a table, got {cur!r}")
+        unknown = sorted(set(cur) - {"steps", *CURRICULUM_KEYS})
+        if unknown:
+            raise ValueError(f"config {cfg['name']!r}: unknown curriculum key(s) {unknown} (expected: steps, "
+                             f"{', '.join(CURRICULUM_KEYS)})")
+        n = cur.get("steps")
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"config {cfg['name']!r}: curriculum steps must be a positive integer, got {n!r}")
+        if not set(cur) & set(CURRICULUM_KEYS):
+            raise ValueError(f"config {cfg['name']!r}: the curriculum names none of {CURRICULUM_KEYS}")
     marks = cfg.get("snapshots", [])
     if not isinstance(marks, list) or any(isinstance(m, bool) or not isinstance(m, int) or not 0 < m < cfg["total_timesteps"]
                                           for m in marks) or len(set(marks)) != len(marks):
         raise ValueError(f"config {cfg['name']!r}: snapshots must be distinct step counts between 0 and "
                          f"total_timesteps ({cfg['total_timesteps']}), got {marks!r}")
+
+
+def curriculum_at(cfg: dict[str, Any], final: dict[str, Any], steps_done: int) -> dict[str, Any]:
+    """The random pushes' keywords of the config's `[curriculum]` after `steps_done` training steps: each
+    start value it gives ramped linearly to the env's own (`final`: the training env's configuration, from
+    `env_kwargs` or the defaults) over its first `steps` steps, exactly the env's own from there on. Empty
+    without a curriculum. (A ramp of the pushes, so that a policy meets the task before the pushes that
+    make it risky; the evaluation env keeps the env's own pushes throughout.)"""
+    cur = cfg.get("curriculum")
+    if not cur:
+        return {}
+    f = min(1.0, steps_done / cur["steps"])
+    out: dict[str, Any] = {}
+    for k in CURRICULUM_KEYS:
+        if k in cur:
+            a, b = np.asarray(cur[k], float), np.asarray(final[k], float)
+            if a.shape != b.shape:
+                raise ValueError(f"config {cfg['name']!r}: curriculum {k} must have the shape of the env's "
+                                 f"{final[k]!r}, got {cur[k]!r}")
+            v = b if f >= 1.0 else a + f * (b - a)
+            out[k] = [float(x) for x in v] if v.ndim else float(v)
+    return out
 
 
 def make_venv(cfg: dict[str, Any], num_envs: int, num_threads: int | None):
@@ -178,6 +216,8 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, P
     norm = cfg.get("normalize", {})
     venv = make_venv(cfg, cfg["num_envs"], cfg.get("num_threads"))
     venv.seed(int(cfg["seed"]) + (resume[0] if resume else 0))  # a resumed run starts fresh episodes
+    if cfg.get("curriculum"):  # the first episodes (reset when learning starts) meet the curriculum's pushes
+        venv.env_method("set_random_pushes", **curriculum_at(cfg, venv.get_attr("config")[0], resume[0] if resume else 0))
     if resume:
         venv = VecNormalize.load(str(resume[2]), venv)
     else:
@@ -316,7 +356,9 @@ def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume
     record = _Progress(ckpt, progress_file, history, start, resumed_from)
     burn_in = int(cfg.get("policy", {}).get("critic_burn_in", 0))
     snapshots = _Snapshots(cfg, venv, out, log, start, run_dir, resumed_from, done)
-    callbacks = CallbackList([evaluation, checkpoint, record, snapshots] + ([_BurnIn(burn_in)] if burn_in else []))
+    extra = ([_BurnIn(burn_in)] if burn_in else []) + ([_Curriculum(cfg, venv, eval_env.get_attr("config")[0])]
+                                                      if cfg.get("curriculum") else [])
+    callbacks = CallbackList([evaluation, checkpoint, record, snapshots] + extra)
     for c in (evaluation, checkpoint, record):
         c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
     print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
@@ -389,6 +431,21 @@ def _BurnIn(steps: int):
             return True
 
     return BurnIn()
+
+
+def _Curriculum(cfg: dict[str, Any], venv, final: dict[str, Any]):
+    """Sets the training env's random pushes to `curriculum_at` the steps done at the start of each rollout
+    (`final`: the env's own configuration, which the evaluation env keeps)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Curriculum(BaseCallback):
+        def _on_rollout_start(self) -> None:
+            venv.env_method("set_random_pushes", **curriculum_at(cfg, final, self.model.num_timesteps))
+
+        def _on_step(self) -> bool:
+            return True
+
+    return Curriculum()
 
 
 def _Progress(every: int, path: Path, history: dict, start: float, resumed_from: list[int]):

@@ -192,6 +192,17 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
         self._phase = "pause"
         return obs, {}
 
+    def set_random_pushes(self, **kwargs: Any) -> None:
+        """Sets the random pushes' distribution while the env runs (what a push curriculum changes between
+        rollouts): ``push_impulse``, ``push_interval``, ``push_probability``, as the constructor's keywords
+        (an unknown keyword is a ``TypeError``, a bad value a ``ValueError`` naming it, the env unchanged).
+        The next push drawn takes the new impulse range and the interval after it; ``push_probability``
+        is drawn at reset, so it applies from the next episode. ``config`` and ``pickle`` carry the new
+        values."""
+        self._core.set_random_pushes(**kwargs)
+        self.config = self._core.config
+        self._init_args.update(kwargs)
+
     def step(self, action):
         obs, reward, terminated, truncated, info = self._core.step(action)
         if self.render_mode is not None:

@@ -100,10 +100,23 @@ class SB3VecEnv(_SB3VecEnv):
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
         raise AttributeError(f"SB3VecEnv: the sub-environments live in Rust; cannot set {attr_name!r}")
 
+    def set_random_pushes(self, **kwargs: Any) -> None:
+        """:meth:`floatbase.envs.NaoEnv.set_random_pushes` on every sub-environment (all or none)."""
+        self.venv.set_random_pushes(**kwargs)
+
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
         if method_name == "render":
             frames = self.venv.render()
             return [frames[i] if frames is not None else None for i in self._get_indices(indices)]
+        if method_name == "set_random_pushes":  # what reaches it through SB3's wrappers (VecNormalize, ...)
+            ids = list(self._get_indices(indices))
+            if ids != list(range(self.num_envs)):
+                raise ValueError("set_random_pushes applies to every sub-environment (indices=None), got "
+                                 f"indices {indices!r}")
+            if method_args:
+                raise TypeError("set_random_pushes() takes keyword arguments only")
+            self.set_random_pushes(**method_kwargs)
+            return [None] * self.num_envs
         raise AttributeError(f"SB3VecEnv: the sub-environments live in Rust; no method {method_name!r}")
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:

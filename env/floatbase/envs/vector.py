@@ -85,6 +85,12 @@ class NaoVectorEnv(VectorEnv):
             p.clear()
         return obs, {}
 
+    def set_random_pushes(self, **kwargs: Any) -> None:
+        """:meth:`floatbase.envs.NaoEnv.set_random_pushes` on every sub-environment (all or none)."""
+        self.core.set_random_pushes(**kwargs)
+        self.config = self.core.config
+        self._init_args.update(kwargs)
+
     def step(self, actions):
         obs, rewards, terminated, truncated, infos = self.core.step(actions)
         if self.render_mode is not None:

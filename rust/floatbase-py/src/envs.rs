@@ -15,7 +15,7 @@
 use crate::args::{entries, err, integer_in, internal, kwargs, kwargs_dict, spec_error, type_name};
 use super::{num, shape_str};
 use floatbase::algorithms::center_of_mass;
-use floatbase::envs::{EnvConfig, EnvKwargs, NaoEnv, PushKwargs, ScriptedPush, StepOutcome, VecEnv};
+use floatbase::envs::{EnvConfig, EnvKwargs, NaoEnv, PushKwargs, RandomPushKwargs, ScriptedPush, StepOutcome, VecEnv};
 use floatbase::tasks::support::{normal_load, SupportPolygon};
 use floatbase::Data;
 use numpy::{PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
@@ -347,6 +347,17 @@ impl NaoEnvCore {
         Ok(self.obs(py))
     }
 
+    /// Sets the random pushes' distribution while the env runs (a push curriculum): `push_impulse`,
+    /// `push_interval`, `push_probability`, as the constructor's keywords (an unknown one is a `TypeError`,
+    /// a bad value a `ValueError`, the env unchanged). The next push drawn takes them; `push_probability`
+    /// is drawn at reset, so it applies from the next episode.
+    #[pyo3(signature = (**kw))]
+    fn set_random_pushes(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let k = kwargs::<RandomPushKwargs>(py, "set_random_pushes", kw, &[])?;
+        let env = &mut self.env;
+        catch_unwind(AssertUnwindSafe(|| env.set_random_pushes(&k))).map_err(internal)?.map_err(spec_error)
+    }
+
     /// One control step with `action` (shape `(action_dim,)`, real, finite; clipped to [−1, 1]):
     /// `(observation, reward, terminated, truncated, info)`. The GIL is released during the step.
     fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyTuple>> {
@@ -530,6 +541,14 @@ impl VecEnvCore {
             self.vec.len(),
             self.vec.threads()
         )
+    }
+
+    /// `NaoEnvCore.set_random_pushes` on every sub-environment (all or none).
+    #[pyo3(signature = (**kw))]
+    fn set_random_pushes(&mut self, py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let k = kwargs::<RandomPushKwargs>(py, "set_random_pushes", kw, &[])?;
+        let vec = &mut self.vec;
+        catch_unwind(AssertUnwindSafe(|| vec.set_random_pushes(&k))).map_err(internal)?.map_err(spec_error)
     }
 
     fn __len__(&self) -> usize {

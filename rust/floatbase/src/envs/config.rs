@@ -397,6 +397,20 @@ impl EnvKwargs {
     }
 }
 
+/// The keywords of the random pushes' distribution that an environment takes while it runs
+/// ([`NaoEnv::set_random_pushes`](super::NaoEnv::set_random_pushes), what a push curriculum sets between
+/// rollouts), as the constructor's keywords of the same names; each `None` leaves its value.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomPushKwargs {
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::range")]
+    pub push_impulse: Option<(f64, f64)>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::range")]
+    pub push_interval: Option<(f64, f64)>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub push_probability: Option<f64>,
+}
+
 impl EnvConfig {
     /// The configuration of keyword arguments: the defaults of `task` for those not given, every value
     /// checked (an error naming the keyword), then [`EnvConfig::validate`].
@@ -504,6 +518,16 @@ impl EnvConfig {
             SpecError { keyword: first.to_string(), message }
         })?;
         Ok(c)
+    }
+
+    /// This configuration with the random pushes' keywords of `k` in place of its own, checked as the
+    /// constructor checks them (an error naming the keyword).
+    pub fn with_random_pushes(&self, k: &RandomPushKwargs) -> Result<EnvConfig, SpecError> {
+        let mut kw = self.to_kwargs();
+        kw.push_impulse = k.push_impulse.or(kw.push_impulse);
+        kw.push_interval = k.push_interval.or(kw.push_interval);
+        kw.push_probability = k.push_probability.or(kw.push_probability);
+        EnvConfig::from_kwargs(&kw)
     }
 
     /// Every keyword argument, which [`EnvConfig::from_kwargs`] reads back as this configuration.

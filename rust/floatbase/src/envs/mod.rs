@@ -7,6 +7,6 @@ mod config;
 mod nao_env;
 mod vector;
 
-pub use config::{BaseLaw, EnvConfig, EnvKwargs, PushConfig, PushKwargs, Randomization, ResidualMode, ScriptedPush, SensorNoise, TaskKind, PHASE_NAMES};
+pub use config::{BaseLaw, EnvConfig, EnvKwargs, PushConfig, PushKwargs, RandomPushKwargs, Randomization, ResidualMode, ScriptedPush, SensorNoise, TaskKind, PHASE_NAMES};
 pub use nao_env::{Failure, NaoEnv, RewardTerms, StepOutcome};
 pub use vector::VecEnv;

@@ -1,6 +1,7 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
-use super::config::{BaseLaw, EnvConfig, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
+use crate::spec::SpecError;
+use super::config::{BaseLaw, EnvConfig, RandomPushKwargs, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
 use crate::algorithms::center_of_mass;
 use crate::control::BalanceGains;
 use crate::model::nao::nao_with;
@@ -255,6 +256,15 @@ impl NaoEnv {
 
     pub fn observation(&self) -> &[f32] {
         &self.obs
+    }
+
+    /// Sets the random pushes' distribution while the env runs (a push curriculum): the keywords given
+    /// replace the configuration's, checked as the constructor checks them (an error naming the keyword,
+    /// the env unchanged). The next push drawn takes the new impulse range and the interval after it;
+    /// `push_probability` is drawn at reset, so it applies from the next episode.
+    pub fn set_random_pushes(&mut self, k: &RandomPushKwargs) -> Result<(), SpecError> {
+        self.config.pushes = self.config.with_random_pushes(k)?.pushes;
+        Ok(())
     }
 
     /// Starts an episode: reseeds when `seed` is given (else continues the stream), draws the robot's
@@ -606,6 +616,7 @@ mod tests {
     use super::*;
     use crate::control::{BalanceController, BalanceTargets, ContactSet, ControlInputs};
     use crate::envs::{PushConfig, VecEnv};
+    use crate::spec;
     use crate::envs::config::LIFT_CLEAR_AFTER;
     use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
     use crate::model::nao::nao;
@@ -651,6 +662,68 @@ mod tests {
         assert!(pushed(0.0).iter().all(|n| *n == 0));
         assert!(pushed(1.0).iter().all(|n| *n >= 2));
         assert_eq!(EnvConfig::balance().pushes.probability, 1.0);
+    }
+
+    #[test]
+    fn set_random_pushes_takes_effect_at_the_next_push_and_checks_its_keywords() {
+        // Pushes of exactly 0.05 N·s every 0.05 s; after 10 control steps the range is set to exactly
+        // 0.1 N·s: the next push drawn has the new magnitude, the interval after it the new one.
+        let base = EnvConfig::balance();
+        let config = EnvConfig { pushes: PushConfig { impulse: (0.05, 0.05), interval: (0.05, 0.05), ..base.pushes.clone() }, ..base };
+        let mut env = NaoEnv::new(config.clone()).unwrap();
+        let zero = vec![0.0f32; env.action_dim()];
+        let run = |env: &mut NaoEnv, steps: usize| {
+            let mut out = Vec::new();
+            for _ in 0..steps {
+                for p in env.step(&zero).unwrap().pushes {
+                    out.push((p.time, (p.impulse[0].powi(2) + p.impulse[1].powi(2)).sqrt()));
+                }
+            }
+            out
+        };
+        env.reset(Some(3), None).unwrap();
+        let before = run(&mut env, 10);
+        assert!(!before.is_empty() && before.iter().all(|(_, m)| (m - 0.05).abs() < 1e-12), "{before:?}");
+        let k = RandomPushKwargs { push_impulse: Some((0.1, 0.1)), push_interval: Some((0.08, 0.08)), ..Default::default() };
+        env.set_random_pushes(&k).unwrap();
+        assert_eq!((env.config.pushes.impulse, env.config.pushes.interval), ((0.1, 0.1), (0.08, 0.08)));
+        let after = run(&mut env, 30);
+        assert!(after.len() >= 2 && after.iter().all(|(_, m)| (m - 0.1).abs() < 1e-12), "{after:?}");
+        // The push due when the interval was 0.05 s, then 0.08 s between the next ones.
+        assert!(after.windows(2).all(|w| (w[1].0 - w[0].0 - 0.08).abs() < 1e-9), "{after:?}");
+        // Bad values: an error naming the keyword, the env unchanged; other keys are not this call's.
+        let pushes = env.config.pushes.clone();
+        let bad = RandomPushKwargs { push_impulse: Some((2.0, 1.0)), ..Default::default() };
+        assert_eq!(env.set_random_pushes(&bad).unwrap_err().keyword, "push_impulse");
+        let bad = RandomPushKwargs { push_probability: Some(1.5), ..Default::default() };
+        assert_eq!(env.set_random_pushes(&bad).unwrap_err().keyword, "push_probability");
+        assert_eq!(env.config.pushes, pushes);
+        assert_eq!(spec::field_names::<RandomPushKwargs>(), ["push_impulse", "push_interval", "push_probability"]);
+        // Setting the values it has changes nothing: the trajectory is the untouched env's, bit for bit.
+        let trace = |set: bool| {
+            let mut env = NaoEnv::new(config.clone()).unwrap();
+            env.reset(Some(4), None).unwrap();
+            if set {
+                let same = RandomPushKwargs { push_impulse: Some((0.05, 0.05)), push_interval: Some((0.05, 0.05)), push_probability: Some(1.0) };
+                env.set_random_pushes(&same).unwrap();
+            }
+            run(&mut env, 5);
+            env.observation().iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        };
+        assert_eq!(trace(true), trace(false));
+    }
+
+    #[test]
+    fn a_vector_env_sets_the_random_pushes_of_every_sub_env_or_of_none() {
+        let mut venv = VecEnv::new(EnvConfig::balance(), 3, 1).unwrap();
+        let k = RandomPushKwargs { push_impulse: Some((0.5, 0.7)), push_probability: Some(0.25), ..Default::default() };
+        venv.set_random_pushes(&k).unwrap();
+        let interval = EnvConfig::balance().pushes.interval;
+        assert!(venv.envs.iter().all(|e| e.config.pushes.impulse == (0.5, 0.7) && e.config.pushes.probability == 0.25
+            && e.config.pushes.interval == interval));
+        let bad = RandomPushKwargs { push_interval: Some((0.0, 1.0)), ..Default::default() };
+        assert_eq!(venv.set_random_pushes(&bad).unwrap_err().keyword, "push_interval");
+        assert!(venv.envs.iter().all(|e| e.config.pushes.impulse == (0.5, 0.7) && e.config.pushes.interval == interval));
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! next-step autoreset: the step after an episode ends resets that sub-environment and returns its
 //! first observation with reward 0.
 
-use super::config::EnvConfig;
+use super::config::{EnvConfig, RandomPushKwargs};
+use crate::spec::SpecError;
 use super::nao_env::{NaoEnv, StepOutcome};
 use rayon::prelude::*;
 
@@ -44,6 +45,15 @@ impl VecEnv {
 
     pub fn threads(&self) -> usize {
         self.pool.current_num_threads()
+    }
+
+    /// [`NaoEnv::set_random_pushes`] on every sub-environment (all or none: the keywords are checked once).
+    pub fn set_random_pushes(&mut self, k: &RandomPushKwargs) -> Result<(), SpecError> {
+        let pushes = self.envs[0].config.with_random_pushes(k)?.pushes;
+        for e in &mut self.envs {
+            e.config.pushes.clone_from(&pushes);
+        }
+        Ok(())
     }
 
     /// Resets every sub-environment; sub-environment `i` is seeded `seed + i` when a seed is given.
