@@ -156,6 +156,12 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert meta["env_id"] == cfg["env_id"] == "floatbase/NaoBalance-v2" and meta["algorithm"] == "PPO"
     assert meta["total_timesteps"] >= 4096 and meta["evaluations"][-1]["timesteps"] == meta["total_timesteps"]
     assert meta["training_curve"] and meta["training_curve"][-1]["timesteps"] <= meta["total_timesteps"]
+    # PPO's update statistics, one row per update SB3 has logged: it logs an update with the rollout after
+    # it (1024 steps a rollout here), so the updates on the rollouts ending at 1024, 2048, 3072 steps.
+    ups = meta["updates"]
+    assert [u["timesteps"] for u in ups] == [2048, 3072, 4096], ups
+    assert all(set(train.UPDATE_TAGS) <= set(u) for u in ups)
+    assert all(u["approx_kl"] >= 0 and 0 <= u["clip_fraction"] <= 1 and u["std"] > 0 for u in ups)
     assert (out / "model.zip").stat().st_size < 3e6
     assert list((tmp_path / "run" / "checkpoints").glob("*.zip")), "periodic checkpoints"
     assert list((tmp_path / "run" / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"

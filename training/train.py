@@ -492,6 +492,32 @@ def training_curve(run_dir: Path, tb_dir: str | Path | None = None, upto: int | 
             if upto is None or e.step <= upto]
 
 
+#: The optimiser's statistics of each update that SB3 logs (TensorBoard tag `train/<name>`), which
+#: `update_statistics` keeps: how far each update moved the policy (PPO: the approximate KL against its
+#: `target_kl`, the share of clipped ratios), how well the critic predicts the returns, the action noise.
+UPDATE_TAGS = ("approx_kl", "clip_fraction", "explained_variance", "std", "entropy_loss", "value_loss")
+
+
+def update_statistics(tb_dir: str | Path | None, upto: int | None = None) -> list[dict[str, float]]:
+    """Per update the `UPDATE_TAGS` the run's TensorBoard log holds, at the step count SB3 logs them with
+    (that of the rollout after the update: the update on the rollout that ended at N − n_steps·num_envs
+    is logged at N, and the last update of a run is not logged), up to `upto` steps; empty without a log.
+    PPO logs them all; SAC and TQC log other statistics, of these at most `std`."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    if tb_dir is None or not Path(tb_dir).is_dir():
+        return []
+    acc = EventAccumulator(str(tb_dir), size_guidance={"scalars": 0})
+    acc.Reload()
+    tags = [t for t in UPDATE_TAGS if f"train/{t}" in acc.Tags()["scalars"]]
+    rows: dict[int, dict[str, float]] = {}
+    for t in tags:
+        for e in acc.Scalars(f"train/{t}"):
+            if upto is None or e.step <= upto:
+                rows.setdefault(int(e.step), {"timesteps": int(e.step)})[t] = round(float(e.value), 5)
+    return [rows[k] for k in sorted(rows)]
+
+
 def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict],
            run_dir: Path | None = None, resumed_from: list[int] | None = None,
            exported_from: dict[str, Any] | None = None, snapshot_of: int | None = None) -> None:
@@ -511,6 +537,7 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         **({"snapshot_of": snapshot_of} if snapshot_of else {}),
         "config": cfg, "evaluations": evaluations,
         "training_curve": training_curve(run_dir, _tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
+        "updates": update_statistics(_tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
         "versions": versions()}, indent=1))
 
 
