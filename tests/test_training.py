@@ -162,6 +162,9 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert [u["timesteps"] for u in ups] == [2048, 3072, 4096], ups
     assert all(set(train.UPDATE_TAGS) <= set(u) for u in ups)
     assert all(u["approx_kl"] >= 0 and 0 <= u["clip_fraction"] <= 1 and u["std"] > 0 for u in ups)
+    # The optimiser steps of each update, out of 2 epochs x 4 minibatches (fewer where target_kl stopped it).
+    steps = meta["gradient_steps"]
+    assert [g["timesteps"] for g in steps] == [1024, 2048, 3072, 4096] and all(1 <= g["steps"] <= g["of"] == 8 for g in steps), steps
     assert (out / "model.zip").stat().st_size < 3e6
     assert list((tmp_path / "run" / "checkpoints").glob("*.zip")), "periodic checkpoints"
     assert list((tmp_path / "run" / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"
@@ -189,6 +192,17 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     proto = compare.Protocol([1.0], (0.5, 0.5), cells=4, watch=1.0)
     survived, returns, effort, failure = compare.run_protocol(policy, policy.env_id, proto, num_threads=1)
     assert survived.all() and not any(failure) and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
+
+
+def test_the_gradient_steps_counted_are_the_optimisers_every_epoch_and_minibatch_without_a_kl_stop(tmp_path):
+    """Without `target_kl`, every PPO update takes all its n_epochs x minibatches optimiser steps: the
+    count is exact (2 updates of 3 epochs x 4 minibatches of 256 = 12 steps each)."""
+    cfg = small(total_timesteps=2048)
+    cfg["hyperparameters"].update(target_kl=None, n_epochs=3)
+    out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")
+    meta = json.loads((out / "policy.json").read_text())
+    assert meta["gradient_steps"] == [{"timesteps": 1024, "steps": 12, "of": 12}, {"timesteps": 2048, "steps": 12, "of": 12}]
+    assert load_policy(out).model._n_updates == 6  # SB3's own count of epochs agrees
 
 
 @pytest.mark.parametrize("name", ["one_leg_cog_sac", "one_leg_target_tqc"])

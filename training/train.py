@@ -355,10 +355,11 @@ def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume
     checkpoint = CheckpointCallback(ckpt, str(run_dir / "checkpoints"), name_prefix=name, save_vecnormalize=True)
     record = _Progress(ckpt, progress_file, history, start, resumed_from)
     burn_in = int(cfg.get("policy", {}).get("critic_burn_in", 0))
-    snapshots = _Snapshots(cfg, venv, out, log, start, run_dir, resumed_from, done)
+    steps = _GradientSteps()
+    snapshots = _Snapshots(cfg, venv, out, log, start, run_dir, resumed_from, done, steps.rows)
     extra = ([_BurnIn(burn_in)] if burn_in else []) + ([_Curriculum(cfg, venv, eval_env.get_attr("config")[0])]
                                                       if cfg.get("curriculum") else [])
-    callbacks = CallbackList([evaluation, checkpoint, record, snapshots] + extra)
+    callbacks = CallbackList([evaluation, checkpoint, record, steps, snapshots] + extra)
     for c in (evaluation, checkpoint, record):
         c.n_calls = done // cfg["num_envs"]  # the schedules go on where they were
     print(f"[train] {name}: {cfg['algorithm']} on {cfg['env_id']} {cfg.get('env_kwargs', {})}, "
@@ -372,7 +373,7 @@ def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume
         evaluation.eval_freq = 1
         evaluation.on_step()
     model.logger.close() if hasattr(model.logger, "close") else None  # flush TensorBoard
-    export(model, venv, cfg, out, wall, log.rows, run_dir, resumed_from)
+    export(model, venv, cfg, out, wall, log.rows, run_dir, resumed_from, gradient_steps=steps.rows)
     (run_dir / "finished.json").write_text(json.dumps({"timesteps": int(model.num_timesteps), "policy": str(out)}))
     print(f"[train] {name}: done in {wall:.0f} s, policy in {out}", flush=True)
     venv.close()
@@ -381,7 +382,7 @@ def _train(cfg: dict[str, Any], out: Path, progress: bool, run_dir: Path, resume
 
 
 def _Snapshots(cfg: dict[str, Any], venv, out: Path, log: "Evaluations", start: float, run_dir: Path,
-               resumed_from: list[int], done: int = 0):
+               resumed_from: list[int], done: int = 0, gradient_steps: list[dict] | None = None):
     """Exports the policy at each of the config's `snapshots` as a run of that budget ends: at the start of
     the first rollout after the budget is reached (SB3's loop stops there: the steps of that rollout, its
     update), so the model and normalisation are that run's. Its policy.json is that run's config (budget
@@ -406,7 +407,7 @@ def _Snapshots(cfg: dict[str, Any], venv, out: Path, log: "Evaluations", start: 
                     if hasattr(fmt, "writer"):
                         fmt.writer.flush()
                 export(self.model, venv, at, out / f"at_{mark}", time.time() - start, rows, run_dir,
-                       resumed_from, snapshot_of=int(cfg["total_timesteps"]))
+                       resumed_from, snapshot_of=int(cfg["total_timesteps"]), gradient_steps=gradient_steps)
 
         def _on_step(self) -> bool:
             return True
@@ -431,6 +432,48 @@ def _BurnIn(steps: int):
             return True
 
     return BurnIn()
+
+
+def _GradientSteps():
+    """PPO: the optimiser steps each update took (`rows`: `{timesteps, steps, of}`, `timesteps` the end of
+    the rollout the update learned from, `of` its `n_epochs` x minibatches), counted by a hook on the
+    optimiser's step: fewer than `of` when the update stopped early on `target_kl` (SB3 stops an epoch,
+    and the update, at the first minibatch whose approximate KL exceeds 1.5 x `target_kl`). Nothing for
+    SAC and TQC, whose updates are a fixed number of steps."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class GradientSteps(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.rows: list[dict] = []
+            self.count = 0
+            self.at = None  # the end of the last rollout, whose update is not counted yet
+
+        def _on_training_start(self) -> None:
+            if type(self.model).__name__ != "PPO":
+                return
+            self.of = int(self.model.n_epochs * -(-self.model.n_steps * self.model.n_envs // self.model.batch_size))
+            self.model.policy.optimizer.register_step_post_hook(lambda *_: setattr(self, "count", self.count + 1))
+
+        def _record(self) -> None:
+            if self.at is not None and hasattr(self, "of"):
+                self.rows.append({"timesteps": self.at, "steps": self.count, "of": self.of})
+            self.count = 0
+
+        def _on_rollout_start(self) -> None:
+            self._record()
+            self.at = None
+
+        def _on_rollout_end(self) -> None:
+            self.at = int(self.model.num_timesteps)
+
+        def _on_training_end(self) -> None:
+            self._record()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return GradientSteps()
 
 
 def _Curriculum(cfg: dict[str, Any], venv, final: dict[str, Any]):
@@ -520,9 +563,11 @@ def update_statistics(tb_dir: str | Path | None, upto: int | None = None) -> lis
 
 def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations: list[dict],
            run_dir: Path | None = None, resumed_from: list[int] | None = None,
-           exported_from: dict[str, Any] | None = None, snapshot_of: int | None = None) -> None:
+           exported_from: dict[str, Any] | None = None, snapshot_of: int | None = None,
+           gradient_steps: list[dict] | None = None) -> None:
     """Writes model.zip, normalization.json and policy.json (what `policies.load_policy` reads). The
-    training curve is read from the model's own TensorBoard run (so never another run's in `run_dir`)."""
+    training curve is read from the model's own TensorBoard run (so never another run's in `run_dir`);
+    `gradient_steps`: `_GradientSteps`' rows so far."""
     out.mkdir(parents=True, exist_ok=True)
     model.save(out / "model.zip", exclude=["replay_buffer"])
     rms = venv.obs_rms
@@ -538,6 +583,7 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         "config": cfg, "evaluations": evaluations,
         "training_curve": training_curve(run_dir, _tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
         "updates": update_statistics(_tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
+        "gradient_steps": [r for r in (gradient_steps or []) if r["timesteps"] <= int(model.num_timesteps)],
         "versions": versions()}, indent=1))
 
 
