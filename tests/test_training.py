@@ -194,15 +194,18 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert survived.all() and not any(failure) and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
 
-def test_the_gradient_steps_counted_are_the_optimisers_every_epoch_and_minibatch_without_a_kl_stop(tmp_path):
-    """Without `target_kl`, every PPO update takes all its n_epochs x minibatches optimiser steps: the
-    count is exact (2 updates of 3 epochs x 4 minibatches of 256 = 12 steps each)."""
+@pytest.mark.parametrize("target_kl, steps, epochs", [(None, 12, 6), (1e-9, 1, 2)])
+def test_the_gradient_steps_counted_are_the_optimisers_and_show_a_kl_stop(tmp_path, target_kl, steps, epochs):
+    """Without `target_kl`, every PPO update takes all its 3 epochs x 4 minibatches (of 256) optimiser
+    steps; with a `target_kl` that any step exceeds, each update stops after its first step (the first
+    minibatch's KL is 0, the second's above 1.5 x target_kl): the count is exact, and SB3's own count of
+    the epochs begun agrees (3 a full update, 1 a stopped one)."""
     cfg = small(total_timesteps=2048)
-    cfg["hyperparameters"].update(target_kl=None, n_epochs=3)
+    cfg["hyperparameters"].update(target_kl=target_kl, n_epochs=3)
     out = train.train(cfg, out=tmp_path / "policy", progress=False, run_dir=tmp_path / "run")
     meta = json.loads((out / "policy.json").read_text())
-    assert meta["gradient_steps"] == [{"timesteps": 1024, "steps": 12, "of": 12}, {"timesteps": 2048, "steps": 12, "of": 12}]
-    assert load_policy(out).model._n_updates == 6  # SB3's own count of epochs agrees
+    assert meta["gradient_steps"] == [{"timesteps": 1024, "steps": steps, "of": 12}, {"timesteps": 2048, "steps": steps, "of": 12}]
+    assert load_policy(out).model._n_updates == epochs
 
 
 @pytest.mark.parametrize("name", ["one_leg_cog_sac", "one_leg_target_tqc"])
