@@ -194,10 +194,11 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert survived.all() and not any(failure) and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
 
-@pytest.mark.parametrize("target_kl, steps, epochs", [(None, 12, 6), (1e-9, 1, 2)])
+@pytest.mark.parametrize("target_kl, steps, epochs", [(None, 12, 6), ("none", 12, 6), (1e-9, 1, 2)])
 def test_the_gradient_steps_counted_are_the_optimisers_and_show_a_kl_stop(tmp_path, target_kl, steps, epochs):
     """Without `target_kl`, every PPO update takes all its 3 epochs x 4 minibatches (of 256) optimiser
-    steps; with a `target_kl` that any step exceeds, each update stops after its first step (the first
+    steps (`"none"`, TOML's way to say it, is None); with a `target_kl` that any step exceeds, each update
+    stops after its first step (the first
     minibatch's KL is 0, the second's above 1.5 x target_kl): the count is exact, and SB3's own count of
     the epochs begun agrees (3 a full update, 1 a stopped one)."""
     cfg = small(total_timesteps=2048)

@@ -202,6 +202,12 @@ def machine() -> str:
     return f"{os.cpu_count()} cores, {cpu}, {platform.system()}"
 
 
+def hyperparameters(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The config's `[hyperparameters]` as the algorithm's keyword arguments: the string "none" is None
+    (TOML has no null; e.g. `target_kl = "none"` turns PPO's KL stop off, SB3's own default)."""
+    return {k: None if v == "none" else v for k, v in cfg.get("hyperparameters", {}).items()}
+
+
 def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, Path, Path] | None = None):
     """The model (zero-initialised residual if asked), its VecNormalize'd vector env and the eval env; with
     `resume` = (steps, model.zip, vecnormalize.pkl) of a periodic checkpoint, the model and the
@@ -239,7 +245,7 @@ def build(cfg: dict[str, Any], run_dir: Path | None = None, resume: tuple[int, P
         return model, venv, eval_env
     model = algo("MlpPolicy", venv, seed=int(cfg["seed"]), device="cpu", verbose=0, policy_kwargs=policy_kwargs,
                  tensorboard_log=str(run_dir / "tb") if run_dir is not None else None,
-                 **dict(cfg.get("hyperparameters", {})))
+                 **hyperparameters(cfg))
     if pol.get("zero_init_last_layer", False):
         zero_last_layer(model, pol.get("log_std_init"))
     return model, venv, eval_env
