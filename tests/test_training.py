@@ -194,6 +194,13 @@ def test_ppo_smoke_trains_saves_reloads_and_evaluates(tmp_path):
     assert survived.all() and not any(failure) and np.all(returns > 100) and np.all((effort > 0) & (effort < 1))
 
 
+def test_a_shorter_budget_than_the_configs_drops_the_snapshots_it_does_not_reach(tmp_path):
+    cfg = small(total_timesteps=8192, snapshots=[2048, 6000])
+    out = train.train(cfg, out=tmp_path / "policy", timesteps=4096, progress=False, run_dir=tmp_path / "run")
+    assert json.loads((out / "policy.json").read_text())["config"]["snapshots"] == [2048]
+    assert (out / "at_2048" / "policy.json").is_file() and not (out / "at_6000").exists()
+
+
 @pytest.mark.parametrize("target_kl, steps, epochs", [(None, 12, 6), ("none", 12, 6), (1e-9, 1, 2)])
 def test_the_gradient_steps_counted_are_the_optimisers_and_show_a_kl_stop(tmp_path, target_kl, steps, epochs):
     """Without `target_kl`, every PPO update takes all its 3 epochs x 4 minibatches (of 256) optimiser

@@ -297,13 +297,16 @@ def train(cfg: dict[str, Any], out: Path | None = None, timesteps: int | None = 
     over: the steps before it are not retrained, and policy.json's `resumed_from` lists where it picked up
     (such a run is not bit for bit the uninterrupted one: its episodes after the checkpoint start afresh).
 
-    The config's `snapshots` (step counts below the budget) export the policy on the way, to
+    The config's `snapshots` (step counts below the budget; with `timesteps` below the config's, those it
+    still reaches) export the policy on the way, to
     `<out>/at_<steps>/`, where a run of that budget ends (after the update of the rollout that reaches
     it): its model and normalisation are those of a run of that budget bit for bit, so one run gives a
     setting at both budgets (pure RL at the residuals' budget, for a comparison at equal steps)."""
     cfg = copy.deepcopy(cfg)
     if timesteps is not None:
         cfg["total_timesteps"] = int(timesteps)
+        if "snapshots" in cfg:  # a shorter run than the config's: the snapshots it no longer reaches go
+            cfg["snapshots"] = [m for m in cfg["snapshots"] if m < cfg["total_timesteps"]]
     if seed is not None:
         cfg["seed"] = int(seed)
     check_config(cfg)
