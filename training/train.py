@@ -456,16 +456,21 @@ def _GradientSteps():
             super().__init__()
             self.rows: list[dict] = []
             self.count = 0
-            self.at = None  # the end of the last rollout, whose update is not counted yet
+            self.at: int | None = None  # the end of the last rollout, whose update is not counted yet
+            self.of: int | None = None  # steps a full update takes (PPO only)
 
         def _on_training_start(self) -> None:
             if type(self.model).__name__ != "PPO":
                 return
-            self.of = int(self.model.n_epochs * -(-self.model.n_steps * self.model.n_envs // self.model.batch_size))
-            self.model.policy.optimizer.register_step_post_hook(lambda *_: setattr(self, "count", self.count + 1))
+            m = self.model
+            self.of = int(m.n_epochs * -(-m.n_steps * m.n_envs // m.batch_size))
+            m.policy.optimizer.register_step_post_hook(self._count)
+
+        def _count(self, *_) -> None:
+            self.count += 1
 
         def _record(self) -> None:
-            if self.at is not None and hasattr(self, "of"):
+            if self.at is not None and self.of is not None:
                 self.rows.append({"timesteps": self.at, "steps": self.count, "of": self.of})
             self.count = 0
 
@@ -592,7 +597,7 @@ def export(model, venv, cfg: dict[str, Any], out: Path, wall: float, evaluations
         "config": cfg, "evaluations": evaluations,
         "training_curve": training_curve(run_dir, _tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
         "updates": update_statistics(_tb_dir(model), upto=int(model.num_timesteps)) if run_dir is not None else [],
-        "gradient_steps": [r for r in (gradient_steps or []) if r["timesteps"] <= int(model.num_timesteps)],
+        "gradient_steps": list(gradient_steps or []),
         "versions": versions()}, indent=1))
 
 
