@@ -158,7 +158,7 @@ TERMS = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort",
 
 
 def test_info_has_every_reward_term_the_pushes_the_phase_diverged_and_the_failure():
-    env = gym.make("floatbase/NaoBalance-v2")
+    env = gym.make("floatbase/NaoBalance-v3")
     push = {"time": 0.053, "body": "torso", "impulse": [0.4, -0.2, 0.0], "duration": 0.05}
     env.reset(seed=0, options={"pushes": [push]})
     seen = []
@@ -247,7 +247,7 @@ def test_set_random_pushes_changes_the_pushes_drawn_next_in_single_and_vector_en
     after it have the new magnitude, in the single env and in the vector env's sub-envs (seed s + i), which
     stay the single envs' bit for bit; bad keywords raise the constructor's errors and change nothing."""
     kw = dict(push_impulse=(0.05, 0.05), push_interval=(0.05, 0.05))
-    for env_id in ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3"):
+    for env_id in ("floatbase/NaoBalance-v3", "floatbase/NaoOneLeg-v3"):
         env = gym.make(env_id, **kw)
         zero = np.zeros(env.action_space.shape, np.float32)
 
@@ -303,7 +303,7 @@ def test_push_probability_pushes_that_share_of_episodes_and_leaves_the_rest_quie
     `push_probability=0.5` an episode is pushed or quiet as a whole, and the share pushed is binomial's
     (bounds > 3 standard deviations); the vector env's sub-env i of seed s is the single env of seed s + i."""
     kw = dict(push_impulse=(0.05, 0.1), push_interval=(0.05, 0.1))
-    for env_id in ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3"):
+    for env_id in ("floatbase/NaoBalance-v3", "floatbase/NaoOneLeg-v3"):
         env = gym.make(env_id, push_probability=0.5, **kw)
         assert env.unwrapped.config["push_probability"] == 0.5
         zero = np.zeros(env.action_space.shape, np.float32)
@@ -324,7 +324,7 @@ def test_push_probability_pushes_that_share_of_episodes_and_leaves_the_rest_quie
         vec.close()
         env.close()
     # The default draws nothing for it: every episode pushed.
-    env = gym.make("floatbase/NaoBalance-v2", **kw)
+    env = gym.make("floatbase/NaoBalance-v3", **kw)
     assert env.unwrapped.config["push_probability"] == 1.0
     for seed in range(5):
         env.reset(seed=seed)
@@ -332,10 +332,10 @@ def test_push_probability_pushes_that_share_of_episodes_and_leaves_the_rest_quie
 
 
 def test_the_core_truncates_at_max_episode_steps_once():
-    assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["max_episode_steps"] == 1000
+    assert gym.make("floatbase/NaoBalance-v3").unwrapped.config["max_episode_steps"] == 1000
     assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["max_episode_steps"] == 1200
     # gym.make's own max_episode_steps is Gymnasium's TimeLimit, over the core's limit: it shortens.
-    env = gym.make("floatbase/NaoBalance-v2", max_episode_steps=5)
+    env = gym.make("floatbase/NaoBalance-v3", max_episode_steps=5)
     env.reset(seed=0)
     assert [env.step(np.zeros(25, np.float32))[3] for _ in range(5)] == [False] * 4 + [True]
     env = NaoEnv(max_episode_steps=7)
@@ -372,13 +372,13 @@ def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
 
 
 def test_close_twice_and_render_without_a_mode():
-    env = gym.make("floatbase/NaoBalance-v2")
+    env = gym.make("floatbase/NaoBalance-v3")
     env.reset(seed=0)
     env.close()
     env.close()
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.unwrapped.render() is None
-    venv = gym.make_vec("floatbase/NaoBalance-v2", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("floatbase/NaoBalance-v3", num_envs=2, vectorization_mode="vector_entry_point")
     venv.close()
     venv.close()
 
@@ -476,7 +476,7 @@ def test_bad_kwargs_raise_value_error_naming_them(kwargs, message):
         NaoEnv(**kwargs)
     if "max_episode_steps" not in kwargs:  # gym.make takes that name for its own TimeLimit wrapper
         with pytest.raises(ValueError, match=message):
-            gym.make("floatbase/NaoBalance-v2", **kwargs)
+            gym.make("floatbase/NaoBalance-v3", **kwargs)
     with pytest.raises(ValueError, match=message):
         gym.make_vec("floatbase/NaoOneLeg-v3", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
 
@@ -506,7 +506,7 @@ def test_bad_reset_options_raise_value_error_and_leave_the_env_unchanged(options
     with pytest.raises(ValueError, match=message):
         env.reset(seed=5, options=options)
     assert env.step(a[1])[0].tobytes() == ref.step(a[1])[0].tobytes()
-    venv = gym.make_vec("floatbase/NaoBalance-v2", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("floatbase/NaoBalance-v3", num_envs=2, vectorization_mode="vector_entry_point")
     with pytest.raises(ValueError, match=message):
         venv.reset(seed=5, options=options)
 
@@ -543,7 +543,7 @@ def test_zero_residual_reproduces_the_balance_controller_and_simulator_run_direc
 @pytest.mark.parametrize("impulse,survives", [(1.5, True), (3.5, False)])
 def test_zero_residual_survives_the_pushes_the_controller_survives(impulse, survives):
     assert fb.push_survives("double", impulse=(impulse, 0, 0)) is survives
-    env = gym.make("floatbase/NaoBalance-v2", **EXACT)
+    env = gym.make("floatbase/NaoBalance-v3", **EXACT)
     env.reset(seed=0, options={"pushes": [{"time": 1.0, "body": "torso", "impulse": [impulse, 0, 0], "duration": 0.1}]})
     fell = False
     for _ in range(410):
@@ -611,7 +611,7 @@ def test_pure_rl_one_leg_observes_the_task_phase():
 # ---------------------------------------------------------------------------------------------------------
 
 def test_rgb_array_frames_follow_the_robot():
-    env = gym.make("floatbase/NaoBalance-v2", render_mode="rgb_array", render_width=160, render_height=120)
+    env = gym.make("floatbase/NaoBalance-v3", render_mode="rgb_array", render_width=160, render_height=120)
     env.reset(seed=0, options={"pushes": [{"time": 0.02, "body": "torso", "impulse": [0, 1.5, 0]}]})
     first = env.render()
     assert first.shape == (120, 160, 3) and first.dtype == np.uint8 and first.std() > 10
@@ -637,7 +637,7 @@ def test_the_render_state_carries_the_cores_support_polygon():
 def test_record_video_writes_a_video(tmp_path):
     import moviepy  # noqa: F401  (a test dependency: RecordVideo needs it; missing is an error, not a skip)
 
-    env = gym.make("floatbase/NaoBalance-v2", render_mode="rgb_array", render_width=160, render_height=120,
+    env = gym.make("floatbase/NaoBalance-v3", render_mode="rgb_array", render_width=160, render_height=120,
                    max_episode_steps=20)
     env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda e: True, disable_logger=True)
     env.reset(seed=0)
@@ -736,7 +736,7 @@ def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was
 
     assert gym.make("floatbase/NaoOneLeg-v3").unwrapped.config["lift_clear_after"] == 0.5
     with pytest.raises(ValueError, match="lift_clear_after=0.3 is the one-leg task's"):
-        gym.make("floatbase/NaoBalance-v2", lift_clear_after=0.3)
+        gym.make("floatbase/NaoBalance-v3", lift_clear_after=0.3)
     with pytest.raises(ValueError, match="lift_clear_after must be at most 1, got 1.5"):
         gym.make("floatbase/NaoOneLeg-v3", lift_clear_after=1.5)
     with pytest.raises(ValueError, match="lift_clear_after must be a number, got str"):
@@ -765,3 +765,61 @@ def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was
     assert end2 == (4.5, "balance", False, None), "v2 lets the lift through"
     assert v2 == episode("floatbase/NaoOneLeg-v3", lift_clear_after=1.0)[0]
     assert v2[:len(v3) - 1] == v3[:-1], "the same episode until v3 ends it"
+
+
+def test_naobalance_v2_is_v3_without_stepping_and_differs_only_after_a_step():
+    """NaoBalance-v3 (CHANGELOG.md): with `stepping=True` the observed COG target follows the stepping
+    law's standing target, which a touchdown moves over the new support; v2 (`observe_step_target=False`,
+    kept for the checkpoints trained on it) observes the episode's first throughout. Without stepping the
+    two are the same bit for bit; with stepping, after a 2.45 N·s backward push that makes the law step
+    (nominal robot, residual 0, so the motion itself is the same), they differ in the two COG-target
+    entries only, and only after a sole went up and came down: at the end v3's target is over the new
+    support, v2's the old one, a step away. The keyword is checked."""
+    import warnings
+
+    assert gym.make("floatbase/NaoBalance-v3").unwrapped.config["observe_step_target"] is True
+    with pytest.raises(ValueError, match="observe_step_target=False is the balance task's"):
+        gym.make("floatbase/NaoOneLeg-v3", observe_step_target=False)
+    with pytest.raises(ValueError, match="observe_step_target"):
+        gym.make("floatbase/NaoBalance-v3", observe_step_target="no")
+
+    def episode(env_id, options=None, steps=150, **kwargs):
+        env = gym.make(env_id, **kwargs)
+        obs, _ = env.reset(seed=3, options=options)
+        rng = np.random.default_rng(3)
+        out = [(obs, 0.0)]
+        for _ in range(steps):
+            a = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+            obs, reward, term, trunc, _ = env.step(a)
+            out.append((obs, reward))
+            if term or trunc:
+                break
+        env.close()
+        return out
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium: -v2 is out of date
+        assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["observe_step_target"] is False
+        v2 = episode("floatbase/NaoBalance-v2")
+        push = {"time": 1.0, "body": "torso", "impulse": [-2.45, 0.0, 0.0], "duration": 0.1}
+        old = episode("floatbase/NaoBalance-v2", {"pushes": [push]}, 300, stepping=True, **EXACT)
+    new_plain = episode("floatbase/NaoBalance-v3")
+    assert [(o.tobytes(), r) for o, r in v2] == [(o.tobytes(), r) for o, r in new_plain]
+    new = episode("floatbase/NaoBalance-v3", {"pushes": [push]}, 300, stepping=True, **EXACT)
+    assert len(new) == len(old) == 301, "both survive the push (the law steps)"
+
+    names = gym.make("floatbase/NaoBalance-v3").unwrapped.observation_names
+    target = [names.index("com_target_x"), names.index("com_target_y")]
+    com = [names.index("com_x"), names.index("com_y")]
+    flags = [names.index("contact_l_sole"), names.index("contact_r_sole")]
+    rest = [k for k in range(len(names)) if k not in target]
+    lifted = next(k for k, (o, _) in enumerate(new) if min(o[flags]) < 0.5)
+    landed = next(k for k in range(lifted, len(new)) if min(new[k][0][flags]) > 0.5)
+    first = next(k for k, ((a, _), (b, _)) in enumerate(zip(new, old)) if a.tobytes() != b.tobytes())
+    assert lifted < first, (lifted, first)
+    assert first <= landed + 1, (landed, first)
+    assert all(a[rest].tobytes() == b[rest].tobytes() and ra == rb for (a, ra), (b, rb) in zip(new, old))
+    # At rest, relative to the new soles' midpoint: v3's target is over the new support (the law's settle
+    # goal), v2's the first, the 4 cm backward step away.
+    near, far = np.linalg.norm(new[-1][0][target]), np.linalg.norm(old[-1][0][target])
+    assert near < 0.025 < 0.04 < far, (near, far)

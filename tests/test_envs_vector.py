@@ -14,7 +14,7 @@ from env_modes import MODE_KWARGS, MODES
 from floatbase.envs import NaoEnv, NaoVectorEnv
 
 
-def make_vec(env_id="floatbase/NaoBalance-v2", n=3, **kwargs):
+def make_vec(env_id="floatbase/NaoBalance-v3", n=3, **kwargs):
     return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
 
 
@@ -100,7 +100,7 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
     total, t0 = 0, time.perf_counter()
     ends = 0
     rng = np.random.default_rng(0)
-    for k, (env_id, mode) in enumerate(MODES + [("floatbase/NaoBalance-v2", "torque")]):
+    for k, (env_id, mode) in enumerate(MODES + [("floatbase/NaoBalance-v3", "torque")]):
         extra = dict(base="none") if k == len(MODES) else {}
         steps = 1000 if extra else -(-100_000 // (8 * len(MODES)))
         venv = make_vec(env_id, 8, **MODE_KWARGS[mode], num_threads=2, **extra)
@@ -143,7 +143,7 @@ def test_sb3_adapter_autoresets_in_the_same_step_with_terminal_observations():
     from floatbase.envs import SB3VecEnv
 
     n, seed, length = 2, 9, 6
-    sb3 = SB3VecEnv("floatbase/NaoBalance-v2", num_envs=n, max_episode_steps=length)
+    sb3 = SB3VecEnv("floatbase/NaoBalance-v3", num_envs=n, max_episode_steps=length)
     native = make_vec(n=n, max_episode_steps=length)
     sb3.seed(seed)
     obs = sb3.reset()
@@ -176,7 +176,7 @@ def test_sb3_ppo_and_sac_train_on_the_adapter():
 
     from floatbase.envs import SB3VecEnv
 
-    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v2", num_envs=4, num_threads=2, max_episode_steps=50,
+    venv = VecMonitor(SB3VecEnv("floatbase/NaoBalance-v3", num_envs=4, num_threads=2, max_episode_steps=50,
                                 residual="cog"))
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu", verbose=0)
     model.learn(total_timesteps=1024)

@@ -26,7 +26,7 @@ def _model_state():
 def _sb3(**kw):
     from floatbase.envs import SB3VecEnv
 
-    return SB3VecEnv("floatbase/NaoBalance-v2", num_envs=2, **kw)
+    return SB3VecEnv("floatbase/NaoBalance-v3", num_envs=2, **kw)
 
 
 def _sb3_existing(**kw):
@@ -37,10 +37,10 @@ def _sb3_existing(**kw):
 
 # (name in the message, a callable taking the keyword arguments, one accepted keyword listed in the message)
 CONSTRUCTORS = [
-    ("NaoEnv", lambda **kw: gym.make("floatbase/NaoBalance-v2", **kw), "residual_scale"),
+    ("NaoEnv", lambda **kw: gym.make("floatbase/NaoBalance-v3", **kw), "residual_scale"),
     ("NaoEnv", lambda **kw: gym.make("floatbase/NaoOneLeg-v3", **kw), "push_impulse"),
     ("NaoEnv", lambda **kw: NaoEnv(task="one_leg", **kw), "render_mode"),
-    ("NaoVectorEnv", lambda **kw: gym.make_vec("floatbase/NaoBalance-v2", 2, vectorization_mode="vector_entry_point",
+    ("NaoVectorEnv", lambda **kw: gym.make_vec("floatbase/NaoBalance-v3", 2, vectorization_mode="vector_entry_point",
                                               **kw), "latency"),
     ("NaoVectorEnv", lambda **kw: NaoVectorEnv(2, "one_leg", **kw), "base"),
     ("NaoEnv", lambda **kw: gym.make_vec("floatbase/NaoOneLeg-v3", 2, vectorization_mode="sync", **kw), "base"),
@@ -65,8 +65,8 @@ def test_an_unknown_keyword_is_a_type_error_worded_as_pythons(name, make, accept
 
 
 @pytest.mark.parametrize("name,make,bad,message", [
-    ("env", lambda **kw: gym.make("floatbase/NaoBalance-v2", **kw), dict(residual_scale=float("nan")), "residual_scale must be finite"),
-    ("env", lambda **kw: gym.make("floatbase/NaoBalance-v2", **kw), dict(base="pd"), "base must be one of"),
+    ("env", lambda **kw: gym.make("floatbase/NaoBalance-v3", **kw), dict(residual_scale=float("nan")), "residual_scale must be finite"),
+    ("env", lambda **kw: gym.make("floatbase/NaoBalance-v3", **kw), dict(base="pd"), "base must be one of"),
     ("env", lambda **kw: gym.make("floatbase/NaoOneLeg-v3", **kw), dict(push_impulse=(3.0, 1.0)), "push_impulse must be a range"),
     ("vector env", lambda **kw: NaoVectorEnv(2, **kw), dict(latency=-1), "latency must be an integer in"),
     ("Sim", lambda **kw: fb.Sim(fb.Model.nao(), **kw), dict(kp=-1.0), "kp must be >= 0"),
@@ -121,7 +121,7 @@ def test_a_client_probing_an_optional_keyword_falls_back_on_the_type_error():
             fell_back.append(str(e))
             return gym.make(env_id)
 
-    env = make_with_fallback("floatbase/NaoBalance-v2", frame_skip=4)
+    env = make_with_fallback("floatbase/NaoBalance-v3", frame_skip=4)
     assert fell_back and "unexpected keyword argument 'frame_skip'" in fell_back[0], fell_back
     obs, _ = env.reset(seed=0)
     assert obs in env.observation_space
@@ -134,14 +134,14 @@ def _trajectory(env, n, seed=3):
 
 
 def test_the_env_stays_usable_and_unchanged_after_rejected_calls():
-    env, ref = gym.make("floatbase/NaoBalance-v2"), gym.make("floatbase/NaoBalance-v2")
+    env, ref = gym.make("floatbase/NaoBalance-v3"), gym.make("floatbase/NaoBalance-v3")
     for e in (env, ref):
         e.reset(seed=11)
     first = _trajectory(env, 5), _trajectory(ref, 5)
     assert first[0].tobytes() == first[1].tobytes()
     rejected = [
-        (TypeError, lambda: gym.make("floatbase/NaoBalance-v2", **{UNKNOWN: 1})),
-        (ValueError, lambda: gym.make("floatbase/NaoBalance-v2", residual_scale=-1.0)),
+        (TypeError, lambda: gym.make("floatbase/NaoBalance-v3", **{UNKNOWN: 1})),
+        (ValueError, lambda: gym.make("floatbase/NaoBalance-v3", residual_scale=-1.0)),
         (ValueError, lambda: env.step(np.full(env.action_space.shape, np.nan, np.float32))),
         (ValueError, lambda: env.step(np.zeros(3, np.float32))),
         (ValueError, lambda: env.unwrapped.reset(options={"pushes": [{"time": 1.0, "body": "tail", "impulse": [1, 0, 0]}]})),

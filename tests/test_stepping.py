@@ -53,12 +53,12 @@ EXACT = dict(residual_scale=0.0, **NOMINAL_ROBOT)
 
 
 def pushed_episode(stepping: bool, drive: str, impulse: float, degrees: float) -> tuple[bool, int]:
-    """One 4 s episode of NaoBalance-v2 with a 0.1 s torso push at 1 s: (survived, control steps with a sole
+    """One 4 s episode of NaoBalance-v3 with a 0.1 s torso push at 1 s: (survived, control steps with a sole
     lifted by the controller)."""
     import gymnasium as gym
     import numpy as np
 
-    env = gym.make("floatbase/NaoBalance-v2", drive=drive, stepping=stepping, max_episode_steps=400, **EXACT)
+    env = gym.make("floatbase/NaoBalance-v3", drive=drive, stepping=stepping, max_episode_steps=400, **EXACT)
     a = math.radians(degrees)
     push = {"time": 1.0, "body": "torso", "impulse": [impulse * math.cos(a), impulse * math.sin(a), 0.0], "duration": 0.1}
     obs, _ = env.reset(seed=0, options={"pushes": [push]})
@@ -101,8 +101,8 @@ def test_bad_env_stepping_values_raise_a_named_error(kwargs, match):
 
 
 @pytest.mark.parametrize("env_id, drive, pushes, steps, amplitude", [
-    ("floatbase/NaoBalance-v2", "torque", dict(push_interval=(0.5, 1.0), push_impulse=(2.5, 3.5)), 200, 1.0),
-    ("floatbase/NaoBalance-v2", "position", dict(push_interval=(0.5, 1.0), push_impulse=(2.5, 3.5)), 200, 1.0),
+    ("floatbase/NaoBalance-v3", "torque", dict(push_interval=(0.5, 1.0), push_impulse=(2.5, 3.5)), 200, 1.0),
+    ("floatbase/NaoBalance-v3", "position", dict(push_interval=(0.5, 1.0), push_impulse=(2.5, 3.5)), 200, 1.0),
     # The one-leg task: pushes large enough to step in its pause and shift, small actions so that it gets there.
     ("floatbase/NaoOneLeg-v3", "torque", dict(push_interval=(0.3, 0.6), push_impulse=(2.0, 3.0)), 300, 0.2),
 ])

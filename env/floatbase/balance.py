@@ -15,7 +15,7 @@ controller (COG inverse kinematics, joint PD, QR inverse dynamics), and writes u
   with ``--robustness``, ``robustness.png`` (a polar plot of the survived impulses);
 * ``balance.gif``: the robot's collision shapes seen from the side, the front and above (time-lapse);
 * with ``--stepping-demo``: the capture-point stepping law on a forward, a lateral and a backward push that
-  the no-step law loses (``NaoBalance-v2``, the nominal robot): ``stepping_top.png`` (COM, capture point,
+  the no-step law loses (``NaoBalance-v3``, the nominal robot): ``stepping_top.png`` (COM, capture point,
   support polygons and footholds from above) and ``stepping_<push>.gif`` (the collision shapes).
 
 The same as a Python function: ``floatbase.balance.run(out_dir="out/balance", ...)``.
@@ -432,7 +432,7 @@ NOMINAL_ROBOT = dict(mass_randomization=0.0, com_randomization=0.0, friction=0.8
 
 def stepping_trial(direction_deg: float, impulse: float, stepping: bool = True, seconds: float = 4.0,
                    drive: str = "torque") -> dict:
-    """One push on the nominal robot standing in ``NaoBalance-v2`` with the analytic law (``stepping``: its
+    """One push on the nominal robot standing in ``NaoBalance-v3`` with the analytic law (``stepping``: its
     capture-point stepping): the push, 0.1 s on the torso at 1 s, toward ``direction_deg`` (0: forward, 90:
     left). Returns ``{"fell", "samples": {time, q, com, capture_point, support, phase}}``, one sample per
     control step; the capture point is ``c + ċ / ω`` with ``ω = sqrt(g / z_c)`` and ``ċ`` the COM's
@@ -441,7 +441,7 @@ def stepping_trial(direction_deg: float, impulse: float, stepping: bool = True, 
 
     import floatbase.envs  # noqa: F401  (registers the environments)
 
-    env = gym.make("floatbase/NaoBalance-v2", stepping=stepping, residual_scale=0.0, drive=drive,
+    env = gym.make("floatbase/NaoBalance-v3", stepping=stepping, residual_scale=0.0, drive=drive,
                    max_episode_steps=10**6, **NOMINAL_ROBOT)
     th = math.radians(direction_deg)
     push = {"time": 1.0, "body": "torso", "duration": 0.1,

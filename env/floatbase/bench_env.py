@@ -3,7 +3,7 @@
 Measured, each as simulated seconds per wall second (the real-time factor, RTF), best of several
 interleaved repeats, stepping from a Python loop as a training script does:
 
-* ``floatbase/NaoBalance-v2``: ``env.step(zeros)`` at 100 Hz, each step 10 simulator ticks at 1 kHz with
+* ``floatbase/NaoBalance-v3``: ``env.step(zeros)`` at 100 Hz, each step 10 simulator ticks at 1 kHz with
   the analytic whole-body controller (COG IK, joint PD, the QR law: ``base="qr"``) computed at every
   tick, plus observation and reward; no scripted push (the robot stands). Also ``drive="position"``
   (the NAO's position drives, the controller once per 10 ms step, as the robot's DCM runs it — the
@@ -13,7 +13,7 @@ interleaved repeats, stepping from a Python loop as a training script does:
   1 ms): ``mj_step(m, d, nstep=10)`` per call (as a Gymnasium MuJoCo env steps its ``frame_skip``) and
   one ``mj_step`` per call;
 * Gymnasium's ``Humanoid-v5`` (MuJoCo, 3 ms steps, frame skip 5): ``env.step(zeros)``, reset on a fall;
-* the native vector env, 8 sub-environments of ``NaoBalance-v2``, on 1 and on 2 threads, in alternating
+* the native vector env, 8 sub-environments of ``NaoBalance-v3``, on 1 and on 2 threads, in alternating
   bursts of 10 steps: environment steps per second (medians) and the speed-up of the second thread (the
   median ratio of paired bursts, robust to the load of a shared machine).
 
@@ -101,9 +101,9 @@ def main(argv: list[str] | None = None) -> int:
         args.seconds, args.repeat, args.envs = 0.3, 1, 2
     import gymnasium as gym
 
-    env = gym.make("floatbase/NaoBalance-v2").unwrapped
-    bare = gym.make("floatbase/NaoBalance-v2", base="none").unwrapped
-    position = gym.make("floatbase/NaoBalance-v2", drive="position").unwrapped
+    env = gym.make("floatbase/NaoBalance-v3").unwrapped
+    bare = gym.make("floatbase/NaoBalance-v3", base="none").unwrapped
+    position = gym.make("floatbase/NaoBalance-v3", drive="position").unwrapped
     control_dt = env.dt
     steps = max(1, round(args.seconds / control_dt))
     ticks = env.core.substeps
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         humanoid = None
     hsteps = max(1, round(args.seconds / humanoid.dt)) if humanoid is not None else 0
 
-    vec = {k: gym.make_vec("floatbase/NaoBalance-v2", num_envs=args.envs, vectorization_mode="vector_entry_point",
+    vec = {k: gym.make_vec("floatbase/NaoBalance-v3", num_envs=args.envs, vectorization_mode="vector_entry_point",
                            num_threads=k) for k in (1, 2)}
     bursts = 3 if args.quick else 40
 
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"floatbase {fb.__version__}: environment speed, best of {args.repeat}, {sim_s:g} simulated s per repeat")
     print(f"{'':<58s} {'RTF':>8s} {'us/tick':>9s}")
     labels = {
-        "floatbase_env": "floatbase NaoBalance-v2 env.step, base='qr' (controller)",
+        "floatbase_env": "floatbase NaoBalance-v3 env.step, base='qr' (controller)",
         "floatbase_env_position": "floatbase env.step, drive='position' (controller at 100 Hz)",
         "floatbase_env_no_controller": "floatbase env.step, base='none' (zero torque: falls, resets)",
         "mujoco_nao_nstep": f"MuJoCo NAO (mjnao), mj_step(nstep={ticks}) per call",
@@ -172,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
             rows[f"ratio_floatbase_env_position_over_{key}"] = r
             print(f"ratio floatbase env, drive='position' / {key}: {r:.2f}")
     rates = vector_rates(vec, bursts, 10)
-    print(f"vector env, {args.envs} x NaoBalance-v2 (controller on), {bursts} alternating bursts of 10 steps:")
+    print(f"vector env, {args.envs} x NaoBalance-v3 (controller on), {bursts} alternating bursts of 10 steps:")
     for k in (1, 2):
         sps = float(np.median(rates[k]))
         rows[f"vector_{k}_threads"] = {"env_steps_per_s": sps, "rtf": sps * control_dt,

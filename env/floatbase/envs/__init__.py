@@ -1,16 +1,19 @@
 """Gymnasium environments of the NAO (issue 5), registered when ``floatbase`` is imported:
 
-- ``floatbase/NaoBalance-v2``: standing on both feet while random pushes hit the torso;
+- ``floatbase/NaoBalance-v3``: standing on both feet while random pushes hit the torso;
 - ``floatbase/NaoOneLeg-v3``: the balance task's sequence (COG shift, lift, one-foot balance), with
   smaller random pushes; the lifted sole must be off the ground from half-way through the lift;
 - ``floatbase/NaoOneLeg-v2``: the same with the lifted sole checked from the one-foot balance on only
   (``lift_clear_after=1``), kept for the checkpoints trained on it;
-- ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: ``-v2`` on the previous robot, whose two hip
-  yaw-pitch joints are independent (26 actuators; the v2 NAO has one motor for both, 25).
+- ``floatbase/NaoBalance-v2``: the same, but with ``stepping=True`` its observed COG target stays the
+  episode's first after a step (``observe_step_target=False``), kept for the checkpoints trained on it;
+- ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: ``NaoBalance-v2`` and ``NaoOneLeg-v2`` on the
+  previous robot, whose two hip yaw-pitch joints are independent (26 actuators; the v2 NAO has one motor
+  for both, 25).
 
 >>> import gymnasium as gym, floatbase
->>> env = gym.make("floatbase/NaoBalance-v2", residual="cog")
->>> venv = gym.make_vec("floatbase/NaoBalance-v2", num_envs=8, vectorization_mode="vector_entry_point")
+>>> env = gym.make("floatbase/NaoBalance-v3", residual="cog")
+>>> venv = gym.make_vec("floatbase/NaoBalance-v3", num_envs=8, vectorization_mode="vector_entry_point")
 
 :class:`NaoEnv` is the single environment, :class:`NaoVectorEnv` the native vector environment (Rust,
 thread pool) and ``SB3VecEnv`` (imported on first use: it needs ``stable-baselines3``) an adapter of it
@@ -23,12 +26,14 @@ from .nao import NaoEnv
 from .retired import RETIRED
 from .vector import NaoVectorEnv
 
-ENV_IDS = ("floatbase/NaoBalance-v2", "floatbase/NaoOneLeg-v3")
+ENV_IDS = ("floatbase/NaoBalance-v3", "floatbase/NaoOneLeg-v3")
 # Earlier versions whose results the current code reproduces, kept live (CHANGELOG.md), each with the
-# keywords that make it: NaoOneLeg-v2 checks the lifted sole from the one-foot balance on only (the
-# shipped one-foot checkpoints were trained on it); -v1 is -v2 with the two hip yaw-pitch joints
-# independent (26 actuators).
-_LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False},
+# keywords that make it: NaoBalance-v2 observes the episode's first COG target after a step of
+# `stepping=True` (without stepping it is -v3, the shipped two-feet checkpoints but the stepping ones were
+# trained on it); NaoOneLeg-v2 checks the lifted sole from the one-foot balance on only; -v1 is -v2 with
+# the two hip yaw-pitch joints independent (26 actuators).
+_LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False, "observe_step_target": False},
+                  "floatbase/NaoBalance-v2": {"observe_step_target": False},
                   "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0},
                   "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0}}
 LEGACY_IDS = tuple(_LEGACY_KWARGS)

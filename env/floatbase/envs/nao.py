@@ -1,4 +1,4 @@
-"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v2`` and ``floatbase/NaoOneLeg-v3``.
+"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v3`` and ``floatbase/NaoOneLeg-v3``.
 
 The policy acts at ``control_hz`` (100 Hz); under it the analytic balance controller (``base="qr"`` or
 ``"force"``) and the simulator run at ``1 / sim_dt`` (1 kHz), and the action is a *residual* added to what
@@ -97,7 +97,10 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       ``base="none"`` or ``"pose"``);
     - ``shared_hip_yaw_pitch`` (True: one hip yaw-pitch motor, 25 actuators, as on the robot);
       ``stepping`` (False; True: the analytic base takes capture-point steps; in the one-leg task while both
-      soles are down, after which the task starts over from where the feet are);
+      soles are down, after which the task starts over from where the feet are); ``observe_step_target``
+      (True; the balance task's, the one-leg task takes only the default: with ``stepping=True`` the
+      observed COG target is the stepping law's standing target, which a step moves to the new support's
+      centre; False as ``NaoBalance-v2``: the episode's first throughout);
       ``pose_feedforward`` (False; True, ``base="pose"`` only: the targets carry the plan's feed-forward,
       its inverse dynamics at its own state through the drive model, so the capped drives hold the pose
       rather than sag under the weight; still no feedback from the measured state);

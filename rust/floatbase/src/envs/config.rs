@@ -168,6 +168,11 @@ pub struct EnvConfig {
     /// The task phases (names of [`PHASE_NAMES`]) in which the action acts: in the others it is taken as
     /// zero (the base alone, and no residual penalty), as if the policy had sent zeros. By default all.
     pub residual_phases: Vec<String>,
+    /// With `stepping` in the balance task, the observed COG target is the stepping law's standing target,
+    /// which a step moves to the new support's centre (`NaoBalance-v3`); false: the episode's first
+    /// throughout, stale after a step (`NaoBalance-v2`). The one-leg task always observes its plan's
+    /// target (its restarts after a step included) and takes only the default, true.
+    pub observe_step_target: bool,
 }
 
 /// [`EnvConfig::lift_clear_after`] of `NaoOneLeg-v3`: the lifted sole clear of the ground from half-way
@@ -196,6 +201,7 @@ impl EnvConfig {
             pose_feedforward: false,
             lift_clear_after: LIFT_CLEAR_AFTER,
             residual_phases: all_phases(),
+            observe_step_target: true,
         }
     }
 
@@ -253,6 +259,9 @@ impl EnvConfig {
         }
         if self.task == TaskKind::Balance && self.lift_clear_after != LIFT_CLEAR_AFTER {
             return Err(format!("lift_clear_after={} is the one-leg task's (task='one_leg'): the balance task has no lift", self.lift_clear_after));
+        }
+        if self.task == TaskKind::OneLeg && !self.observe_step_target {
+            return Err("observe_step_target=False is the balance task's (task='balance', as NaoBalance-v2): the one-leg task always observes its plan's target".into());
         }
         let range = |name: &str, (a, b): (f64, f64), min: f64| {
             if a.is_finite() && b.is_finite() && a >= min && b >= a {
@@ -388,6 +397,11 @@ pub struct EnvKwargs {
     /// In [0, 1]: the probability that an episode has random pushes (1 by default; the others have none).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub push_probability: Option<f64>,
+    /// True (the default) or False (as `NaoBalance-v2`): with `stepping=True` in the balance task, whether
+    /// the observed COG target follows the stepping law's standing target after a step; the one-leg task
+    /// takes only the default.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
+    pub observe_step_target: Option<bool>,
 }
 
 impl EnvKwargs {
@@ -513,6 +527,9 @@ impl EnvConfig {
         if let Some(x) = k.push_probability {
             c.pushes.probability = spec::at_most("push_probability", spec::at_least("push_probability", x, 0.0)?, 1.0, "")?;
         }
+        if let Some(b) = k.observe_step_target {
+            c.observe_step_target = b;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=', ':']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -563,6 +580,7 @@ impl EnvConfig {
             lift_clear_after: Some(self.lift_clear_after),
             residual_phases: Some(self.residual_phases.clone()),
             push_probability: Some(p.probability),
+            observe_step_target: Some(self.observe_step_target),
         }
     }
 }
@@ -680,6 +698,7 @@ mod tests {
             (EnvKwargs { residual_phases: Some(vec![]), ..Default::default() }, "residual_phases must name at least one phase"),
             (EnvKwargs { push_probability: Some(1.5), ..Default::default() }, "push_probability must be at most 1"),
             (EnvKwargs { push_probability: Some(-0.1), ..Default::default() }, "push_probability must be >= 0, got -0.1"),
+            (EnvKwargs { task: Some("one_leg".into()), observe_step_target: Some(false), ..Default::default() }, "observe_step_target=False is the balance task's"),
             (EnvKwargs { residual_phases: Some(vec!["stand".into()]), ..Default::default() }, "residual_phases must be one of 'pause', 'shift', 'lift'"),
             (EnvKwargs { drive: Some("velocity".into()), ..Default::default() }, "drive must be one of 'torque', 'position', got 'velocity'"),
             (EnvKwargs { base: Some("pose".into()), ..Default::default() }, "base='pose' holds the pose through position drives"),
@@ -718,7 +737,7 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 29);
+        assert_eq!(names.len(), 30);
         assert_eq!(names[0], "task");
         assert_eq!(names[7..9], ["push_bodies", "push_phases"]);
         assert_eq!(names[21], "max_episode_steps");
@@ -729,5 +748,6 @@ mod tests {
         assert_eq!(names[26], "lift_clear_after");
         assert_eq!(names[27], "residual_phases");
         assert_eq!(names[28], "push_probability");
+        assert_eq!(names[29], "observe_step_target");
     }
 }

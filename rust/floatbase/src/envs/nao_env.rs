@@ -604,7 +604,11 @@ impl NaoEnv {
                 Some(s) => task.stance_com(s),
                 None => task.stand_com().unwrap_or(self.com0),
             },
-            None => self.com0,
+            // Standing with the stepping law: its standing target, which a step moves (-v2: the first).
+            None => match &self.stepping {
+                Some(plan) if self.config.observe_step_target => plan.law.stand_com,
+                _ => self.com0,
+            },
         };
         obs.extend((target - mid).iter().map(|x| *x as f32));
         obs.extend(self.last_action.iter().copied());
@@ -1160,6 +1164,46 @@ mod tests {
         let want = target.x - com.x;
         assert!((target.x - env.com0.x).abs() > 0.01, "{target:?} {:?}", env.com0);
         assert!(((obs[tx] - obs[cx]) as f64 - want).abs() < 1e-5, "{} vs {want}", obs[tx] - obs[cx]);
+    }
+
+    #[test]
+    fn balance_stepping_observes_the_cog_target_a_step_moved_to_and_v2_the_first() {
+        // NaoBalance on the nominal robot, zero residual, 2.45 N·s backward at 1 s: the stepping law steps a
+        // sole back and settles the COG over the new support. Observed (relative to the soles' midpoint):
+        // its COG target is the law's standing target, which the step moved; with observe_step_target=False
+        // (NaoBalance-v2) the episode's first. Both runs are the same bit for bit until the touchdown.
+        let run = |observe_step_target: bool| {
+            let config = EnvConfig { residual_scale: 0.0, stepping: true, observe_step_target, ..nominal(EnvConfig::balance()) };
+            let mut env = NaoEnv::new(config).unwrap();
+            env.reset(Some(0), Some(vec![ScriptedPush { time: 1.0, body: "torso".into(), impulse: [-2.45, 0.0, 0.0], duration: 0.1 }])).unwrap();
+            let zero = vec![0.0f32; env.action_dim()];
+            let mut trace = Vec::new();
+            for _ in 0..300 {
+                let out = env.step(&zero).unwrap();
+                assert!(!out.terminated, "{:?} at {}", out.failure, env.sim.time());
+                let stepped = env.stepping.as_ref().unwrap().law.steps.iter().any(|s| s.touchdown_time.is_some());
+                trace.push((stepped, env.observation().to_vec()));
+            }
+            (env, trace)
+        };
+        let ((new, a), (old, b)) = (run(true), run(false));
+        let first_touchdown = a.iter().position(|(stepped, _)| *stepped).expect("a step");
+        assert_eq!(first_touchdown, b.iter().position(|(stepped, _)| *stepped).unwrap());
+        assert!(a[..first_touchdown] == b[..first_touchdown]);
+        let names = new.observation_names();
+        let index = |n: &str| names.iter().position(|m| m == n).unwrap();
+        let law = &new.stepping.as_ref().unwrap().law;
+        assert!((law.stand_com - new.com0).xy().norm() > 0.01, "the step moved the target: {:?} {:?}", law.stand_com, new.com0);
+        // The observed target minus the observed COG is the target's offset from the COG (nominal robot,
+        // no sensor noise: the measured joints are the simulated ones).
+        for (env, want) in [(&new, law.stand_com), (&old, old.com0)] {
+            let com = center_of_mass(&env.nominal, &mut Data::new(&env.nominal), env.sim.q());
+            let obs = env.observation();
+            for (k, axis) in ["x", "y"].iter().enumerate() {
+                let seen = (obs[index(&format!("com_target_{axis}"))] - obs[index(&format!("com_{axis}"))]) as f64;
+                assert!((seen - (want[k] - com[k])).abs() < 1e-5, "{axis}: {seen} vs {}", want[k] - com[k]);
+            }
+        }
     }
 
     #[test]
