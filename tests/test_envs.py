@@ -767,21 +767,24 @@ def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was
     assert v2[:len(v3) - 1] == v3[:-1], "the same episode until v3 ends it"
 
 
-def test_naobalance_v2_is_v3_without_stepping_and_differs_only_after_a_step():
-    """NaoBalance-v3 (CHANGELOG.md): with `stepping=True` the observed COG target follows the stepping
-    law's standing target, which a touchdown moves over the new support; v2 (`observe_step_target=False`,
-    kept for the checkpoints trained on it) observes the episode's first throughout. Without stepping the
-    two are the same bit for bit; with stepping, after a 2.45 N·s backward push that makes the law step
-    (nominal robot, residual 0, so the motion itself is the same), they differ in the two COG-target
-    entries only, and only after a sole went up and came down: at the end v3's target is over the new
-    support, v2's the old one, a step away. The keyword is checked."""
+def test_naobalance_v3_after_a_step_recentres_and_observes_the_new_target_and_v2_stays_as_it_was():
+    """NaoBalance-v3 (CHANGELOG.md), with `stepping=True`, after a 2.45 N·s backward push that makes the law
+    step (nominal robot, residual 0): at rest the law re-anchors its IK where the soles now lie and brings
+    the COG to the new support's centre (`step_recentre`), and the observed COG target is that centre
+    (`observe_step_target`). Without the recentre the motion is the same until well after the touchdown,
+    and the robot stays standing off its target; without the observed target the two COG-target entries
+    alone differ, from the touchdown on, the old target a step away. v2 is v3 with both off, bit for bit,
+    and without stepping v3 itself. The keywords are checked."""
     import warnings
 
-    assert gym.make("floatbase/NaoBalance-v3").unwrapped.config["observe_step_target"] is True
+    config = gym.make("floatbase/NaoBalance-v3").unwrapped.config
+    assert config["observe_step_target"] is True and config["step_recentre"] is True
     with pytest.raises(ValueError, match="observe_step_target=False is the balance task's"):
         gym.make("floatbase/NaoOneLeg-v3", observe_step_target=False)
     with pytest.raises(ValueError, match="observe_step_target"):
         gym.make("floatbase/NaoBalance-v3", observe_step_target="no")
+    with pytest.raises(ValueError, match="step_recentre"):
+        gym.make("floatbase/NaoOneLeg-v3", step_recentre=1.5)
 
     def episode(env_id, options=None, steps=150, **kwargs):
         env = gym.make(env_id, **kwargs)
@@ -797,16 +800,23 @@ def test_naobalance_v2_is_v3_without_stepping_and_differs_only_after_a_step():
         env.close()
         return out
 
+    def same(a, b):
+        return [(o.tobytes(), r) for o, r in a] == [(o.tobytes(), r) for o, r in b]
+
+    push = {"time": 1.0, "body": "torso", "impulse": [-2.45, 0.0, 0.0], "duration": 0.1}
+    kw = dict(options={"pushes": [push]}, steps=400, stepping=True, **EXACT)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium: -v2 is out of date
-        assert gym.make("floatbase/NaoBalance-v2").unwrapped.config["observe_step_target"] is False
-        v2 = episode("floatbase/NaoBalance-v2")
-        push = {"time": 1.0, "body": "torso", "impulse": [-2.45, 0.0, 0.0], "duration": 0.1}
-        old = episode("floatbase/NaoBalance-v2", {"pushes": [push]}, 300, stepping=True, **EXACT)
-    new_plain = episode("floatbase/NaoBalance-v3")
-    assert [(o.tobytes(), r) for o, r in v2] == [(o.tobytes(), r) for o, r in new_plain]
-    new = episode("floatbase/NaoBalance-v3", {"pushes": [push]}, 300, stepping=True, **EXACT)
-    assert len(new) == len(old) == 301, "both survive the push (the law steps)"
+        v2_config = gym.make("floatbase/NaoBalance-v2").unwrapped.config
+        assert v2_config["observe_step_target"] is False and v2_config["step_recentre"] is False
+        v2_plain = episode("floatbase/NaoBalance-v2")
+        v2 = episode("floatbase/NaoBalance-v2", **kw)
+    assert same(v2_plain, episode("floatbase/NaoBalance-v3"))
+    assert same(v2, episode("floatbase/NaoBalance-v3", observe_step_target=False, step_recentre=False, **kw))
+    new = episode("floatbase/NaoBalance-v3", **kw)
+    stale = episode("floatbase/NaoBalance-v3", observe_step_target=False, **kw)
+    anchored = episode("floatbase/NaoBalance-v3", step_recentre=False, **kw)
+    assert len(new) == len(stale) == len(anchored) == 401, "all survive the push (the law steps)"
 
     names = gym.make("floatbase/NaoBalance-v3").unwrapped.observation_names
     target = [names.index("com_target_x"), names.index("com_target_y")]
@@ -815,11 +825,15 @@ def test_naobalance_v2_is_v3_without_stepping_and_differs_only_after_a_step():
     rest = [k for k in range(len(names)) if k not in target]
     lifted = next(k for k, (o, _) in enumerate(new) if min(o[flags]) < 0.5)
     landed = next(k for k in range(lifted, len(new)) if min(new[k][0][flags]) > 0.5)
-    first = next(k for k, ((a, _), (b, _)) in enumerate(zip(new, old)) if a.tobytes() != b.tobytes())
-    assert lifted < first, (lifted, first)
-    assert first <= landed + 1, (landed, first)
-    assert all(a[rest].tobytes() == b[rest].tobytes() and ra == rb for (a, ra), (b, rb) in zip(new, old))
-    # At rest, relative to the new soles' midpoint: v3's target is over the new support (the law's settle
-    # goal), v2's the first, the 4 cm backward step away.
-    near, far = np.linalg.norm(new[-1][0][target]), np.linalg.norm(old[-1][0][target])
-    assert near < 0.025 < 0.04 < far, (near, far)
+    # The observed target: the same motion, the target entries differ from the touchdown on.
+    first = next(k for k, ((a, _), (b, _)) in enumerate(zip(new, stale)) if a.tobytes() != b.tobytes())
+    assert lifted < first <= landed + 1, (lifted, first, landed)
+    assert all(a[rest].tobytes() == b[rest].tobytes() and ra == rb for (a, ra), (b, rb) in zip(new, stale))
+    near, far = np.linalg.norm(new[-1][0][target]), np.linalg.norm(stale[-1][0][target])
+    assert near < 0.025 < 0.04 < far, (near, far)  # relative to the new soles' midpoint
+    # The recentre: the same until the settle after the touchdown is over (0.8 s), then at rest the COG
+    # on its target, where without it the robot stands centimetres off.
+    first = next(k for k, ((a, _), (b, _)) in enumerate(zip(new, anchored)) if a.tobytes() != b.tobytes())
+    assert first >= landed + 80, (landed, first)
+    gap = lambda run: np.linalg.norm(run[-1][0][target] - run[-1][0][com])
+    assert gap(new) < 2e-3 and gap(anchored) > 0.015, (gap(new), gap(anchored))

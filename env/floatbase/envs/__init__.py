@@ -4,9 +4,11 @@
 - ``floatbase/NaoOneLeg-v3``: the balance task's sequence (COG shift, lift, one-foot balance), with
   smaller random pushes; the lifted sole must be off the ground from half-way through the lift;
 - ``floatbase/NaoOneLeg-v2``: the same with the lifted sole checked from the one-foot balance on only
-  (``lift_clear_after=1``), kept for the checkpoints trained on it;
-- ``floatbase/NaoBalance-v2``: the same, but with ``stepping=True`` its observed COG target stays the
-  episode's first after a step (``observe_step_target=False``), kept for the checkpoints trained on it;
+  (``lift_clear_after=1``) and, with ``stepping=True``, no recentre at rest after a step
+  (``step_recentre=False``), kept for the checkpoints trained on it;
+- ``floatbase/NaoBalance-v2``: the same, but with ``stepping=True`` the law stays anchored where it
+  touched down (``step_recentre=False``) and the observed COG target stays the episode's first after a
+  step (``observe_step_target=False``), kept for the checkpoints trained on it;
 - ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: ``NaoBalance-v2`` and ``NaoOneLeg-v2`` on the
   previous robot, whose two hip yaw-pitch joints are independent (26 actuators; the v2 NAO has one motor
   for both, 25).
@@ -28,14 +30,15 @@ from .vector import NaoVectorEnv
 
 ENV_IDS = ("floatbase/NaoBalance-v3", "floatbase/NaoOneLeg-v3")
 # Earlier versions whose results the current code reproduces, kept live (CHANGELOG.md), each with the
-# keywords that make it: NaoBalance-v2 observes the episode's first COG target after a step of
-# `stepping=True` (without stepping it is -v3, the shipped two-feet checkpoints but the stepping ones were
-# trained on it); NaoOneLeg-v2 checks the lifted sole from the one-foot balance on only; -v1 is -v2 with
-# the two hip yaw-pitch joints independent (26 actuators).
-_LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False, "observe_step_target": False},
-                  "floatbase/NaoBalance-v2": {"observe_step_target": False},
-                  "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0},
-                  "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0}}
+# keywords that make it: with `stepping=True`, -v2 neither recentres the law at rest after a step nor
+# observes the COG target a step moved to (NaoBalance-v2 without stepping is -v3: the shipped two-feet
+# checkpoints but the stepping ones were trained on it); NaoOneLeg-v2 checks the lifted sole from the
+# one-foot balance on only; -v1 is -v2 with the two hip yaw-pitch joints independent (26 actuators).
+_V2_STEPPING = {"step_recentre": False}
+_LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False, "observe_step_target": False, **_V2_STEPPING},
+                  "floatbase/NaoBalance-v2": {"observe_step_target": False, **_V2_STEPPING},
+                  "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0, **_V2_STEPPING},
+                  "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0, **_V2_STEPPING}}
 LEGACY_IDS = tuple(_LEGACY_KWARGS)
 
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]

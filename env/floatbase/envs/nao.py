@@ -100,7 +100,11 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       soles are down, after which the task starts over from where the feet are); ``observe_step_target``
       (True; the balance task's, the one-leg task takes only the default: with ``stepping=True`` the
       observed COG target is the stepping law's standing target, which a step moves to the new support's
-      centre; False as ``NaoBalance-v2``: the episode's first throughout);
+      centre; False as ``NaoBalance-v2``: the episode's first throughout); ``step_recentre`` (True; with
+      ``stepping=True``, at rest after a step the law re-anchors its IK where the soles now lie, brings the
+      COG to the new support's centre at the standing height and restarts with a fresh budget of steps;
+      False as the ``-v2`` envs: the IK stays anchored at the touchdown, the robot standing 2-3 cm off that
+      centre, and the episode has one budget of three steps);
       ``pose_feedforward`` (False; True, ``base="pose"`` only: the targets carry the plan's feed-forward,
       its inverse dynamics at its own state through the drive model, so the capped drives hold the pose
       rather than sag under the weight; still no feedback from the measured state);

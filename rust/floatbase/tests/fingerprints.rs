@@ -76,15 +76,20 @@ fn print_fingerprints() {
         }
         c.pushes.impulse = (2.5, 3.5);
         c.pushes.interval = (0.5, 1.0);
-        let a = env_episode(c, 4, false);
+        let a = env_episode(c.clone(), 4, false);
         lines.push(format!("env balance stepping {drive:?} seed 4: {a:016x}"));
+        // As NaoBalance-v2 (the observed COG target the first, no recentre at rest): its lines before v3.
+        let a = env_episode(EnvConfig { observe_step_target: false, step_recentre: false, ..c }, 4, false);
+        lines.push(format!("env balance stepping v2 {drive:?} seed 4: {a:016x}"));
     }
     // NaoOneLeg with the stepping base, pushed hard in its pause and shift.
     let mut c = EnvConfig { stepping: true, ..EnvConfig::one_leg() };
     c.pushes.impulse = (2.0, 3.0);
     c.pushes.interval = (0.3, 0.6);
-    let a = env_episode(c, 4, false);
+    let a = env_episode(c.clone(), 4, false);
     lines.push(format!("env one_leg stepping seed 4: {a:016x}"));
+    let a = env_episode(EnvConfig { step_recentre: false, ..c }, 4, false);
+    lines.push(format!("env one_leg stepping v2 seed 4: {a:016x}"));
     // Balance task run (both sides, and the left only).
     for sides in [vec![Side::Left, Side::Right], vec![Side::Left]] {
         let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();
@@ -120,6 +125,11 @@ fn print_fingerprints() {
             h.s(&format!("{out:?}"));
             lines.push(format!("run_push {j} {deg} stepping {}: {:016x} survived {} steps {}", stepping.is_some(), h.0, out.survived, out.steps.len()));
         }
+        // Without the recentre at rest (as before it).
+        let out = tasks::run_push(&o, g, &trial, Some(SteppingParams { recentre: false, ..Default::default() }), true).unwrap();
+        let mut h = H::new();
+        h.s(&format!("{out:?}"));
+        lines.push(format!("run_push {j} {deg} stepping no-recentre: {:016x} survived {} steps {}", h.0, out.survived, out.steps.len()));
     }
     let best = tasks::largest_survived_impulse_with(&o, g, Stance::DoubleSupport, 2.0, 4.0, 0.1, true).unwrap();
     lines.push(format!("largest_survived_impulse_with stepping 2 rad: {best}"));

@@ -72,6 +72,23 @@ fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
     }
 }
 
+/// After the 2.5 N·s backward push's step, at rest: the COG over the new soles' centre (the settle goal)
+/// at the standing height (before the push, the standing pose's COG is 1 cm behind the soles' centre). The IK anchored at the touchdown
+/// held the soles where they were then (the stance sole on an edge) and the robot stood 2.5 cm off the
+/// goal and 1 cm low; the law re-anchors it at rest and moves the COG to the goal (`SteppingLaw::recentre`).
+#[test]
+fn after_a_step_at_rest_the_cog_stands_over_the_new_soles_at_the_standing_height() {
+    let out = stepping(&trial(180.0, 2.5), true);
+    assert!(out.survived);
+    assert_eq!(out.steps.len(), 1, "steps {:?}", out.steps);
+    let (first, last) = (&out.log[0], out.log.last().unwrap());
+    let c1 = (last.soles[0] + last.soles[1]) * 0.5;
+    assert!((last.soles[1] - first.soles[1]).norm() > 0.03, "a step: {:?} {:?}", first.soles, last.soles);
+    let off = (last.com.xy() - c1).norm();
+    assert!(off < 1e-3, "at rest the COG is {off} m off the soles' centre");
+    assert!((last.com.z - first.com.z).abs() < 1e-3, "height {} vs {}", last.com.z, first.com.z);
+}
+
 /// Met with the two hip yaw-pitch joints independent (the -v1 robot); with the NAO's one motor the 3.2 N·s
 /// forward push falls after three steps of the left foot: each counts as down at 60 % of its swing, the sole
 /// centre at x = 4.5 and 7.2 cm (from 1.9 cm; targets 15–19 cm) and tilted by 0.32 and 0.27 rad, the swing

@@ -152,6 +152,11 @@ pub struct SteppingParams {
     /// fraction of the trunk's tilt from upright is removed from the anchor (0: the measured trunk), so
     /// the joint PD keeps pulling the trunk upright as the standing law does.
     pub anchor_level: f64,
+    /// At rest after a step's settle, the plan re-anchors the IK where the soles now lie and moves the COG
+    /// to the settle goal at the standing height ([`SteppingLaw::recentre`]), then restarts the law (a
+    /// fresh budget of steps). False: the IK stays anchored at the touchdown, the budget is the episode's
+    /// (`NaoBalance-v2`, `NaoOneLeg-v2`).
+    pub recentre: bool,
 }
 
 impl Default for SteppingParams {
@@ -185,6 +190,7 @@ impl Default for SteppingParams {
             cop_torque_fraction: 0.0,
             alternate: false,
             anchor_level: 0.0,
+            recentre: true,
         }
     }
 }
@@ -232,7 +238,8 @@ pub struct StepRecord {
 enum Mode {
     Stand,
     Swing { swing: usize, start: f64, from: Vec3, to: Vec3, rot: Mat3, c0: Vec2, cd0: Vec2, p: Vec2 },
-    Settle { start: f64, c0: Vec2, cd0: Vec2, goal: Vec2, z0: f64, zd0: f64 },
+    /// `recentred`: the second settle, after [`SteppingLaw::recentre`] (the controller's own gains).
+    Settle { start: f64, c0: Vec2, cd0: Vec2, goal: Vec2, z0: f64, zd0: f64, recentred: bool },
 }
 
 /// The stepping state machine: each tick it reads the measured state, may re-anchor the controller's IK,
@@ -349,6 +356,39 @@ impl SteppingLaw {
             }
             _ => false,
         }
+    }
+
+    /// Whether the last settle (the touchdown's, or the one [`SteppingLaw::recentre`] started) is the
+    /// second.
+    pub fn recentred(&self) -> bool {
+        matches!(self.mode, Mode::Settle { recentred: true, .. })
+    }
+
+    /// At rest after a step's settle: the IK re-anchored at the measured `q` and the COG moved, over
+    /// `settle_time` with the controller's own gains, from where it is to the settle goal at the standing
+    /// height. The IK anchored at the touchdown holds the soles where they were at that instant (the stance
+    /// sole part-way up on an edge, rocked by the swing), so joints that track it stand the real robot,
+    /// its soles flat, with its COG off the goal and low (2.5 cm and 1 cm after a 2.45 N·s backward step);
+    /// anchored at rest the IK's soles are where the real ones lie.
+    /// The goal is set again from where the soles now lie (a sole that was on an edge at the touchdown
+    /// has come down flat since, and the landed one may have slid).
+    pub fn recentre(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], ctrl: &mut BalanceController) {
+        let (c, cd, xi) = self.measure(model, q, v);
+        let poses = self.sole_poses(model, q);
+        let goal = self.settle_goal(&poses, &xi);
+        self.reanchor(ctrl, q);
+        self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal, z0: c.z, zd0: cd.z, recentred: true };
+        self.stand_com = Vec3::new(goal.x, goal.y, self.com_height);
+    }
+
+    /// Where the COG settles on the soles at `poses` with the capture point at `xi`: the polygon's centre,
+    /// or (`settle_blend` < 1) part way there from the capture point (kept 2 cm inside the soles), where
+    /// the COG comes to rest with no further push on the ground.
+    fn settle_goal(&self, poses: &[SE3; 2], xi: &Vec2) -> Vec2 {
+        let centre = (self.sole_centre(&poses[0]) + self.sole_centre(&poses[1])) * 0.5;
+        let inner = convex_hull(&[self.footprint(&poses[0], 0.02), self.footprint(&poses[1], 0.02)].concat());
+        let rest = nearest_point(&inner, xi);
+        rest + (centre - rest) * self.params.settle_blend
     }
 
     /// Back to standing at the last step's settle target with a fresh budget of `max_steps` (the records
@@ -554,14 +594,8 @@ impl SteppingLaw {
                     rec.landed_tilt = Some(tilt(&poses[swing].rot));
                 }
                 self.reanchor(ctrl, q);
-                let centres = [self.sole_centre(&poses[0]), self.sole_centre(&poses[1])];
-                let centre = (centres[0] + centres[1]) * 0.5;
-                // Settle toward the polygon's centre, or (settle_blend < 1) part way from where the capture
-                // point is (the COG comes to rest there with no further push on the ground).
-                let inner = convex_hull(&[self.footprint(&poses[0], 0.02), self.footprint(&poses[1], 0.02)].concat());
-                let rest = nearest_point(&inner, &xi);
-                let goal = rest + (centre - rest) * p.settle_blend;
-                self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal, z0: c.z, zd0: cd.z };
+                let goal = self.settle_goal(&poses, &xi);
+                self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal, z0: c.z, zd0: cd.z, recentred: false };
                 self.stand_com = Vec3::new(goal.x, goal.y, self.com_height);
             }
         }
@@ -596,12 +630,12 @@ impl SteppingLaw {
         let mut flags = [true, true];
         match self.mode {
             Mode::Stand => self.soften_when_rocking(t, &poses, ctrl),
-            Mode::Settle { start, c0, cd0, goal, z0, zd0 } => {
+            Mode::Settle { start, c0, cd0, goal, z0, zd0, recentred } => {
                 // A softer joint PD right after touchdown (bandwidth scaled by `settle_gain_scale`, back
                 // to the controller's own over the settle time): the stiff PD fighting the landing's
                 // velocity errors asks for more moment than the soles can take and rolls them.
                 let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
-                let w = ((t - start) / p.settle_time).clamp(0.0, 1.0);
+                let w = if recentred { 1.0 } else { ((t - start) / p.settle_time).clamp(0.0, 1.0) };
                 let f = p.settle_gain_scale + (1.0 - p.settle_gain_scale) * w;
                 ctrl.gains.kp = kp * f * f;
                 ctrl.gains.kd = kd * f;

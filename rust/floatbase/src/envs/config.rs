@@ -173,6 +173,12 @@ pub struct EnvConfig {
     /// throughout, stale after a step (`NaoBalance-v2`). The one-leg task always observes its plan's
     /// target (its restarts after a step included) and takes only the default, true.
     pub observe_step_target: bool,
+    /// With `stepping`, at rest after a step the law re-anchors its IK where the soles now lie, brings the
+    /// COG to the settle goal at the standing height and restarts with a fresh budget of steps
+    /// (`SteppingParams::recentre`; the `-v3` envs); false: the IK stays anchored at the touchdown, the
+    /// robot standing off the goal, and the episode has one budget of steps (`NaoBalance-v2`,
+    /// `NaoOneLeg-v2`).
+    pub step_recentre: bool,
 }
 
 /// [`EnvConfig::lift_clear_after`] of `NaoOneLeg-v3`: the lifted sole clear of the ground from half-way
@@ -202,6 +208,7 @@ impl EnvConfig {
             lift_clear_after: LIFT_CLEAR_AFTER,
             residual_phases: all_phases(),
             observe_step_target: true,
+            step_recentre: true,
         }
     }
 
@@ -402,6 +409,10 @@ pub struct EnvKwargs {
     /// takes only the default.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
     pub observe_step_target: Option<bool>,
+    /// True (the default) or False (as `NaoBalance-v2`, `NaoOneLeg-v2`): with `stepping=True`, whether the
+    /// law re-anchors and recentres at rest after a step, with a fresh budget of steps.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::boolean")]
+    pub step_recentre: Option<bool>,
 }
 
 impl EnvKwargs {
@@ -530,6 +541,9 @@ impl EnvConfig {
         if let Some(b) = k.observe_step_target {
             c.observe_step_target = b;
         }
+        if let Some(b) = k.step_recentre {
+            c.step_recentre = b;
+        }
         c.validate().map_err(|message| {
             let first = message.split([' ', '=', ':']).next().unwrap_or("");
             SpecError { keyword: first.to_string(), message }
@@ -581,6 +595,7 @@ impl EnvConfig {
             residual_phases: Some(self.residual_phases.clone()),
             push_probability: Some(p.probability),
             observe_step_target: Some(self.observe_step_target),
+            step_recentre: Some(self.step_recentre),
         }
     }
 }
@@ -737,7 +752,7 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 30);
+        assert_eq!(names.len(), 31);
         assert_eq!(names[0], "task");
         assert_eq!(names[7..9], ["push_bodies", "push_phases"]);
         assert_eq!(names[21], "max_episode_steps");
@@ -749,5 +764,6 @@ mod tests {
         assert_eq!(names[27], "residual_phases");
         assert_eq!(names[28], "push_probability");
         assert_eq!(names[29], "observe_step_target");
+        assert_eq!(names[30], "step_recentre");
     }
 }

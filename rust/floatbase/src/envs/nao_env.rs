@@ -320,7 +320,8 @@ impl NaoEnv {
         let g = self.sim.options().gravity.norm();
         self.stepping = match self.config.stepping && self.config.task == TaskKind::Balance {
             true => {
-                let plan = SteppingPlan::new(&self.nominal, &q, self.com0, g, Some(Default::default())).map_err(|e| e.to_string())?;
+                let params = SteppingParams { recentre: self.config.step_recentre, ..Default::default() };
+                let plan = SteppingPlan::new(&self.nominal, &q, self.com0, g, Some(params)).map_err(|e| e.to_string())?;
                 Some(Box::new(plan))
             }
             false => None,
@@ -329,7 +330,7 @@ impl NaoEnv {
             TaskKind::Balance => None,
             TaskKind::OneLeg => {
                 let params = BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() };
-                let stepping = self.config.stepping.then(SteppingParams::default);
+                let stepping = self.config.stepping.then_some(SteppingParams { recentre: self.config.step_recentre, ..Default::default() });
                 Some(TaskPlan::new(&self.nominal, &q, self.com0, g, params, stepping).map_err(|e| e.to_string())?)
             }
         };

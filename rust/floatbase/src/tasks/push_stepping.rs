@@ -7,6 +7,7 @@ use super::balance_task::Phase;
 use super::closed_loop::{Plan, Residual, Stand};
 use super::push_recovery::{fallen, standing_trial, PushTrial, Stance, StandingTrial};
 use super::support::tilt;
+use super::task_plan::{RESUME_PATIENCE, RESUME_SPEED};
 use crate::control::stepping::{SteppingLaw, SteppingParams, StepRecord, Vec2};
 use crate::spatial::polygon::{polygons_overlap, signed_distance};
 use crate::control::{BalanceController, BalanceGains, BalanceTargets};
@@ -65,6 +66,10 @@ pub struct SteppingPlan {
     model: Model,
     /// The soles' collision shapes (left, right).
     soles: [Option<usize>; 2],
+    /// Whether the last tick found the robot at rest after a step and its recentre, and restarted the law
+    /// (standing, a fresh budget of steps): where the one-leg task starts over (`SteppingParams::recentre`;
+    /// without it the task restarts the law at the first rest itself).
+    pub rested: bool,
 }
 
 impl SteppingPlan {
@@ -72,7 +77,7 @@ impl SteppingPlan {
     pub fn new(model: &Model, q: &[f64], com0: Vec3, g: f64, params: Option<SteppingParams>) -> Result<SteppingPlan, ModelError> {
         let law = SteppingLaw::new(model, q, com0, g, params.unwrap_or_default())?;
         let soles = ["l_sole", "r_sole"].map(|n| model.geometries.iter().position(|g| g.name == n));
-        Ok(SteppingPlan { law, stepping: params.is_some(), stand: Stand { com: com0 }, model: model.clone(), soles })
+        Ok(SteppingPlan { law, stepping: params.is_some(), stand: Stand { com: com0 }, model: model.clone(), soles, rested: false })
     }
 
     /// [`SteppingLaw::standing_tick`] at the simulator's state: another plan stands, the law softens the
@@ -99,6 +104,17 @@ impl Plan for SteppingPlan {
     fn plan(&mut self, t: f64, sim: &Sim, ctrl: &mut BalanceController, out: &mut BalanceTargets) -> (Phase, [bool; 2]) {
         if !self.stepping {
             return self.stand.plan(t, sim, ctrl, out);
+        }
+        self.rested = false;
+        if self.law.params.recentre && self.law.settled(t, RESUME_SPEED, RESUME_PATIENCE) {
+            // At rest after a step (as of the last tick): the IK re-anchored where the soles now lie and
+            // the COG brought to the settle goal; at rest again, standing with a fresh budget of steps.
+            if self.law.recentred() {
+                self.law.restart(ctrl);
+                self.rested = true;
+            } else {
+                self.law.recentre(&self.model, t, sim.q(), sim.v(), ctrl);
+            }
         }
         let fz = self.sole_forces(sim);
         let (targets, flags) = self.law.update(&self.model, t, sim.q(), sim.v(), fz, ctrl);

@@ -118,9 +118,17 @@ impl Plan for TaskPlan {
             self.recovering = true;
         }
         let (phase, flags) = stepping.plan(t, sim, ctrl, out);
-        if stepping.law.settled(t, RESUME_SPEED, RESUME_PATIENCE) {
-            // At rest on both feet: the task starts over from the pose the IK holds (anchored at the landing).
-            stepping.law.restart(ctrl);
+        // At rest on both feet, the law restarted: the task starts over from the pose the IK holds
+        // (re-anchored at rest, the COG at the settle goal: `SteppingLaw::recentre`; without the recentre,
+        // anchored at the landing).
+        let rested = match stepping.law.params.recentre {
+            true => stepping.rested,
+            false => stepping.law.settled(t, RESUME_SPEED, RESUME_PATIENCE),
+        };
+        if rested {
+            if !stepping.law.params.recentre {
+                stepping.law.restart(ctrl);
+            }
             let params = self.task.params.clone();
             self.task = BalanceTask::new(&ctrl.model, &ctrl.ik.q_des, params).expect("the task was built on this model before");
             // The re-anchored pose may hold the arm part raised (a step in the shift): the new shift raises
