@@ -184,6 +184,27 @@ def test_the_completion_measure_runs_and_counts(tmp_path):
     assert json.loads(out.read_text())["seeds"] == 2
 
 
+def test_the_completion_measure_takes_the_envs_random_pushes_when_asked(tmp_path):
+    """With `random_pushes` the episodes get the env's random pushes, drawn from each seed: 4-5 N·s every
+    0.3-0.5 s fell every robot of NaoBalance (the stepping law's too) within 2 s, where with no push (the
+    default) every one stands, and the same seeds fall the same way again; the CLI passes the stepping law
+    and the push ranges through."""
+    from floatbase import completion
+
+    hard = dict(push_impulse=(4.0, 5.0), push_interval=(0.3, 0.5))
+    kw = dict(env_id="floatbase/NaoBalance-v3", seeds=3, seconds=2.0, num_threads=1, stepping=True, **hard)
+    assert completion.completion(**kw)["rate"] == 1.0
+    pushed = completion.completion(random_pushes=True, **kw)
+    assert pushed["rate"] == 0.0 and {f["failure"] for f in pushed["falls"]} == {"fallen"}, pushed["falls"]
+    assert completion.completion(random_pushes=True, **kw)["falls"] == pushed["falls"], "the same seeds, the same falls"
+    out = tmp_path / "p.json"
+    completion.main(["--env", "floatbase/NaoBalance-v3", "--stepping", "--random-pushes", "--push-impulse", "4", "5",
+                     "--push-interval", "0.3", "0.5", "--seeds", "2", "--seconds", "2", "--threads", "1", "--json", str(out)])
+    saved = json.loads(out.read_text())
+    assert saved["stepping"] is True and saved["random_pushes"] is True and saved["push_impulse"] == [4.0, 5.0]
+    assert saved["rate"] == 0.0
+
+
 @pytest.mark.parametrize("strength", [0.9, 1.05, 1.1])
 def test_the_one_leg_task_survives_motors_weaker_or_stronger_than_the_model(strength):
     """The failure the margins fixed: with everything else nominal, a motor strength of 1.05 used to fell

@@ -767,14 +767,15 @@ def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was
     assert v2[:len(v3) - 1] == v3[:-1], "the same episode until v3 ends it"
 
 
-def test_naobalance_v3_after_a_step_recentres_and_observes_the_new_target_and_v2_stays_as_it_was():
+def test_naobalance_v3_after_a_step_recentres_and_observes_the_new_target_and_v2_is_v3_with_both_off():
     """NaoBalance-v3 (CHANGELOG.md), with `stepping=True`, after a 2.45 N·s backward push that makes the law
     step (nominal robot, residual 0): at rest the law re-anchors its IK where the soles now lie and brings
     the COG to the new support's centre (`step_recentre`), and the observed COG target is that centre
     (`observe_step_target`). Without the recentre the motion is the same until well after the touchdown,
     and the robot stays standing off its target; without the observed target the two COG-target entries
-    alone differ, from the touchdown on, the old target a step away. v2 is v3 with both off, bit for bit,
-    and without stepping v3 itself. The keywords are checked."""
+    alone differ, from the touchdown on, the old target a step away. The v2 registration is v3 with both
+    off, bit for bit, and without stepping v3 itself (that v3 with both off is the previous code's law is
+    the fingerprints' `v2` lines, `rust/floatbase/tests/fingerprints.rs`). The keywords are checked."""
     import warnings
 
     config = gym.make("floatbase/NaoBalance-v3").unwrapped.config

@@ -100,7 +100,7 @@ SNAPSHOT = {n: v for s in SUITES.values() for n, v in s.get("snapshots", {}).ite
 SUITE_OF = {n: name for name, s in SUITES.items() for n in (s["analytic"][0], *s["learned"], *s.get("snapshots", {}))}
 LAWS = frozenset(s["analytic"][0] for s in SUITES.values())  # the analytic laws: no seeds, no gain
 #: The env keywords that make a policy's base (its "law" in `evaluate`: the same base with residual 0).
-LAW_KEYWORDS = ("drive", "base", "residual", "stepping", "pose_feedforward")
+LAW_KEYWORDS = ("drive", "base", "residual", "stepping", "step_recentre", "pose_feedforward")
 
 
 def law_kwargs(env_kwargs: dict) -> dict:

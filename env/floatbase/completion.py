@@ -1,6 +1,8 @@
 """``python -m floatbase.completion``: how many default-randomised robots the analytic law alone carries
 through the one-leg task (``NaoOneLeg``'s COG shift, lift and one-foot balance) with no push and zero
-residual, and why the others fall.
+residual, and why the others fall; or, with ``--random-pushes``, through an episode of the env's random
+pushes (``--push-impulse``, ``--push-interval``; ``--stepping`` for the capture-point stepping law, e.g.
+``--env floatbase/NaoBalance-v3 --stepping --random-pushes --push-impulse 1 3 --seconds 10``).
 
 Each seed is one robot of the env's default domain randomisation (link masses, COMs, friction, motor
 strength, latency) and sensor noise; the episode runs ``--seconds`` of simulated time (default 8 s: the
@@ -22,9 +24,10 @@ import floatbase  # noqa: F401  (registers the environments)
 
 
 def completion(env_id: str = "floatbase/NaoOneLeg-v3", seeds: int = 200, start: int = 10_000, seconds: float = 8.0,
-               batch: int = 64, num_threads: int | None = None, **kwargs) -> dict:
-    """Runs `seeds` robots (seeds start, start + 1, ...) with the analytic law alone; returns the rate,
-    the falls (seed, phase, time) and the wall time."""
+               batch: int = 64, num_threads: int | None = None, random_pushes: bool = False, **kwargs) -> dict:
+    """Runs `seeds` robots (seeds start, start + 1, ...) with the analytic law alone, with no push or
+    (`random_pushes`) the env's random pushes drawn from each seed; returns the rate, the falls (seed,
+    phase, time) and the wall time."""
     probe = gym.make(env_id, **kwargs)
     hz = probe.unwrapped.config["control_hz"]
     probe.close()
@@ -37,7 +40,7 @@ def completion(env_id: str = "floatbase/NaoOneLeg-v3", seeds: int = 200, start: 
     for first in range(0, seeds, venv.num_envs):
         ids = list(range(first, min(first + venv.num_envs, seeds)))
         for i in range(venv.num_envs):
-            core.reset_one(i, seed=start + ids[i] if i < len(ids) else 0, pushes=[])
+            core.reset_one(i, seed=start + ids[i] if i < len(ids) else 0, pushes=None if random_pushes else [])
         live = np.zeros(venv.num_envs, bool)
         live[:len(ids)] = True
         zero = np.zeros((venv.num_envs, dim), np.float32)
@@ -51,7 +54,7 @@ def completion(env_id: str = "floatbase/NaoOneLeg-v3", seeds: int = 200, start: 
                 elif trunc[i]:
                     live[i] = False
     venv.close()
-    return {"env_id": env_id, **kwargs, "seeds": seeds, "start": start, "seconds": seconds, "completed": seeds - len(falls),
+    return {"env_id": env_id, **kwargs, "random_pushes": random_pushes, "seeds": seeds, "start": start, "seconds": seconds, "completed": seeds - len(falls),
             "rate": (seeds - len(falls)) / seeds, "falls": falls, "wall_s": round(time.perf_counter() - t0, 1)}
 
 
@@ -65,11 +68,22 @@ def main(argv=None) -> None:
     p.add_argument("--json", default=None, help="save the figures here")
     p.add_argument("--drive", choices=("torque", "position"), default="torque",
                    help="the env's drives (default torque; position: the NAO's targets with the law at 100 Hz)")
+    p.add_argument("--stepping", action="store_true", help="the law with its capture-point stepping (stepping=True)")
+    p.add_argument("--random-pushes", action="store_true", help="the env's random pushes (default: no push)")
+    p.add_argument("--push-impulse", type=float, nargs=2, metavar=("LO", "HI"), default=None,
+                   help="the random pushes' impulse range, N·s (default: the env's)")
+    p.add_argument("--push-interval", type=float, nargs=2, metavar=("LO", "HI"), default=None,
+                   help="the random pushes' interval range, s (default: the env's)")
     a = p.parse_args(argv)
-    r = completion(a.env, a.seeds, a.start, a.seconds, num_threads=a.threads, drive=a.drive)
-    print(f"{a.env} (drive={a.drive}): {r['completed']} of {r['seeds']} default-randomised robots complete {a.seconds:g} s with "
-          f"the analytic law alone and no push ({100 * r['rate']:.1f} %; seeds {a.start}-{a.start + a.seeds - 1}; "
-          f"{r['wall_s']:.0f} s)")
+    kwargs = {"drive": a.drive, **({"stepping": True} if a.stepping else {})}
+    for key, value in (("push_impulse", a.push_impulse), ("push_interval", a.push_interval)):
+        if value is not None:
+            kwargs[key] = tuple(value)
+    r = completion(a.env, a.seeds, a.start, a.seconds, num_threads=a.threads, random_pushes=a.random_pushes, **kwargs)
+    pushes = "random pushes" + "".join(f", {k} {v}" for k, v in kwargs.items() if k.startswith("push_")) if a.random_pushes else "no push"
+    print(f"{a.env} ({', '.join(f'{k}={v}' for k, v in kwargs.items() if not k.startswith('push_'))}): {r['completed']} of "
+          f"{r['seeds']} default-randomised robots complete {a.seconds:g} s with the analytic law alone and {pushes} "
+          f"({100 * r['rate']:.1f} %; seeds {a.start}-{a.start + a.seeds - 1}; {r['wall_s']:.0f} s)")
     r["falls"].sort(key=lambda f: f["seed"])
     by_phase = collections.Counter(f["phase"] for f in r["falls"])
     if r["falls"]:

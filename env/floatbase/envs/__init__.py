@@ -6,7 +6,7 @@
 - ``floatbase/NaoOneLeg-v2``: the same with the lifted sole checked from the one-foot balance on only
   (``lift_clear_after=1``) and, with ``stepping=True``, no recentre at rest after a step
   (``step_recentre=False``), kept for the checkpoints trained on it;
-- ``floatbase/NaoBalance-v2``: the same, but with ``stepping=True`` the law stays anchored where it
+- ``floatbase/NaoBalance-v2``: ``NaoBalance-v3``, but with ``stepping=True`` the law stays anchored where it
   touched down (``step_recentre=False``) and the observed COG target stays the episode's first after a
   step (``observe_step_target=False``), kept for the checkpoints trained on it;
 - ``floatbase/NaoBalance-v1``, ``floatbase/NaoOneLeg-v1``: ``NaoBalance-v2`` and ``NaoOneLeg-v2`` on the

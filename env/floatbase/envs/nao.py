@@ -104,7 +104,7 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       ``stepping=True``, at rest after a step the law re-anchors its IK where the soles now lie, brings the
       COG to the new support's centre at the standing height and restarts with a fresh budget of steps;
       False as the ``-v2`` envs: the IK stays anchored at the touchdown, the robot standing 2-3 cm off that
-      centre, and the episode has one budget of three steps);
+      centre, and in ``NaoBalance-v2`` the episode has one budget of three steps);
       ``pose_feedforward`` (False; True, ``base="pose"`` only: the targets carry the plan's feed-forward,
       its inverse dynamics at its own state through the drive model, so the capped drives hold the pose
       rather than sag under the weight; still no feedback from the measured state);

@@ -26,7 +26,7 @@ from .vector import NaoVectorEnv
 
 
 class SB3VecEnv(_SB3VecEnv):
-    """``SB3VecEnv(env="floatbase/NaoBalance-v1", num_envs=1, *, num_threads=None, **kwargs)``.
+    """``SB3VecEnv(env="floatbase/NaoBalance-v3", num_envs=1, *, num_threads=None, **kwargs)``.
 
     ``env`` is a registered id (made with ``gym.make_vec(..., vectorization_mode="vector_entry_point")``
     and the keyword arguments) or an existing :class:`NaoVectorEnv`. ``seed(s)`` seeds sub-environment
@@ -34,7 +34,7 @@ class SB3VecEnv(_SB3VecEnv):
     the next episodes started by ``reset()``.
     """
 
-    def __init__(self, env: str | NaoVectorEnv = "floatbase/NaoBalance-v1", num_envs: int = 1, *,
+    def __init__(self, env: str | NaoVectorEnv = "floatbase/NaoBalance-v3", num_envs: int = 1, *,
                  num_threads: int | None = None, **kwargs: Any):
         if isinstance(env, NaoVectorEnv):
             if kwargs:

@@ -40,6 +40,7 @@ fn params(s: &str) -> SteppingParams {
             "cop_torque_fraction" => p.cop_torque_fraction = x,
             "alternate" => p.alternate = x != 0.0,
             "anchor_level" => p.anchor_level = x,
+            "recentre" => p.recentre = x != 0.0,
             _ => panic!("unknown parameter {k}"),
         }
     }

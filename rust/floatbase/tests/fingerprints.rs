@@ -89,7 +89,7 @@ fn print_fingerprints() {
     let a = env_episode(c.clone(), 4, false);
     lines.push(format!("env one_leg stepping seed 4: {a:016x}"));
     let a = env_episode(EnvConfig { step_recentre: false, ..c }, 4, false);
-    lines.push(format!("env one_leg stepping v2 seed 4: {a:016x}"));
+    lines.push(format!("env one_leg stepping no-recentre seed 4: {a:016x}"));
     // Balance task run (both sides, and the left only).
     for sides in [vec![Side::Left, Side::Right], vec![Side::Left]] {
         let mut sim = Sim::new(nao(), SimOptions::default()).unwrap();

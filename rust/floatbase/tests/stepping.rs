@@ -54,9 +54,9 @@ fn the_landing_holds_without_slip() {
     assert!(out.landing_slip < 1e-3, "slip {} m", out.landing_slip);
 }
 
-/// The 2.5 N·s backward push: one step, then at rest (base speed 0.0 cm/s 2 s after the touchdown; it
-/// was 2.1 cm/s while the swing sole was aimed at the height of the rocking sole frame it left from, 3 cm
-/// above the ground at this step's start).
+/// The 2.5 N·s backward push: one step, then at rest (base speed 0.06 cm/s 2 s after the touchdown, with
+/// the recentre at rest, 0.0 without; it was 2.1 cm/s while the swing sole was aimed at the height of the
+/// rocking sole frame it left from, 3 cm above the ground at this step's start).
 #[test]
 fn after_a_step_the_robot_comes_to_rest_within_2_s_and_the_feet_stay_apart() {
     let out = stepping(&trial(180.0, 2.5), true);

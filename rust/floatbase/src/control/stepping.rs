@@ -154,8 +154,9 @@ pub struct SteppingParams {
     pub anchor_level: f64,
     /// At rest after a step's settle, the plan re-anchors the IK where the soles now lie and moves the COG
     /// to the settle goal at the standing height ([`SteppingLaw::recentre`]), then restarts the law (a
-    /// fresh budget of steps). False: the IK stays anchored at the touchdown, the budget is the episode's
-    /// (`NaoBalance-v2`, `NaoOneLeg-v2`).
+    /// fresh budget of steps). False: the IK stays anchored at the touchdown (`NaoBalance-v2`,
+    /// `NaoOneLeg-v2`; in `NaoBalance-v2` the budget is the episode's, the one-leg task restarts the law
+    /// at the first rest).
     pub recentre: bool,
 }
 
@@ -634,9 +635,10 @@ impl SteppingLaw {
                 // A softer joint PD right after touchdown (bandwidth scaled by `settle_gain_scale`, back
                 // to the controller's own over the settle time): the stiff PD fighting the landing's
                 // velocity errors asks for more moment than the soles can take and rolls them.
+                // After the recentre, the controller's own.
                 let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
-                let w = if recentred { 1.0 } else { ((t - start) / p.settle_time).clamp(0.0, 1.0) };
-                let f = p.settle_gain_scale + (1.0 - p.settle_gain_scale) * w;
+                let w = ((t - start) / p.settle_time).clamp(0.0, 1.0);
+                let f = if recentred { 1.0 } else { p.settle_gain_scale + (1.0 - p.settle_gain_scale) * w };
                 ctrl.gains.kp = kp * f * f;
                 ctrl.gains.kd = kd * f;
                 for k in 0..2 {

@@ -176,7 +176,7 @@ pub struct EnvConfig {
     /// With `stepping`, at rest after a step the law re-anchors its IK where the soles now lie, brings the
     /// COG to the settle goal at the standing height and restarts with a fresh budget of steps
     /// (`SteppingParams::recentre`; the `-v3` envs); false: the IK stays anchored at the touchdown, the
-    /// robot standing off the goal, and the episode has one budget of steps (`NaoBalance-v2`,
+    /// robot standing off the goal (`NaoBalance-v2`, whose episode has one budget of steps, and
     /// `NaoOneLeg-v2`).
     pub step_recentre: bool,
 }

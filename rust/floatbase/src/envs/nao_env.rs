@@ -1141,9 +1141,10 @@ mod tests {
         let before = unpushed.task.as_ref().unwrap().stance_com(Side::Left);
         let after = plan.task.stance_com(Side::Left);
         assert!(step.swing == 0 && before.x - after.x > 0.03, "{step:?}: {before:?} -> {after:?}");
-        // The task started over once the COG came to rest after the touchdown (its settle time at least),
-        // and reached the balance a whole task-start (pause, shift, lift: 4 s) later.
-        assert!(plan.origin > touchdown + plan.stepping.as_ref().unwrap().law.params.settle_time, "{} {touchdown}", plan.origin);
+        // The task started over once the COG came to rest after the touchdown and again after the law's
+        // recentre (a settle time each at least), and reached the balance a whole task-start (pause, shift,
+        // lift: 4 s) later.
+        assert!(plan.origin >= touchdown + 2.0 * plan.stepping.as_ref().unwrap().law.params.settle_time - 1e-9, "{} {touchdown}", plan.origin);
         let expected = 1000.0 - (plan.origin + 4.0) * 100.0;
         assert!((balance as f64 - expected).abs() <= 1.0, "{balance} control steps in the balance, origin {}", plan.origin);
         // The stance foot of the task is now where the step put it.
@@ -1171,10 +1172,11 @@ mod tests {
     fn balance_stepping_observes_the_cog_target_a_step_moved_to_and_v2_the_first() {
         // NaoBalance on the nominal robot, zero residual, 2.45 N·s backward at 1 s: the stepping law steps a
         // sole back and settles the COG over the new support. Observed (relative to the soles' midpoint):
-        // its COG target is the law's standing target, which the step moved; with observe_step_target=False
-        // (NaoBalance-v2) the episode's first. Both runs are the same bit for bit until the touchdown.
-        let run = |observe_step_target: bool| {
-            let config = EnvConfig { residual_scale: 0.0, stepping: true, observe_step_target, ..nominal(EnvConfig::balance()) };
+        // its COG target is the law's standing target, which the step moved; as NaoBalance-v2
+        // (observe_step_target and step_recentre off) the episode's first. Both runs are the same bit for bit
+        // until the touchdown.
+        let run = |v3: bool| {
+            let config = EnvConfig { residual_scale: 0.0, stepping: true, observe_step_target: v3, step_recentre: v3, ..nominal(EnvConfig::balance()) };
             let mut env = NaoEnv::new(config).unwrap();
             env.reset(Some(0), Some(vec![ScriptedPush { time: 1.0, body: "torso".into(), impulse: [-2.45, 0.0, 0.0], duration: 0.1 }])).unwrap();
             let zero = vec![0.0f32; env.action_dim()];

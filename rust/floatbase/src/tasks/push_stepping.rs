@@ -119,6 +119,8 @@ impl Plan for SteppingPlan {
         let fz = self.sole_forces(sim);
         let (targets, flags) = self.law.update(&self.model, t, sim.q(), sim.v(), fz, ctrl);
         *out = targets;
+        // A step the restarted law took at once is not a rest.
+        self.rested &= self.law.swinging().is_none();
         (Phase::Pause, flags)
     }
 }
