@@ -121,14 +121,15 @@ impl Plan for TaskPlan {
         // At rest on both feet, the law restarted: the task starts over from the pose the IK holds
         // (re-anchored at rest, the COG at the settle goal: `SteppingLaw::recentre`; without the recentre,
         // anchored at the landing).
-        let rested = match stepping.law.params.recentre {
-            true => stepping.rested,
-            false => stepping.law.settled(t, RESUME_SPEED, RESUME_PATIENCE),
+        let rested = if stepping.law.params.recentre {
+            stepping.rested
+        } else if stepping.law.settled(t, RESUME_SPEED, RESUME_PATIENCE) {
+            stepping.law.restart(ctrl);
+            true
+        } else {
+            false
         };
         if rested {
-            if !stepping.law.params.recentre {
-                stepping.law.restart(ctrl);
-            }
             let params = self.task.params.clone();
             self.task = BalanceTask::new(&ctrl.model, &ctrl.ik.q_des, params).expect("the task was built on this model before");
             // The re-anchored pose may hold the arm part raised (a step in the shift): the new shift raises
