@@ -5,7 +5,7 @@
 //! parallel) do not disturb the count.
 
 use floatbase::control::{BalanceController, BalanceGains, BalanceTargets, ContactSet, ControlInputs};
-use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode};
+use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, Randomization, ResidualMode, ScriptedPush};
 use floatbase::sim::Drive;
 use floatbase::model::nao::nao;
 use floatbase::sim::{Sim, SimOptions};
@@ -175,4 +175,73 @@ fn the_env_control_step_does_not_allocate() {
         }
     }
     assert!(failures.is_empty(), "allocations after the first step (step, count): {failures:?}");
+}
+
+/// With the capture-point stepping law: its tick standing, through a step's swing and settle, and at rest
+/// (the recentre, the restart) allocates nothing either. A scripted backward torso push makes the robot
+/// step; the measured episode is the third run of the same seeded one (the first two size the buffers).
+/// Left out are the control steps where a push starts (its record names the body) and where the one-leg
+/// task starts over after a step (a new task plan is built): events, not ticks.
+#[test]
+fn the_stepping_env_control_step_does_not_allocate() {
+    let _guard = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut failures = Vec::new();
+    // Balance: 2.45 N·s backward at 0.5 s (the no-step law's limit backward is 2.34 N·s): a step, its settle,
+    // the recentre at rest and the restart; on the position drives 2.35 N·s: a step, after which this
+    // robot with these actions falls (the swing and the touchdown are measured). One-leg: 2.4 N·s backward
+    // in the pause (0.2 s), where the task starts over after the step.
+    for (task, push_time, impulse, drive, residual, rests) in [
+        ("balance", 0.5, 2.45, Drive::Torque, ResidualMode::Torque, true),
+        ("balance", 0.5, 2.45, Drive::Torque, ResidualMode::Cog, true),
+        ("balance", 0.5, 2.35, Drive::Position, ResidualMode::Target, false),
+        ("one_leg", 0.2, 2.4, Drive::Torque, ResidualMode::Torque, true),
+    ] {
+        let mut config = if task == "balance" { EnvConfig::balance() } else { EnvConfig::one_leg() };
+        config.stepping = true;
+        config.drive = drive;
+        config.residual = residual;
+        config.pushes.interval = (1e6, 1e6);
+        // The nominal robot (a randomised one may fall after the push instead of standing again).
+        let friction = SimOptions::default().friction;
+        config.randomization = Randomization { mass: 0.0, com_offset: 0.0, friction: (friction, friction), motor_strength: (1.0, 1.0), latency: 0 };
+        let label = format!("{task} stepping {drive:?} {residual:?}");
+        let push = ScriptedPush { time: push_time, body: "torso".into(), impulse: [-impulse, 0.0, 0.0], duration: 0.1 };
+        let mut env = NaoEnv::new(config).unwrap();
+        let dim = env.action_dim();
+        let steps = 700; // 7 s: the push, the step, its settle, the recentre at rest and the restart
+        let actions: Vec<Vec<f32>> = (0..steps).map(|k| (0..dim).map(|i| 0.02 * ((0.37 * (i + 1) as f64 * k as f64).sin() as f32)).collect()).collect();
+        let mut counts = Vec::new();
+        let (mut landed, mut rested) = (false, false);
+        for run in 0..3 {
+            env.reset(Some(1), Some(vec![push.clone()])).unwrap();
+            counts.clear();
+            (landed, rested) = (false, false);
+            for (k, a) in actions.iter().enumerate() {
+                let restarts = env.task_plan().map(|t| t.restarts).unwrap_or(0);
+                let (n, out) = allocations(|| env.step(a));
+                let out = out.unwrap();
+                let restarted = env.task_plan().map(|t| t.restarts).unwrap_or(0) != restarts;
+                if k > 0 && out.pushes.is_empty() && !restarted {
+                    counts.push((k + 1, n));
+                }
+                let plan = env.stepping_plan().unwrap();
+                landed |= plan.law.steps.first().is_some_and(|s| s.touchdown_time.is_some());
+                rested |= restarted || (landed && plan.law.steps_since_restart().is_empty());
+                if out.terminated || out.truncated {
+                    eprintln!("{label}: run {run} ended at step {} ({:?})", k + 1, out.failure);
+                    break;
+                }
+            }
+        }
+        // The window must hold a step's swing and touchdown, and (where the robot stands again) the rest
+        // after it.
+        assert!(landed, "{label}: no step landed");
+        assert!(rested || !rests, "{label}: no rest after the step");
+        let total: usize = counts.iter().map(|(_, n)| n).sum();
+        eprintln!("{label}: {total} allocations over {} control steps", counts.len());
+        if total > 0 {
+            failures.push((label, counts.into_iter().filter(|(_, n)| *n > 0).collect::<Vec<_>>()));
+        }
+    }
+    assert!(failures.is_empty(), "allocations (step, count): {failures:?}");
 }

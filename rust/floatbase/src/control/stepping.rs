@@ -21,7 +21,7 @@ use super::{BalanceController, BalanceTargets};
 use crate::algorithms::{com_jacobian, forward_kinematics, update_frame_placements};
 use crate::model::Shape;
 use crate::model::{Data, Model, ModelError};
-use crate::spatial::polygon::{hull_of as convex_hull, nearest_point, signed_distance};
+use crate::spatial::polygon::{nearest_point, signed_distance, SmallPolygon};
 use crate::spatial::{tilt, Mat3, Vec3, SE3};
 use nalgebra::Vector2;
 
@@ -90,6 +90,9 @@ pub fn leveled(q: &[f64], f: f64) -> Vec<f64> {
     out[6] = qn.w;
     out
 }
+
+/// Step records reserved when a law is made (more allocate as the steps are taken).
+const STEP_RECORDS: usize = 64;
 
 /// Settings of the stepping law (lengths in m, times in s).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -298,7 +301,9 @@ impl SteppingLaw {
             ankle_reach,
             mode: Mode::Stand,
             stand_com: com0,
-            steps: Vec::new(),
+            // The records of an episode's steps (a budget of `max_steps` per rest; memory up front, so a
+            // step's record does not allocate in the loop).
+            steps: Vec::with_capacity(STEP_RECORDS),
             first_step: 0,
             data,
             gains: None,
@@ -387,7 +392,8 @@ impl SteppingLaw {
     /// the COG comes to rest with no further push on the ground.
     fn settle_goal(&self, poses: &[SE3; 2], xi: &Vec2) -> Vec2 {
         let centre = (self.sole_centre(&poses[0]) + self.sole_centre(&poses[1])) * 0.5;
-        let inner = convex_hull(&[self.footprint(&poses[0], 0.02), self.footprint(&poses[1], 0.02)].concat());
+        let [a, b] = [self.footprint(&poses[0], 0.02), self.footprint(&poses[1], 0.02)];
+        let inner = SmallPolygon::hull(&[a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3]]);
         let rest = nearest_point(&inner, xi);
         rest + (centre - rest) * self.params.settle_blend
     }
@@ -398,6 +404,12 @@ impl SteppingLaw {
         self.restore_gains(ctrl);
         self.mode = Mode::Stand;
         self.first_step = self.steps.len();
+    }
+
+    /// The steps taken since the last [`SteppingLaw::restart`] (all of them before the first): those that
+    /// count against `max_steps`.
+    pub fn steps_since_restart(&self) -> &[StepRecord] {
+        &self.steps[self.first_step..]
     }
 
     /// Whether a step is in its swing.
@@ -414,21 +426,18 @@ impl SteppingLaw {
     }
 
     /// The footprint (4 corners, CCW) of a sole at pose `m`, shrunk by `shrink`.
-    pub fn footprint(&self, m: &SE3, shrink: f64) -> Vec<Vec2> {
+    pub fn footprint(&self, m: &SE3, shrink: f64) -> [Vec2; 4] {
         let (hx, hy) = (self.half.x - shrink, self.half.y - shrink);
-        [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
-            .iter()
-            .map(|&(x, y)| {
-                let w = m.act_point(&(self.box_offset + Vec3::new(x, y, 0.0)));
-                Vec2::new(w.x, w.y)
-            })
-            .collect()
+        [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)].map(|(x, y)| {
+            let w = m.act_point(&(self.box_offset + Vec3::new(x, y, 0.0)));
+            Vec2::new(w.x, w.y)
+        })
     }
 
     /// Where the stance sole at pose `m` can hold its centre of pressure: its footprint shrunk by
     /// `cop_margin` and (with `cop_torque_fraction > 0`) cut to the ankle's reach about the sole frame's
     /// origin (CCW corners).
-    pub fn stance_region(&self, m: &SE3) -> Vec<Vec2> {
+    pub fn stance_region(&self, m: &SE3) -> [Vec2; 4] {
         let c = self.params.cop_margin;
         let (mut x0, mut x1) = (self.box_offset.x - self.half.x + c, self.box_offset.x + self.half.x - c);
         let (mut y0, mut y1) = (self.box_offset.y - self.half.y + c, self.box_offset.y + self.half.y - c);
@@ -438,13 +447,10 @@ impl SteppingLaw {
             (x0, x1) = (x0.max(-r.x).min(0.0), x1.min(r.x).max(0.0));
             (y0, y1) = (y0.max(-r.y).min(0.0), y1.min(r.y).max(0.0));
         }
-        [(x1, y1), (x0, y1), (x0, y0), (x1, y0)]
-            .iter()
-            .map(|&(x, y)| {
-                let w = m.act_point(&Vec3::new(x, y, 0.0));
-                Vec2::new(w.x, w.y)
-            })
-            .collect()
+        [(x1, y1), (x0, y1), (x0, y0), (x1, y0)].map(|(x, y)| {
+            let w = m.act_point(&Vec3::new(x, y, 0.0));
+            Vec2::new(w.x, w.y)
+        })
     }
 
     /// Re-anchors the controller's IK at the measured `q` (its trunk tilt reduced by `anchor_level`).
@@ -488,14 +494,16 @@ impl SteppingLaw {
     }
 
     /// The support polygon of the active soles.
-    pub fn support_polygon(&self, poses: &[SE3; 2], active: [bool; 2]) -> Vec<Vec2> {
-        let mut pts = Vec::new();
+    pub fn support_polygon(&self, poses: &[SE3; 2], active: [bool; 2]) -> SmallPolygon {
+        let mut pts = [Vec2::zeros(); 8];
+        let mut n = 0;
         for k in 0..2 {
             if active[k] {
-                pts.extend(self.footprint(&poses[k], 0.0));
+                pts[n..n + 4].copy_from_slice(&self.footprint(&poses[k], 0.0));
+                n += 4;
             }
         }
-        convex_hull(&pts)
+        SmallPolygon::hull(&pts[..n])
     }
 
     /// Plans a step from capture point `xi` with the feet at `poses`: swing foot, stance centre of
@@ -512,7 +520,7 @@ impl SteppingLaw {
             }
         }
         let stance = 1 - swing;
-        let p = nearest_point(&convex_hull(&self.stance_region(&poses[stance])), xi);
+        let p = nearest_point(&SmallPolygon::hull(&self.stance_region(&poses[stance])), xi);
         let (xi_t, target, clamped) = self.landing(swing, xi, &p, &poses[stance], self.params.swing_time);
         (swing, p, xi_t, target, clamped)
     }
@@ -541,7 +549,9 @@ impl SteppingLaw {
     pub fn measure(&mut self, model: &Model, q: &[f64], v: &[f64]) -> (Vec3, Vec3, Vec2) {
         com_jacobian(model, &mut self.data, q);
         let c = self.data.com;
-        let cd = &self.data.com_jacobian * nalgebra::DVector::from_column_slice(v);
+        // `J_cog v` into a stack buffer, in the sums of nalgebra's product (allocating nothing).
+        let mut cd = [0.0; 3];
+        super::workspace::gemv_into(&mut cd, &self.data.com_jacobian, v);
         let cd = Vec3::new(cd[0], cd[1], cd[2]);
         let xi = capture_point(&c, &cd, self.omega);
         self.com = c;
@@ -572,7 +582,7 @@ impl SteppingLaw {
     /// does, but with the swing foot and landing point given. Call `measure` at this state first.
     pub fn force_step(&mut self, model: &Model, t: f64, q: &[f64], ctrl: &mut BalanceController, swing: usize, target: Vec2) {
         let poses = self.sole_poses(model, q);
-        let cop = nearest_point(&convex_hull(&self.stance_region(&poses[1 - swing])), &self.xi);
+        let cop = nearest_point(&SmallPolygon::hull(&self.stance_region(&poses[1 - swing])), &self.xi);
         let xi_t = predicted_capture_point(&self.xi, &cop, self.omega, self.params.swing_time);
         self.begin_step(t, q, &poses, ctrl, swing, cop, xi_t, target, false);
     }
@@ -581,6 +591,15 @@ impl SteppingLaw {
     /// controller (whose IK is re-anchored when a step starts and at touchdown). Returns the targets and
     /// the contact flags to set before `compute`.
     pub fn update(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController) -> (BalanceTargets, [bool; 2]) {
+        let mut targets = BalanceTargets::default();
+        let flags = self.update_into(model, t, q, v, sole_force, ctrl, &mut targets);
+        (targets, flags)
+    }
+
+    /// [`SteppingLaw::update`] with the targets written into `targets` (every field; its buffers reused,
+    /// so a tick allocates nothing once they have the capacity); returns the contact flags.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update_into(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController, targets: &mut BalanceTargets) -> [bool; 2] {
         let (c, cd, xi) = self.measure(model, q, v);
         let poses = self.sole_poses(model, q);
         let p = &self.params;
@@ -617,7 +636,7 @@ impl SteppingLaw {
                 for k in 0..2 {
                     // Sideways roll of the sole (its z axis toward the world's y).
                     let tilt = poses[k].rot[(1, 2)].abs().min(1.0).asin();
-                    let other = convex_hull(&self.footprint(&poses[1 - k], p.cop_margin));
+                    let other = SmallPolygon::hull(&self.footprint(&poses[1 - k], p.cop_margin));
                     if sole_force[k] < p.unloaded_force && tilt > p.unloaded_tilt && signed_distance(&other, &xi) < 0.0 {
                         let (xi_t, target, clamped) = self.landing(k, &xi, &xi, &poses[1 - k], p.swing_time);
                         self.begin_step(t, q, &poses, ctrl, k, xi, xi_t, target, clamped);
@@ -627,7 +646,10 @@ impl SteppingLaw {
             }
         }
         let p = self.params;
-        let mut targets = BalanceTargets { com: self.stand_com, ..Default::default() };
+        targets.com = self.stand_com;
+        targets.com_vel = Vec3::zeros();
+        targets.joints.clear();
+        targets.frames.clear();
         let mut flags = [true, true];
         match self.mode {
             Mode::Stand => self.soften_when_rocking(t, &poses, ctrl),
@@ -706,7 +728,7 @@ impl SteppingLaw {
                 targets.frames.push(FrameRow { frame: self.soles[swing], position, rotation, velocity, angular_velocity: Vec3::zeros(), gain: p.swing_gain });
             }
         }
-        (targets, flags)
+        flags
     }
 }
 

@@ -223,6 +223,12 @@ impl NaoEnv {
         self.task.as_ref()
     }
 
+    /// The stepping law's plan, where it steps: the balance task's with `stepping` (its own), the one-leg
+    /// task's through its plan; `None` without stepping.
+    pub fn stepping_plan(&self) -> Option<&SteppingPlan> {
+        self.stepping.as_deref().or_else(|| self.task.as_ref().and_then(|t| t.stepping.as_deref()))
+    }
+
     pub fn sim(&self) -> &Sim {
         &self.sim
     }

@@ -16,13 +16,57 @@ pub fn convex_hull(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
 /// [`convex_hull`] of `points` (sorted and deduplicated in place) into `hull`, allocating nothing when
 /// `hull` has the capacity (at most `points.len() + 1` entries are used).
 pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
+    let n = sort_dedup(points);
+    points.truncate(n);
     hull.clear();
-    // Unstable sort (no buffer): points equal under this order are bit-identical, and dedup drops them.
-    points.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    points.dedup();
-    let p = &points[..];
+    monotone_chain(points, hull);
+}
+
+/// Sorts `p` (x, then y; unstable, no buffer: points equal under this order are bit-identical) and moves
+/// its distinct points to the front, keeping the first of equal neighbours (as `Vec::dedup`); returns
+/// their count.
+fn sort_dedup(p: &mut [[f64; 2]]) -> usize {
+    p.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let mut n = 0;
+    for i in 0..p.len() {
+        if n == 0 || p[i] != p[n - 1] {
+            p[n] = p[i];
+            n += 1;
+        }
+    }
+    n
+}
+
+/// The stack Andrew's monotone chain builds the hull on: a `Vec`, or a fixed buffer ([`SmallPolygon`]).
+trait HullStack {
+    fn len(&self) -> usize;
+    fn at(&self, i: usize) -> [f64; 2];
+    fn push(&mut self, x: [f64; 2]);
+    fn pop(&mut self);
+}
+
+impl HullStack for Vec<[f64; 2]> {
+    fn len(&self) -> usize {
+        Vec::len(self)
+    }
+    fn at(&self, i: usize) -> [f64; 2] {
+        self[i]
+    }
+    fn push(&mut self, x: [f64; 2]) {
+        Vec::push(self, x)
+    }
+    fn pop(&mut self) {
+        Vec::pop(self);
+    }
+}
+
+/// The counter-clockwise hull of `p` (sorted, distinct) pushed on `hull` (empty); fewer than 3 points
+/// are pushed as they are.
+fn monotone_chain(p: &[[f64; 2]], hull: &mut impl HullStack) {
     if p.len() < 3 {
-        hull.extend_from_slice(p);
+        for &x in p {
+            hull.push(x);
+        }
         return;
     }
     let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
@@ -30,12 +74,68 @@ pub fn convex_hull_into(points: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
         let start = hull.len();
         for i in 0..p.len() {
             let q = if pass == 0 { p[i] } else { p[p.len() - 1 - i] };
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+            while hull.len() >= start + 2 && cross(hull.at(hull.len() - 2), hull.at(hull.len() - 1), q) <= 0.0 {
                 hull.pop();
             }
             hull.push(q);
         }
         hull.pop();
+    }
+}
+
+/// The most points [`SmallPolygon::hull`] takes.
+pub const SMALL_POLYGON_POINTS: usize = 16;
+
+/// A convex polygon of a few vertices on the stack (counter-clockwise; it dereferences to its vertices):
+/// the hull of up to [`SMALL_POLYGON_POINTS`] points without allocating, the same vertices in the same
+/// order as [`convex_hull`]'s (the stepping law's support polygons, every tick).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmallPolygon {
+    // Room for the chain's stack: a pass holds at most all the points on top of the other pass's.
+    v: [[f64; 2]; 2 * SMALL_POLYGON_POINTS],
+    n: usize,
+    out: [Vector2<f64>; 2 * SMALL_POLYGON_POINTS],
+}
+
+impl HullStack for SmallPolygon {
+    fn len(&self) -> usize {
+        self.n
+    }
+    fn at(&self, i: usize) -> [f64; 2] {
+        self.v[i]
+    }
+    fn push(&mut self, x: [f64; 2]) {
+        self.v[self.n] = x;
+        self.n += 1;
+    }
+    fn pop(&mut self) {
+        self.n = self.n.saturating_sub(1);
+    }
+}
+
+impl SmallPolygon {
+    /// The counter-clockwise convex hull of `points` (fewer than 3 distinct ones: sorted). Panics with more
+    /// than [`SMALL_POLYGON_POINTS`] points.
+    pub fn hull(points: &[Vector2<f64>]) -> SmallPolygon {
+        assert!(points.len() <= SMALL_POLYGON_POINTS, "SmallPolygon::hull of {} points (at most {SMALL_POLYGON_POINTS})", points.len());
+        let mut p = [[0.0; 2]; SMALL_POLYGON_POINTS];
+        for (d, s) in p.iter_mut().zip(points) {
+            *d = [s.x, s.y];
+        }
+        let m = sort_dedup(&mut p[..points.len()]);
+        let mut poly = SmallPolygon { v: [[0.0; 2]; 2 * SMALL_POLYGON_POINTS], n: 0, out: [Vector2::zeros(); 2 * SMALL_POLYGON_POINTS] };
+        monotone_chain(&p[..m], &mut poly);
+        for k in 0..poly.n {
+            poly.out[k] = Vector2::new(poly.v[k][0], poly.v[k][1]);
+        }
+        poly
+    }
+}
+
+impl std::ops::Deref for SmallPolygon {
+    type Target = [Vector2<f64>];
+    fn deref(&self) -> &[Vector2<f64>] {
+        &self.out[..self.n]
     }
 }
 
@@ -53,11 +153,6 @@ pub fn polygon_margin(hull: &[[f64; 2]], x: [f64; 2]) -> f64 {
         m = m.min((ex * (x[1] - a[1]) - ey * (x[0] - a[0])) / len);
     }
     m
-}
-
-/// [`convex_hull`] of nalgebra points (the stepping law's), counter-clockwise.
-pub fn hull_of(points: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
-    convex_hull(points.iter().map(|p| [p.x, p.y]).collect()).into_iter().map(|[x, y]| Vector2::new(x, y)).collect()
 }
 
 fn nearest_on_segment(a: &Vector2<f64>, b: &Vector2<f64>, p: &Vector2<f64>) -> Vector2<f64> {
@@ -135,7 +230,7 @@ mod tests {
 
     #[test]
     fn polygon_helpers() {
-        let sq = hull_of(&[Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(1.0, 1.0), Vector2::new(0.0, 1.0), Vector2::new(0.5, 0.5)]);
+        let sq = SmallPolygon::hull(&[Vector2::new(0.0, 0.0), Vector2::new(1.0, 0.0), Vector2::new(1.0, 1.0), Vector2::new(0.0, 1.0), Vector2::new(0.5, 0.5)]);
         assert_eq!(sq.len(), 4);
         assert!((signed_distance(&sq, &Vector2::new(0.5, 0.5)) + 0.5).abs() < 1e-12);
         assert!((signed_distance(&sq, &Vector2::new(2.0, 0.5)) - 1.0).abs() < 1e-12);
@@ -144,6 +239,36 @@ mod tests {
         assert!(!polygons_overlap(&sq, &moved));
         let near: Vec<Vector2<f64>> = sq.iter().map(|v| v + Vector2::new(0.99, 0.5)).collect();
         assert!(polygons_overlap(&sq, &near));
+    }
+
+    #[test]
+    fn the_small_polygon_is_the_vec_hull_bit_for_bit() {
+        // Random point sets of 1-16 points on a coarse grid (so duplicates and collinear points occur),
+        // and footprints of two rotated soles: the same vertices, in the same order, to the bit.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for trial in 0..2000 {
+            let n = 1 + (next() % SMALL_POLYGON_POINTS as u64) as usize;
+            let pts: Vec<Vector2<f64>> = (0..n)
+                .map(|_| {
+                    if trial % 2 == 0 {
+                        Vector2::new((next() % 5) as f64 * 0.25, (next() % 5) as f64 * 0.25)
+                    } else {
+                        Vector2::new((next() % 1_000_000) as f64 * 1e-6 - 0.5, (next() % 1_000_000) as f64 * 1e-6 - 0.5)
+                    }
+                })
+                .collect();
+            let small = SmallPolygon::hull(&pts);
+            let vec = convex_hull(pts.iter().map(|p| [p.x, p.y]).collect());
+            let small_bits: Vec<[u64; 2]> = small.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect();
+            let vec_bits: Vec<[u64; 2]> = vec.iter().map(|p| [p[0].to_bits(), p[1].to_bits()]).collect();
+            assert_eq!(small_bits, vec_bits, "points {pts:?}");
+        }
     }
 
 }

@@ -23,7 +23,7 @@ pub struct StepSample {
     pub xi: Vec2,
     /// Sole box centres (left, right) and the contact flags.
     pub soles: [Vec2; 2],
-    pub footprints: [Vec<Vec2>; 2],
+    pub footprints: [[Vec2; 4]; 2],
     pub active: [bool; 2],
     /// Sole frame heights (left, right).
     pub sole_z: [f64; 2],
@@ -117,8 +117,7 @@ impl Plan for SteppingPlan {
             }
         }
         let fz = self.sole_forces(sim);
-        let (targets, flags) = self.law.update(&self.model, t, sim.q(), sim.v(), fz, ctrl);
-        *out = targets;
+        let flags = self.law.update_into(&self.model, t, sim.q(), sim.v(), fz, ctrl, out);
         // A step the restarted law took at once is not a rest.
         self.rested &= self.law.swinging().is_none();
         (Phase::Pause, flags)
