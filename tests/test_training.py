@@ -633,6 +633,24 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert other["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
 
 
+def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys):
+    """`compare.py --evaluate DIR --env-kwargs JSON`: keywords over the policy's own. With the residual's
+    scale set to 0 the policy acts not at all, so its figures are its law's exactly (independent truth:
+    a zero residual is the law); its interval figures come with the row; and bad JSON is refused by name."""
+    d = seed_directories(TRAINING / "checkpoints" / "one_leg_torque_ppo")[0]
+    (row,) = compare.evaluate([d], quick=True, env_kwargs={"residual_scale": 0.0})
+    assert row["env_kwargs_override"] == {"residual_scale": 0.0}
+    assert row["impulse_50_per_seed"] == [row["law_impulse_50"]] and row["no_push_lost"] == [row["law_no_push_lost"]]
+    assert row["gain"]["gain"] == 0.0 and row["iqm"]["iqm"] == row["law_impulse_50"]
+    (own,) = compare.evaluate([d], quick=True)
+    assert own["env_kwargs_override"] == {} and "residual_scale" not in own["env_kwargs_override"]
+    for bad, says in (("[1]", "must be a JSON object"), ("{x", "is not JSON"), ("{}", "goes with --evaluate")):
+        argv = ["--env-kwargs", bad] if bad == "{}" else ["--evaluate", str(d), "--quick", "--env-kwargs", bad]
+        with pytest.raises(SystemExit):
+            compare.main(argv)
+        assert says in capsys.readouterr().err
+
+
 def test_evaluate_puts_each_shipped_policy_beside_its_own_base():
     """The law `evaluate` puts beside a policy is its env with residual 0: every keyword of a shipped
     setting that shapes the base (drive, base, residual, stepping, the pose's feed-forward) is kept; only

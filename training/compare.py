@@ -840,12 +840,16 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
 
 
 def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1,
-             protocol_seed: int | None = None) -> list[dict[str, Any]]:
+             protocol_seed: int | None = None, env_kwargs: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Policies outside the shipped set (a probe, a recipe trial) on the comparison's protocol of the
     stance their env trains: per policy directory (a seed's, or a setting's with its seeds), its 50 %
-    impulse per seed and the episodes lost with no push, beside the same figures of the law it rides on
-    (the analytic base of its env and drive, residual 0). `protocol_seed`: the same protocol with other
-    cells (robots, directions, push times), a validation set beside the reported one. Writes nothing."""
+    impulse per seed, their interquartile mean and its gain over the law with 95 % stratified-bootstrap
+    intervals, and the episodes lost with no push, beside the same figures of the law it rides on (the
+    analytic base of its env and drive, residual 0). `protocol_seed`: the same protocol with other cells
+    (robots, directions, push times), a validation set beside the reported one. `env_kwargs`: keywords
+    that override the policies' own env keywords where they are evaluated (a deployment other than the
+    training's, e.g. `{"residual_phases": ["balance"]}`: the policy acts in the one-foot balance only).
+    Writes nothing."""
     protos = protocols(quick)
     if protocol_seed is not None:
         for proto in protos.values():
@@ -856,6 +860,8 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         seeds = load_seeds(d)
         if not seeds:
             raise ValueError(f"{str(d)!r} holds no policy")
+        for p in seeds:
+            p.env_kwargs.update(env_kwargs or {})
         p0 = seeds[0]
         stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
         proto = protos[stance]
@@ -869,11 +875,15 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
                "total_timesteps": [p.info.get("total_timesteps") for p in seeds],
                "impulse_50_per_seed": [f[0] for f in figures], "no_push_lost": [f[1] for f in figures],
-               "no_push_lost_by_failure": causes, "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1]}
+               "no_push_lost_by_failure": causes, "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1],
+               "env_kwargs_override": dict(env_kwargs or {})}
+        row["iqm"] = stats.iqm(row["impulse_50_per_seed"], seed=0)
+        row["gain"] = stats.ratio_iqm(row["impulse_50_per_seed"], laws[key][0], seed=0)
         out.append(row)
         why = describe_failures(causes)
         print(f"[evaluate] {d}: {p0.algorithm} on {p0.env_id} ({STANCES[stance][2]}): 50 % impulse per seed "
               + ", ".join(f"{x:.2f}" for x in row["impulse_50_per_seed"]) + f" N·s (its law {laws[key][0]:.2f}); "
+              + f"IQM {_ci(row['iqm'], 'iqm')} N·s, {_ci(row['gain'], 'gain', '{:+.0f}', 100)} % over the law; "
               + "lost with no push " + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells}{why} (its law {laws[key][1]})",
               flush=True)
     return out
@@ -894,13 +904,26 @@ def main(argv=None) -> None:
     p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
     p.add_argument("--evaluate", nargs="+", metavar="DIR",
                    help="instead: these policy directories on the protocol, beside their law (writes nothing)")
+    p.add_argument("--env-kwargs", default=None, metavar="JSON",
+                   help='with --evaluate: env keywords over the policies\' own, as a JSON object (e.g. \'{"residual_phases": ["balance"]}\')')
     p.add_argument("--protocol-seed", type=int, default=None,
                    help=f"with --evaluate: the protocol's cells drawn from this seed (default {Protocol.seed}, the reported ones)")
     a = p.parse_args(argv)
     if a.protocol_seed is not None and not a.evaluate:
         p.error("--protocol-seed goes with --evaluate (the reported comparison keeps its cells)")
+    overrides = None
+    if a.env_kwargs is not None:
+        if not a.evaluate:
+            p.error("--env-kwargs goes with --evaluate (the reported comparison evaluates where it trained)")
+        try:
+            overrides = json.loads(a.env_kwargs)
+        except json.JSONDecodeError as e:
+            p.error(f"--env-kwargs is not JSON: {e}")
+        if not isinstance(overrides, dict):
+            p.error(f"--env-kwargs must be a JSON object, got {a.env_kwargs!r}")
     if a.evaluate:
-        evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads, protocol_seed=a.protocol_seed)
+        evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads, protocol_seed=a.protocol_seed,
+                 env_kwargs=overrides)
         return
     if a.retrain:
         import sweep
