@@ -41,6 +41,7 @@ fn params(s: &str) -> SteppingParams {
             "alternate" => p.alternate = x != 0.0,
             "anchor_level" => p.anchor_level = x,
             "recentre" => p.recentre = x != 0.0,
+            "soften_heel_corners" => p.soften_heel_corners = x != 0.0,
             _ => panic!("unknown parameter {k}"),
         }
     }

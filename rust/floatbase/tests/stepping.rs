@@ -150,6 +150,23 @@ fn stepping_never_loses_a_push_the_no_step_law_survives() {
     assert!(lost.is_empty(), "lost with stepping: {lost:?}");
 }
 
+/// 3.2 N·s toward 135° and 225° (backward diagonals), which the no-step law survives: the default law's
+/// rock softening lets the soles roll onto a heel corner (0.94 rad) and the robot falls after one step;
+/// with `soften_heel_corners: false` the PD is not softened there, the soles roll 0.52 rad and the push is
+/// survived without a step.
+#[test]
+fn without_softening_on_a_heel_corner_the_backward_diagonals_are_kept() {
+    let (o, g) = (SimOptions::default(), BalanceGains::default());
+    let option = SteppingParams { soften_heel_corners: false, ..SteppingParams::default() };
+    for deg in [135.0, 225.0] {
+        let t = trial(deg, 3.2);
+        assert!(survives(&o, g, &t).unwrap(), "the no-step law loses 3.2 N·s toward {deg}°");
+        assert!(!stepping(&t, false).survived, "the default law survives {deg}° now: update its docs");
+        let out = run_push(&o, g, &t, Some(option), false).unwrap();
+        assert!(out.survived && out.steps.is_empty(), "{deg}°: fell at {:?} after {} steps", out.fell_at, out.steps.len());
+    }
+}
+
 #[test]
 fn stepping_trials_are_deterministic() {
     let a = stepping(&trial(180.0, 2.5), true);

@@ -161,6 +161,11 @@ pub struct SteppingParams {
     /// `NaoOneLeg-v2`; in `NaoBalance-v2` the budget is the episode's, the one-leg task restarts the law
     /// at the first rest).
     pub recentre: bool,
+    /// Whether the rock softening also softens soles rocking back on a corner (the soles' largest roll more
+    /// than half their largest pitch, no sole on its toes). False: only on the toes or on an edge; the
+    /// diagonal backward pushes (135°, 225°) are then survived as far as without stepping (3.22 N·s instead
+    /// of 3.17), the other directions unchanged (docs/control.md). True in every env version so far.
+    pub soften_heel_corners: bool,
 }
 
 impl Default for SteppingParams {
@@ -195,6 +200,7 @@ impl Default for SteppingParams {
             alternate: false,
             anchor_level: 0.0,
             recentre: true,
+            soften_heel_corners: true,
         }
     }
 }
@@ -344,7 +350,13 @@ impl SteppingLaw {
         let p = &self.params;
         let (kp, kd) = self.gains.get_or_insert((ctrl.gains.kp, ctrl.gains.kd)).to_owned();
         let tilt = poses.iter().map(|m| m.rot[(0, 2)].abs().min(1.0).asin()).fold(0.0, f64::max);
-        if tilt > p.rock_tilt {
+        // Rocking on the toes (a sole's z axis pitched toward its x by more than `rock_tilt`), or the soles'
+        // largest roll at most half their largest pitch (on an edge, not a corner).
+        let edge_or_toes = || {
+            let roll = poses.iter().map(|m| m.rot[(1, 2)].abs().min(1.0).asin()).fold(0.0, f64::max);
+            poses.iter().any(|m| m.rot[(0, 2)].min(1.0).asin() > p.rock_tilt) || roll <= 0.5 * tilt
+        };
+        if tilt > p.rock_tilt && (p.soften_heel_corners || edge_or_toes()) {
             self.soft_until = t + p.rock_hold;
         }
         let f = if t < self.soft_until { p.rock_gain_scale } else { 1.0 };
