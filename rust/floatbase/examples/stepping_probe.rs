@@ -1,6 +1,7 @@
 //! Experiments on the stepping law: `cargo run --release --example stepping_probe -- [k=v,...] deg:J ...`
 //! (parameter overrides of `SteppingParams`, then trials); or `bisect deg...` after the overrides for the
-//! largest survived impulse per direction (tolerance 0.02 N·s). Prints one line per trial.
+//! largest survived impulse per direction (tolerance 0.02 N·s); `slips` for the landing slip over the trials
+//! that step and survive. Prints one line per trial.
 use floatbase::control::{BalanceGains, SteppingParams};
 use floatbase::sim::SimOptions;
 use floatbase::spatial::Vec3;
@@ -107,6 +108,33 @@ fn main() {
             }
         }
         println!("{total:3}/72 {line}");
+        return;
+    }
+    if rest.first().map(|s| s == "slips").unwrap_or(false) {
+        // The landing slip over the trials that step and survive: per direction, impulses from 0.3 N·s below
+        // the no-step limit to the default stepping law's limit (the sweep's), every 0.03 N·s.
+        let limits = [(0.0, 2.95, 3.03), (45.0, 2.94, 3.25), (90.0, 2.61, 2.69), (135.0, 3.22, 3.22), (180.0, 2.34, 2.53), (225.0, 3.22, 3.22), (270.0, 2.61, 2.61), (315.0, 2.94, 3.25)];
+        let (mut trials, mut slips, mut resting) = (0, vec![], 0);
+        for (deg, lo, hi) in limits {
+            let mut j = lo - 0.3;
+            while j <= hi + 1e-9 {
+                let o = run(deg, j);
+                trials += 1;
+                if o.survived && !o.steps.is_empty() {
+                    slips.push(o.landing_slip);
+                    resting += o.speed_2s_after.is_some_and(|v| v < 0.01) as usize;
+                }
+                j += 0.03;
+            }
+        }
+        slips.sort_by(f64::total_cmp);
+        let n = slips.len();
+        println!(
+            "{trials} trials, {n} stepped and survived: landing slip median {:.2} mm, largest {:.2} mm, within 1 mm {}; at rest 2 s after the last touchdown (< 1 cm/s) {resting}",
+            1e3 * slips[n / 2],
+            1e3 * slips[n - 1],
+            slips.iter().filter(|x| **x <= 1e-3).count()
+        );
         return;
     }
     if rest.first().map(|s| s == "bisect").unwrap_or(false) {
