@@ -1,5 +1,5 @@
 //! Steps `NaoEnv` as training does, for profiling and A/B timing: `cargo run --release --example env_loop --
-//! [control steps] [balance|one_leg] [torque|cog]` runs the env of that task with the residual on the law's
+//! [control steps] [balance|one_leg] [torque|cog] [stepping]` runs the env of that task with the residual on the law's
 //! torques or COG reference (`residual_scale` 0.3, random pushes as the shipped torque configs draw them, the
 //! default randomisation and noise), uniform random actions in [−1, 1] (seeded), resetting when an episode
 //! ends; prints µs per control step, the episodes run and a hash of the observations. Under `valgrind
@@ -22,7 +22,9 @@ fn main() {
         r => panic!("residual must be torque or cog, got {r}"),
     };
     let pushes = PushConfig { impulse, interval: (1.5, 3.0), ..base.pushes.clone() };
-    let config = EnvConfig { residual, residual_scale: 0.3, pushes, ..base };
+    // `stepping`: with the capture-point stepping law (as the stepping residuals train).
+    let stepping = std::env::args().nth(4).is_some_and(|s| s == "stepping");
+    let config = EnvConfig { residual, residual_scale: 0.3, pushes, stepping, ..base };
     let mut env = NaoEnv::new(config).unwrap();
     env.reset(Some(0), None).unwrap();
     let mut rng = Rng::new(1);

@@ -18,7 +18,7 @@
 
 use super::cog_ik::FrameRow;
 use super::{BalanceController, BalanceTargets};
-use crate::algorithms::{com_jacobian, forward_kinematics, update_frame_placements};
+use crate::algorithms::{com_jacobian, forward_kinematics};
 use crate::model::Shape;
 use crate::model::{Data, Model, ModelError};
 use crate::spatial::polygon::{nearest_point, signed_distance, SmallPolygon};
@@ -327,8 +327,7 @@ impl SteppingLaw {
     /// [`SteppingLaw::restart`]). The plan is the caller's; if this returns true, hand the law this tick
     /// (`update` measures the same state and starts the step).
     pub fn standing_tick(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], ctrl: &mut BalanceController) -> bool {
-        let (_, _, xi) = self.measure(model, q, v);
-        let poses = self.sole_poses(model, q);
+        let (_, _, xi, poses) = self.measure_with_soles(model, q, v);
         self.soften_when_rocking(t, &poses, ctrl);
         self.steps.len() - self.first_step < self.params.max_steps && signed_distance(&self.support_polygon(&poses, [true, true]), &xi) > self.params.trigger_margin
     }
@@ -391,8 +390,7 @@ impl SteppingLaw {
     /// The goal is set again from where the soles now lie (a sole that was on an edge at the touchdown
     /// has come down flat since, and the landed one may have slid).
     pub fn recentre(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], ctrl: &mut BalanceController) {
-        let (c, cd, xi) = self.measure(model, q, v);
-        let poses = self.sole_poses(model, q);
+        let (c, cd, xi, poses) = self.measure_with_soles(model, q, v);
         let goal = self.settle_goal(&poses, &xi);
         self.reanchor(ctrl, q);
         self.mode = Mode::Settle { start: t, c0: c.xy(), cd0: cd.xy(), goal, z0: c.z, zd0: cd.z, recentred: true };
@@ -501,8 +499,24 @@ impl SteppingLaw {
     /// Measured sole poses (left, right) at `q`.
     pub fn sole_poses(&mut self, model: &Model, q: &[f64]) -> [SE3; 2] {
         forward_kinematics(model, &mut self.data, q);
-        update_frame_placements(model, &mut self.data);
-        [self.data.o_m_f[self.soles[0]], self.data.o_m_f[self.soles[1]]]
+        self.soles_from_kinematics(model)
+    }
+
+    /// The sole poses from the joint placements the last kinematics pass left in `data` (each frame as
+    /// `update_frame_placements` places it, the two soles only).
+    fn soles_from_kinematics(&mut self, model: &Model) -> [SE3; 2] {
+        self.soles.map(|f| {
+            let frame = &model.frames[f];
+            let m = self.data.o_m_i[frame.parent_joint].compose(&frame.placement);
+            self.data.o_m_f[f] = m;
+            m
+        })
+    }
+
+    /// [`SteppingLaw::measure`] and [`SteppingLaw::sole_poses`] at the same `q` from one kinematics pass.
+    fn measure_with_soles(&mut self, model: &Model, q: &[f64], v: &[f64]) -> (Vec3, Vec3, Vec2, [SE3; 2]) {
+        let (c, cd, xi) = self.measure(model, q, v);
+        (c, cd, xi, self.soles_from_kinematics(model))
     }
 
     /// The support polygon of the active soles.
@@ -612,8 +626,7 @@ impl SteppingLaw {
     /// so a tick allocates nothing once they have the capacity); returns the contact flags.
     #[allow(clippy::too_many_arguments)]
     pub fn update_into(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController, targets: &mut BalanceTargets) -> [bool; 2] {
-        let (c, cd, xi) = self.measure(model, q, v);
-        let poses = self.sole_poses(model, q);
+        let (c, cd, xi, poses) = self.measure_with_soles(model, q, v);
         let p = &self.params;
         // Touchdown.
         if let Mode::Swing { swing, start, .. } = self.mode {
