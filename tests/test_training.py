@@ -633,7 +633,7 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert other["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
 
 
-def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys):
+def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys, tmp_path):
     """`compare.py --evaluate DIR --env-kwargs JSON`: keywords over the policy's own. With the residual's
     scale set to 0 the policy acts not at all, so its figures are its law's exactly (independent truth:
     a zero residual is the law); its interval figures come with the row; and bad JSON is refused by name."""
@@ -644,6 +644,13 @@ def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys
     assert row["gain"]["gain"] == 0.0 and row["iqm"]["iqm"] == row["law_impulse_50"]
     (own,) = compare.evaluate([d], quick=True)
     assert own["env_kwargs_override"] == {} and "residual_scale" not in own["env_kwargs_override"]
+    # --json: the rows as printed, with the protocol they ran on.
+    out = tmp_path / "rows.json"
+    compare.main(["--evaluate", str(d), "--quick", "--env-kwargs", '{"residual_scale": 0.0}', "--json", str(out)])
+    saved = json.loads(out.read_text())
+    assert saved["rows"][0]["impulse_50_per_seed"] == row["impulse_50_per_seed"]
+    assert saved["evaluate"]["quick"] and saved["evaluate"]["protocol_seed"] == compare.Protocol.seed
+    capsys.readouterr()
     for bad, says in (("[1]", "must be a JSON object"), ("{x", "is not JSON"), ("{}", "goes with --evaluate")):
         argv = ["--env-kwargs", bad] if bad == "{}" else ["--evaluate", str(d), "--quick", "--env-kwargs", bad]
         with pytest.raises(SystemExit):

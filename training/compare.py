@@ -6,6 +6,8 @@ interval estimates over training seeds and over the protocol's episodes.
     python training/compare.py --quick      # a coarser protocol (CI-sized)
     python training/compare.py --evaluate DIR...   # other policies on the protocol, beside their law
     python training/compare.py --evaluate DIR... --protocol-seed 1   # the same on 32 other cells
+    python training/compare.py --evaluate DIR... --env-kwargs '{"residual_phases": ["balance"]}' --json rows.json
+                                            # deployed with other env keywords; the rows also as JSON
 
 For each stance (double support: `NaoBalance`; one foot: `NaoOneLeg`, pushes during the one-foot
 balance) and each suite of controllers, all on the `-v2` robot (one hip yaw-pitch motor) — the lecture's
@@ -904,6 +906,8 @@ def main(argv=None) -> None:
     p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
     p.add_argument("--evaluate", nargs="+", metavar="DIR",
                    help="instead: these policy directories on the protocol, beside their law (writes nothing)")
+    p.add_argument("--json", default=None, metavar="PATH",
+                   help="with --evaluate: also write its rows (every figure printed, with the per-seed values) to PATH as JSON")
     p.add_argument("--env-kwargs", default=None, metavar="JSON",
                    help='with --evaluate: env keywords over the policies\' own, as a JSON object (e.g. \'{"residual_phases": ["balance"]}\')')
     p.add_argument("--protocol-seed", type=int, default=None,
@@ -921,9 +925,16 @@ def main(argv=None) -> None:
             p.error(f"--env-kwargs is not JSON: {e}")
         if not isinstance(overrides, dict):
             p.error(f"--env-kwargs must be a JSON object, got {a.env_kwargs!r}")
+    if a.json is not None and not a.evaluate:
+        p.error("--json goes with --evaluate (the comparison writes to --out)")
     if a.evaluate:
-        evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads, protocol_seed=a.protocol_seed,
-                 env_kwargs=overrides)
+        rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,
+                        protocol_seed=a.protocol_seed, env_kwargs=overrides)
+        if a.json is not None:
+            protocol = protocols(a.quick)
+            meta = {"protocol_seed": a.protocol_seed if a.protocol_seed is not None else Protocol.seed,
+                    "quick": a.quick, "protocols": {k: v.describe() for k, v in protocol.items()}}
+            Path(a.json).write_text(json.dumps({"evaluate": meta, "rows": rows}, indent=1) + "\n")
         return
     if a.retrain:
         import sweep
