@@ -905,7 +905,7 @@ def main(argv=None) -> None:
                    help="evaluations run at once, each in its own process (default: one per core)")
     p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
     p.add_argument("--evaluate", nargs="+", metavar="DIR",
-                   help="instead: these policy directories on the protocol, beside their law (writes nothing)")
+                   help="instead: these policy directories on the protocol, beside their law (writes nothing but --json)")
     p.add_argument("--json", default=None, metavar="PATH",
                    help="with --evaluate: also write its rows (every figure printed, with the per-seed values) to PATH as JSON")
     p.add_argument("--env-kwargs", default=None, metavar="JSON",
