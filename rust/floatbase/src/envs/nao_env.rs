@@ -156,9 +156,10 @@ impl NaoEnv {
         if config.drive == Drive::Position {
             lp.control_period = config.substeps();
         }
-        // Where the COG IK's inputs are the plan's alone (no COG or posture residual, no stepping law
-        // re-anchoring it), every episode repeats its IK run: the controller replays it from a tape.
-        if config.residual != ResidualMode::Cog && !config.stepping && config.base != BaseLaw::None {
+        // Where the COG IK's inputs are the plan's alone (no COG or posture residual), every episode repeats
+        // its IK run: the controller replays it from a tape. With the stepping law, until its first step
+        // re-anchors the IK (the tape sees the IK moved and steps it live until the next reset).
+        if config.residual != ResidualMode::Cog && config.base != BaseLaw::None {
             let per_step = if config.drive == Drive::Position { 1 } else { config.substeps() };
             lp.ctrl.set_ik_tape(config.max_episode_steps.saturating_mul(per_step).min(IK_TAPE_TICKS));
         }
@@ -861,6 +862,49 @@ mod tests {
         // The COG residual moves the IK: no tape.
         let cog = NaoEnv::new(EnvConfig { residual: ResidualMode::Cog, ..EnvConfig::one_leg() }).unwrap();
         assert!(!cog.lp.ctrl.ik_tape().is_on());
+    }
+
+    #[test]
+    fn with_stepping_the_ik_tape_replays_until_a_step_and_the_env_is_bit_for_bit_the_live_one() {
+        // The stepping law re-anchors the IK when a step starts: the tape sees the IK moved and steps it
+        // live until the next reset. NaoBalance with the stepping residuals' training pushes (1.5-4.5 N·s
+        // every 1.5-3 s), 3 s episodes, random actions: steps taken in some episodes, replays in others,
+        // the same trajectory as the env with its tape off, bit for bit.
+        let pushes = PushConfig { impulse: (1.5, 4.5), interval: (1.5, 3.0), ..EnvConfig::balance().pushes };
+        let balance = EnvConfig { stepping: true, pushes, max_episode_steps: 300, ..EnvConfig::balance() };
+        let one_leg = EnvConfig { stepping: true, max_episode_steps: 300, ..EnvConfig::one_leg() };
+        // The trajectory's bits, and how many episodes took a step.
+        let trace = |env: &mut NaoEnv| {
+            env.reset(Some(3), None).unwrap();
+            let mut rng = Rng::new(2);
+            let (mut bits, mut stepped) = (Vec::new(), 0);
+            for _ in 0..1500 {
+                let a: Vec<f32> = (0..env.action_dim()).map(|_| 0.3 * rng.range(-1.0, 1.0) as f32).collect();
+                let out = env.step(&a).unwrap();
+                bits.extend(env.observation().iter().map(|x| x.to_bits()));
+                if out.terminated || out.truncated {
+                    stepped += !env.stepping_plan().unwrap().law.steps.is_empty() as usize;
+                    env.reset(None, None).unwrap();
+                }
+            }
+            (bits, stepped)
+        };
+        for config in [balance, one_leg] {
+            let task = config.task;
+            let mut taped = NaoEnv::new(config.clone()).unwrap();
+            let mut live = NaoEnv::new(config).unwrap();
+            assert!(taped.lp.ctrl.ik_tape().is_on());
+            live.lp.ctrl.set_ik_tape(0);
+            let (a, stepped) = trace(&mut taped);
+            let (b, _) = trace(&mut live);
+            assert!(a == b, "{task:?}: the taped env's trajectory differs");
+            assert!(taped.sim().q().iter().zip(live.sim().q()).all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert!(taped.lp.ctrl.ik_tape().replayed() > 0, "{task:?}: nothing replayed");
+            eprintln!("{task:?}: {stepped} episodes stepped, {} ticks replayed", taped.lp.ctrl.ik_tape().replayed());
+            if task == TaskKind::Balance {
+                assert!(stepped > 0, "no episode stepped");
+            }
+        }
     }
 
     /// Every randomization off and no noise: the simulated robot is the nominal one.
