@@ -192,7 +192,17 @@ class Protocol:
                 "episodes_per_policy": self.cells * (len(self.impulses) + 1)}
 
 
-def protocols(quick: bool = False) -> dict[str, Protocol]:
+def protocols(quick: bool = False, seed: int | None = None) -> dict[str, Protocol]:
+    """Per stance, the comparison's protocol (`quick`: the coarse one); `seed`: its cells drawn from that
+    seed instead of the reported ones'."""
+    out = _protocols(quick)
+    if seed is not None:
+        for proto in out.values():
+            proto.seed = int(seed)
+    return out
+
+
+def _protocols(quick: bool) -> dict[str, Protocol]:
     # Double support: pushes 1-3 s into standing. One foot: the single support starts at 4 s (0.5 s
     # pause, 2 s COG shift, 1.5 s lift); pushes 0.5-3 s into it.
     if quick:
@@ -852,10 +862,7 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     that override the policies' own env keywords where they are evaluated (a deployment other than the
     training's, e.g. `{"residual_phases": ["balance"]}`: the policy acts in the one-foot balance only).
     Writes nothing."""
-    protos = protocols(quick)
-    if protocol_seed is not None:
-        for proto in protos.values():
-            proto.seed = int(protocol_seed)
+    protos = protocols(quick, protocol_seed)
     out = []
     laws: dict[tuple, tuple[float, int]] = {}
     for d in directories:
@@ -931,9 +938,9 @@ def main(argv=None) -> None:
         rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,
                         protocol_seed=a.protocol_seed, env_kwargs=overrides)
         if a.json is not None:
-            protocol = protocols(a.quick)
-            meta = {"protocol_seed": a.protocol_seed if a.protocol_seed is not None else Protocol.seed,
-                    "quick": a.quick, "protocols": {k: v.describe() for k, v in protocol.items()}}
+            protocol = protocols(a.quick, a.protocol_seed)
+            meta = {"protocol_seed": protocol["double"].seed, "quick": a.quick,
+                    "protocols": {k: v.describe() for k, v in protocol.items()}}
             Path(a.json).write_text(json.dumps({"evaluate": meta, "rows": rows}, indent=1) + "\n")
         return
     if a.retrain:

@@ -614,18 +614,11 @@ impl SteppingLaw {
     }
 
     /// One tick at time `t`: the measured state `q, v`, the vertical ground force on each sole (N), and the
-    /// controller (whose IK is re-anchored when a step starts and at touchdown). Returns the targets and
-    /// the contact flags to set before `compute`.
-    pub fn update(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController) -> (BalanceTargets, [bool; 2]) {
-        let mut targets = BalanceTargets::default();
-        let flags = self.update_into(model, t, q, v, sole_force, ctrl, &mut targets);
-        (targets, flags)
-    }
-
-    /// [`SteppingLaw::update`] with the targets written into `targets` (every field; its buffers reused,
-    /// so a tick allocates nothing once they have the capacity); returns the contact flags.
+    /// controller (whose IK is re-anchored when a step starts and at touchdown). Writes the targets into
+    /// `targets` (every field; its buffers reused, so a tick allocates nothing once they have the
+    /// capacity) and returns the contact flags to set before `compute`.
     #[allow(clippy::too_many_arguments)]
-    pub fn update_into(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController, targets: &mut BalanceTargets) -> [bool; 2] {
+    pub fn update(&mut self, model: &Model, t: f64, q: &[f64], v: &[f64], sole_force: [f64; 2], ctrl: &mut BalanceController, targets: &mut BalanceTargets) -> [bool; 2] {
         let (c, cd, xi, poses) = self.measure_with_soles(model, q, v);
         let p = &self.params;
         // Touchdown.

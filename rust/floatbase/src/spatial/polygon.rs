@@ -92,9 +92,8 @@ pub const SMALL_POLYGON_POINTS: usize = 16;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmallPolygon {
     // Room for the chain's stack: a pass holds at most all the points on top of the other pass's.
-    v: [[f64; 2]; 2 * SMALL_POLYGON_POINTS],
+    v: [Vector2<f64>; 2 * SMALL_POLYGON_POINTS],
     n: usize,
-    out: [Vector2<f64>; 2 * SMALL_POLYGON_POINTS],
 }
 
 impl HullStack for SmallPolygon {
@@ -102,10 +101,10 @@ impl HullStack for SmallPolygon {
         self.n
     }
     fn at(&self, i: usize) -> [f64; 2] {
-        self.v[i]
+        [self.v[i].x, self.v[i].y]
     }
     fn push(&mut self, x: [f64; 2]) {
-        self.v[self.n] = x;
+        self.v[self.n] = Vector2::new(x[0], x[1]);
         self.n += 1;
     }
     fn pop(&mut self) {
@@ -123,11 +122,8 @@ impl SmallPolygon {
             *d = [s.x, s.y];
         }
         let m = sort_dedup(&mut p[..points.len()]);
-        let mut poly = SmallPolygon { v: [[0.0; 2]; 2 * SMALL_POLYGON_POINTS], n: 0, out: [Vector2::zeros(); 2 * SMALL_POLYGON_POINTS] };
+        let mut poly = SmallPolygon { v: [Vector2::zeros(); 2 * SMALL_POLYGON_POINTS], n: 0 };
         monotone_chain(&p[..m], &mut poly);
-        for k in 0..poly.n {
-            poly.out[k] = Vector2::new(poly.v[k][0], poly.v[k][1]);
-        }
         poly
     }
 }
@@ -135,7 +131,7 @@ impl SmallPolygon {
 impl std::ops::Deref for SmallPolygon {
     type Target = [Vector2<f64>];
     fn deref(&self) -> &[Vector2<f64>] {
-        &self.out[..self.n]
+        &self.v[..self.n]
     }
 }
 

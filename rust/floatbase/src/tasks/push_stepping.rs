@@ -117,7 +117,7 @@ impl Plan for SteppingPlan {
             }
         }
         let fz = self.sole_forces(sim);
-        let flags = self.law.update_into(&self.model, t, sim.q(), sim.v(), fz, ctrl, out);
+        let flags = self.law.update(&self.model, t, sim.q(), sim.v(), fz, ctrl, out);
         // A step the restarted law took at once is not a rest.
         self.rested &= self.law.swinging().is_none();
         (Phase::Pause, flags)
