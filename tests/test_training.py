@@ -456,31 +456,41 @@ def test_each_residual_meets_pure_rl_at_its_own_budget():
     assert "pose_ff_rl_1200k" not in compare.controllers("double", TRAINING / "checkpoints")
 
 
-def test_the_lip_ankle_bound_is_the_largest_impulse_the_pendulum_captures_with_its_cop_at_the_edge():
-    """`lip_ankle_bounds`: an impulse at the bound leaves the linear inverted pendulum (COP held at the
-    support's edge, integrated numerically) just captured; 2 % more and it falls past the edge."""
+def test_the_lip_ankle_bound_is_the_largest_push_the_pendulum_captures_with_its_cop_at_the_edge():
+    """`lip_ankle_bounds`: a push at the bound (a constant force over the push's duration, the protocol's
+    0.1 s, and an instant impulse) leaves the linear inverted pendulum (COP held at the support's edge from
+    the push's start, integrated numerically) just captured; 2 % more and it falls past the edge."""
     square = 0.05 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float)
     assert np.isclose(compare._ray_to_edge(square, np.zeros(2), 0.0), 0.05)
     assert np.isclose(compare._ray_to_edge(square, np.zeros(2), np.pi / 4), 0.05 * np.sqrt(2))
     assert np.isclose(compare._ray_to_edge(square, np.array([0.02, 0.0]), np.pi), 0.07)
-    bounds = compare.lip_ankle_bounds(directions=36)
     mass = floatbase.Model.nao().total_mass
-    for stance, b in bounds.items():
-        z = b["com_height"]
-        omega = np.sqrt(9.81 / z)
-        d = b["min"] / (mass * omega)  # the nearest edge: the direction of the smallest bound
-        assert 0.01 < d < 0.15 and 0.2 < z < 0.35
+    instant = compare.lip_ankle_bounds(directions=36, duration=0.0)
+    pushed = compare.lip_ankle_bounds(directions=36, duration=0.1)
+    for bounds, duration in ((instant, 0.0), (pushed, 0.1)):
+        for stance, b in bounds.items():
+            z = b["com_height"]
+            omega = np.sqrt(9.81 / z)
+            d = instant[stance]["min"] / (mass * omega)  # the nearest edge: the direction of the smallest bound
+            assert 0.01 < d < 0.15 and 0.2 < z < 0.35
 
-        def final_offset(p, dt=1e-4, t_end=1.5):
-            x, v = 0.0, p / mass  # the COG over the origin, the edge (COP) at d
-            for _ in range(int(t_end / dt)):
-                v += omega**2 * (x - d) * dt
-                x += v * dt
-            return x
+            def final_offset(p, dt=1e-4, t_end=1.5):
+                x, v = 0.0, (p / mass if duration == 0 else 0.0)  # the COG over the origin, the edge (COP) at d
+                force = 0.0 if duration == 0 else p / duration
+                for k in range(int(t_end / dt)):
+                    a = omega**2 * (x - d) + (force / mass if k * dt < duration else 0.0)
+                    v += a * dt
+                    x += v * dt
+                return x
 
-        assert final_offset(0.98 * b["min"]) < d and final_offset(1.02 * b["min"]) > d
-        assert b["min"] <= b["median"] <= b["max"]
-    assert bounds["single"]["median"] < bounds["double"]["median"]  # one sole is a smaller polygon
+            assert final_offset(0.98 * b["min"]) < d and final_offset(1.02 * b["min"]) > d
+            assert b["min"] <= b["median"] <= b["max"]
+            assert b["duration"] == duration and np.isclose(b["instant_median"], instant[stance]["median"])
+        assert bounds["single"]["median"] < bounds["double"]["median"]  # one sole is a smaller polygon
+    # What the ankle recovers while a 0.1 s push lasts: a third more than an instant impulse of the same size.
+    assert 1.25 < pushed["double"]["median"] / instant["double"]["median"] < 1.4
+    with pytest.raises(ValueError, match="duration"):
+        compare.lip_ankle_bounds(duration=-0.1)
 
 
 def test_the_training_trend_tells_a_rising_curve_from_a_flat_one(tmp_path):

@@ -212,16 +212,24 @@ def _protocols(quick: bool) -> dict[str, Protocol]:
             "single": Protocol([round(0.25 * k, 2) for k in range(1, 13)], (4.5, 7.0))}
 
 
-def lip_ankle_bounds(directions: int = 360) -> dict[str, dict[str, float]]:
-    """Per stance, the linear inverted pendulum's bound on a horizontal impulse the ankle strategy alone
-    can take without a step, over push directions: the capture point `c + v / omega` (`omega = sqrt(g /
-    z_c)`) may move no further than the support polygon's edge, `d(theta)` from the COG's ground projection
-    along the push, so `p_max(theta) = m omega d(theta)`. Measured on the nominal robot of SL's balance task
-    (torque drives): standing (1 s, both soles) and on the left foot (6 s). Its median over directions is
-    where a 50 % impulse over directions spread on the circle would sit for such a controller; hip
-    strategy (whole-body angular momentum) and steps are what go beyond it."""
+def lip_ankle_bounds(directions: int = 360, duration: float = 0.1) -> dict[str, dict[str, float]]:
+    """Per stance, the linear inverted pendulum's bound on a horizontal push of `duration` seconds (a constant
+    force; the protocol's 0.1 s torso push) that the ankle strategy alone can take without a step, over push
+    directions. The capture point `xi = c + v / omega` (`omega = sqrt(g / z_c)`) may end the push no further
+    out than the support polygon's edge, `d(theta)` from the COG's ground projection along the push, with
+    the pressure centre on that edge from the push's start: `xi' = omega (xi - d) + F / (m omega)` gives
+    `p_max(theta) = m omega d(theta) * omega T / (1 - exp(-omega T))` for a push of impulse `F T`; the
+    factor (1.33 for 0.1 s on this robot) is what the ankle already recovers while the push lasts, and is 1
+    for an instant impulse (`duration` 0: `p_max = m omega d`, recorded as `instant_median`). Torque
+    limits are not in it (it lets the pressure centre reach the sole's edge), nor the hip strategy (the
+    whole-body angular momentum) or a step, which go beyond it. Measured on the nominal robot of SL's
+    balance task (torque drives): standing (1 s, both soles) and on the left foot (6 s). Its median over
+    directions is where a 50 % impulse over directions spread on the circle would sit for such a
+    controller."""
     import floatbase as fb
 
+    if not duration >= 0.0:
+        raise ValueError(f"duration must be >= 0 s, got {duration}")
     model = fb.Model.nao()
     samples = fb.run_balance_task(fb.Sim(model))["samples"]
     t = np.asarray(samples["time"])
@@ -230,10 +238,14 @@ def lip_ankle_bounds(directions: int = 360) -> dict[str, dict[str, float]]:
         i = int(np.argmin(np.abs(t - at)))
         com, poly = np.asarray(samples["com"][i], float), np.asarray(samples["support"][i], float)
         omega = float(np.sqrt(np.linalg.norm(model.gravity) / com[2]))
+        wt = omega * duration
+        factor = wt / -np.expm1(-wt) if wt > 0 else 1.0
         d = np.array([_ray_to_edge(poly, com[:2], 2 * np.pi * k / directions) for k in range(directions)])
-        p = model.total_mass * omega * d
+        instant = model.total_mass * omega * d
+        p = instant * factor
         out[stance] = {"median": float(np.median(p)), "mean": float(p.mean()), "min": float(p.min()),
-                       "max": float(p.max()), "com_height": float(com[2]), "time": float(t[i])}
+                       "max": float(p.max()), "duration": float(duration), "duration_factor": float(factor),
+                       "instant_median": float(np.median(instant)), "com_height": float(com[2]), "time": float(t[i])}
     return out
 
 
@@ -504,7 +516,8 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
     protos = protocols(quick)
-    bounds = lip_ankle_bounds()
+    by_duration = {d: lip_ankle_bounds(duration=d) for d in {p.duration for p in protos.values()}}
+    bounds = {stance: by_duration[p.duration][stance] for stance, p in protos.items()}
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
     run: dict[str, Any] = {"eval_wall_s": {}, "jobs": jobs}  # what this run took: written beside, untracked
     start = time.time()
@@ -615,8 +628,10 @@ def markdown(report: dict[str, Any]) -> str:
         if "lip_ankle_bound" in proto:
             b = proto["lip_ankle_bound"]
             lines.append(f"The linear inverted pendulum's ankle-strategy bound on the nominal robot (COG at "
-                         f"{100 * b['com_height']:.1f} cm, no step): median over directions {b['median']:.2f} N·s "
-                         f"(min {b['min']:.2f}, max {b['max']:.2f}).\n")
+                         f"{100 * b['com_height']:.1f} cm, no step, no torque limit) for the protocol's "
+                         f"{b['duration']:g} s push: median over directions {b['median']:.2f} N·s "
+                         f"(min {b['min']:.2f}, max {b['max']:.2f}; for an instant impulse "
+                         f"{b['instant_median']:.2f}).\n")
         lines.append("| controller | seeds x training steps | survived with no push (%) | 50 % impulse (N·s), IQM over seeds [95 % CI] "
                      "| same, CI over the protocol's cells | vs its analytic law [95 % CI] | P(better than its analytic law) "
                      "| P(better than pure RL at equal steps) | loses where the law survives | mean return | torque effort |")
@@ -714,7 +729,8 @@ def plot_survival(report: dict[str, Any], path: Path) -> None:
 def plot_impulses(report: dict[str, Any], path: Path) -> None:
     """Per stance, the 50 % impulse of every controller: the IQM over seeds with its 95 % stratified-
     bootstrap interval (a law: its value with the interval over the protocol's cells), each seed's own
-    value as a dot, the suite's law as a thin line, and the LIP's ankle-strategy bound (no step)."""
+    value as a dot, the suite's law as a thin line, and the LIP's ankle-strategy bound for the protocol's push (no
+    step; `lip_ankle_bounds`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -743,7 +759,7 @@ def plot_impulses(report: dict[str, Any], path: Path) -> None:
         title = f"NAO, {STANCES[stance][2]}"
         if bound:
             ax.axvline(bound["median"], color="0.3", lw=1, ls="-.")
-            title += f"; dash-dot: LIP no-step bound {bound['median']:.2f} N·s"
+            title += f"; dash-dot: LIP ankle bound, {bound.get('duration', 0):g} s push, {bound['median']:.2f} N·s"
         ax.set_yticks(range(len(names)), [f"{LABELS[n]} ({results[n]['seeds']})" if n not in LAWS else LABELS[n]
                                           for n in reversed(names)], fontsize=7)
         ax.set_xlabel("50 % impulse (N·s)")
