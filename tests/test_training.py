@@ -493,6 +493,33 @@ def test_the_lip_ankle_bound_is_the_largest_push_the_pendulum_captures_with_its_
         compare.lip_ankle_bounds(duration=-0.1)
 
 
+def test_model_error_switches_each_part_off_in_the_env_and_its_first_row_is_the_comparisons_law():
+    """`model_error.py`: every row's keywords reach the env (the part switched off there, the rest as the
+    default randomisation has it), the last row is the nominal robot with exact sensors, and the first row,
+    all model error on, is the comparison's law row on the same protocol."""
+    import model_error
+
+    eid = compare.env_id("single", "torque")
+    default = gym.make(eid).unwrapped.config
+    for label, off in model_error.PARTS.items():
+        config = gym.make(eid, **off).unwrapped.config
+        for key, value in default.items():
+            want = off.get(key, value)
+            assert config[key] == (tuple(want) if isinstance(want, list) else want), (label, key)
+    nominal = gym.make(eid, **model_error.PARTS["none (nominal robot, exact sensors)"]).unwrapped.config
+    assert nominal["mass_randomization"] == nominal["com_randomization"] == nominal["latency"] == 0
+    assert nominal["motor_strength"] == (1.0, 1.0) and nominal["friction"] == (0.8, 0.8)
+    assert all(nominal[k] == 0.0 for k in model_error.NOISE)
+    rows = model_error.rows("single", quick=True)
+    assert [r["model_error"] for r in rows] == list(model_error.PARTS)
+    proto = compare.protocols(quick=True)["single"]
+    law = AnalyticPolicy(eid, compare.SUITES["torque"]["analytic"][1])
+    survived = compare.run_protocol(law, eid, proto, num_threads=1)[0]
+    assert (rows[0]["impulse_50"], rows[0]["no_push_lost"]) == compare.seed_figures(survived, proto)
+    with pytest.raises(ValueError, match="stepping suite has no law in stance 'single'"):
+        model_error.rows("single", suite="stepping", quick=True)
+
+
 def test_the_training_trend_tells_a_rising_curve_from_a_flat_one(tmp_path):
     """training_trend: per seed, the change of the training return over the budget's last fifth against
     the fifth before; a curve rising 1 % per 10 % of the budget gives about +2 % with an interval above 0,
