@@ -767,6 +767,70 @@ def test_one_leg_v3_fails_a_lift_that_keeps_the_sole_down_and_v2_stays_as_it_was
     assert v2[:len(v3) - 1] == v3[:-1], "the same episode until v3 ends it"
 
 
+def _sole_gap(model, q) -> tuple[float, float]:
+    """The lifted (right) sole's height (its box's lowest corner above the ground) and its box's distance
+    to the stance (left) sole's box and to the stance tibia's capsule (the shapes' surfaces sampled on a
+    9 x 9 grid per face; 0 when they touch or overlap)."""
+    shapes = {g["name"]: g for g in model.geometries}
+    placed = dict(zip([g["name"] for g in model.geometries], (np.asarray(x) for x in model.geometry_placements(q))))
+    half = shapes["r_sole"]["size"]
+    u = np.linspace(-1, 1, 9)
+    local = np.array([[a, b, c] for a in u for b in u for c in (-1, 1)] + [[a, c, b] for a in u for b in u for c in (-1, 1)]
+                     + [[c, a, b] for a in u for b in u for c in (-1, 1)]) * half
+    T = placed["r_sole"]
+    pts = local @ T[:3, :3].T + T[:3, 3]
+    S, hs = placed["l_sole"], shapes["l_sole"]["size"]
+    in_stance = (pts - S[:3, 3]) @ S[:3, :3]
+    to_sole = float(np.linalg.norm(np.maximum(np.abs(in_stance) - hs, 0.0), axis=1).min())
+    C, (radius, half_length) = placed["LTibia"], shapes["LTibia"]["size"]
+    a, b = C[:3, 3] + C[:3, 2] * half_length, C[:3, 3] - C[:3, 2] * half_length
+    t = np.clip((pts - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+    to_tibia = float(max(0.0, (np.linalg.norm(pts - (a + t[:, None] * (b - a)), axis=1) - radius).min()))
+    return float(pts[:, 2].min()), min(to_sole, to_tibia)
+
+
+def test_one_leg_v4_lifts_the_sole_high_and_clear_of_the_stance_leg_and_v3_is_v4_with_the_low_lift():
+    """NaoOneLeg-v4 (CHANGELOG.md): the lift raises the sole ≈ 6 cm, rolled away from the stance leg; through
+    the one-foot balance (nominal robot, the law alone) its lowest corner stays above 5 cm and its box at
+    least 1 cm from the stance sole and tibia. NaoOneLeg-v3 (kept for its checkpoints) lifts it 1.3 cm and
+    brings it within 1 mm of the stance sole's box (on a randomised robot the two meet); it is v4 with
+    `lift_knee=0.7, lift_roll=0, arm_abduction=0.9` bit for bit. The keywords are checked."""
+    model = fb.Model.nao()
+
+    def run(env_id, **kwargs):
+        env = gym.make(env_id, **EXACT, **kwargs)
+        obs, _ = env.reset(seed=0, options={"pushes": []})
+        out, low, gap = [obs.tobytes()], np.inf, np.inf
+        for step in range(700):
+            obs, reward, term, trunc, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            out.append(obs.tobytes() + np.float64(reward).tobytes())
+            assert not term, info
+            if step >= 420 and step % 10 == 0:  # the one-foot balance, from 0.2 s after the lift
+                h, g = _sole_gap(model, np.asarray(env.unwrapped.core.q))
+                low, gap = min(low, h), min(gap, g)
+        config = env.unwrapped.config
+        env.close()
+        return out, low, gap, (config["lift_knee"], config["lift_roll"], config["arm_abduction"])
+
+    v4, low4, gap4, lift4 = run("floatbase/NaoOneLeg-v4")
+    v3, low3, gap3, lift3 = run("floatbase/NaoOneLeg-v3")
+    assert lift4 == (1.5, 0.2, 1.0) and lift3 == (0.7, 0.0, 0.9)
+    assert low4 > 0.05 and gap4 > 0.01, (low4, gap4)
+    assert low3 < 0.015 and gap3 < 0.003, (low3, gap3)
+    assert v3 == run("floatbase/NaoOneLeg-v4", lift_knee=0.7, lift_roll=0.0, arm_abduction=0.9)[0]
+    assert v3[:50] == v4[:50] and v3[300] != v4[300], "the same until the COG shift (0.5 s), where v4 raises the arm higher"
+    with pytest.raises(ValueError, match="lift_knee=0.7 is the one-leg task's"):
+        gym.make("floatbase/NaoBalance-v3", lift_knee=0.7)
+    with pytest.raises(ValueError, match="lift_knee must be at most 1.5 rad, got 1.6"):
+        gym.make("floatbase/NaoOneLeg-v4", lift_knee=1.6)
+    with pytest.raises(ValueError, match="lift_roll must be >= 0, got -0.1"):
+        gym.make("floatbase/NaoOneLeg-v4", lift_roll=-0.1)
+    with pytest.raises(ValueError, match="lift_roll must be a number, got str"):
+        gym.make("floatbase/NaoOneLeg-v4", lift_roll="out")
+    with pytest.raises(ValueError, match="arm_abduction=0.5 is the one-leg task's"):
+        gym.make("floatbase/NaoBalance-v3", arm_abduction=0.5)
+
+
 def test_naobalance_v3_after_a_step_recentres_and_observes_the_new_target_and_v2_is_v3_with_both_off():
     """NaoBalance-v3 (CHANGELOG.md), with `stepping=True`, after a 2.45 N·s backward push that makes the law
     step (nominal robot, residual 0): at rest the law re-anchors its IK where the soles now lie and brings

@@ -74,7 +74,7 @@ def nao_urdf_path() -> str:
     return path
 
 
-# Gymnasium environments (issue 5): `floatbase/NaoBalance-v3`, `floatbase/NaoOneLeg-v3` and the live older
+# Gymnasium environments (issue 5): `floatbase/NaoBalance-v3`, `floatbase/NaoOneLeg-v4` and the live older
 # versions are registered on import when gymnasium is installed (`floatbase.envs`).
 def _register_envs() -> None:
     import importlib.util

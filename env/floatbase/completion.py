@@ -23,7 +23,7 @@ import numpy as np
 import floatbase  # noqa: F401  (registers the environments)
 
 
-def completion(env_id: str = "floatbase/NaoOneLeg-v3", seeds: int = 200, start: int = 10_000, seconds: float = 8.0,
+def completion(env_id: str = "floatbase/NaoOneLeg-v4", seeds: int = 200, start: int = 10_000, seconds: float = 8.0,
                batch: int = 64, num_threads: int | None = None, random_pushes: bool = False, **kwargs) -> dict:
     """Runs `seeds` robots (seeds start, start + 1, ...) with the analytic law alone, with no push or
     (`random_pushes`) the env's random pushes drawn from each seed; returns the rate, the falls (seed,
@@ -60,7 +60,7 @@ def completion(env_id: str = "floatbase/NaoOneLeg-v3", seeds: int = 200, start: 
 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--env", default="floatbase/NaoOneLeg-v3", help="environment id (default floatbase/NaoOneLeg-v3)")
+    p.add_argument("--env", default="floatbase/NaoOneLeg-v4", help="environment id (default floatbase/NaoOneLeg-v4)")
     p.add_argument("--seeds", type=int, default=200, help="robots (default 200)")
     p.add_argument("--start", type=int, default=10_000, help="first seed (default 10000)")
     p.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per episode (default 8)")

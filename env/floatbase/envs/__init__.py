@@ -1,8 +1,11 @@
 """Gymnasium environments of the NAO (issue 5), registered when ``floatbase`` is imported:
 
 - ``floatbase/NaoBalance-v3``: standing on both feet while random pushes hit the torso;
-- ``floatbase/NaoOneLeg-v3``: the balance task's sequence (COG shift, lift, one-foot balance), with
-  smaller random pushes; the lifted sole must be off the ground from half-way through the lift;
+- ``floatbase/NaoOneLeg-v4``: the balance task's sequence (COG shift, lift, one-foot balance), with
+  smaller random pushes; the lifted sole must be off the ground from half-way through the lift, and the
+  lift raises it ≈ 6 cm, rolled clear of the stance leg;
+- ``floatbase/NaoOneLeg-v3``: the same with the lecture's low lift (≈ 1.5 cm: ``lift_knee=0.7,
+  lift_roll=0``), kept for the checkpoints trained on it;
 - ``floatbase/NaoOneLeg-v2``: the same with the lifted sole checked from the one-foot balance on only
   (``lift_clear_after=1``) and, with ``stepping=True``, no recentre at rest after a step
   (``step_recentre=False``), kept for the checkpoints trained on it;
@@ -28,17 +31,20 @@ from .nao import NaoEnv
 from .retired import RETIRED
 from .vector import NaoVectorEnv
 
-ENV_IDS = ("floatbase/NaoBalance-v3", "floatbase/NaoOneLeg-v3")
+ENV_IDS = ("floatbase/NaoBalance-v3", "floatbase/NaoOneLeg-v4")
 # Earlier versions whose results the current code reproduces, kept live (CHANGELOG.md), each with the
 # keywords that make it: with `stepping=True`, -v2 neither recentres the law at rest after a step nor
 # observes the COG target a step moved to (NaoBalance-v2 without stepping is -v3: the shipped two-feet
 # checkpoints but the stepping ones were trained on it); NaoOneLeg-v2 checks the lifted sole from the
-# one-foot balance on only; -v1 is -v2 with the two hip yaw-pitch joints independent (26 actuators).
+# one-foot balance on only; -v1 is -v2 with the two hip yaw-pitch joints independent (26 actuators);
+# NaoOneLeg-v3 and before lift the foot as the lecture's task does, ≈ 1.5 cm and not rolled away.
 _V2_STEPPING = {"step_recentre": False}
+_V3_LIFT = {"lift_knee": 0.7, "lift_roll": 0.0, "arm_abduction": 0.9}
 _LEGACY_KWARGS = {"floatbase/NaoBalance-v1": {"shared_hip_yaw_pitch": False, "observe_step_target": False, **_V2_STEPPING},
                   "floatbase/NaoBalance-v2": {"observe_step_target": False, **_V2_STEPPING},
-                  "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0, **_V2_STEPPING},
-                  "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0, **_V2_STEPPING}}
+                  "floatbase/NaoOneLeg-v1": {"shared_hip_yaw_pitch": False, "lift_clear_after": 1.0, **_V2_STEPPING, **_V3_LIFT},
+                  "floatbase/NaoOneLeg-v2": {"lift_clear_after": 1.0, **_V2_STEPPING, **_V3_LIFT},
+                  "floatbase/NaoOneLeg-v3": _V3_LIFT}
 LEGACY_IDS = tuple(_LEGACY_KWARGS)
 
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]

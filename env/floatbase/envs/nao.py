@@ -1,4 +1,4 @@
-"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v3`` and ``floatbase/NaoOneLeg-v3``.
+"""The NAO Gymnasium environments: ``floatbase/NaoBalance-v3`` and ``floatbase/NaoOneLeg-v4``.
 
 The policy acts at ``control_hz`` (100 Hz); under it the analytic balance controller (``base="qr"`` or
 ``"force"``) and the simulator run at ``1 / sim_dt`` (1 kHz), and the action is a *residual* added to what
@@ -110,7 +110,13 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
       rather than sag under the weight; still no feedback from the measured state);
       ``lift_clear_after`` (0.5; the one-leg task's, the balance task takes only the default: from this
       fraction of the lift on, the lifted sole bearing load ends the episode as failed, as in the one-foot
-      balance; 1 as ``NaoOneLeg-v2``); ``residual_phases`` (all the task's phases, named as for
+      balance; 1 as ``NaoOneLeg-v2``); ``lift_knee`` (1.5 rad; the one-leg task's, the balance task takes
+      only the default: the lifted knee flexes by this over the lift, hip and ankle pitch half as much back,
+      so the sole rises level, ≈ 6 cm; 0.7 as ``NaoOneLeg-v3``, ≈ 1.5 cm); ``lift_roll`` (0.2 rad; likewise:
+      the lifted leg rolls away from the stance leg by this, the ankle back, keeping the foot clear of the
+      stance leg; 0 as ``NaoOneLeg-v3``); ``arm_abduction`` (1.0 rad; likewise: the stance-side arm raised
+      sideways on one foot, easing the stance hip roll that the lifted leg's roll loads; 0.9 as
+      ``NaoOneLeg-v3``); ``residual_phases`` (all the task's phases, named as for
       ``push_phases`` below: the phases the action acts in; in the others it is taken as zero, the base
       alone, and the observation's last action and the residual penalty see the zero; the phase is the one
       the observation shows);

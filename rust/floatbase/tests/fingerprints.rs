@@ -50,7 +50,9 @@ fn env_episode(config: EnvConfig, seed: u64, scripted: bool) -> u64 {
 #[ignore]
 fn print_fingerprints() {
     let mut lines = Vec::new();
-    for (task, base_config) in [("balance", EnvConfig::balance()), ("one_leg", EnvConfig::one_leg())] {
+    // The one-leg lines with NaoOneLeg-v3's lift (their lines before v4); v4's high lift has lines of its own.
+    let one_leg_v3 = EnvConfig { lift_knee: 0.7, lift_roll: 0.0, arm_abduction: 0.9, ..EnvConfig::one_leg() };
+    for (task, base_config) in [("balance", EnvConfig::balance()), ("one_leg", one_leg_v3.clone())] {
         for base in [BaseLaw::Qr, BaseLaw::Force, BaseLaw::None] {
             for residual in [ResidualMode::Torque, ResidualMode::Cog] {
                 if base == BaseLaw::None && residual == ResidualMode::Cog { continue; }
@@ -82,8 +84,19 @@ fn print_fingerprints() {
         let a = env_episode(EnvConfig { observe_step_target: false, step_recentre: false, ..c }, 4, false);
         lines.push(format!("env balance stepping v2 {drive:?} seed 4: {a:016x}"));
     }
-    // NaoOneLeg with the stepping base, pushed hard in its pause and shift.
-    let mut c = EnvConfig { stepping: true, ..EnvConfig::one_leg() };
+    // NaoOneLeg-v4's lift: the law and the residuals on the torque drives, the target residual and the pose
+    // base on the position drives.
+    for (base, residual, drive) in [
+        (BaseLaw::Qr, ResidualMode::Torque, floatbase::sim::Drive::Torque),
+        (BaseLaw::Qr, ResidualMode::Cog, floatbase::sim::Drive::Torque),
+        (BaseLaw::Qr, ResidualMode::Target, floatbase::sim::Drive::Position),
+        (BaseLaw::Pose, ResidualMode::Target, floatbase::sim::Drive::Position),
+    ] {
+        let a = env_episode(EnvConfig { base, residual, drive, ..EnvConfig::one_leg() }, 3, false);
+        lines.push(format!("env one_leg v4 {drive:?} {base:?} {residual:?} seed 3: {a:016x}"));
+    }
+    // NaoOneLeg with the stepping base, pushed hard in its pause and shift (v3's lift).
+    let mut c = EnvConfig { stepping: true, ..one_leg_v3 };
     c.pushes.impulse = (2.0, 3.0);
     c.pushes.interval = (0.3, 0.6);
     let a = env_episode(c.clone(), 4, false);

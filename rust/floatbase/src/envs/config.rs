@@ -165,6 +165,21 @@ pub struct EnvConfig {
     /// sole corner on the ground through the lift as a third support). In [0, 1]; the balance task has no
     /// lift and takes only the default.
     pub lift_clear_after: f64,
+    /// The one-leg task's lift: the lifted leg's knee flexes by this (rad) over the lift, its hip and ankle
+    /// pitch by half as much the other way, so the sole rises level (`BalanceTaskParams::lift`). `-v4`: 1.5
+    /// (the sole ≈ 6 cm up); `-v3` and before: 0.7 (≈ 1.5 cm, low enough that pushes brought it down). In
+    /// [0, 1.5]; the balance task has no lift and takes only the default.
+    pub lift_knee: f64,
+    /// The one-leg task's lifted leg rolls away from the stance leg by this (rad) over the lift, its ankle
+    /// back by as much (`BalanceTaskParams::lift_roll`), keeping the high-lifted foot clear of the stance
+    /// leg. `-v4`: 0.2; `-v3` and before: 0. In [0, 0.3]; the balance task takes only the default.
+    pub lift_roll: f64,
+    /// The one-leg task's stance-side arm, raised sideways by this (rad of shoulder roll) along the COG
+    /// shift and held up on one foot (`BalanceTaskParams::arm_abduction`): its mass out over the stance
+    /// foot eases the stance hip roll, which the lifted leg's roll loads. `-v4`: 1.0 (the stance hip roll
+    /// peaks at 0.79 of its limit on the nominal robot, 0.81 at 0.9); `-v3` and before: 0.9. In [0, 1];
+    /// the balance task takes only the default.
+    pub arm_abduction: f64,
     /// The task phases (names of [`PHASE_NAMES`]) in which the action acts: in the others it is taken as
     /// zero (the base alone, and no residual penalty), as if the policy had sent zeros. By default all.
     pub residual_phases: Vec<String>,
@@ -187,6 +202,19 @@ pub struct EnvConfig {
 /// up, median, and 12.9 mm at the lift's end: `training/lift_clearance.py --law`).
 pub const LIFT_CLEAR_AFTER: f64 = 0.5;
 
+/// [`EnvConfig::lift_knee`] of `NaoOneLeg-v4`: the lifted knee flexes 1.5 rad (to ≈ 2.0 rad of its 2.11
+/// limit), the sole ≈ 6 cm up. At `-v3`'s 0.7 (the sole ≈ 1.5 cm up) most pushes the law lost on one foot
+/// brought the lifted sole down (144 of its 193 lost pushed episodes of the comparison's protocol); at 1.5
+/// its 50 % impulse there is 2.25 N·s instead of 1.62 (CHANGELOG.md).
+pub const LIFT_KNEE: f64 = 1.5;
+/// [`EnvConfig::lift_roll`] of `NaoOneLeg-v4`: without it the high-lifted foot comes in over the stance
+/// foot (its sole 7 mm from the stance leg's centre line), with it the two stay ≥ 1.6 cm apart.
+pub const LIFT_ROLL: f64 = 0.2;
+/// [`EnvConfig::arm_abduction`] of `NaoOneLeg-v4`.
+pub const ARM_ABDUCTION: f64 = 1.0;
+/// The largest [`EnvConfig::lift_knee`] (rad): the knee's range ends 0.1 rad beyond it from the standing 0.5.
+pub const MAX_LIFT_KNEE: f64 = 1.5;
+
 impl EnvConfig {
     /// `NaoBalance-v1`: both feet, random torso pushes.
     pub fn balance() -> EnvConfig {
@@ -206,6 +234,9 @@ impl EnvConfig {
             stepping: false,
             pose_feedforward: false,
             lift_clear_after: LIFT_CLEAR_AFTER,
+            lift_knee: LIFT_KNEE,
+            lift_roll: LIFT_ROLL,
+            arm_abduction: ARM_ABDUCTION,
             residual_phases: all_phases(),
             observe_step_target: true,
             step_recentre: true,
@@ -219,6 +250,20 @@ impl EnvConfig {
             max_episode_steps: 1200,
             pushes: PushConfig { impulse: (0.3, 1.5), interval: (2.0, 4.0), duration: 0.1, bodies: vec!["torso".into()], phases: all_phases(), probability: 1.0 },
             ..EnvConfig::balance()
+        }
+    }
+
+    /// The one-leg task's plan on the left foot (the balance run without end) with this configuration's
+    /// lift and stance arm.
+    pub fn one_leg_task_params(&self) -> crate::tasks::BalanceTaskParams {
+        let k = self.lift_knee;
+        crate::tasks::BalanceTaskParams {
+            sides: vec![crate::tasks::Side::Left],
+            balance_time: 1e6,
+            lift: [-0.5 * k, k, -0.5 * k],
+            lift_roll: self.lift_roll,
+            arm_abduction: self.arm_abduction,
+            ..crate::tasks::BalanceTaskParams::default()
         }
     }
 
@@ -266,6 +311,22 @@ impl EnvConfig {
         }
         if self.task == TaskKind::Balance && self.lift_clear_after != LIFT_CLEAR_AFTER {
             return Err(format!("lift_clear_after={} is the one-leg task's (task='one_leg'): the balance task has no lift", self.lift_clear_after));
+        }
+        if !(0.0..=MAX_LIFT_KNEE).contains(&self.lift_knee) {
+            return Err(format!("lift_knee must be in [0, {MAX_LIFT_KNEE}] rad, got {}", self.lift_knee));
+        }
+        if !(0.0..=crate::tasks::MAX_LIFT_ROLL).contains(&self.lift_roll) {
+            return Err(format!("lift_roll must be in [0, {}] rad, got {}", crate::tasks::MAX_LIFT_ROLL, self.lift_roll));
+        }
+        if !(0.0..=1.0).contains(&self.arm_abduction) {
+            return Err(format!("arm_abduction must be in [0, 1] rad, got {}", self.arm_abduction));
+        }
+        if self.task == TaskKind::Balance {
+            for (name, x, default) in [("lift_knee", self.lift_knee, LIFT_KNEE), ("lift_roll", self.lift_roll, LIFT_ROLL), ("arm_abduction", self.arm_abduction, ARM_ABDUCTION)] {
+                if x != default {
+                    return Err(format!("{name}={x} is the one-leg task's (task='one_leg'): the balance task has no lift"));
+                }
+            }
         }
         if self.task == TaskKind::OneLeg && !self.observe_step_target {
             return Err("observe_step_target=False is the balance task's (task='balance', as NaoBalance-v2): the one-leg task always observes its plan's target".into());
@@ -397,6 +458,19 @@ pub struct EnvKwargs {
     /// (0.5 by default; 1 as `NaoOneLeg-v2`); the balance task, which has no lift, takes only the default.
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
     pub lift_clear_after: Option<f64>,
+    /// In [0, 1.5] rad: the one-leg task's knee flexion over the lift, hip and ankle pitch half as much
+    /// back, the sole level (1.5 by default, `NaoOneLeg-v4`; 0.7 as `-v3`); the balance task takes only the
+    /// default.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub lift_knee: Option<f64>,
+    /// In [0, 0.3] rad: the one-leg task's lifted leg rolled away from the stance leg over the lift, the
+    /// ankle back (0.2 by default, `NaoOneLeg-v4`; 0 as `-v3`); the balance task takes only the default.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub lift_roll: Option<f64>,
+    /// In [0, 1] rad: the one-leg task's stance-side arm raised sideways on one foot (1.0 by default,
+    /// `NaoOneLeg-v4`; 0.9 as `-v3`); the balance task takes only the default.
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub arm_abduction: Option<f64>,
     /// At least one of the phases of [`PHASE_NAMES`]: the phases the action acts in (by default all; in the
     /// others it is taken as zero).
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
@@ -532,6 +606,15 @@ impl EnvConfig {
         if let Some(x) = k.lift_clear_after {
             c.lift_clear_after = spec::at_most("lift_clear_after", spec::at_least("lift_clear_after", x, 0.0)?, 1.0, "")?;
         }
+        if let Some(x) = k.lift_knee {
+            c.lift_knee = spec::at_most("lift_knee", spec::at_least("lift_knee", x, 0.0)?, MAX_LIFT_KNEE, " rad")?;
+        }
+        if let Some(x) = k.lift_roll {
+            c.lift_roll = spec::at_most("lift_roll", spec::at_least("lift_roll", x, 0.0)?, crate::tasks::MAX_LIFT_ROLL, " rad")?;
+        }
+        if let Some(x) = k.arm_abduction {
+            c.arm_abduction = spec::at_most("arm_abduction", spec::at_least("arm_abduction", x, 0.0)?, 1.0, " rad")?;
+        }
         if let Some(ps) = &k.residual_phases {
             c.residual_phases = phase_list("residual_phases", ps)?;
         }
@@ -592,6 +675,9 @@ impl EnvConfig {
             stepping: Some(self.stepping),
             pose_feedforward: Some(self.pose_feedforward),
             lift_clear_after: Some(self.lift_clear_after),
+            lift_knee: Some(self.lift_knee),
+            lift_roll: Some(self.lift_roll),
+            arm_abduction: Some(self.arm_abduction),
             residual_phases: Some(self.residual_phases.clone()),
             push_probability: Some(p.probability),
             observe_step_target: Some(self.observe_step_target),
@@ -725,6 +811,12 @@ mod tests {
             (EnvKwargs { pose_feedforward: Some(true), ..Default::default() }, "pose_feedforward=True is the pose base's feed-forward (base='pose'), not base='qr'"),
             (EnvKwargs { lift_clear_after: Some(0.3), ..Default::default() }, "lift_clear_after=0.3 is the one-leg task's (task='one_leg'): the balance task has no lift"),
             (EnvKwargs { task: Some("one_leg".into()), lift_clear_after: Some(1.5), ..Default::default() }, "lift_clear_after must be at most 1, got 1.5"),
+            (EnvKwargs { lift_knee: Some(0.7), ..Default::default() }, "lift_knee=0.7 is the one-leg task's (task='one_leg'): the balance task has no lift"),
+            (EnvKwargs { lift_roll: Some(0.0), ..Default::default() }, "lift_roll=0 is the one-leg task's (task='one_leg'): the balance task has no lift"),
+            (EnvKwargs { task: Some("one_leg".into()), lift_knee: Some(1.6), ..Default::default() }, "lift_knee must be at most 1.5 rad, got 1.6"),
+            (EnvKwargs { task: Some("one_leg".into()), lift_roll: Some(-0.1), ..Default::default() }, "lift_roll must be >= 0, got -0.1"),
+            (EnvKwargs { arm_abduction: Some(0.9), ..Default::default() }, "arm_abduction=0.9 is the one-leg task's (task='one_leg')"),
+            (EnvKwargs { task: Some("one_leg".into()), arm_abduction: Some(1.2), ..Default::default() }, "arm_abduction must be at most 1 rad, got 1.2"),
         ];
         for (k, msg) in bad {
             let e = EnvConfig::from_kwargs(&k).unwrap_err();
@@ -752,7 +844,7 @@ mod tests {
     #[test]
     fn the_keyword_names_are_the_fields() {
         let names = EnvKwargs::names();
-        assert_eq!(names.len(), 31);
+        assert_eq!(names.len(), 34);
         assert_eq!(names[0], "task");
         assert_eq!(names[7..9], ["push_bodies", "push_phases"]);
         assert_eq!(names[21], "max_episode_steps");
@@ -761,9 +853,10 @@ mod tests {
         assert_eq!(names[24], "stepping");
         assert_eq!(names[25], "pose_feedforward");
         assert_eq!(names[26], "lift_clear_after");
-        assert_eq!(names[27], "residual_phases");
-        assert_eq!(names[28], "push_probability");
-        assert_eq!(names[29], "observe_step_target");
-        assert_eq!(names[30], "step_recentre");
+        assert_eq!(names[27..30], ["lift_knee", "lift_roll", "arm_abduction"]);
+        assert_eq!(names[30], "residual_phases");
+        assert_eq!(names[31], "push_probability");
+        assert_eq!(names[32], "observe_step_target");
+        assert_eq!(names[33], "step_recentre");
     }
 }

@@ -12,7 +12,7 @@ use crate::spatial::{Inertia, Vec3};
 use crate::tasks::push_recovery::fallen_with_com;
 use crate::tasks::support::{normal_load, trunk_cos_tilt, SupportPolygon};
 use crate::control::stepping::SteppingParams;
-use crate::tasks::{BalanceTaskParams, ClosedLoop, Drives, LoopLaw, Phase, Residual, Side, Stand, SteppingPlan, TaskPlan, TickError};
+use crate::tasks::{ClosedLoop, Drives, LoopLaw, Phase, Residual, Stand, SteppingPlan, TaskPlan, TickError};
 
 /// The terms of one step's reward (their sum is the reward).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -336,7 +336,7 @@ impl NaoEnv {
         self.task = match self.config.task {
             TaskKind::Balance => None,
             TaskKind::OneLeg => {
-                let params = BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() };
+                let params = self.config.one_leg_task_params();
                 let stepping = self.config.stepping.then_some(SteppingParams { recentre: self.config.step_recentre, ..Default::default() });
                 Some(TaskPlan::new(&self.nominal, &q, self.com0, g, params, stepping).map_err(|e| e.to_string())?)
             }
@@ -929,11 +929,16 @@ mod tests {
         assert_eq!(env.sim().options().friction.to_bits(), SimOptions::default().friction.to_bits());
     }
 
+    /// `NaoOneLeg-v3`: the lecture's low lift (≈ 1.5 cm) and stance arm.
+    fn one_leg_v3() -> EnvConfig {
+        EnvConfig { lift_knee: 0.7, lift_roll: 0.0, arm_abduction: 0.9, ..EnvConfig::one_leg() }
+    }
+
     #[test]
     fn with_zero_residual_the_env_is_the_analytic_controller_and_stands() {
         // The env (residual_scale = 0, nominal robot, no noise, no pushes) against the balance controller
         // and the simulator driven by hand: the same trajectory, bit for bit.
-        for config in [EnvConfig::balance(), EnvConfig::one_leg()] {
+        for config in [EnvConfig::balance(), EnvConfig::one_leg(), one_leg_v3()] {
             let config = nominal(EnvConfig { residual_scale: 0.0, max_episode_steps: 600, ..config });
             let mut env = NaoEnv::new(config.clone()).unwrap();
             env.reset(Some(3), Some(vec![])).unwrap();
@@ -945,7 +950,7 @@ mod tests {
             let com0 = center_of_mass(&model, &mut Data::new(&model), &q0);
             let mut task = match config.task {
                 TaskKind::Balance => None,
-                TaskKind::OneLeg => Some(BalanceTask::new(&model, &q0, BalanceTaskParams { sides: vec![Side::Left], balance_time: 1e6, ..BalanceTaskParams::default() }).unwrap()),
+                TaskKind::OneLeg => Some(BalanceTask::new(&model, &q0, config.one_leg_task_params()).unwrap()),
             };
             let limits: Vec<f64> = sim.actuated_dofs().iter().map(|&k| model.effort_limit[k]).collect();
             let zero = vec![0.0f32; env.action_dim()];
@@ -1083,7 +1088,8 @@ mod tests {
     fn the_pose_feedforward_lets_the_zero_action_lift_the_foot() {
         let start = 401; // the control step after the one-foot balance begins (0.5 + 2 + 1.5 s)
         for (ff, clear_after, ends) in [(false, LIFT_CLEAR_AFTER, 325), (false, 1.0, start), (true, LIFT_CLEAR_AFTER, 0)] {
-            let config = EnvConfig { base: BaseLaw::Pose, residual_scale: 1.0, pose_feedforward: ff, lift_clear_after: clear_after, ..position(EnvConfig::one_leg()) };
+            // NaoOneLeg-v3's low lift, which the sagging drives do not clear (v4's high lift they do).
+            let config = EnvConfig { base: BaseLaw::Pose, residual_scale: 1.0, pose_feedforward: ff, lift_clear_after: clear_after, ..position(one_leg_v3()) };
             let mut env = NaoEnv::new(config).unwrap();
             for seed in 0..4 {
                 env.reset(Some(seed), Some(vec![])).unwrap();
@@ -1118,7 +1124,8 @@ mod tests {
         };
         for clear_after in [1.0, LIFT_CLEAR_AFTER] {
             for exploit in [false, true] {
-                let config = EnvConfig { residual_scale: 0.3, lift_clear_after: clear_after, ..EnvConfig::one_leg() };
+                // NaoOneLeg-v3's low lift, whose sole the held ankle keeps on the ground (v4's rises clear).
+                let config = EnvConfig { residual_scale: 0.3, lift_clear_after: clear_after, ..one_leg_v3() };
                 let mut env = NaoEnv::new(config).unwrap();
                 env.reset(Some(0), Some(vec![])).unwrap();
                 let swing = env.sole_geoms[1];

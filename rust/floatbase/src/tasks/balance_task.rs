@@ -96,6 +96,10 @@ pub struct BalanceTaskParams {
     pub pause: f64,
     /// Change of hip, knee and ankle pitch of the lifted leg (rad); hip + knee + ankle = 0 keeps the sole level.
     pub lift: [f64; 3],
+    /// Hip roll of the lifted leg away from the stance leg over the lift (rad, ≥ 0), the ankle roll turned
+    /// back by as much so the sole stays level: it keeps a high-lifted foot clear of the stance leg (the
+    /// knee's flexion brings the foot in, toward the hip above it). 0 by default (the lecture's task).
+    pub lift_roll: f64,
     /// Stance sides in order.
     pub sides: Vec<Side>,
     /// COG target over the stance foot: the centre of its force-sensor polygon plus this (m, x forward).
@@ -106,6 +110,10 @@ pub struct BalanceTaskParams {
     /// the default 0.9 rad.
     pub arm_abduction: f64,
 }
+
+/// The largest [`BalanceTaskParams::lift_roll`] (rad): from the one-foot posture on the left foot, the lifted
+/// right ankle's roll turns back to 0.40 rad at 0.3, its limit (the hip roll, −0.49, is within its −0.79).
+pub const MAX_LIFT_ROLL: f64 = 0.3;
 
 impl Default for BalanceTaskParams {
     fn default() -> Self {
@@ -119,6 +127,7 @@ impl Default for BalanceTaskParams {
             back_time: 2.0,
             pause: 0.5,
             lift: [-0.35, 0.7, -0.35],
+            lift_roll: 0.0,
             sides: vec![Side::Left, Side::Right],
             com_offset: [0.0, 0.0],
             arm_abduction: 0.9,
@@ -318,7 +327,16 @@ impl BalanceTask {
                     }
                     out.frames.push(FrameRow { frame: sole, position, rotation, velocity, angular_velocity: turn * sv_turn, gain: 20.0 });
                 } else {
-                    let lift = |k: usize| if (2..5).contains(&k) { self.params.lift[k - 2] } else { 0.0 };
+                    // Leg coordinates: hip yaw-pitch, hip roll, hip pitch, knee, ankle pitch, ankle roll; a hip
+                    // roll away from the stance leg is positive on the left leg, negative on the right.
+                    let away = if swing == Side::Left { 1.0 } else { -1.0 };
+                    let roll = self.params.lift_roll;
+                    let lift = |k: usize| match k {
+                        1 => away * roll,
+                        2..=4 => self.params.lift[k - 2],
+                        5 => -away * roll,
+                        _ => 0.0,
+                    };
                     for (k, &d) in dofs.iter().enumerate() {
                         let (a, b) = (self.swing_start[k], self.swing_start[k] + lift(k));
                         let (x, v, _) = match phase {

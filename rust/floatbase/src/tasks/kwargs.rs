@@ -97,6 +97,8 @@ pub struct BalanceTaskKwargs {
     pub pause: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::vector")]
     pub lift: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::real")]
+    pub lift_roll: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::names", serialize_with = "spec::names_tuple")]
     pub sides: Option<Vec<String>>,
     #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "de::vector")]
@@ -147,6 +149,9 @@ impl BalanceTaskParams {
             }
             p.lift = l;
         }
+        if let Some(r) = k.lift_roll {
+            p.lift_roll = spec::at_most("lift_roll", spec::at_least("lift_roll", r, 0.0)?, super::balance_task::MAX_LIFT_ROLL, " rad")?;
+        }
         if let Some(s) = &k.sides {
             if s.is_empty() || s.len() > 16 {
                 return Err(SpecError::new("sides", format!("sides must list 1 to 16 stance sides, got {}", s.len())));
@@ -178,6 +183,7 @@ impl BalanceTaskParams {
             back_time: Some(self.back_time),
             pause: Some(self.pause),
             lift: Some(self.lift),
+            lift_roll: Some(self.lift_roll),
             sides: Some(self.sides.iter().map(|s| s.name().to_string()).collect()),
             com_offset: Some(self.com_offset),
             arm_abduction: Some(self.arm_abduction),
@@ -195,13 +201,15 @@ mod tests {
         assert_eq!(BalanceTaskParams::from_kwargs(&BalanceTaskKwargs::default()).unwrap(), BalanceTaskParams::default());
         let g = BalanceGains { kp: 300.0, ..BalanceGains::default() };
         assert_eq!(BalanceGains::from_kwargs(&g.to_kwargs()).unwrap(), g);
-        let p = BalanceTaskParams { sides: vec![Side::Right], lift: [-0.3, 0.6, -0.3], ..BalanceTaskParams::default() };
+        let p = BalanceTaskParams { sides: vec![Side::Right], lift: [-0.3, 0.6, -0.3], lift_roll: 0.2, ..BalanceTaskParams::default() };
         assert_eq!(BalanceTaskParams::from_kwargs(&p.to_kwargs()).unwrap(), p);
         let e = BalanceGains::from_kwargs(&BalanceGainsKwargs { kd: Some(-2.0), ..Default::default() }).unwrap_err();
         assert_eq!(e.message, "kd must be >= 0, got -2");
         let k = BalanceTaskKwargs { sides: Some(vec!["left".into(), "up".into()]), ..Default::default() };
         assert_eq!(BalanceTaskParams::from_kwargs(&k).unwrap_err().message, "each entry of sides must be 'left' or 'right', got 'up'");
         assert_eq!(BalanceGainsKwargs::names().len(), 8);
-        assert_eq!(BalanceTaskKwargs::names().len(), 12);
+        let k = BalanceTaskKwargs { lift_roll: Some(0.5), ..Default::default() };
+        assert_eq!(BalanceTaskParams::from_kwargs(&k).unwrap_err().message, "lift_roll must be at most 0.3 rad, got 0.5");
+        assert_eq!(BalanceTaskKwargs::names().len(), 13);
     }
 }
