@@ -681,6 +681,13 @@ def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys
     assert row["gain"]["gain"] == 0.0 and row["iqm"]["iqm"] == row["law_impulse_50"]
     (own,) = compare.evaluate([d], quick=True)
     assert own["env_kwargs_override"] == {} and "residual_scale" not in own["env_kwargs_override"]
+    # The law beside it meets the deployment's env: a NaoOneLeg-v3 policy with v4's lift beside v4's law.
+    v4_lift = {"lift_knee": 1.5, "lift_roll": 0.2, "arm_abduction": 1.0}
+    (moved,) = compare.evaluate([d], quick=True, env_kwargs=v4_lift)
+    proto = compare.protocols(quick=True)["single"]
+    v4_law = AnalyticPolicy("floatbase/NaoOneLeg-v4", compare.law_kwargs(load_policy(d).env_kwargs))
+    survived = compare.run_protocol(v4_law, "floatbase/NaoOneLeg-v4", proto, num_threads=1)[0]
+    assert (moved["law_impulse_50"], moved["law_no_push_lost"]) == compare.seed_figures(survived, proto)
     # --json: the rows as printed, with the protocol they ran on.
     out = tmp_path / "rows.json"
     compare.main(["--evaluate", str(d), "--quick", "--env-kwargs", '{"residual_scale": 0.0}', "--json", str(out)])

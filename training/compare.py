@@ -876,8 +876,9 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     analytic base of its env and drive, residual 0). `protocol_seed`: the same protocol with other cells
     (robots, directions, push times), a validation set beside the reported one. `env_kwargs`: keywords
     that override the policies' own env keywords where they are evaluated (a deployment other than the
-    training's, e.g. `{"residual_phases": ["balance"]}`: the policy acts in the one-foot balance only).
-    Writes nothing."""
+    training's, e.g. `{"residual_phases": ["balance"]}`: the policy acts in the one-foot balance only; or
+    `{"lift_knee": 1.5, "lift_roll": 0.2, "arm_abduction": 1.0}`: a `NaoOneLeg-v3` policy on `-v4`'s task),
+    the law beside it then meeting the same env. Writes nothing."""
     protos = protocols(quick, protocol_seed)
     out = []
     laws: dict[tuple, tuple[float, int]] = {}
@@ -893,8 +894,10 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
         runs = [run_protocol(p, p.env_id, proto, num_threads) for p in seeds]
         figures = [seed_figures(r[0], proto) for r in runs]
         causes = lost_by_failure([outcome_matrix(r[3], proto)[0] for r in runs])
-        base_kwargs = law_kwargs(p0.env_kwargs)
-        key = (p0.env_id, tuple(sorted(base_kwargs.items())))
+        # The law meets the deployment's env too: its base's keywords and the overrides (a zero residual
+        # makes the policy's own keywords, e.g. `residual_phases`, moot; the task's, e.g. `lift_knee`, not).
+        base_kwargs = {**law_kwargs(p0.env_kwargs), **(env_kwargs or {})}
+        key = (p0.env_id, json.dumps(base_kwargs, sort_keys=True))
         if key not in laws:
             laws[key] = seed_figures(run_protocol(AnalyticPolicy(p0.env_id, base_kwargs), p0.env_id, proto, num_threads)[0], proto)
         row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
