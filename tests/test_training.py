@@ -880,6 +880,12 @@ def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_targ
         ep.probe(cfg, -0.1)
     with pytest.raises(ValueError, match="episodes"):
         ep.probe(cfg, 0.1, episodes=0)
+    # On NaoOneLeg-v4 (`--env-id`), whose lift raises the sole 5.7 cm, the same noise leaves the lift standing
+    # (12 of 16 episodes complete at 0.37 from seed 1000; the first four all do).
+    v4 = train.on_env_version(cfg, "floatbase/NaoOneLeg-v4")
+    assert ep.probe(v4, 0.37, episodes=4)["completed"] == 4
+    with pytest.raises(ValueError, match="is not a version of one_leg_target_ppo's env"):
+        train.on_env_version(cfg, "floatbase/NaoBalance-v3")
 
 
 def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_setting_in_the_balance():

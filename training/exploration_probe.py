@@ -6,6 +6,7 @@ random training pushes: where the training episodes of the law end.
 
     python training/exploration_probe.py training/configs/one_leg_target_ppo.toml
     python training/exploration_probe.py training/configs/one_leg_target_ppo.toml --stds 0 --pushes --episodes 32
+    python training/exploration_probe.py training/configs/one_leg_target_ppo.toml --env-id floatbase/NaoOneLeg-v4
 
 A residual policy starts at the law (its mean action is zero), but its first rollouts are the law plus this
 noise. If the noise alone fails the task, every early episode ends where it does, and what comes after is
@@ -76,9 +77,13 @@ def main(argv=None) -> None:
     p.add_argument("--episodes", type=int, default=16, help="episodes per std (default 16)")
     p.add_argument("--seed", type=int, default=1000, help="first reset seed (default 1000)")
     p.add_argument("--pushes", action="store_true", help="under the config's random training pushes (default: no push)")
+    p.add_argument("--env-id", default=None,
+                   help="on this version of the config's env (e.g. floatbase/NaoOneLeg-v4 for a -v3 config)")
     a = p.parse_args(argv)
     try:
         cfg = train.load_config(a.config)
+        if a.env_id is not None:
+            cfg = train.on_env_version(cfg, a.env_id)
         train.check_config(cfg)
         own = round(math.exp(float(cfg.get("policy", {}).get("log_std_init", 0.0))), 4)
         stds = [float(s) for s in a.stds.split(",")] if a.stds else sorted({0.37, 0.2, 0.1, 0.05, own}, reverse=True)

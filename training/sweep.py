@@ -83,11 +83,7 @@ def trial_config(setting: str, env_id: str | None = None) -> dict[str, Any]:
     retrain on a new env version runs before the configs move to it."""
     cfg = train.load_config(train.CONFIGS / f"{setting}.toml")
     if env_id is not None:
-        base = str(cfg["env_id"]).rpartition("-v")[0]
-        name, _, version = str(env_id).rpartition("-v")
-        if name != base or not version.isdigit():
-            raise ValueError(f"env_id {env_id!r} is not a version of {setting}'s env {cfg['env_id']!r} ({base}-v<N>)")
-        cfg["env_id"] = str(env_id)
+        cfg = train.on_env_version(cfg, env_id)
     train.check_config(cfg)
     return cfg
 

@@ -90,6 +90,17 @@ def load_config(path: str | Path, _seen: tuple = ()) -> dict[str, Any]:
     return raw
 
 
+def on_env_version(cfg: dict[str, Any], env_id: str) -> dict[str, Any]:
+    """`cfg` on another version of its env (`floatbase/NaoOneLeg-v4` for a `floatbase/NaoOneLeg-v3` config): what
+    a retrain on a new env version, or a probe of it, runs before the configs move to it. A `ValueError` if
+    `env_id` is not a version of the config's env."""
+    base = str(cfg["env_id"]).rpartition("-v")[0]
+    name, _, version = str(env_id).rpartition("-v")
+    if name != base or not version.isdigit():
+        raise ValueError(f"env_id {env_id!r} is not a version of {cfg.get('name', 'the config')}'s env {cfg['env_id']!r} ({base}-v<N>)")
+    return {**cfg, "env_id": str(env_id)}
+
+
 def check_config(cfg: dict[str, Any]) -> None:
     for key in ("env_id", "algorithm", "total_timesteps", "num_envs"):
         if key not in cfg:
