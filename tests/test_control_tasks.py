@@ -122,6 +122,16 @@ def test_balance_task_targets():
     flat = fb.BalanceTask(m, sim.q, arm_abduction=0.0).targets(start + 0.1, q)
     assert "RShoulderRoll" not in flat["joints"]
     assert task.phase_at(task.duration + 1.0)[0] == "done"
+    # `lift_roll`: the lifted leg's hip rolls away from the stance leg over the lift and its ankle back by as
+    # much (the sole level): the left leg lifted (on the right foot), its hip roll away is positive.
+    held = [p[1] for p in task.phases if p[0] == "balance_on_right"][0] + 0.1  # the lift's end, held
+    low = fb.BalanceTask(m, sim.q, sides=("right", "left")).targets(held, q)["joints"]
+    rolled = fb.BalanceTask(m, sim.q, sides=("right", "left"), lift_roll=0.2).targets(held, q)["joints"]
+    assert rolled["LHipRoll"][0] == pytest.approx(low["LHipRoll"][0] + 0.2)
+    assert rolled["LAnkleRoll"][0] == pytest.approx(low["LAnkleRoll"][0] - 0.2)
+    assert all(rolled[j] == low[j] for j in ("LHipPitch", "LKneePitch", "LAnklePitch"))
+    with pytest.raises(ValueError, match="lift_roll must be >= 0, got -0.1"):
+        fb.BalanceTask(m, sim.q, lift_roll=-0.1)
 
 
 @pytest.mark.parametrize("stance", ["double", "single"])

@@ -274,7 +274,8 @@ class BalanceTask:
         self, model: Model, q0: ArrayLike, *, start_pause: float = 0.5, shift_time: float = 2.0,
         lift_time: float = 1.5, balance_time: float = 10.0, down_time: float = 1.5, settle_time: float = 0.3,
         back_time: float = 2.0, pause: float = 0.5, lift: ArrayLike = (-0.35, 0.7, -0.35),
-        sides: str | list[str] | tuple[str, ...] = ("left", "right"), com_offset: ArrayLike = (0.0, 0.0),
+        lift_roll: float = 0.0, sides: str | list[str] | tuple[str, ...] = ("left", "right"),
+        com_offset: ArrayLike = (0.0, 0.0), arm_abduction: float = 0.9,
     ) -> None: ...
     duration: float
     params: dict

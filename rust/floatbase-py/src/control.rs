@@ -1148,8 +1148,11 @@ fn check_nao_task(m: &Model) -> PyResult<()> {
 ///
 /// `BalanceTask(model, q0, **params)` with `start_pause=0.5, shift_time=2, lift_time=1.5,
 /// balance_time=10, down_time=1.5, settle_time=0.3, back_time=2, pause=0.5` (s), `lift=(-0.35, 0.7,
-/// -0.35)` (hip, knee, ankle pitch change, rad), `sides=("left", "right")` (stance sides in order),
-/// `com_offset=(0, 0)` (m, COG target offset from the stance foot's centre).
+/// -0.35)` (hip, knee, ankle pitch change, rad), `lift_roll=0` (rad: the lifted leg's hip rolled away from
+/// the stance leg over the lift, its ankle back; `NaoOneLeg-v4` lifts with `lift=(-0.75, 1.5, -0.75),
+/// lift_roll=0.2`), `sides=("left", "right")` (stance sides in order), `com_offset=(0, 0)` (m, COG target
+/// offset from the stance foot's centre), `arm_abduction=0.9` (rad of the stance-side shoulder roll on one
+/// foot).
 #[pyclass(module = "floatbase._floatbase", name = "BalanceTask")]
 pub struct BalanceTask {
     task: tasks::BalanceTask,
