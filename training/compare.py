@@ -759,7 +759,7 @@ def plot_impulses(report: dict[str, Any], path: Path) -> None:
         title = f"NAO, {STANCES[stance][2]}"
         if bound:
             ax.axvline(bound["median"], color="0.3", lw=1, ls="-.")
-            title += f"; dash-dot: LIP ankle bound, {bound.get('duration', 0):g} s push, {bound['median']:.2f} N·s"
+            title += f"; dash-dot: LIP ankle bound, {bound['duration']:g} s push, {bound['median']:.2f} N·s"
         ax.set_yticks(range(len(names)), [f"{LABELS[n]} ({results[n]['seeds']})" if n not in LAWS else LABELS[n]
                                           for n in reversed(names)], fontsize=7)
         ax.set_xlabel("50 % impulse (N·s)")

@@ -34,16 +34,17 @@ from policies import AnalyticPolicy  # noqa: E402
 NOISE = {"gyro_noise": 0.0, "accelerometer_noise": 0.0, "encoder_noise": 0.0, "encoder_velocity_noise": 0.0,
          "fsr_noise": 0.0}
 #: Each row: its label and the env keywords that switch that part of the model error off.
-PARTS: dict[str, dict[str, Any]] = {
-    "all (the comparison's)": {},
+_EACH: dict[str, dict[str, Any]] = {
     "masses and COMs exact": {"mass_randomization": 0.0, "com_randomization": 0.0},
     "friction 0.8": {"friction": (0.8, 0.8)},
     "motor strength 1": {"motor_strength": (1.0, 1.0)},
     "no latency": {"latency": 0},
     "sensors exact": NOISE,
-    "none (nominal robot, exact sensors)": {"mass_randomization": 0.0, "com_randomization": 0.0,
-                                            "friction": (0.8, 0.8), "motor_strength": (1.0, 1.0), "latency": 0,
-                                            **NOISE},
+}
+PARTS: dict[str, dict[str, Any]] = {
+    "all (the comparison's)": {},
+    **_EACH,
+    "none (nominal robot, exact sensors)": {k: v for off in _EACH.values() for k, v in off.items()},
 }
 
 
@@ -59,9 +60,9 @@ def rows(stance: str, suite: str = "torque", quick: bool = False) -> list[dict[s
     out = []
     for label, off in PARTS.items():
         policy = AnalyticPolicy(eid, {**law, **off})
-        survived, _, _, failure = compare.run_protocol(policy, eid, protocol, num_threads=1)
-        a = compare.analyse([{"survived": survived, "returns": survived * 0.0, "effort": survived * 0.0,
-                              "failure": failure}], protocol, seed=si)
+        survived, returns, effort, failure = compare.run_protocol(policy, eid, protocol, num_threads=1)
+        a = compare.analyse([{"survived": survived, "returns": returns, "effort": effort, "failure": failure}],
+                            protocol, seed=si)
         row = {"stance": stance, "suite": suite, "env_id": eid, "model_error": label, "switched_off": off,
                "impulse_50": a["impulse_50_per_seed"][0], "impulse_50_ci": a["impulse_50_episodes"],
                "no_push_lost": a["no_push_lost"], "no_push_lost_by_failure": a["no_push_lost_by_failure"],

@@ -318,13 +318,17 @@ impl EnvConfig {
         if !(0.0..=crate::tasks::MAX_LIFT_ROLL).contains(&self.lift_roll) {
             return Err(format!("lift_roll must be in [0, {}] rad, got {}", crate::tasks::MAX_LIFT_ROLL, self.lift_roll));
         }
-        if !(0.0..=1.0).contains(&self.arm_abduction) {
-            return Err(format!("arm_abduction must be in [0, 1] rad, got {}", self.arm_abduction));
+        if !(0.0..=crate::tasks::MAX_ARM_ABDUCTION).contains(&self.arm_abduction) {
+            return Err(format!("arm_abduction must be in [0, {}] rad, got {}", crate::tasks::MAX_ARM_ABDUCTION, self.arm_abduction));
         }
         if self.task == TaskKind::Balance {
-            for (name, x, default) in [("lift_knee", self.lift_knee, LIFT_KNEE), ("lift_roll", self.lift_roll, LIFT_ROLL), ("arm_abduction", self.arm_abduction, ARM_ABDUCTION)] {
+            for (name, x, default, why) in [
+                ("lift_knee", self.lift_knee, LIFT_KNEE, "no lift"),
+                ("lift_roll", self.lift_roll, LIFT_ROLL, "no lift"),
+                ("arm_abduction", self.arm_abduction, ARM_ABDUCTION, "no one-foot phase"),
+            ] {
                 if x != default {
-                    return Err(format!("{name}={x} is the one-leg task's (task='one_leg'): the balance task has no lift"));
+                    return Err(format!("{name}={x} is the one-leg task's (task='one_leg'): the balance task has {why}"));
                 }
             }
         }
@@ -613,7 +617,7 @@ impl EnvConfig {
             c.lift_roll = spec::at_most("lift_roll", spec::at_least("lift_roll", x, 0.0)?, crate::tasks::MAX_LIFT_ROLL, " rad")?;
         }
         if let Some(x) = k.arm_abduction {
-            c.arm_abduction = spec::at_most("arm_abduction", spec::at_least("arm_abduction", x, 0.0)?, 1.0, " rad")?;
+            c.arm_abduction = spec::at_most("arm_abduction", spec::at_least("arm_abduction", x, 0.0)?, crate::tasks::MAX_ARM_ABDUCTION, " rad")?;
         }
         if let Some(ps) = &k.residual_phases {
             c.residual_phases = phase_list("residual_phases", ps)?;

@@ -114,6 +114,8 @@ pub struct BalanceTaskParams {
 /// The largest [`BalanceTaskParams::lift_roll`] (rad): from the one-foot posture on the left foot, the lifted
 /// right ankle's roll turns back to 0.40 rad at 0.3, its limit (the hip roll, −0.49, is within its −0.79).
 pub const MAX_LIFT_ROLL: f64 = 0.3;
+/// The largest [`BalanceTaskParams::arm_abduction`] (rad).
+pub const MAX_ARM_ABDUCTION: f64 = 1.0;
 
 impl Default for BalanceTaskParams {
     fn default() -> Self {

@@ -167,7 +167,7 @@ impl BalanceTaskParams {
             p.com_offset = o;
         }
         if let Some(a) = k.arm_abduction {
-            p.arm_abduction = spec::at_most("arm_abduction", spec::at_least("arm_abduction", a, 0.0)?, 1.0, " rad")?;
+            p.arm_abduction = spec::at_most("arm_abduction", spec::at_least("arm_abduction", a, 0.0)?, super::balance_task::MAX_ARM_ABDUCTION, " rad")?;
         }
         Ok(p)
     }

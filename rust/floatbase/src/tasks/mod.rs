@@ -9,7 +9,7 @@ pub mod push_recovery;
 pub mod support;
 
 pub use balance_run::{run_balance_task, BalanceReport, Sample};
-pub use balance_task::{BalanceTask, BalanceTaskParams, Phase, Side, MAX_LIFT_ROLL};
+pub use balance_task::{BalanceTask, BalanceTaskParams, Phase, Side, MAX_ARM_ABDUCTION, MAX_LIFT_ROLL};
 pub use closed_loop::{ClosedLoop, Drives, LoopLaw, Plan, Residual, Stand, TickError};
 pub use support::{convex_hull, convex_hull_into, polygon_margin, SupportPolygon};
 pub use kwargs::{BalanceGainsKwargs, BalanceTaskKwargs};
