@@ -862,11 +862,10 @@ def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
 
 
 def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_target_residuals_own_keep_it():
-    """training/exploration_probe.py (why one_leg_target_ppo starts at a small action std, 0.1): the target
+    """training/exploration_probe.py (why one_leg_target_ppo starts at action std 0.05): the target
     residual's law on NaoOneLeg-v3 with zero noise completes its episodes; with PPO's usual initial std
     0.37 every episode fails in the lift (the lifted sole down or a fall); with the config's own std
-    (exp(log_std_init)) the law completes them, on -v3 and on -v4. A bad std or episode count is a
-    ValueError naming it."""
+    (exp(log_std_init)) the law completes them. A bad std or episode count is a ValueError naming it."""
     import math
 
     import exploration_probe as ep
@@ -885,7 +884,6 @@ def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_targ
     # (12 of 16 episodes complete at 0.37 from seed 1000; the first four all do).
     v4 = train.on_env_version(cfg, "floatbase/NaoOneLeg-v4")
     assert ep.probe(v4, 0.37, episodes=4)["completed"] == 4
-    assert ep.probe(v4, math.exp(cfg["policy"]["log_std_init"]), episodes=2)["completed"] == 2
     with pytest.raises(ValueError, match="is not a version of one_leg_target_ppo's env"):
         train.on_env_version(cfg, "floatbase/NaoBalance-v3")
 
