@@ -57,7 +57,13 @@ fn survives(k: f64, hip: f64, gains: BalanceGains, impulse: Vec3) -> bool {
     let mut lp = ClosedLoop::new(&sim, gains).unwrap();
     let c0 = floatbase::algorithms::center_of_mass(&model, &mut data, sim.q());
     let omega = (options.gravity.norm() / c0.z).sqrt();
-    let hips = ["LHipPitch", "RHipPitch"].iter().map(|n| { let j = &model.joints[model.joint_id(n).unwrap()]; (j.idx_v, sim.q()[j.idx_q]) }).collect();
+    let hips = ["LHipPitch", "RHipPitch"]
+        .iter()
+        .map(|n| {
+            let j = &model.joints[model.joint_id(n).unwrap()];
+            (j.idx_v, sim.q()[j.idx_q])
+        })
+        .collect();
     let mut plan = DcmStand { c0, k, hip, hips, omega, model: model.clone(), data: Data::new(&model) };
     let ticks = ((1.0 + 0.1 + 3.0) / dt).round() as usize;
     for tick in 0..ticks {
