@@ -888,6 +888,38 @@ def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_targ
         train.on_env_version(cfg, "floatbase/NaoBalance-v3")
 
 
+def test_the_exploration_probe_runs_a_trained_policy_beside_its_law_on_its_own_env(capsys):
+    """`probe(..., policy=)`: a policy acting zero is its law exactly (the same ends and returns, bit for
+    bit), a shipped policy acts (its returns are its own); `--policy` prints both on the policy's env,
+    and refuses a config beside it or `--env-id`."""
+    import exploration_probe as ep
+
+    pol = load_policy(TRAINING / "checkpoints" / "one_leg_torque_ppo" / "seed0")
+    cfg = {"env_id": pol.env_id, "env_kwargs": pol.env_kwargs}
+
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # a shipped policy may be on an older env version
+        shape = gym.make(pol.env_id, **pol.env_kwargs).action_space.shape
+
+    class Zero:
+        def act(self, obs):
+            return np.zeros(shape, np.float32)
+
+    law = ep.probe(cfg, 0.0, episodes=2, pushes=True)
+    assert ep.probe(cfg, 0.0, episodes=2, pushes=True, policy=Zero()) == law
+    own = ep.probe(cfg, 0.0, episodes=2, pushes=True, policy=pol)
+    assert own["mean_return"] != law["mean_return"] and own["episodes"] == 2
+    ep.main(["--policy", str(TRAINING / "checkpoints" / "one_leg_torque_ppo" / "seed0"), "--episodes", "1"])
+    out = capsys.readouterr().out
+    assert f"[probe] its law on {pol.env_id}" in out and f"one_leg_torque_ppo/seed0 on {pol.env_id}" in out
+    for bad in (["training/configs/one_leg_target_ppo.toml", "--policy", "x"], [],
+                ["--policy", "x", "--env-id", "floatbase/NaoOneLeg-v4"]):
+        with pytest.raises(SystemExit):
+            ep.main(bad)
+
+
 def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_setting_in_the_balance():
     """`exploration_probe.probe(..., pushes=True)` keeps the config's random training pushes: the law of
     one_leg_target_balance_pushes_ppo (pushes in the one-foot balance only) ends no episode before the
