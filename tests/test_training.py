@@ -368,10 +368,10 @@ def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_p
     assert list(rows)[0] == "analytic_position"
     # The shipped checkpoints hold every learned setting of the suite, five seeds each.
     assert set(rows) == {"analytic_position", "residual_target", "pose_ff_rl", "pose_ff_rl_1200k"}
-    assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v3"}
+    assert report["protocol"]["single"]["env_ids"] == {"position": "floatbase/NaoOneLeg-v4"}
     law = rows["analytic_position"]["impulse_50"]["iqm"]
     for name, row in rows.items():
-        assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v3"
+        assert row["suite"] == "position" and row["env_id"] == "floatbase/NaoOneLeg-v4"
         assert ("gain" in row) == (name != "analytic_position")
         if name != "analytic_position":
             assert row["seeds"] == 5 and len(row["impulse_50_per_seed"]) == 5
@@ -681,12 +681,13 @@ def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys
     assert row["gain"]["gain"] == 0.0 and row["iqm"]["iqm"] == row["law_impulse_50"]
     (own,) = compare.evaluate([d], quick=True)
     assert own["env_kwargs_override"] == {} and "residual_scale" not in own["env_kwargs_override"]
-    # The law beside it meets the deployment's env: a NaoOneLeg-v3 policy with v4's lift beside v4's law.
-    v4_lift = {"lift_knee": 1.5, "lift_roll": 0.2, "arm_abduction": 1.0}
-    (moved,) = compare.evaluate([d], quick=True, env_kwargs=v4_lift)
+    # The law beside it meets the deployment's env: a NaoOneLeg-v4 policy with v3's low lift beside v3's law.
+    assert load_policy(d).env_id == "floatbase/NaoOneLeg-v4"
+    v3_lift = {"lift_knee": 0.7, "lift_roll": 0.0, "arm_abduction": 0.9}
+    (moved,) = compare.evaluate([d], quick=True, env_kwargs=v3_lift)
     proto = compare.protocols(quick=True)["single"]
-    v4_law = AnalyticPolicy("floatbase/NaoOneLeg-v4", compare.law_kwargs(load_policy(d).env_kwargs))
-    survived = compare.run_protocol(v4_law, "floatbase/NaoOneLeg-v4", proto, num_threads=1)[0]
+    v3_law = AnalyticPolicy("floatbase/NaoOneLeg-v3", compare.law_kwargs(load_policy(d).env_kwargs))
+    survived = compare.run_protocol(v3_law, "floatbase/NaoOneLeg-v3", proto, num_threads=1)[0]
     assert (moved["law_impulse_50"], moved["law_no_push_lost"]) == compare.seed_figures(survived, proto)
     # --json: the rows as printed, with the protocol they ran on.
     out = tmp_path / "rows.json"
@@ -862,28 +863,30 @@ def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
 
 
 def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_target_residuals_own_keep_it():
-    """training/exploration_probe.py (why one_leg_target_ppo starts at action std 0.05): the target
-    residual's law on NaoOneLeg-v3 with zero noise completes its episodes; with PPO's usual initial std
-    0.37 every episode fails in the lift (the lifted sole down or a fall); with the config's own std
-    (exp(log_std_init)) the law completes them. A bad std or episode count is a ValueError naming it."""
+    """training/exploration_probe.py (why one_leg_target_ppo starts at action std 0.1, and did at 0.05 on
+    NaoOneLeg-v3): the target residual's law on -v3 with zero noise completes its episodes; with PPO's usual
+    initial std 0.37 every episode fails in the lift (the lifted sole down or a fall), with -v3's 0.05 none
+    does. On its own -v4, whose lift raises the sole 5.7 cm, the same 0.37 leaves the first episodes
+    standing and the config's own std (exp(log_std_init)) completes them. A bad std or episode count is a
+    ValueError naming it."""
     import math
 
     import exploration_probe as ep
 
     cfg = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
-    assert cfg["env_id"] == "floatbase/NaoOneLeg-v3"
-    assert ep.probe(cfg, 0.0, episodes=2)["completed"] == 2
-    noisy = ep.probe(cfg, 0.37, episodes=2)
+    assert cfg["env_id"] == "floatbase/NaoOneLeg-v4" and math.isclose(math.exp(cfg["policy"]["log_std_init"]), 0.1, rel_tol=0.01)
+    v3 = train.on_env_version(cfg, "floatbase/NaoOneLeg-v3")  # `--env-id`
+    assert ep.probe(v3, 0.0, episodes=2)["completed"] == 2
+    noisy = ep.probe(v3, 0.37, episodes=2)
     assert noisy["completed"] == 0 and all(k.endswith(" in lift") for k in noisy["ends"]), noisy
-    assert ep.probe(cfg, math.exp(cfg["policy"]["log_std_init"]), episodes=2)["completed"] == 2
+    assert ep.probe(v3, 0.05, episodes=2)["completed"] == 2
     with pytest.raises(ValueError, match="std"):
         ep.probe(cfg, -0.1)
     with pytest.raises(ValueError, match="episodes"):
         ep.probe(cfg, 0.1, episodes=0)
-    # On NaoOneLeg-v4 (`--env-id`), whose lift raises the sole 5.7 cm, the same noise leaves the lift standing
-    # (12 of 16 episodes complete at 0.37 from seed 1000; the first four all do).
-    v4 = train.on_env_version(cfg, "floatbase/NaoOneLeg-v4")
-    assert ep.probe(v4, 0.37, episodes=4)["completed"] == 4
+    # On -v4 (12 of 16 episodes complete at 0.37 from seed 1000, 32 of 32 at 0.1; the first four all do).
+    assert ep.probe(cfg, 0.37, episodes=4)["completed"] == 4
+    assert ep.probe(cfg, math.exp(cfg["policy"]["log_std_init"]), episodes=4)["completed"] == 4
     with pytest.raises(ValueError, match="is not a version of one_leg_target_ppo's env"):
         train.on_env_version(cfg, "floatbase/NaoBalance-v3")
 
@@ -926,8 +929,9 @@ def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_set
     balance, while the shipped setting's pushes fell it in the shift or the lift on the same seeds."""
     import exploration_probe as ep
 
-    base = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
     held = train.load_config(TRAINING / "configs" / "one_leg_target_balance_pushes_ppo.toml")
+    assert held["env_id"] == "floatbase/NaoOneLeg-v3", "the probe stays on the version it ran on"
+    base = train.on_env_version(train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml"), held["env_id"])
     assert held["env_kwargs"]["push_phases"] == ["balance"]
     assert {k: v for k, v in held["env_kwargs"].items() if k != "push_phases"} == base["env_kwargs"]
     # No push, the law completes the task on these seeds; with the balance's pushes some end there, none

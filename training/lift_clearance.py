@@ -2,7 +2,7 @@
 lifted (right) sole's collision box above the ground against time, over the comparison's one-foot
 protocol robots with no push.
 
-    python training/lift_clearance.py training/checkpoints/one_leg_torque_ppo --law --out docs/lift_clearance.png
+    python training/lift_clearance.py training/probes/one_leg_torque_ppo_v3 --law --out docs/lift_clearance.png  # -v3's
 
 `NaoOneLeg-v2` checked the lifted sole only from the one-foot balance on (4 s), and learned policies kept a
 corner of it on the ground through the lift as a third support; `NaoOneLeg-v3` fails a lift whose sole
