@@ -899,12 +899,7 @@ def test_the_exploration_probe_runs_a_trained_policy_beside_its_law_on_its_own_e
 
     pol = load_policy(TRAINING / "checkpoints" / "one_leg_torque_ppo" / "seed0")
     cfg = {"env_id": pol.env_id, "env_kwargs": pol.env_kwargs}
-
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)  # a shipped policy may be on an older env version
-        shape = gym.make(pol.env_id, **pol.env_kwargs).action_space.shape
+    shape = gym.make(pol.env_id, **pol.env_kwargs).action_space.shape
 
     class Zero:
         def act(self, obs):
