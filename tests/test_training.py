@@ -862,6 +862,28 @@ def test_lift_clearance_sees_a_sole_corner_kept_down_and_the_laws_clean_lift():
     assert held3["end"] == "lifted sole down in lift at 3.25 s"
 
 
+def test_lift_clearance_adds_each_law_its_policies_ride_on_once(tmp_path):
+    """`lift_clearance.py --law` with policies on the torque law, on the position law and over the pose:
+    each distinct law once (two torque policies share one), labelled by its drive, pure RL's start as the
+    pose's zero action; each law's episodes are the law's own (the analytic law of the torque residual
+    reproduces a trace of AnalyticPolicy with the law's kwargs)."""
+    import lift_clearance as lc
+
+    ck = TRAINING / "checkpoints"
+    dirs = [ck / "one_leg_torque_ppo" / "seed0", ck / "one_leg_torque_ppo" / "seed1",
+            ck / "one_leg_target_ppo" / "seed0", ck / "one_leg_pose_ff_ppo" / "seed0"]
+    lc.main([*map(str, dirs), "--law", "--cells", "1", "--json", str(tmp_path / "lift.json")])
+    rows = {r["controller"]: r for r in json.loads((tmp_path / "lift.json").read_text())}
+    env = "NaoOneLeg-v4"
+    laws = [f"analytic law ({env}, torque drives)", f"analytic law ({env}, position drives)",
+            f"the pose, zero action ({env}, position drives)"]
+    assert list(rows)[4:] == laws, list(rows)
+    assert all(rows[n]["episodes"] == 1 for n in rows)
+    torque = load_policy(dirs[0])
+    own = lc.summarize("law", lc.trace(AnalyticPolicy(torque.env_id, compare.law_kwargs(torque.env_kwargs)), cells=1))
+    assert own["median_height_mm"] == rows[laws[0]]["median_height_mm"] and own["ends"] == rows[laws[0]]["ends"]
+
+
 def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_target_residuals_own_keep_it():
     """training/exploration_probe.py (why one_leg_target_ppo starts at action std 0.1, and did at 0.05 on
     NaoOneLeg-v3): the target residual's law on -v3 with zero noise completes its episodes; with PPO's usual

@@ -3,13 +3,15 @@ lifted (right) sole's collision box above the ground against time, over the comp
 protocol robots with no push.
 
     python training/lift_clearance.py training/probes/one_leg_torque_ppo_v3 --law --out docs/lift_clearance.png  # -v3's
+    python training/lift_clearance.py training/checkpoints/one_leg_{torque,cog,target,pose_ff}_ppo --law --out docs/lift_clearance_v4.png
 
 `NaoOneLeg-v2` checked the lifted sole only from the one-foot balance on (4 s), and learned policies kept a
 corner of it on the ground through the lift as a third support; `NaoOneLeg-v3` fails a lift whose sole
 bears load from half-way through it (3.25 s, `lift_clear_after`). For each policy directory (a setting's
 `seed<k>/` or one policy), every seed meets the protocol's one-foot cells (`compare.protocols()`: the
-randomised robot of each cell, no push) until 4.5 s or the episode's end; `--law` adds the analytic law
-the first policy rides on. Prints, per controller, the share of episodes whose sole had a corner on the
+randomised robot of each cell, no push) until 4.5 s or the episode's end; `--law` adds the analytic laws
+the policies ride on (each distinct one once: the torque law, the position law; for pure RL over the
+pose, its zero action). Prints, per controller, the share of episodes whose sole had a corner on the
 ground (below 0.5 mm) through the lift's last 0.1 s and how the episodes ended; plots the median and
 the 5-95 % band of the corner height. Reads the sole's box from the model (`Model.geometries`).
 """
@@ -99,7 +101,7 @@ def plot(results: dict[str, list[dict]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.0))
+    fig, ax = plt.subplots(figsize=(7.5, 4.0 + 0.25 * ((len(results) + 1) // 2)))
     for name, episodes in results.items():
         grid = np.round(np.arange(2.5, 4.5 + 1e-9, 0.01), 2)
         rows = []
@@ -116,13 +118,13 @@ def plot(results: dict[str, list[dict]], path: Path) -> None:
             med, lo, hi = (np.nanpercentile(rows, p, axis=0) for p in (50, 5, 95))
         line, = ax.plot(grid, med, label=name)
         ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-    for x, label in ((3.25, "v3 check from here"), (4.0, "one-foot balance")):
+    for x, label in ((3.25, "sole clear from here (v3 on)"), (4.0, "one-foot balance")):
         ax.axvline(x, color="0.4", linestyle=":", linewidth=1)
         ax.text(x + 0.02, ax.get_ylim()[1] * 0.5, label, fontsize=8, va="center", rotation=90, color="0.3")
     ax.set_xlabel("time (s): the lift is 2.5-4 s")
     ax.set_ylabel("lifted sole's lowest corner (mm)")
     ax.set_title("NAO one-leg task, no push: the lifted sole through the lift (median, 5-95 %)")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, frameon=False)  # below the axes
     fig.tight_layout()
     fig.savefig(path, dpi=110, metadata={"Software": None})
     plt.close(fig)
@@ -131,7 +133,7 @@ def plot(results: dict[str, list[dict]], path: Path) -> None:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("policies", nargs="+", help="policy directories (a setting's seed<k>/ or one policy)")
-    p.add_argument("--law", action="store_true", help="add the analytic law the first policy rides on")
+    p.add_argument("--law", action="store_true", help="add the analytic laws the policies ride on (each once)")
     p.add_argument("--cells", type=int, default=32, help="protocol cells per seed (default 32, all)")
     p.add_argument("--out", default=None, help="the plot (PNG)")
     p.add_argument("--json", default=None, help="the per-controller figures")
@@ -140,19 +142,22 @@ def main(argv=None) -> None:
     from policies import AnalyticPolicy, load_seeds
 
     results: dict[str, list[dict]] = {}
-    first = None
+    laws: dict[str, tuple[str, dict]] = {}  # label -> (env id, the law's env kwargs), in the policies' order
     for d in a.policies:
         seeds = load_seeds(d)
         if not seeds:
             raise SystemExit(f"{d!r} holds no policy")
-        first = first or seeds[0]
+        law = compare.law_kwargs(seeds[0].env_kwargs)
+        what = "the pose, zero action" if law.get("base") == "pose" else "analytic law"  # pure RL's start
+        label = f"{what} ({seeds[0].env_id.split('/')[-1]}, {law.get('drive', 'torque')} drives)"
+        laws.setdefault(label, (seeds[0].env_id, law))
         parts = Path(d).parts  # the setting, its seed and a snapshot's budget name it
         label = "/".join(parts[-3:] if parts[-1].startswith("at_") else parts[-2:] if parts[-1].startswith("seed") else parts[-1:])
         name = f"{label} ({seeds[0].env_id.split('/')[-1]}, {len(seeds)} seed{'s' if len(seeds) > 1 else ''})"
         results[name] = [e for s in seeds for e in trace(s, a.cells)]
     if a.law:
-        law = compare.law_kwargs(first.env_kwargs)
-        results[f"analytic law ({first.env_id.split('/')[-1]})"] = trace(AnalyticPolicy(first.env_id, law), a.cells)
+        for label, (eid, law) in laws.items():
+            results[label] = trace(AnalyticPolicy(eid, law), a.cells)
     rows = [summarize(n, e) for n, e in results.items()]
     for r in rows:
         print(f"[lift] {r['controller']}: a corner down through 3.9-4.0 s in {r['down_late_in_lift']} of "
