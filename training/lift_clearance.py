@@ -142,22 +142,24 @@ def main(argv=None) -> None:
     from policies import AnalyticPolicy, load_seeds
 
     results: dict[str, list[dict]] = {}
-    laws: dict[str, tuple[str, dict]] = {}  # label -> (env id, the law's env kwargs), in the policies' order
+    laws: dict[tuple[str, str], tuple[str, dict]] = {}  # (env id, law kwargs) -> (label, kwargs), in order
     for d in a.policies:
         seeds = load_seeds(d)
         if not seeds:
             raise SystemExit(f"{d!r} holds no policy")
         law = compare.law_kwargs(seeds[0].env_kwargs)
         what = "the pose, zero action" if law.get("base") == "pose" else "analytic law"  # pure RL's start
-        label = f"{what} ({seeds[0].env_id.split('/')[-1]}, {law.get('drive', 'torque')} drives)"
-        laws.setdefault(label, (seeds[0].env_id, law))
+        law_label = f"{what} ({seeds[0].env_id.split('/')[-1]}, {law.get('drive', 'torque')} drives)"
+        if any(lbl == law_label for lbl, _ in laws.values()) and (seeds[0].env_id, json.dumps(law, sort_keys=True)) not in laws:
+            law_label += f" {law}"  # another law on the same env and drive: its kwargs tell them apart
+        laws.setdefault((seeds[0].env_id, json.dumps(law, sort_keys=True)), (law_label, law))
         parts = Path(d).parts  # the setting, its seed and a snapshot's budget name it
         label = "/".join(parts[-3:] if parts[-1].startswith("at_") else parts[-2:] if parts[-1].startswith("seed") else parts[-1:])
         name = f"{label} ({seeds[0].env_id.split('/')[-1]}, {len(seeds)} seed{'s' if len(seeds) > 1 else ''})"
         results[name] = [e for s in seeds for e in trace(s, a.cells)]
     if a.law:
-        for label, (eid, law) in laws.items():
-            results[label] = trace(AnalyticPolicy(eid, law), a.cells)
+        for (eid, _), (law_label, law) in laws.items():
+            results[law_label] = trace(AnalyticPolicy(eid, law), a.cells)
     rows = [summarize(n, e) for n, e in results.items()]
     for r in rows:
         print(f"[lift] {r['controller']}: a corner down through 3.9-4.0 s in {r['down_late_in_lift']} of "
