@@ -885,18 +885,19 @@ def test_lift_clearance_adds_each_law_its_policies_ride_on_once(tmp_path):
 
 
 def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_target_residuals_own_keep_it():
-    """training/exploration_probe.py (why one_leg_target_ppo starts at action std 0.1, and did at 0.05 on
-    NaoOneLeg-v3): the target residual's law on -v3 with zero noise completes its episodes; with PPO's usual
-    initial std 0.37 every episode fails in the lift (the lifted sole down or a fall), with -v3's 0.05 none
-    does. On its own -v4, whose lift raises the sole 5.7 cm, the same 0.37 leaves the first episodes
-    standing and the config's own std (exp(log_std_init)) completes them. A bad std or episode count is a
-    ValueError naming it."""
+    """training/exploration_probe.py (the rule behind one_leg_target_ppo's initial action std: 0.05 on
+    NaoOneLeg-v3; on -v4 it allows 0.1, and 0.05 won a pre-set comparison there): the target residual's law
+    on -v3 with zero noise completes its episodes; with PPO's usual initial std 0.37 every episode fails in
+    the lift (the lifted sole down or a fall), with -v3's 0.05 none does. On its own -v4, whose lift raises
+    the sole 5.7 cm, the same 0.37 leaves the first episodes standing, and the rule's 0.1 and the config's
+    own std (exp(log_std_init), 0.05) complete them. A bad std or episode count is a ValueError naming
+    it."""
     import math
 
     import exploration_probe as ep
 
     cfg = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
-    assert cfg["env_id"] == "floatbase/NaoOneLeg-v4" and math.isclose(math.exp(cfg["policy"]["log_std_init"]), 0.1, rel_tol=0.01)
+    assert cfg["env_id"] == "floatbase/NaoOneLeg-v4" and math.isclose(math.exp(cfg["policy"]["log_std_init"]), 0.05, rel_tol=0.01)
     v3 = train.on_env_version(cfg, "floatbase/NaoOneLeg-v3")  # `--env-id`
     assert ep.probe(v3, 0.0, episodes=2)["completed"] == 2
     noisy = ep.probe(v3, 0.37, episodes=2)
@@ -908,6 +909,7 @@ def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_targ
         ep.probe(cfg, 0.1, episodes=0)
     # On -v4 (12 of 16 episodes complete at 0.37 from seed 1000, 32 of 32 at 0.1; the first four all do).
     assert ep.probe(cfg, 0.37, episodes=4)["completed"] == 4
+    assert ep.probe(cfg, 0.1, episodes=4)["completed"] == 4
     assert ep.probe(cfg, math.exp(cfg["policy"]["log_std_init"]), episodes=4)["completed"] == 4
     with pytest.raises(ValueError, match="is not a version of one_leg_target_ppo's env"):
         train.on_env_version(cfg, "floatbase/NaoBalance-v3")
