@@ -148,11 +148,13 @@ def main(argv=None) -> None:
         if not seeds:
             raise SystemExit(f"{d!r} holds no policy")
         law = compare.law_kwargs(seeds[0].env_kwargs)
-        what = "the pose, zero action" if law.get("base") == "pose" else "analytic law"  # pure RL's start
-        law_label = f"{what} ({seeds[0].env_id.split('/')[-1]}, {law.get('drive', 'torque')} drives)"
-        if any(lbl == law_label for lbl, _ in laws.values()) and (seeds[0].env_id, json.dumps(law, sort_keys=True)) not in laws:
-            law_label += f" {law}"  # another law on the same env and drive: its kwargs tell them apart
-        laws.setdefault((seeds[0].env_id, json.dumps(law, sort_keys=True)), (law_label, law))
+        key = (seeds[0].env_id, json.dumps(law, sort_keys=True))
+        if key not in laws:
+            what = "the pose, zero action" if law.get("base") == "pose" else "analytic law"  # pure RL's start
+            law_label = f"{what} ({seeds[0].env_id.split('/')[-1]}, {law.get('drive', 'torque')} drives)"
+            if any(lbl == law_label for lbl, _ in laws.values()):
+                law_label += f" {law}"  # another law on the same env and drive: its kwargs tell them apart
+            laws[key] = (law_label, law)
         parts = Path(d).parts  # the setting, its seed and a snapshot's budget name it
         label = "/".join(parts[-3:] if parts[-1].startswith("at_") else parts[-2:] if parts[-1].startswith("seed") else parts[-1:])
         name = f"{label} ({seeds[0].env_id.split('/')[-1]}, {len(seeds)} seed{'s' if len(seeds) > 1 else ''})"
