@@ -670,6 +670,22 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert other["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
 
 
+def test_evaluate_in_parallel_processes_gives_the_sequential_figures(tmp_path):
+    """`compare.py --evaluate DIR --jobs 2`: the seeds and the law run in two processes, with the same
+    figures as one after another in this one; the deployment keywords reach the workers (a zero residual
+    scale makes every seed its law's figures exactly)."""
+    d = tmp_path / "one_leg_torque_ppo"
+    d.mkdir()
+    for k, seed in enumerate(seed_directories(TRAINING / "checkpoints" / "one_leg_torque_ppo")[:2]):
+        (d / f"seed{k}").symlink_to(seed)
+    (one,) = compare.evaluate([d], quick=True, jobs=1)
+    (two,) = compare.evaluate([d], quick=True, jobs=2)
+    assert len(one["impulse_50_per_seed"]) == 2 and one == two
+    (zero,) = compare.evaluate([d], quick=True, jobs=2, env_kwargs={"residual_scale": 0.0})
+    assert zero["impulse_50_per_seed"] == [zero["law_impulse_50"]] * 2 == [one["law_impulse_50"]] * 2
+    assert zero["no_push_lost"] == [zero["law_no_push_lost"]] * 2
+
+
 def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys, tmp_path):
     """`compare.py --evaluate DIR --env-kwargs JSON`: keywords over the policy's own. With the residual's
     scale set to 0 the policy acts not at all, so its figures are its law's exactly (independent truth:

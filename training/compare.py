@@ -498,6 +498,7 @@ def _evaluate(job: dict[str, Any]) -> dict[str, Any]:
         from policies import load_policy
 
         policy = load_policy(job["policy"])
+        policy.env_kwargs.update(job.get("overrides") or {})  # `evaluate`'s deployment keywords
     survived, returns, effort, failure = run_protocol(policy, job["env_id"], job["protocol"], job["threads"])
     return {"survived": survived, "returns": returns, "effort": effort, "failure": failure, "wall": time.time() - t0}
 
@@ -868,7 +869,8 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
 
 
 def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1,
-             protocol_seed: int | None = None, env_kwargs: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+             protocol_seed: int | None = None, env_kwargs: dict[str, Any] | None = None,
+             jobs: int | None = 1) -> list[dict[str, Any]]:
     """Policies outside the shipped set (a probe, a recipe trial) on the comparison's protocol of the
     stance their env trains: per policy directory (a seed's, or a setting's with its seeds), its 50 %
     impulse per seed, their interquartile mean and its gain over the law with 95 % stratified-bootstrap
@@ -878,41 +880,65 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     that override the policies' own env keywords where they are evaluated (a deployment other than the
     training's, e.g. `{"residual_phases": ["balance"]}`: the policy acts in the one-foot balance only; or
     `{"lift_knee": 1.5, "lift_roll": 0.2, "arm_abduction": 1.0}`: a `NaoOneLeg-v3` policy on `-v4`'s task),
-    the law beside it then meeting the same env. Writes nothing."""
+    the law beside it then meeting the same env. `jobs`: evaluations (one seed, or one law, through the
+    protocol) at a time, each in its own process as in `compare` (None: one per core); the figures do not
+    depend on it. Writes nothing."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    jobs = jobs or os.cpu_count() or 1
     protos = protocols(quick, protocol_seed)
-    out = []
-    laws: dict[tuple, tuple[float, int]] = {}
+    overrides = dict(env_kwargs or {})
+    plan, rows, laws = [], [], {}  # laws: (env id, base keywords) -> index of its job in `plan`
     for d in directories:
         seeds = load_seeds(d)
         if not seeds:
             raise ValueError(f"{str(d)!r} holds no policy")
-        for p in seeds:
-            p.env_kwargs.update(env_kwargs or {})
         p0 = seeds[0]
         stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
         proto = protos[stance]
-        runs = [run_protocol(p, p.env_id, proto, num_threads) for p in seeds]
-        figures = [seed_figures(r[0], proto) for r in runs]
-        causes = lost_by_failure([outcome_matrix(r[3], proto)[0] for r in runs])
+        first = len(plan)
+        plan += [{"policy": str(p.directory), "overrides": overrides, "env_id": p.env_id, "protocol": proto,
+                  "threads": num_threads} for p in seeds]
         # The law meets the deployment's env too: its base's keywords and the overrides (a zero residual
         # makes the policy's own keywords, e.g. `residual_phases`, moot; the task's, e.g. `lift_knee`, not).
-        base_kwargs = {**law_kwargs(p0.env_kwargs), **(env_kwargs or {})}
+        base_kwargs = {**law_kwargs(p0.env_kwargs), **overrides}
         key = (p0.env_id, json.dumps(base_kwargs, sort_keys=True))
         if key not in laws:
-            laws[key] = seed_figures(run_protocol(AnalyticPolicy(p0.env_id, base_kwargs), p0.env_id, proto, num_threads)[0], proto)
+            laws[key] = len(plan)
+            plan.append({"policy": None, "law_kwargs": base_kwargs, "env_id": p0.env_id, "protocol": proto,
+                         "threads": num_threads})
+        rows.append((d, seeds, stance, proto, range(first, first + len(seeds)), laws[key]))
+    results: list[dict[str, Any] | None] = [None] * len(plan)
+    if jobs == 1 or len(plan) == 1:
+        for i, j in enumerate(plan):
+            results[i] = _evaluate(j)
+    else:
+        _worker_init()
+        with cf.ProcessPoolExecutor(min(jobs, len(plan)), mp.get_context("spawn"), initializer=_worker_init) as pool:
+            futures = {pool.submit(_evaluate, j): i for i, j in enumerate(plan)}
+            for f in cf.as_completed(futures):
+                results[futures[f]] = f.result()
+    out = []
+    for d, seeds, stance, proto, seed_jobs, law_job in rows:
+        p0 = seeds[0]
+        runs = [results[i] for i in seed_jobs]
+        figures = [seed_figures(r["survived"], proto) for r in runs]
+        causes = lost_by_failure([outcome_matrix(r["failure"], proto)[0] for r in runs])
+        law = seed_figures(results[law_job]["survived"], proto)
         row = {"directory": str(d), "stance": stance, "env_id": p0.env_id, "algorithm": p0.algorithm,
                "total_timesteps": [p.info.get("total_timesteps") for p in seeds],
                "impulse_50_per_seed": [f[0] for f in figures], "no_push_lost": [f[1] for f in figures],
-               "no_push_lost_by_failure": causes, "law_impulse_50": laws[key][0], "law_no_push_lost": laws[key][1],
-               "env_kwargs_override": dict(env_kwargs or {})}
+               "no_push_lost_by_failure": causes, "law_impulse_50": law[0], "law_no_push_lost": law[1],
+               "env_kwargs_override": overrides}
         row["iqm"] = stats.iqm(row["impulse_50_per_seed"], seed=0)
-        row["gain"] = stats.ratio_iqm(row["impulse_50_per_seed"], laws[key][0], seed=0)
+        row["gain"] = stats.ratio_iqm(row["impulse_50_per_seed"], law[0], seed=0)
         out.append(row)
         why = describe_failures(causes)
         print(f"[evaluate] {d}: {p0.algorithm} on {p0.env_id} ({STANCES[stance][2]}): 50 % impulse per seed "
-              + ", ".join(f"{x:.2f}" for x in row["impulse_50_per_seed"]) + f" N·s (its law {laws[key][0]:.2f}); "
+              + ", ".join(f"{x:.2f}" for x in row["impulse_50_per_seed"]) + f" N·s (its law {law[0]:.2f}); "
               + f"IQM {_ci(row['iqm'], 'iqm')} N·s, {_ci(row['gain'], 'gain', '{:+.0f}', 100)} % over the law; "
-              + "lost with no push " + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells}{why} (its law {laws[key][1]})",
+              + "lost with no push " + ", ".join(map(str, row["no_push_lost"])) + f" of {proto.cells}{why} (its law {law[1]})",
               flush=True)
     return out
 
@@ -928,7 +954,7 @@ def main(argv=None) -> None:
     p.add_argument("--suite", choices=tuple(SUITES), action="append",
                    help="this suite of controllers (repeatable; default: all)")
     p.add_argument("--jobs", type=int, default=None,
-                   help="evaluations run at once, each in its own process (default: one per core)")
+                   help="evaluations (a seed or a law through a protocol) run at once, each in its own process (default: one per core; with --evaluate too)")
     p.add_argument("--threads", type=int, default=1, help="Rust threads of each evaluation's vector env (default 1)")
     p.add_argument("--evaluate", nargs="+", metavar="DIR",
                    help="instead: these policy directories on the protocol, beside their law (writes nothing but --json)")
@@ -939,6 +965,9 @@ def main(argv=None) -> None:
     p.add_argument("--protocol-seed", type=int, default=None,
                    help=f"with --evaluate: the protocol's cells drawn from this seed (default {Protocol.seed}, the reported ones)")
     a = p.parse_args(argv)
+    for flag, v in (("--jobs", a.jobs), ("--threads", a.threads)):
+        if v is not None and v < 1:
+            p.error(f"{flag} must be at least 1, got {v}")
     if a.protocol_seed is not None and not a.evaluate:
         p.error("--protocol-seed goes with --evaluate (the reported comparison keeps its cells)")
     overrides = None
@@ -955,7 +984,7 @@ def main(argv=None) -> None:
         p.error("--json goes with --evaluate (the comparison writes to --out)")
     if a.evaluate:
         rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,
-                        protocol_seed=a.protocol_seed, env_kwargs=overrides)
+                        protocol_seed=a.protocol_seed, env_kwargs=overrides, jobs=a.jobs)
         if a.json is not None:
             protocol = protocols(a.quick, a.protocol_seed)
             meta = {"protocol_seed": protocol["double"].seed, "quick": a.quick,
@@ -968,9 +997,6 @@ def main(argv=None) -> None:
         start = time.time()
         sweep.main(["--shipped", "--seeds", "0-4", "--out", a.checkpoints])
         print(f"[compare] retrained the shipped settings in {(time.time() - start) / 60:.1f} min", flush=True)
-    for flag, v in (("--jobs", a.jobs), ("--threads", a.threads)):
-        if v is not None and v < 1:
-            p.error(f"{flag} must be at least 1, got {v}")
     compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads, jobs=a.jobs,
             stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else DEFAULT_SUITES)
 
