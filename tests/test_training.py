@@ -901,18 +901,21 @@ def test_lift_clearance_adds_each_law_its_policies_ride_on_once(tmp_path):
 
 
 def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_target_residuals_own_keep_it():
-    """training/exploration_probe.py (the rule behind one_leg_target_ppo's initial action std: 0.05 on
-    NaoOneLeg-v3; on -v4 it allows 0.1, and 0.05 won a pre-set comparison there): the target residual's law
-    on -v3 with zero noise completes its episodes; with PPO's usual initial std 0.37 every episode fails in
-    the lift (the lifted sole down or a fall), with -v3's 0.05 none does. On its own -v4, whose lift raises
-    the sole 5.7 cm, the same 0.37 leaves the first episodes standing, and the rule's 0.1 and the config's
-    own std (exp(log_std_init), 0.05) complete them. A bad std or episode count is a ValueError naming
-    it."""
+    """training/exploration_probe.py (the rule behind the one-foot target residual's initial action std:
+    0.05 on NaoOneLeg-v3; on -v4 it allows 0.1, and 0.05 won a pre-set comparison there): the target
+    residual's law on -v3 with zero noise completes its episodes; with PPO's usual initial std 0.37 every
+    episode fails in the lift (the lifted sole down or a fall), with -v3's 0.05 none does. On its own -v4,
+    whose lift raises the sole 5.7 cm, the same 0.37 leaves the first episodes standing, and the rule's 0.1
+    and the config's own std (exp(log_std_init), 0.05) complete them. The recipe acting in every phase
+    (one_leg_target_all_phases_ppo, whose std the shipped one_leg_target_ppo keeps): its noise reaches the
+    lift. A bad std or episode count is a ValueError naming it."""
     import math
 
     import exploration_probe as ep
 
-    cfg = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
+    cfg = train.load_config(TRAINING / "configs" / "one_leg_target_all_phases_ppo.toml")
+    shipped = train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml")
+    assert shipped["policy"] == cfg["policy"] and shipped["env_kwargs"] == dict(cfg["env_kwargs"], residual_phases=["balance"])
     assert cfg["env_id"] == "floatbase/NaoOneLeg-v4" and math.isclose(math.exp(cfg["policy"]["log_std_init"]), 0.05, rel_tol=0.01)
     v3 = train.on_env_version(cfg, "floatbase/NaoOneLeg-v3")  # `--env-id`
     assert ep.probe(v3, 0.0, episodes=2)["completed"] == 2
@@ -927,7 +930,7 @@ def test_the_exploration_probe_sees_the_initial_noise_fail_the_lift_and_the_targ
     assert ep.probe(cfg, 0.37, episodes=4)["completed"] == 4
     assert ep.probe(cfg, 0.1, episodes=4)["completed"] == 4
     assert ep.probe(cfg, math.exp(cfg["policy"]["log_std_init"]), episodes=4)["completed"] == 4
-    with pytest.raises(ValueError, match="is not a version of one_leg_target_ppo's env"):
+    with pytest.raises(ValueError, match="is not a version of one_leg_target_all_phases_ppo's env"):
         train.on_env_version(cfg, "floatbase/NaoBalance-v3")
 
 
@@ -966,7 +969,7 @@ def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_set
 
     held = train.load_config(TRAINING / "configs" / "one_leg_target_balance_pushes_ppo.toml")
     assert held["env_id"] == "floatbase/NaoOneLeg-v3", "the probe stays on the version it ran on"
-    base = train.on_env_version(train.load_config(TRAINING / "configs" / "one_leg_target_ppo.toml"), held["env_id"])
+    base = train.on_env_version(train.load_config(TRAINING / "configs" / "one_leg_target_all_phases_ppo.toml"), held["env_id"])
     assert held["env_kwargs"]["push_phases"] == ["balance"]
     assert {k: v for k, v in held["env_kwargs"].items() if k != "push_phases"} == base["env_kwargs"]
     # No push, the law completes the task on these seeds; with the balance's pushes some end there, none
