@@ -722,8 +722,10 @@ def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys
 def test_evaluate_puts_each_shipped_policy_beside_its_own_base():
     """The law `evaluate` puts beside a policy is its env with residual 0: every keyword of a shipped
     setting that shapes the base (drive, base, residual, stepping, the pose's feed-forward) is kept; only
-    the training pushes and the residual's scale are dropped."""
-    training_only = {"push_impulse", "push_interval", "residual_scale"}
+    the training pushes, the residual's scale and the phases the policy acts in (one_leg_target_ppo's
+    `residual_phases`) are dropped."""
+    training_only = {"push_impulse", "push_interval", "residual_scale", "residual_phases"}
+    assert any("residual_phases" in train.load_config(TRAINING / "configs" / f"{n}.toml")["env_kwargs"] for n in train.SHIPPED)
     for name in train.SHIPPED:
         kwargs = train.load_config(TRAINING / "configs" / f"{name}.toml")["env_kwargs"]
         assert compare.law_kwargs(kwargs) == {k: v for k, v in kwargs.items() if k not in training_only}, name
