@@ -503,6 +503,23 @@ def _evaluate(job: dict[str, Any]) -> dict[str, Any]:
     return {"survived": survived, "returns": returns, "effort": effort, "failure": failure, "wall": time.time() - t0}
 
 
+def _run_evaluations(plan: list[dict[str, Any]], jobs: int):
+    """Runs `_evaluate` on every job of `plan`, `jobs` at a time in worker processes (1: one after another
+    in this process); yields `(index in plan, result)` as each finishes."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    if jobs == 1:
+        yield from ((i, _evaluate(j)) for i, j in enumerate(plan))
+        return
+    pool = cf.ProcessPoolExecutor(jobs, mp.get_context("spawn"), initializer=_worker_init)
+    try:
+        futures = {pool.submit(_evaluate, j): i for i, j in enumerate(plan)}
+        yield from ((futures[f], f.result()) for f in cf.as_completed(futures))
+    finally:
+        pool.shutdown(cancel_futures=True)
+
+
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = 1,
             stances=tuple(STANCES), suites=DEFAULT_SUITES, jobs: int | None = None) -> dict[str, Any]:
     """`jobs` evaluations (one controller's seed through one stance's protocol) at a time, each in its own
@@ -510,9 +527,6 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     cores stay busy while a process runs its policy's forward pass, and no step waits for the slowest of
     a few sub-envs; the one-foot torque suite took 111 s instead of 140 s in one process on two threads,
     idle 2-core machine). The figures do not depend on either (tested)."""
-    import concurrent.futures as cf
-    import multiprocessing as mp
-
     _worker_init()
     jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
@@ -530,25 +544,16 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
             for stance in stances for name, (eid, seeds) in ctrl[stance].items() for k, policy in enumerate(seeds)]
     plan.sort(key=lambda j: -protos[j["stance"]].max_episode_steps(1.0))  # stable: seeds stay in order
     done: dict[tuple[str, str], dict[int, dict[str, Any]]] = {}
-    pool = None if jobs == 1 else cf.ProcessPoolExecutor(jobs, mp.get_context("spawn"), initializer=_worker_init)
-    try:
-        if pool is None:
-            finished = ((j, _evaluate(j)) for j in plan)
-        else:
-            futures = {pool.submit(_evaluate, j): j for j in plan}
-            finished = ((futures[f], f.result()) for f in cf.as_completed(futures))
-        for j, res in finished:
-            stance, name = j["stance"], j["name"]
-            seeds = done.setdefault((stance, name), {})
-            seeds[j["seed_index"]] = res
-            if len(seeds) == len(ctrl[stance][name][1]):
-                wall = sum(r["wall"] for r in seeds.values())
-                run["eval_wall_s"].setdefault(stance, {})[name] = round(wall, 1)
-                print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} evaluated: {len(seeds)} seed(s) in "
-                      f"{wall:.0f} s  ({time.time() - start:.0f} s into the run)", flush=True)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
+    for i, res in _run_evaluations(plan, jobs):
+        j = plan[i]
+        stance, name = j["stance"], j["name"]
+        seeds = done.setdefault((stance, name), {})
+        seeds[j["seed_index"]] = res
+        if len(seeds) == len(ctrl[stance][name][1]):
+            wall = sum(r["wall"] for r in seeds.values())
+            run["eval_wall_s"].setdefault(stance, {})[name] = round(wall, 1)
+            print(f"[compare] {STANCES[stance][2]:>16s}  {LABELS[name]:<24s} evaluated: {len(seeds)} seed(s) in "
+                  f"{wall:.0f} s  ({time.time() - start:.0f} s into the run)", flush=True)
     for stance in stances:
         si = list(STANCES).index(stance)  # the bootstrap's seeds follow the stance, not its place in this run
         proto = protos[stance]
@@ -883,9 +888,6 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     the law beside it then meeting the same env. `jobs`: evaluations (one seed, or one law, through the
     protocol) at a time, each in its own process as in `compare` (None: one per core); the figures do not
     depend on it. Writes nothing."""
-    import concurrent.futures as cf
-    import multiprocessing as mp
-
     jobs = jobs or os.cpu_count() or 1
     protos = protocols(quick, protocol_seed)
     overrides = dict(env_kwargs or {})
@@ -909,16 +911,10 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
             plan.append({"policy": None, "law_kwargs": base_kwargs, "env_id": p0.env_id, "protocol": proto,
                          "threads": num_threads})
         rows.append((d, seeds, stance, proto, range(first, first + len(seeds)), laws[key]))
-    results: list[dict[str, Any] | None] = [None] * len(plan)
-    if jobs == 1 or len(plan) == 1:
-        for i, j in enumerate(plan):
-            results[i] = _evaluate(j)
-    else:
+    jobs = min(jobs, len(plan))
+    if jobs > 1:
         _worker_init()
-        with cf.ProcessPoolExecutor(min(jobs, len(plan)), mp.get_context("spawn"), initializer=_worker_init) as pool:
-            futures = {pool.submit(_evaluate, j): i for i, j in enumerate(plan)}
-            for f in cf.as_completed(futures):
-                results[futures[f]] = f.result()
+    results = dict(_run_evaluations(plan, jobs))
     out = []
     for d, seeds, stance, proto, seed_jobs, law_job in rows:
         p0 = seeds[0]
