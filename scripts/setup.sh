@@ -32,5 +32,7 @@ PIP=("$PY" -m pip install --disable-pip-version-check -q)
 # from this environment: maturin for floatbase, setuptools with bdist_wheel (>= 70.1) for rliable's sdist.
 "${PIP[@]}" "maturin>=1.9,<2" "setuptools>=70.1" wheel
 echo "setup: building floatbase (cargo, release; the first build takes a few minutes)..." >&2
-"${PIP[@]}" --no-build-isolation -e ".[test,sweep]"
+# The training stack at the releases the shipped checkpoints were trained with (training/constraints.txt:
+# another torch release trains other weights from the same seed).
+"${PIP[@]}" --no-build-isolation -c training/constraints.txt -e ".[test,sweep]"
 "$PY" -c 'import floatbase; print(f"setup: floatbase {floatbase.__version__} ready", flush=True)' >&2

@@ -982,3 +982,23 @@ def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_set
     assert all(k == "completed" or k.endswith(" in balance") for k in kept["ends"]), kept
     early = ep.probe(base, 0.0, episodes=4, seed=1000, pushes=True)
     assert any(k.endswith((" in lift", " in shift")) for k in early["ends"]), early
+
+
+def test_the_set_up_installed_the_pinned_training_stack():
+    """scripts/setup.sh installs with `-c training/constraints.txt`: the training stack is at the releases
+    pinned there (another torch release trains other weights from the same seed), and train.py records
+    each of them in policy.json's `versions`."""
+    from importlib.metadata import version
+
+    pins = {}
+    for line in (TRAINING / "constraints.txt").read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            name, pinned = line.split("==")
+            pins[name] = pinned
+    assert {"torch", "stable-baselines3", "numpy"} <= set(pins)
+    for name, pinned in pins.items():
+        assert version(name).split("+")[0] == pinned, f"{name} {version(name)} installed, {pinned} pinned"
+    recorded = train.versions()
+    assert recorded["torch"].split("+")[0] == pins["torch"] and recorded["numpy"] == pins["numpy"]
+    assert recorded["stable_baselines3"] == pins["stable-baselines3"] and recorded["gymnasium"] == pins["gymnasium"]

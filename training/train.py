@@ -652,7 +652,8 @@ def versions() -> dict[str, str]:
     import floatbase
 
     return {"floatbase": floatbase.__version__, "stable_baselines3": stable_baselines3.__version__,
-            "torch": torch.__version__, "gymnasium": gymnasium.__version__, "python": platform.python_version()}
+            "torch": torch.__version__, "gymnasium": gymnasium.__version__, "numpy": np.__version__,
+            "python": platform.python_version()}
 
 
 def main(argv=None) -> None:
