@@ -75,9 +75,14 @@ def load() -> float:
         return float("nan")
 
 
-def run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
+def run(cmd: list[str], must_pass: bool = True) -> subprocess.CompletedProcess:
+    """Runs `cmd` in the repository; a failure of a step that must pass prints its output's end and exits 1."""
     print("[bench] $", " ".join(cmd), flush=True)
-    return subprocess.run(cmd, cwd=ROOT, text=True, capture_output=True, **kw)
+    out = subprocess.run(cmd, cwd=ROOT, text=True, capture_output=True)
+    if must_pass and out.returncode != 0:
+        print(out.stdout[-3000:], out.stderr[-3000:], file=sys.stderr)
+        sys.exit(1)
+    return out
 
 
 def fmt(x: float | None, digits: int = 1, unit: str = "") -> str:
@@ -132,36 +137,25 @@ def main(argv: list[str] | None = None) -> int:
     r: dict = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": machine(), "load_before": load()}
 
     if not a.skip_criterion:
-        out = run(["cargo", "bench", "-p", "floatbase", "--bench", "balance", "--bench", "env", "--bench", "sim", "--", "--noplot"])
-        if out.returncode != 0:
-            print(out.stdout[-3000:], out.stderr[-3000:], file=sys.stderr)
-            return 1
+        run(["cargo", "bench", "-p", "floatbase", "--bench", "balance", "--bench", "env", "--bench", "sim", "--", "--noplot"])
     r["criterion"] = {key: criterion_median_us(target, bid) for bid, key in CRITERION.items()}
 
-    out = run(["cargo", "test", "--release", "-p", "floatbase", "--test", "allocations"])
-    r["allocations"] = out.returncode == 0
+    r["allocations"] = run(["cargo", "test", "--release", "-p", "floatbase", "--test", "allocations"], must_pass=False).returncode == 0
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench_env.json"
-        out = run([sys.executable, "-m", "floatbase.bench_env", "--json", str(path)])
-        if out.returncode != 0:
-            print(out.stdout[-3000:], out.stderr[-3000:], file=sys.stderr)
-            return 1
-        print(out.stdout, flush=True)
+        print(run([sys.executable, "-m", "floatbase.bench_env", "--json", str(path)]).stdout, flush=True)
         r["bench_env"] = json.loads(path.read_text())["results"]
 
         r["training"] = {}
         if not a.skip_training:
             for name in TRAINING:
                 dest = Path(tmp) / name
-                out = run([sys.executable, "-c", (
+                run([sys.executable, "-c", (
                     "import sys; sys.path.insert(0, 'training'); import train; "
                     f"cfg = train.load_config('training/configs/{name}.toml'); "
                     f"train.train(cfg, out='{dest / 'policy'}', timesteps={TRAIN_STEPS}, progress=False, "
                     f"run_dir='{dest / 'run'}', resume=False)")])
-                if out.returncode != 0:
-                    print(out.stdout[-3000:], out.stderr[-3000:], file=sys.stderr)
-                    return 1
                 info = json.loads((dest / "policy" / "policy.json").read_text())
                 r["training"][name] = info["total_timesteps"] / info["wall_time_s"]
     r["load_after"] = load()
