@@ -436,24 +436,34 @@ def test_the_comparison_runs_each_stance_on_its_configs_env_version(tmp_path, mo
         compare.env_id.cache_clear()
 
 
-def test_each_residual_meets_pure_rl_at_its_own_budget():
-    """On one foot pure RL ships at 2.4 M steps with a snapshot at 1.2 M, the torque-drive residuals' budget:
-    each residual is set against the pure RL of its own budget, and the snapshot is the 2.4 M runs' own."""
-    ctrl = compare.controllers("single", TRAINING / "checkpoints")
-    budgets = {name: compare.budget(seeds) for name, (eid, seeds) in ctrl.items()}
-    assert budgets["pose_ff_rl"] == 2_400_000 and budgets["pose_ff_rl_1200k"] == 1_200_000
-    assert budgets["analytic"] is None
-    for name in ("residual_torque", "residual_cog", "residual_target"):
-        pure = compare.pure_rl_at_equal_steps(compare.SUITES[compare.SUITE_OF[name]], budgets[name], budgets)
-        assert budgets[pure] == budgets[name], name
-    for full, snap in zip(ctrl["pose_ff_rl"][1], ctrl["pose_ff_rl_1200k"][1]):
-        assert snap.directory.parent == full.directory and snap.info["seed"] == full.info["seed"]
-        # The 2.4 M run's training curve passes through the 1.2 M one's (the same run up to there).
-        n = len(snap.info["training_curve"])
-        assert n > 250 and full.info["training_curve"][:n] == snap.info["training_curve"]
-    # Without a pure RL at a residual's budget, the shipped one (another budget), flagged by its steps.
-    assert compare.pure_rl_at_equal_steps(compare.SUITES["torque"], 600_000, budgets) == "pose_ff_rl"
-    assert "pose_ff_rl_1200k" not in compare.controllers("double", TRAINING / "checkpoints")
+def test_each_residual_meets_pure_rl_at_its_own_budget(tmp_path):
+    """In both stances pure RL ships at 2.4 M steps with a snapshot at 1.2 M, the budget of the residuals
+    trained 1.2 M steps (on two feet the COG residual and on one foot the target residual train 2.4 M): each
+    residual is set against the pure RL of its own budget, and the snapshot is the 2.4 M runs' own."""
+    for stance, longer in (("double", "residual_cog"), ("single", "residual_target")):
+        ctrl = compare.controllers(stance, TRAINING / "checkpoints")
+        budgets = {name: compare.budget(seeds) for name, (eid, seeds) in ctrl.items()}
+        assert budgets["pose_ff_rl"] == 2_400_000 and budgets["pose_ff_rl_1200k"] == 1_200_000
+        assert budgets["analytic"] is None and budgets[longer] == 2_400_000
+        residuals = [n for n in ctrl if n.startswith("residual_")]
+        assert len(residuals) == (5 if stance == "double" else 3)
+        for name in residuals:
+            pure = compare.pure_rl_at_equal_steps(compare.SUITES[compare.SUITE_OF[name]], budgets[name], budgets)
+            assert budgets[pure] == budgets[name], name
+            assert pure == ("pose_ff_rl" if name == longer else "pose_ff_rl_1200k"), name
+        for full, snap in zip(ctrl["pose_ff_rl"][1], ctrl["pose_ff_rl_1200k"][1], strict=True):
+            assert snap.directory.parent == full.directory and snap.info["seed"] == full.info["seed"]
+            # The 2.4 M run's training curve passes through the 1.2 M one's (the same run up to there).
+            n = len(snap.info["training_curve"])
+            assert n > 250 and full.info["training_curve"][:n] == snap.info["training_curve"]
+        # Without a pure RL at a residual's budget, the shipped one (another budget), flagged by its steps.
+        assert compare.pure_rl_at_equal_steps(compare.SUITES["torque"], 600_000, budgets) == "pose_ff_rl"
+    # A seed without the snapshot: the snapshot controller is left out rather than half loaded.
+    import shutil
+    shutil.copytree(TRAINING / "checkpoints" / "balance_pose_ff_ppo", tmp_path / "balance_pose_ff_ppo")
+    shutil.rmtree(tmp_path / "balance_pose_ff_ppo" / "seed2" / "at_1200000")
+    ctrl = compare.controllers("double", tmp_path, suites=("position",))
+    assert len(ctrl["pose_ff_rl"][1]) == 5 and "pose_ff_rl_1200k" not in ctrl
 
 
 def test_the_lip_ankle_bound_is_the_largest_push_the_pendulum_captures_with_its_cop_at_the_edge():
