@@ -33,6 +33,7 @@ def small(name="balance_torque_ppo", **over):
                             "eval": {"every": 2048, "episodes": 2}})
     if cfg["algorithm"] == "PPO":
         cfg["hyperparameters"].update(n_steps=256, batch_size=256, n_epochs=2)
+    cfg.pop("snapshots", None)  # the shipped ones (1.2 M) lie beyond the cut budget
     return train.merge(cfg, over)
 
 
