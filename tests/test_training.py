@@ -681,6 +681,33 @@ def test_evaluate_puts_a_policy_outside_the_shipped_set_beside_its_law_on_the_sa
     assert other["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
 
 
+def test_the_comparison_on_other_cells_is_run_protocol_there_and_says_so(tmp_path, capsys):
+    """`compare.py --protocol-seed S --out DIR`: the whole comparison on the protocol's other cells (the
+    fresh cells' test set), each seed's figures what `run_protocol` gives on those cells, the seed in
+    comparison.json and comparison.md; never into training/results, whose cells are the reported ones."""
+    d = TRAINING / "checkpoints" / "one_leg_target_ppo"
+    one = tmp_path / "checkpoints" / "one_leg_target_ppo"
+    one.mkdir(parents=True)
+    (one / "seed0").symlink_to(seed_directories(d)[0])
+    seed = compare.FRESH_CELLS_SEED
+    report = compare.compare(tmp_path / "checkpoints", tmp_path / "fresh", quick=True, stances=("single",),
+                             suites=("position",), jobs=1, protocol_seed=seed)
+    assert report["protocol"]["single"]["seed"] == seed
+    assert json.loads((tmp_path / "fresh" / "comparison.json").read_text())["protocol"]["single"]["seed"] == seed
+    assert f"drawn from protocol seed {seed}" in (tmp_path / "fresh" / "comparison.md").read_text()
+    proto = compare.protocols(quick=True, seed=seed)["single"]
+    reported = compare.protocols(quick=True)["single"]
+    assert not {c["seed"] for c in proto.cell_draws()} & {c["seed"] for c in reported.cell_draws()}
+    policy = load_policy(seed_directories(d)[0])
+    fresh = compare.seed_figures(compare.run_protocol(policy, policy.env_id, proto, 1)[0], proto)[0]
+    assert report["results"]["single"]["residual_target"]["impulse_50_per_seed"] == [fresh]
+    # The reported results keep their cells: --protocol-seed without another --out is refused.
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        compare.main(["--protocol-seed", str(seed), "--quick"])
+    assert "another --out than training/results" in capsys.readouterr().err
+
+
 def test_evaluate_in_parallel_processes_gives_the_sequential_figures(tmp_path):
     """`compare.py --evaluate DIR --jobs 2`: the seeds and the law run in two processes, with the same
     figures as one after another in this one; the deployment keywords reach the workers (a zero residual

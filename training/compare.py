@@ -192,6 +192,12 @@ class Protocol:
                 "episodes_per_policy": self.cells * (len(self.impulses) + 1)}
 
 
+#: The cells of the test set no decision was taken on (`--protocol-seed` with `--out
+#: training/results/fresh_cells`; session 29): robots seeded 30,000,000 on, away from the reported cells'
+#: (20,261,215 on) and the validation cells' (1 on) that the pre-set rules decided on.
+FRESH_CELLS_SEED = 30_000_000
+
+
 def protocols(quick: bool = False, seed: int | None = None) -> dict[str, Protocol]:
     """Per stance, the comparison's protocol (`quick`: the coarse one); `seed`: its cells drawn from that
     seed instead of the reported ones'."""
@@ -521,16 +527,19 @@ def _run_evaluations(plan: list[dict[str, Any]], jobs: int):
 
 
 def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int | None = 1,
-            stances=tuple(STANCES), suites=DEFAULT_SUITES, jobs: int | None = None) -> dict[str, Any]:
+            stances=tuple(STANCES), suites=DEFAULT_SUITES, jobs: int | None = None,
+            protocol_seed: int | None = None) -> dict[str, Any]:
     """`jobs` evaluations (one controller's seed through one stance's protocol) at a time, each in its own
     process with `num_threads` Rust threads (default: as many processes as cores, one thread each: the
     cores stay busy while a process runs its policy's forward pass, and no step waits for the slowest of
     a few sub-envs; the one-foot torque suite took 111 s instead of 140 s in one process on two threads,
-    idle 2-core machine). The figures do not depend on either (tested)."""
+    idle 2-core machine). The figures do not depend on either (tested). `protocol_seed`: the same protocol
+    on other cells (robots, directions, push times; `comparison.json` records the seed), e.g. a test set
+    no decision was taken on (`FRESH_CELLS_SEED`)."""
     _worker_init()
     jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
-    protos = protocols(quick)
+    protos = protocols(quick, protocol_seed)
     by_duration = {d: lip_ankle_bounds(duration=d) for d in {p.duration for p in protos.values()}}
     bounds = {stance: by_duration[p.duration][stance] for stance, p in protos.items()}
     report: dict[str, Any] = {"protocol": {}, "results": {}, "policies": {}}
@@ -628,8 +637,9 @@ def markdown(report: dict[str, Any]) -> str:
         imp = proto["impulses"]
         w = proto["window"]
         envs = ", ".join(f"`{e}`" for e in dict.fromkeys(proto["env_ids"].values()))
+        drawn = "" if proto["seed"] == Protocol.seed else f", drawn from protocol seed {proto['seed']}"
         lines.append(f"**{STANCES[stance][2]}** ({envs}; {proto['cells']} cells (randomised robot, "
-                     f"direction over the circle, push time uniform in {w[0]:g}–{w[1]:g} s) x ({len(imp)} impulses + "
+                     f"direction over the circle, push time uniform in {w[0]:g}–{w[1]:g} s{drawn}) x ({len(imp)} impulses + "
                      f"no push) = {proto['episodes_per_policy']} episodes per policy seed)\n")
         if "lip_ankle_bound" in proto:
             b = proto["lip_ankle_bound"]
@@ -959,13 +969,16 @@ def main(argv=None) -> None:
     p.add_argument("--env-kwargs", default=None, metavar="JSON",
                    help='with --evaluate: env keywords over the policies\' own, as a JSON object (e.g. \'{"residual_phases": ["balance"]}\')')
     p.add_argument("--protocol-seed", type=int, default=None,
-                   help=f"with --evaluate: the protocol's cells drawn from this seed (default {Protocol.seed}, the reported ones)")
+                   help=f"the protocol's cells drawn from this seed (default {Protocol.seed}, the reported ones; 1: the "
+                        f"validation cells the pre-set rules decide on; {FRESH_CELLS_SEED}: the fresh cells, "
+                        f"training/results/fresh_cells/); without --evaluate only with an --out other than training/results")
     a = p.parse_args(argv)
     for flag, v in (("--jobs", a.jobs), ("--threads", a.threads)):
         if v is not None and v < 1:
             p.error(f"{flag} must be at least 1, got {v}")
-    if a.protocol_seed is not None and not a.evaluate:
-        p.error("--protocol-seed goes with --evaluate (the reported comparison keeps its cells)")
+    if a.protocol_seed is not None and not a.evaluate and Path(a.out).resolve() == (HERE / "results").resolve():
+        p.error("--protocol-seed writes the comparison to another --out than training/results (the reported "
+                "comparison keeps its cells)")
     overrides = None
     if a.env_kwargs is not None:
         if not a.evaluate:
@@ -994,7 +1007,8 @@ def main(argv=None) -> None:
         sweep.main(["--shipped", "--seeds", "0-4", "--out", a.checkpoints])
         print(f"[compare] retrained the shipped settings in {(time.time() - start) / 60:.1f} min", flush=True)
     compare(Path(a.checkpoints), Path(a.out), quick=a.quick, num_threads=a.threads, jobs=a.jobs,
-            stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else DEFAULT_SUITES)
+            stances=tuple(a.stance) if a.stance else tuple(STANCES), suites=tuple(a.suite) if a.suite else DEFAULT_SUITES,
+            protocol_seed=a.protocol_seed)
 
 
 if __name__ == "__main__":
