@@ -695,6 +695,7 @@ def test_the_comparison_on_other_cells_is_run_protocol_there_and_says_so(tmp_pat
     assert report["protocol"]["single"]["seed"] == seed
     assert json.loads((tmp_path / "fresh" / "comparison.json").read_text())["protocol"]["single"]["seed"] == seed
     assert f"drawn from protocol seed {seed}" in (tmp_path / "fresh" / "comparison.md").read_text()
+    assert not (tmp_path / "fresh" / "learning_curves.png").exists()  # the checkpoints' alone: drawn once
     proto = compare.protocols(quick=True, seed=seed)["single"]
     reported = compare.protocols(quick=True)["single"]
     assert not {c["seed"] for c in proto.cell_draws()} & {c["seed"] for c in reported.cell_draws()}

@@ -619,9 +619,12 @@ def compare(checkpoints: Path, out: Path, quick: bool = False, num_threads: int 
     (out / "comparison.md").write_text(table)
     plot_survival(report, out / "survival.png")
     plot_impulses(report, out / "impulse_50.png")
-    plot_learning_curves(checkpoints, out / "learning_curves.png")
+    curves = ""
+    if protocol_seed is None:  # they depend on the checkpoints only: drawn once, with the reported cells
+        plot_learning_curves(checkpoints, out / "learning_curves.png")
+        curves = ", learning_curves.png"
     print(table)
-    print(f"[compare] wrote {out / 'comparison.md'}, comparison.json, survival.png, impulse_50.png, learning_curves.png "
+    print(f"[compare] wrote {out / 'comparison.md'}, comparison.json, survival.png, impulse_50.png{curves} "
           f"({run['wall_s']:.0f} s; its wall times in run.json)")
     return report
 
