@@ -349,28 +349,73 @@ def test_osc_fixed_base_hand_tracks_a_circle_with_null_space_posture():
     assert worst < 5e-3, worst
 
 
-def test_osc_orientation_target(pinnao):
-    m = fb.Model.from_urdf(fb.nao_urdf_path(), floating_base=False)
+def rodrigues(w: np.ndarray) -> np.ndarray:
+    """exp([w]x): the rotation by |w| about w (Rodrigues' formula)."""
+    angle = np.linalg.norm(w)
+    k = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / angle
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def test_osc_orientation_target_error_and_torque_match_pinocchio():
+    """A fixed-base hand orientation task (the wrist's three angular rows: the NAO's arm has five joints,
+    so a 6-D pose task would be singular) off its target by a known rotation w (R_d = exp([w]x) R, world
+    frame): at rest its reference is kp w, and its torque the law's definition with Pinocchio's J, M and
+    g: τ = Jᵀ (Λ ẍ_ref + p), Λ = (J M⁻¹ Jᵀ)⁻¹, p = Λ J M⁻¹ g."""
+    path = fb.nao_urdf_path()
+    m = fb.Model.from_urdf(path, floating_base=False)
+    pm = pin.buildModelFromUrdf(path)
+    pd = pm.createData()
+    assert pm.nv == m.nv
     q = m.neutral()
-    osc = fb.OperationalSpace(m, "r_wrist", "pose")
+    q[m.joint_names[1:].index("RShoulderPitch")] = -0.6  # off the arm's stretched, singular pose
+    q[m.joint_names[1:].index("RElbowRoll")] = 0.8
+    osc = fb.OperationalSpace(m, "r_wrist", "orientation")
     osc.update(q, np.zeros(m.nv))
     T = osc.placement
-    tau = osc.control(T[:3, 3], target_rotation=T[:3, :3], kp=100.0, kd=20.0)
-    # At the target and at rest the law only holds the task against gravity: F = p.
-    assert np.allclose(osc.force, osc.p, atol=1e-12)
-    assert tau.shape == (m.nv,)
+    pin.framesForwardKinematics(pm, pd, q)
+    fid = pm.getFrameId("r_wrist")
+    assert np.allclose(T, pd.oMf[fid].homogeneous, atol=1e-12)
+    w, kp = np.array([0.1, -0.2, 0.15]), np.array([100.0, 50.0, 80.0])
+    tau = osc.control(target_rotation=rodrigues(w) @ T[:3, :3], kp=kp, kd=20.0)
+    np.testing.assert_allclose(osc.xdd_ref, kp * w, atol=1e-12)
+    J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)[3:]  # the angular rows
+    M = pin.crba(pm, pd, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    g = pin.computeGeneralizedGravity(pm, pd, q)
+    L = np.linalg.inv(J @ np.linalg.solve(M, J.T))
+    expected = J.T @ (L @ osc.xdd_ref + L @ J @ np.linalg.solve(M, g))
+    assert rel(tau, expected) < 1e-8, rel(tau, expected)
+    assert np.abs(osc.mu).max() < 1e-9  # at rest no Coriolis term
+    # The sign: the commanded angular acceleration, J M⁻¹ (τ − g), turns the hand toward the target.
+    assert rel(J @ np.linalg.solve(M, tau - g), kp * w) < 1e-8
 
 
-def test_geometry_placements_follow_the_kinematics():
+def test_geometry_placements_and_sizes_match_pinocchios_collision_model():
+    """The collision shapes against Pinocchio's own reading of the URDF's <collision> elements
+    (`buildGeomFromUrdf`): the same 14 shapes, sizes (box half extents, sphere radius, a cylinder's radius
+    and half length: the file marks those cylinders `floatbase:capsule`, and other parsers read their
+    cylindrical parts) and world placements at a random configuration."""
     m = fb.Model.nao()
+    pm = pin.buildModelFromUrdf(fb.nao_urdf_path(), pin.JointModelFreeFlyer())
+    pd = pm.createData()
+    gm = pin.buildGeomFromUrdf(pm, fb.nao_urdf_path(), pin.COLLISION)
+    gd = pin.GeometryData(gm)
     q = m.random_configuration(seed=4)
+    pin.updateGeometryPlacements(pm, pd, gm, gd, q)
     geoms = m.geometries
     poses = m.geometry_placements(q)
-    assert poses.shape == (len(geoms), 4, 4) and len(geoms) >= 14
+    assert poses.shape == (len(geoms), 4, 4) and len(geoms) == len(gm.geometryObjects) == 14
+    kinds = {"box": "Box", "sphere": "Sphere", "capsule": "Cylinder"}
     for g, T in zip(geoms, poses):
-        assert g["shape"] in ("box", "sphere", "capsule", "cylinder")
-        expected = m.frame_placement(q, g["joint"]) @ g["placement"]
-        assert np.allclose(T, expected, atol=1e-12)
+        i = gm.getGeometryId(g["name"] + "_0")
+        shape = gm.geometryObjects[i].geometry
+        assert type(shape).__name__ == kinds[g["shape"]], g["name"]
+        size = {"Box": lambda: shape.halfSide, "Sphere": lambda: [shape.radius],
+                "Cylinder": lambda: [shape.radius, shape.halfLength]}[type(shape).__name__]()
+        np.testing.assert_allclose(g["size"], size, rtol=0, atol=1e-15)
+        assert np.abs(T - gd.oMg[i].homogeneous).max() < 1e-12, g["name"]
+        # ... and the shape rides its joint's frame (the placement the model reports).
+        assert np.allclose(T, m.frame_placement(q, g["joint"]) @ g["placement"], atol=1e-12)
     assert {"l_sole", "r_sole", "torso"} <= {g["name"] for g in geoms}
 
 

@@ -36,7 +36,7 @@ def test_inverse_dynamics_arguments(state):
         (lambda: fb.qr_law(m, q, v, a, [1, 2]), "contacts"),
         (lambda: fb.qr_law(m, q, v, a, armature=-1.0), "armature must be >= 0"),
         (lambda: fb.qr_law(m, q, v, a, armature=np.zeros(3)), r"armature must have shape \(25,\)"),
-        (lambda: fb.qr_law(m, nan_at(q, 3), v, a), "q"),
+        (lambda: fb.qr_law(m, nan_at(q, 3), v, a), "^q contains NaN or inf$"),
         (lambda: fb.force_law(m, q, v, a, np.zeros(6)), r"lambda_ must have shape \(12,\)"),
         (lambda: fb.force_law(m, q, v, a, nan_at(np.zeros(12))), "lambda_ contains NaN"),
         (lambda: fb.project_consistent(m, q, v, np.zeros(3)), "qdd must have shape"),

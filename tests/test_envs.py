@@ -359,10 +359,15 @@ def test_deepcopy_is_exact_and_pickle_rebuilds_from_the_kwargs():
         env.step(a)
     twin = copy.deepcopy(env)
     assert twin.core is not env.core and twin.config == env.config
+    pushed = 0
     for a in actions(env, 30, 1):
         x, y = env.step(a), twin.step(a)
         assert x[0].tobytes() == y[0].tobytes() and x[1] == y[1]
-        assert x[4]["pushes"] == [] or np.array_equal(x[4]["pushes"][0]["impulse"], y[4]["pushes"][0]["impulse"])
+        assert len(x[4]["pushes"]) == len(y[4]["pushes"])
+        for px, py in zip(x[4]["pushes"], y[4]["pushes"]):  # every push, field by field
+            assert px.keys() == py.keys() and all(np.array_equal(px[k], py[k]) for k in px)
+        pushed += len(x[4]["pushes"])
+    assert pushed > 0  # pushes every 0.1-0.2 s: the twin's were compared
     thawed = pickle.loads(pickle.dumps(env))
     assert type(thawed) is NaoEnv and thawed.config == env.config
     assert thawed.observation_space == env.observation_space and thawed.action_space == env.action_space
@@ -838,8 +843,10 @@ def test_naobalance_v3_after_a_step_recentres_and_observes_the_new_target_and_v2
     (`observe_step_target`). Without the recentre the motion is the same until well after the touchdown,
     and the robot stays standing off its target; without the observed target the two COG-target entries
     alone differ, from the touchdown on, the old target a step away. The v2 registration is v3 with both
-    off, bit for bit, and without stepping v3 itself (that v3 with both off is the previous code's law is
-    the fingerprints' `v2` lines, `rust/floatbase/tests/fingerprints.rs`). The keywords are checked."""
+    off, bit for bit, and without stepping v3 itself. (That v3 with both off is the previous code's law is
+    not checked here: it was compared when -v3 was made, by the lines `rust/floatbase/tests/fingerprints.rs`
+    prints, an ignored printer with no stored reference, before and after the change.) The keywords are
+    checked."""
     import warnings
 
     config = gym.make("floatbase/NaoBalance-v3").unwrapped.config

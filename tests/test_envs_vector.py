@@ -98,7 +98,7 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
     2 cores), plus a pure-RL batch that falls often: no NaN, no panic, observations in their space, and a
     failure named exactly where an episode ended as failed."""
     total, t0 = 0, time.perf_counter()
-    ends = 0
+    ends, falls = 0, []
     rng = np.random.default_rng(0)
     for k, (env_id, mode) in enumerate(MODES + [("floatbase/NaoBalance-v3", "torque")]):
         extra = dict(base="none") if k == len(MODES) else {}
@@ -111,6 +111,8 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
             assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
             assert np.all((obs >= space.low) & (obs <= space.high))
             ends += int(np.sum(term | trunc))
+            if extra:
+                falls += [f for f in info["failure"][term]] if "failure" in info else [None] * int(term.sum())
             if "diverged" in info:
                 assert not np.any(info["diverged"])
                 live = info["_failure"]  # a failure named exactly where an episode ended as failed
@@ -120,7 +122,10 @@ def test_1e5_random_steps_stay_finite_and_inside_the_observation_space():
         venv.close()
     elapsed = time.perf_counter() - t0
     print(f"\n{total} random steps in {elapsed:.1f} s ({total / elapsed:.0f} steps/s), {ends} episode ends")
-    assert ends > 0  # the pure-RL batch falls: the episode ends and resets were exercised too
+    assert ends > 0
+    # The pure-RL batch falls (terminated, not truncated at its 1000 steps), each fall named: the failed
+    # episode ends and their resets were exercised too.
+    assert falls and "fallen" in falls and None not in falls, falls[:10]
 
 
 def test_more_threads_give_the_same_trajectories():

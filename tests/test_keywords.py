@@ -179,14 +179,18 @@ VECTOR_WRAPPERS = [vw.RecordEpisodeStatistics, vw.ClipAction, vw.NormalizeObserv
 def test_gymnasium_make_vec_with_the_usual_vector_wrappers(env_id, mode):
     steps = 12
     venv = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode, max_episode_steps=steps)
+    wrapped = {}
     for w in VECTOR_WRAPPERS:
-        venv = w(venv)
+        venv = wrapped[w] = w(venv)
+    # What reaches the env under ClipAction (its inner wrapper, RecordEpisodeStatistics, records it).
+    inner, seen = wrapped[vw.ClipAction].env, []
+    inner_step = inner.step
+    inner.step = lambda a: (seen.append(np.array(a)), inner_step(a))[1]
     obs, _ = venv.reset(seed=0)
     assert obs.shape == (2, *venv.single_observation_space.shape)
     rng = np.random.default_rng(0)
     ended = 0
     for _ in range(steps + 3):
-        # ClipAction: actions far outside [-1, 1] are clipped before they reach the env.
         obs, reward, term, trunc, info = venv.step(rng.uniform(-3, 3, venv.action_space.shape))
         assert np.all(np.isfinite(obs)) and np.all(np.isfinite(reward))
         if "episode" in info:  # RecordEpisodeStatistics
@@ -194,6 +198,13 @@ def test_gymnasium_make_vec_with_the_usual_vector_wrappers(env_id, mode):
             ended += int(done.sum())
             assert np.all(info["episode"]["l"][done] <= steps)
     assert ended >= 2  # both sub-envs were truncated at max_episode_steps and counted
+    # ClipAction: actions far outside [-1, 1] reached the env clipped to it (and some were out).
+    space = venv.single_action_space
+    assert len(seen) == steps + 3 and all(np.all((a >= space.low) & (a <= space.high)) for a in seen)
+    assert any(np.any(np.abs(a) == 1.0) for a in seen)
+    # NormalizeObservation and NormalizeReward updated their running statistics at every step.
+    assert wrapped[vw.NormalizeObservation].obs_rms.count > 2 * (steps + 3)
+    assert wrapped[vw.NormalizeReward].return_rms.count >= 2 * steps  # (not on the autoreset steps)
     venv.close()
 
 

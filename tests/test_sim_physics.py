@@ -120,6 +120,7 @@ def test_box_slope_threshold_and_sliding_acceleration_follow_coulomb(box, mu):
             a = fitted_acceleration(xs, 1e-3)
             assert a == pytest.approx(expected, rel=0.10), (mu, crit + off, a, expected)
     held = np.array(held)
+    assert held[0] and not held[-1], held  # holds below the threshold, slides above: a switch to place
     first_slide = int(np.argmin(held))
     assert held[:first_slide].all() and not held[first_slide:].any(), held  # one switch
     switch = crit + 0.5 * (offsets[first_slide - 1] + offsets[first_slide])
@@ -253,9 +254,10 @@ def test_energy_of_the_hanging_nao_drifts_less_than_1_percent_in_10_s(seed):
     assert drift < 0.01 * abs(e0), (drift, e0)
 
 
-def test_energy_drift_of_the_flailing_nao_is_first_order_in_dt():
+def test_energy_drift_of_the_flailing_nao_shrinks_at_least_linearly_with_dt():
     """From the zero pose the arms fall from horizontal and the tree flails (joint rates ~10 rad/s). The
-    semi-implicit Euler's energy error is first order: halving dt at least about halves it (seen: 3x)."""
+    semi-implicit Euler's energy error is bounded (1 % of the energy) and shrinks with dt at least about
+    linearly: halving dt divides it by more than 1.5 (seen: 3x, so this bounds the order from below only)."""
     m = fb.Model.from_urdf(fb.nao_urdf_path(), floating_base=False)
     e0, d1 = fixed_nao_energy_run(m.neutral(), np.random.default_rng(0), dt=1e-3)
     _, d2 = fixed_nao_energy_run(m.neutral(), np.random.default_rng(0), dt=5e-4)
