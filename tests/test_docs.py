@@ -22,16 +22,39 @@ def test_the_reference_pages_exist_one_per_layer():
         assert f"(docs/{n})" in front, f"the front page links docs/{n}"
 
 
+def anchors(page: Path) -> set[str]:
+    """The fragment ids GitHub gives a Markdown page's headings: lower case, spaces to hyphens, other
+    punctuation but hyphens and underscores dropped, repeats numbered."""
+    seen: dict[str, int] = {}
+    out = set()
+    for line in page.read_text().splitlines():
+        m = re.match(r"#{1,6} (.*)", line)
+        if not m:
+            continue
+        slug = re.sub(r"[^\w\- ]", "", m.group(1).strip().lower().replace("`", "")).replace(" ", "-")
+        k = seen.get(slug, 0)
+        seen[slug] = k + 1
+        out.add(slug if k == 0 else f"{slug}-{k}")
+    return out
+
+
+def test_the_anchor_rule_is_githubs():
+    assert anchors(ROOT / "README.md") >= {"speed-issue-11-from-one-run", "the-comparison-in-one-table"}
+
+
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
-def test_every_relative_link_and_figure_exists(page):
+def test_every_relative_link_figure_and_heading_anchor_exists(page):
     text = page.read_text()
     targets = re.findall(r"\]\(([^)\s]+)\)", text)
     assert targets or page.name == "README.md" and page.parent.name == "training"
     for t in targets:
-        if re.match(r"[a-z]+://", t) or t.startswith("#"):
+        if re.match(r"[a-z]+://", t):
             continue
-        path = (page.parent / t.split("#")[0]).resolve()
+        file, _, fragment = t.partition("#")
+        path = (page.parent / file).resolve() if file else page
         assert path.exists(), f"{page.name} links {t}, which does not exist"
+        if fragment and path.suffix == ".md":
+            assert fragment in anchors(path), f"{page.name} links {t}: {path.name} has no such heading"
 
 
 def test_the_headline_table_is_the_comparisons():

@@ -358,6 +358,26 @@ def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_a
     assert "/training/results/run.json" in ignored
 
 
+def test_the_committed_comparisons_law_rows_reproduce_exactly(tmp_path):
+    """The full protocol's five analytic laws (no checkpoints: the laws alone), rerun now, give every
+    figure of their rows in the committed training/results/comparison.json exactly: success rates and
+    their intervals, the 50 % impulses, the episodes lost, the mean return and the torque effort. So the
+    env versions the comparison runs on (`NaoBalance-v2`, `-v3` with stepping, `NaoOneLeg-v4`) still
+    produce the results they were committed with, and `main.sh` rewrites those rows byte for byte."""
+    committed = json.loads((TRAINING / "results" / "comparison.json").read_text())
+    (tmp_path / "none").mkdir()
+    report = compare.compare(tmp_path / "none", tmp_path / "out", jobs=2)
+    checked = 0
+    for stance, rows in committed["results"].items():
+        assert report["protocol"][stance] == committed["protocol"][stance]
+        for name in compare.LAWS:
+            if name in rows:
+                again = json.loads(json.dumps(report["results"][stance][name]))
+                assert again == rows[name], (stance, name)
+                checked += 1
+    assert checked == 5  # torque, stepping and position laws on two feet; torque and position on one
+
+
 def test_the_position_suite_compares_its_law_its_residual_and_pure_rl_over_the_pose(tmp_path):
     """The position-drive suite: its analytic law on position drives (on the one-leg env version its
     configs train on), and each learned setting found with its seeds; gains and probabilities of
@@ -1021,6 +1041,28 @@ def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_set
     assert all(k == "completed" or k.endswith(" in balance") for k in kept["ends"]), kept
     early = ep.probe(base, 0.0, episodes=4, seed=1000, pushes=True)
     assert any(k.endswith((" in lift", " in shift")) for k in early["ends"]), early
+
+
+#: The shipped settings trained before the pin, with torch 2.15.0 (training/constraints.txt says so).
+TRAINED_WITH_TORCH_2_15 = {"balance_target_ppo", "balance_torque_ppo"}
+
+
+def test_each_shipped_setting_records_the_training_stack_it_was_trained_with():
+    """Every shipped seed (and snapshot) records its torch and Stable-Baselines3 releases in policy.json;
+    one release per setting; the settings trained before the pin are the ones constraints.txt names, the
+    rest at the pinned torch."""
+    pins = dict(line.split("#", 1)[0].strip().split("==") for line in (TRAINING / "constraints.txt").read_text().splitlines()
+                if line.split("#", 1)[0].strip())
+    text = (TRAINING / "constraints.txt").read_text()
+    for name in train.SHIPPED:
+        torches = {json.loads(f.read_text())["versions"]["torch"].split("+")[0]
+                   for f in (TRAINING / "checkpoints" / name).glob("seed*/**/policy.json")}
+        assert len(torches) == 1, (name, torches)
+        (torch,) = torches
+        if name in TRAINED_WITH_TORCH_2_15:
+            assert torch == "2.15.0" and name in text, name
+        else:
+            assert torch == pins["torch"], (name, torch)
 
 
 def test_the_set_up_installed_the_pinned_training_stack():
