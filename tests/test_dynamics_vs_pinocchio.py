@@ -5,7 +5,8 @@ The metric throughout is the largest relative error
     err(a, b) = max|a - b| / max(1, max|b|)
 
 with ``a`` floatbase's result and ``b`` Pinocchio's, taken over all entries and over all states (>= 100 per
-robot); each comparison must stay at or below ``TOL = 1e-9``.
+robot); each comparison must stay at or below ``TOL = 1e-13`` (measured: <= 8e-15), ABA's at or below
+``ABA_TOL = 1e-10`` (measured: 2.4e-11; its error grows with the mass matrix's condition number).
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import pinocchio as pin
 import pytest
 
 
-TOL = 1e-9
+TOL = 1e-13
+ABA_TOL = 1e-10
 
 REFS = {"world": pin.WORLD, "local": pin.LOCAL, "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
 
@@ -115,7 +117,7 @@ def test_aba(robot):
     w = Worst("aba")
     for k, (q, v, a, tau) in enumerate(robot.states):
         w.add(robot.fb.aba(q, v, tau), pin.aba(robot.pm, robot.pd, q, v, tau), k)
-    w.check()
+    w.check(ABA_TOL)
 
 
 def test_com(robot):

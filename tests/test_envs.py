@@ -705,7 +705,7 @@ def test_v2_has_one_hip_yaw_pitch_motor_and_v1_keeps_the_two_joints_independent(
             worst, moved = max(worst, abs(q[il] - q[ir])), max(moved, abs(q[il] - q0))
             if term or trunc:
                 break
-    assert worst <= 1e-9 and moved > 0.01, (worst, moved)
+    assert worst <= 1e-15 and moved > 0.01, (worst, moved)  # equal to rounding
     v2.close()
     v1.close()
     # -v1 is -v2's code with the joints independent: bit for bit the same episode, and the same again.

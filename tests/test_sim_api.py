@@ -353,5 +353,5 @@ def test_the_hip_yaw_pitch_pair_stays_one_angle_through_random_commands_pushes_a
         q, v = sim.q, sim.v
         worst = max(worst, abs(q[il] - q[ir]), abs(v[vl] - v[vr]))
         fell |= sim.q[2] < 0.2
-    assert worst <= 1e-9, worst
+    assert worst <= 1e-12, worst  # the pair equal to a few ulps of its rates (tens of rad/s): eliminated, not penalised
     assert fell and np.isfinite(sim.q).all()

@@ -48,7 +48,8 @@ fn the_coupling_holds_to_1e_9_under_random_torques_pushes_and_falls() {
             spread = spread.max((sim.q()[lq] - q0).abs());
         }
         eprintln!("seed {seed}: max |qL − qR| = {worst:e} rad, shared joint moved {spread:.3} rad, base at {:.3} m", sim.q()[2]);
-        assert!(worst <= 1e-9, "seed {seed}: |LHipYawPitch − RHipYawPitch| reached {worst:e} rad");
+        // Exact elimination: the pair equal to rounding (measured ≤ 1.1e-16 rad), not merely close.
+        assert!(worst <= 1e-15, "seed {seed}: |LHipYawPitch − RHipYawPitch| reached {worst:e} rad");
         assert!(spread > 0.2, "seed {seed}: the shared joint hardly moved ({spread} rad): the test tests nothing");
         let base_height = sim.q()[2];
         assert!(base_height < 0.2, "seed {seed}: the robot did not fall (base at {base_height} m)");
@@ -67,10 +68,10 @@ fn the_coupling_does_no_work() {
     opts.ground.offset = -10.0;
     let drift = |model: Model| {
         let mut sim = Sim::new(model.clone(), opts).unwrap();
-        let q = model.standing();
+        let mut q = model.standing();
         let mut rng = Rng::new(3);
         let mut v: Vec<f64> = (0..model.nv).map(|_| rng.range(-1.0, 1.0)).collect();
-        model.enforce_couplings(&mut q.clone(), Some(&mut v));
+        model.enforce_couplings(&mut q, Some(&mut v));
         sim.reset_to(&q, &v).unwrap();
         let energy = |sim: &mut Sim| {
             let mut data = floatbase::Data::new(&model);
@@ -88,6 +89,7 @@ fn the_coupling_does_no_work() {
     let coupled = drift(nao_with(true));
     let free = drift(nao_with(false));
     eprintln!("relative kinetic-energy change in 0.5 s: coupled {coupled:e}, uncoupled {free:e}");
-    assert!(coupled < 2e-2, "kinetic energy drifted by {coupled:e} (relative)");
-    assert!(coupled < 3.0 * free.max(1e-6), "coupled drift {coupled:e} vs uncoupled {free:e}");
+    // Measured: 5.4e-4 coupled against 4.9e-4 uncoupled, the integrator's error alone in both.
+    assert!(coupled < 1e-3, "kinetic energy drifted by {coupled:e} (relative)");
+    assert!(coupled < 1.5 * free.max(1e-6), "coupled drift {coupled:e} vs uncoupled {free:e}");
 }
