@@ -130,11 +130,12 @@ fn a_lateral_push_the_no_step_law_loses_is_survived_with_a_re_placement_step() {
     }
 }
 
-/// Stepping should never lose a push the no-step law survives, here sideways at the v0 law's limit (2.3 to
-/// 2.375 N·s, where stepping fell against the v0 law; the no-step law now survives up to 2.61 N·s
-/// sideways). Not a sweep: the needless-step count of `sweep_with_and_without_stepping` is the broad check.
+/// Stepping keeps the sideways pushes the no-step law survives at the v0 law's limit (2.3 to 2.375 N·s
+/// toward 90° and 270°, where stepping fell against the v0 law; the no-step law now survives up to 2.61
+/// N·s sideways). Six pushes, not a sweep: the 8-direction count of pushes survived without a step
+/// (docs/control.md) comes from `sweep_with_and_without_stepping`, an ignored printer run by hand.
 #[test]
-fn stepping_never_loses_a_push_the_no_step_law_survives() {
+fn stepping_keeps_the_sideways_pushes_the_no_step_law_survives_at_the_v0_limit() {
     let (o, g) = (SimOptions::default(), BalanceGains::default());
     let mut lost = vec![];
     for deg in [90.0, 270.0] {

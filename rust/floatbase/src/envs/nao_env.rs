@@ -630,7 +630,7 @@ mod tests {
     use crate::envs::{PushConfig, VecEnv};
     use crate::spec;
     use crate::envs::config::LIFT_CLEAR_AFTER;
-    use crate::tasks::{BalanceTask, BalanceTaskParams, Side};
+    use crate::tasks::{BalanceTask, Side};
     use crate::model::nao::nao;
 
     fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> Vec<f32> {

@@ -334,8 +334,13 @@ fn the_standing_nao_holds_its_posture_under_the_position_drive() {
     }
     let sag = q0[2] - sim.q()[2];
     let worst = sim.actuated_dofs().iter().zip(&targets).map(|(&k, t)| (sim.q()[k + 1] - t).abs()).fold(0.0, f64::max);
-    eprintln!("after 5 s: base {sag:.4} m lower, worst joint error {worst:.4} rad, {} contacts", sim.contacts().len());
-    assert!(sag.abs() < 0.02 && worst < 0.15 && sim.contacts().len() >= 8);
+    let speed = sim.v().iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    eprintln!("after 5 s: base {sag:.4} m lower, worst joint error {worst:.4} rad, {} contacts, |v| {speed:.1e}", sim.contacts().len());
+    // Measured: 0.44 mm, 0.0172 rad (docs/simulator.md): bounds at about twice that, and at rest.
+    assert!(sag.abs() < 1e-3, "base {sag} m lower");
+    assert!(worst < 0.035, "worst joint error {worst} rad");
+    assert!(speed < 1e-3, "not at rest: |v| up to {speed}");
+    assert!(sim.contacts().len() >= 8);
 }
 
 // --- options and the model through their setters ---------------------------------------------------------

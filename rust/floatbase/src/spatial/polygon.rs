@@ -239,8 +239,8 @@ mod tests {
 
     #[test]
     fn the_small_polygon_is_the_vec_hull_bit_for_bit() {
-        // Random point sets of 1-16 points on a coarse grid (so duplicates and collinear points occur),
-        // and footprints of two rotated soles: the same vertices, in the same order, to the bit.
+        // Random point sets of 1-16 points on a coarse grid (so duplicates and collinear points occur) or
+        // uniform, and footprints of two rotated soles: the same vertices, in the same order, to the bit.
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
         let mut next = || {
             state ^= state << 13;
@@ -248,17 +248,36 @@ mod tests {
             state ^= state << 17;
             state
         };
-        for trial in 0..2000 {
-            let n = 1 + (next() % SMALL_POLYGON_POINTS as u64) as usize;
-            let pts: Vec<Vector2<f64>> = (0..n)
-                .map(|_| {
-                    if trial % 2 == 0 {
-                        Vector2::new((next() % 5) as f64 * 0.25, (next() % 5) as f64 * 0.25)
-                    } else {
-                        Vector2::new((next() % 1_000_000) as f64 * 1e-6 - 0.5, (next() % 1_000_000) as f64 * 1e-6 - 0.5)
+        let mut unit = move || (next() % 1_000_000) as f64 * 1e-6;
+        for trial in 0..3000 {
+            let pts: Vec<Vector2<f64>> = match trial % 3 {
+                0 | 1 => {
+                    let n = 1 + (unit() * SMALL_POLYGON_POINTS as f64) as usize;
+                    (0..n)
+                        .map(|_| {
+                            if trial % 3 == 0 {
+                                Vector2::new((unit() * 5.0).floor() * 0.25, (unit() * 5.0).floor() * 0.25)
+                            } else {
+                                Vector2::new(unit() - 0.5, unit() - 0.5)
+                            }
+                        })
+                        .collect()
+                }
+                _ => {
+                    // The 8 corners of two 16 x 9 cm soles, each yawed and placed at random (up to a
+                    // few degrees apart: nearly collinear edges), as the stepping law's supports.
+                    let mut corners = Vec::with_capacity(8);
+                    for side in [-1.0, 1.0] {
+                        let yaw = (unit() - 0.5) * if trial % 2 == 0 { 0.1 } else { 1.0 };
+                        let c = Vector2::new((unit() - 0.5) * 0.2, side * (0.05 + unit() * 0.05));
+                        let (s, co) = yaw.sin_cos();
+                        for (x, y) in [(0.1, 0.045), (0.1, -0.045), (-0.06, -0.045), (-0.06, 0.045)] {
+                            corners.push(c + Vector2::new(co * x - s * y, s * x + co * y));
+                        }
                     }
-                })
-                .collect();
+                    corners
+                }
+            };
             let small = SmallPolygon::hull(&pts);
             let vec = convex_hull(pts.iter().map(|p| [p.x, p.y]).collect());
             let small_bits: Vec<[u64; 2]> = small.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect();
