@@ -633,19 +633,24 @@ mod tests {
     use crate::tasks::{BalanceTask, Side};
     use crate::model::nao::nao;
 
-    fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> Vec<f32> {
+    /// `steps` random control steps (resetting at each episode's end): the bits of every observation, reward
+    /// and simulator state `q`, `v` along the way, and whether they were all finite.
+    fn run(env: &mut NaoEnv, steps: usize, seed: u64) -> (Vec<u64>, bool) {
         let mut rng = Rng::new(seed);
-        let mut trace = Vec::new();
+        let (mut trace, mut finite) = (Vec::new(), true);
         for _ in 0..steps {
             let a: Vec<f32> = (0..env.action_dim()).map(|_| rng.range(-1.0, 1.0) as f32).collect();
             let out = env.step(&a).unwrap();
-            trace.extend_from_slice(env.observation());
-            trace.push(out.reward as f32);
+            trace.extend(env.observation().iter().map(|x| x.to_bits() as u64));
+            trace.push(out.reward.to_bits());
+            trace.extend(env.sim().q().iter().chain(env.sim().v()).map(|x| x.to_bits()));
+            finite &= out.reward.is_finite() && env.observation().iter().all(|x| x.is_finite())
+                && env.sim().q().iter().chain(env.sim().v()).all(|x| x.is_finite());
             if out.terminated || out.truncated {
                 env.reset(None, None).unwrap();
             }
         }
-        trace
+        (trace, finite)
     }
 
     #[test]
@@ -834,9 +839,9 @@ mod tests {
             let mut b = NaoEnv::new(config).unwrap();
             a.reset(Some(7), None).unwrap();
             b.reset(Some(7), None).unwrap();
-            let (ta, tb) = (run(&mut a, 150, 1), run(&mut b, 150, 1));
-            assert!(ta.iter().zip(&tb).all(|(x, y)| x.to_bits() == y.to_bits()));
-            assert!(ta.iter().all(|x| x.is_finite()));
+            let ((ta, finite), (tb, _)) = (run(&mut a, 150, 1), run(&mut b, 150, 1));
+            assert!(ta == tb, "the same seed and actions, another trajectory (observations, rewards, q, v)");
+            assert!(finite);
             assert_eq!(a.observation().len(), a.observation_names().len());
         }
     }
@@ -854,9 +859,8 @@ mod tests {
             live.lp.ctrl.set_ik_tape(0);
             taped.reset(Some(3), None).unwrap();
             live.reset(Some(3), None).unwrap();
-            let (a, b) = (run(&mut taped, 500, 2), run(&mut live, 500, 2));
-            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "the taped env's trajectory differs");
-            assert!(taped.sim().q().iter().zip(live.sim().q()).all(|(x, y)| x.to_bits() == y.to_bits()));
+            let ((a, _), (b, _)) = (run(&mut taped, 500, 2), run(&mut live, 500, 2));
+            assert!(a == b, "the taped env's trajectory differs (observations, rewards, q, v at every step)");
             assert!(taped.lp.ctrl.ik_tape().replayed() > 0 && live.lp.ctrl.ik_tape().replayed() == 0);
         }
         // The COG residual moves the IK: no tape.
@@ -1276,11 +1280,12 @@ mod tests {
                 let mut env = NaoEnv::new(EnvConfig { stepping, ..EnvConfig::one_leg() }).unwrap();
                 env.reset(Some(seed), Some(vec![])).unwrap();
                 let a = vec![0.05f32; env.action_dim()];
-                let mut trace = Vec::new();
+                let mut trace: Vec<u64> = Vec::new();
                 for _ in 0..450 {
                     let out = env.step(&a).unwrap();
-                    trace.extend(env.observation().iter().map(|x| x.to_bits()));
-                    trace.push(out.reward.to_bits() as u32);
+                    trace.extend(env.observation().iter().map(|x| x.to_bits() as u64));
+                    trace.push(out.reward.to_bits());
+                    trace.extend(env.sim().q().iter().chain(env.sim().v()).map(|x| x.to_bits()));
                     if out.terminated {
                         break;
                     }
@@ -1292,11 +1297,13 @@ mod tests {
             assert!(off.0 == on.0, "seed {seed}: the runs differ");
         }
         // A push on one foot (the balance, from 4 s) that ends the task is not met by a step: the episode
-        // ends as the no-step law's, at the same state.
+        // ends as the no-step law's, at the same state (observation, time, q and v).
         let (failure, _, on) = one_leg_pushed(true, 2.5, 0.0, 5.0);
         let (failure_off, _, off) = one_leg_pushed(false, 2.5, 0.0, 5.0);
         assert!(failure.is_some() && failure == failure_off);
         assert!(on.task.as_ref().unwrap().stepping.as_ref().unwrap().law.steps.is_empty());
         assert!(on.observation() == off.observation() && on.sim.time() == off.sim.time());
+        let bits = |e: &NaoEnv| e.sim.q().iter().chain(e.sim.v()).map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert!(bits(&on) == bits(&off));
     }
 }
