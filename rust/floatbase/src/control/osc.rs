@@ -611,8 +611,8 @@ mod tests {
         }
     }
 
-    /// Λ (J M⁻¹ Jᵀ) = I, J J̄ = I, J M⁻¹ (I − Jᵀ J̄ᵀ) τ = 0, the law gives ẍ = ẍ_ref, μ(v = 0) = 0 and
-    /// p = Λ J M⁻¹ g, at random configurations, for position, pose and a row subset, with and without a
+    /// Λ⁻¹ = J M⁻¹ Jᵀ and J̄ = M⁻¹ Jᵀ Λ against a dense solve of M, Λ Λ⁻¹ = I, J J̄ = I,
+    /// J M⁻¹ (I − Jᵀ J̄ᵀ) τ = 0, the law gives ẍ = ẍ_ref, μ(v = 0) = 0 and p = Λ J M⁻¹ g, at random configurations, for position, pose and a row subset, with and without a
     /// drive model.
     #[test]
     fn task_space_identities_on_random_configurations() {
@@ -644,6 +644,18 @@ mod tests {
                 let eye = DMatrix::<f64>::identity(m, m);
                 let e_lambda = (&osc.lambda * &osc.lambda_inv - &eye).amax();
                 let e_jjbar = (&osc.jacobian * &osc.jbar - &eye).amax();
+                // Λ⁻¹ and J̄ against their definitions through an independent dense solve of (M + A):
+                // Λ⁻¹ = J (M + A)⁻¹ Jᵀ, J̄ = (M + A)⁻¹ Jᵀ Λ (the two identities above hold for any M⁻¹).
+                let mut minv_jt = DMatrix::<f64>::zeros(nv, m);
+                for i in 0..m {
+                    let col = dense_solve(&data, &osc.armature, &osc.jacobian.row(i).transpose());
+                    minv_jt.set_column(i, &col);
+                }
+                let li = &osc.jacobian * &minv_jt;
+                let e_li = (&osc.lambda_inv - &li).amax() / (1.0 + li.amax());
+                let jbar = &minv_jt * &osc.lambda;
+                let e_jbar = (&osc.jbar - &jbar).amax() / (1.0 + jbar.amax());
+                assert!(e_li < 1e-10 && e_jbar < 1e-8, "{name} {rows:?}: Λ⁻¹ {e_li:e}, J̄ {e_jbar:e} against the dense solve");
                 // Null-space torque: no task acceleration (relative to what τ itself would give).
                 let tau = rand_vec(&mut rng, nv);
                 let mut nt = vec![0.0; nv];
