@@ -328,16 +328,23 @@ mod tests {
         q1[0] += 0.01;
         run(&mut live, &mut taped, &q1, 500, None, None);
         assert_eq!((taped.ik_tape().len(), taped.ik_tape().replayed()), (500, 1200));
-        // Other gains are other inputs.
-        taped.ik.com_gain *= 1.5;
-        live.ik.com_gain *= 1.5;
+        // Other gains are other inputs: the same start pose and plan as the run just recorded, restarted
+        // with a stiffer COG gain, is not replayed from it (a tape keyed without the gains would replay
+        // the recorded velocities, and the IK would part from the live one).
+        let gains = BalanceGains { com_gain: 1.5 * BalanceGains::default().com_gain, ..BalanceGains::default() };
+        live.restart(&q1, gains);
+        taped.restart(&q1, gains);
         let start = live.ik.com(&live.model);
-        for k in 0..100 {
+        for k in 0..500 {
             let (t, active) = targets(k, start, None);
             let inputs = ControlInputs::new(&t, &active, 1e-3);
             live.kinematic_plan(&inputs).unwrap();
             taped.kinematic_plan(&inputs).unwrap();
+            assert!(same(&live, &taped), "tick {k}: the other gains' IK is not the live one");
         }
-        assert!(same(&live, &taped));
+        assert_eq!(taped.ik_tape().replayed(), 1200, "nothing replayed under other gains");
+        // The tape recorded that run in place of the default gains' one, which is then live again.
+        run(&mut live, &mut taped, &q1, 500, None, None);
+        assert_eq!((taped.ik_tape().len(), taped.ik_tape().replayed()), (500, 1200));
     }
 }
