@@ -573,6 +573,47 @@ mod tests {
     }
 
     #[test]
+    fn the_kernels_that_claim_nalgebras_bits_have_them() {
+        // tr_mul_fma on two different matrices (the inverse dynamics' `Gᵀ N`), gemv_into and gemv_sub
+        // against nalgebra's gemv, and the in-place Cholesky factor against `Cholesky::new`, on the
+        // controllers' shapes: the same bits.
+        let mut rng = Rng::new(9);
+        let bits = |m: &[f64]| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let fma = cfg!(target_arch = "x86_64") && std::is_x86_feature_detected!("fma");
+        for (r, n, c) in [(32, 26, 25), (32, 20, 12), (26, 12, 32), (12, 32, 6), (7, 9, 8)] {
+            let a = DMatrix::from_fn(n, r, |_, _| rng.range(-1.0, 1.0));
+            let b = DMatrix::from_fn(n, c, |_, _| rng.range(-1.0, 1.0));
+            if fma && r > 5 && n > 5 && c > 5 {
+                let want = a.transpose() * &b;
+                let mut got = DMatrix::zeros(r, c);
+                tr_mul_fma(&a, &b, &mut got, false);
+                assert_eq!(bits(got.as_slice()), bits(want.as_slice()), "tr_mul_fma {n}x{r}, {n}x{c}");
+            }
+            let x = DVector::from_fn(r, |_, _| rng.range(-1.0, 1.0));
+            let y0 = DVector::from_fn(n, |_, _| rng.range(-1.0, 1.0));
+            let mut want = y0.clone();
+            want.gemv(1.0, &a, &x, 0.0);
+            let mut got = vec![f64::NAN; n];
+            gemv_into(&mut got, &a, x.as_slice());
+            assert_eq!(bits(&got), bits(want.as_slice()), "gemv_into {n}x{r}");
+            let mut want = y0.clone();
+            want.gemv(-1.0, &a, &x, 1.0);
+            let mut got = y0.as_slice().to_vec();
+            gemv_sub(&mut got, &a, x.as_slice());
+            assert_eq!(bits(&got), bits(want.as_slice()), "gemv_sub {n}x{r}");
+            // A symmetric positive-definite matrix of that size (a Gram matrix plus the identity).
+            let spd = &a * a.transpose() + DMatrix::<f64>::identity(n, n);
+            let want = nalgebra::Cholesky::new(spd.clone()).expect("positive definite").l();
+            let mut got = spd.clone();
+            assert!(cholesky_in_place(&mut got));
+            let lower = DMatrix::from_fn(n, n, |i, j| if i >= j { got[(i, j)] } else { 0.0 });
+            assert_eq!(bits(lower.as_slice()), bits(want.as_slice()), "cholesky_in_place {n}x{n}");
+        }
+        let mut not_pd = -DMatrix::<f64>::identity(3, 3);
+        assert!(!cholesky_in_place(&mut not_pd));
+    }
+
+    #[test]
     fn the_gram_kernel_keeps_mul_t_fmas_bits() {
         let mut rng = Rng::new(8);
         for (r, n) in [(12, 32), (6, 32), (14, 32), (12, 31), (27, 32), (9, 20), (3, 32), (1, 5), (5, 7), (8, 3), (0, 4), (13, 0), (20, 1)] {
