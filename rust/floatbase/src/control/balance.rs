@@ -582,6 +582,7 @@ mod tests {
         let diff = (&tau - &planned.tau).amax();
         assert!(diff < 1e-8 * planned.tau.amax().max(1.0), "force law vs QR law: {diff:.2e}");
         assert_eq!(force.last.lambda, planned.lambda);
+        let mut twin = force.clone(); // sees none of the rejected ticks below
         // One sole held: 6 wrench entries are needed.
         let one = [true, false];
         let e = force.compute(&q, &v, &ControlInputs { active: &one, ..right }).unwrap_err();
@@ -596,6 +597,13 @@ mod tests {
         }
         assert_eq!(force.compute(&q[..5], &v, &right).unwrap_err(), ControlError::State { name: "q", expected: q.len(), got: 5 });
         assert_eq!(force.contacts().active, vec![true, true], "a rejected tick changes nothing");
+        // Nor the IK's state or the last output: the next valid tick is the twin's, bit for bit.
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&force.ik.q_des), bits(&twin.ik.q_des));
+        assert_eq!(bits(force.last.tau.as_slice()), bits(twin.last.tau.as_slice()));
+        let next = force.compute(&q, &v, &right).unwrap().tau.clone();
+        let next_twin = twin.compute(&q, &v, &right).unwrap().tau.clone();
+        assert_eq!(bits(next.as_slice()), bits(next_twin.as_slice()), "a rejected tick moved the controller");
     }
 
     /// A posture offset moves the posture the IK holds by exactly that offset, for that tick only.
