@@ -234,6 +234,9 @@ pub struct Sim {
     new_contacts: Vec<ContactForce>,
     new_warm: Vec<(usize, u8, [f64; 3])>,
     couplings: Couplings,
+    /// The last step's momentum correction: |Δh|, the world momentum's mismatch (a 6-vector, N·s and
+    /// N·m·s) that the base-velocity correction of step 5 removed; the integrator's error, O(dt²) a step.
+    momentum_correction: f64,
 }
 
 /// Scratch of the couplings' elimination (see the module's documentation); empty without couplings.
@@ -385,10 +388,18 @@ impl Sim {
             new_contacts: Vec::new(),
             new_warm: Vec::new(),
             couplings,
+            momentum_correction: 0.0,
         };
         let q = sim.state.q.clone();
         sim.reset_to(&q, &vec![0.0; nv])?;
         Ok(sim)
+    }
+
+    /// The world momentum's mismatch the last step corrected (|Δh| of its step 5; 0 before the first step,
+    /// always 0 without a floating base): what the integration alone would have lost or gained, O(dt²) a
+    /// step. A diagnostic: not part of the state.
+    pub fn last_momentum_correction(&self) -> f64 {
+        self.momentum_correction
     }
 
     /// Number of actuated coordinates (the length of `tau` in [`Sim::step`]).
@@ -828,6 +839,7 @@ impl Sim {
             let mut base_pose = data.o_m_i[1];
             base_pose.trans += shift;
             let dh = (target - h_after).to_vec6();
+            self.momentum_correction = dh.norm();
             if let Some(ch) = total.matrix().cholesky() {
                 let dv_world = Motion::from_vec6(&ch.solve(&dh));
                 let base = model.joints[1].idx_v;

@@ -97,6 +97,9 @@ fn a_box_holds_below_and_slides_above_the_friction_angle() {
     }
 }
 
+/// The world momentum is kept over 1000 steps of random torques in free flight: what step 5's correction
+/// is built to do (so this checks the correction and the momentum it aims at, not the dynamics; the next
+/// test checks that the correction is only the integrator's error).
 #[test]
 fn momentum_is_conserved_in_free_flight_without_gravity() {
     let options = SimOptions { gravity: Vec3::zeros(), joint_stops: false, ..SimOptions::default() };
@@ -117,6 +120,36 @@ fn momentum_is_conserved_in_free_flight_without_gravity() {
     let h1 = world_momentum(&sim.model, &mut sim.data, &q1, &v1).0.to_vec6();
     let drift = (h1 - h0).norm() / h0.norm();
     assert!(drift < 1e-9, "momentum drift {drift:e}");
+}
+
+/// The momentum the simulator keeps exactly (above) is kept by a correction of the base velocity at the
+/// end of each step; that correction must be the integrator's error, not a wrong dynamics hidden: in
+/// free flight it shrinks with the step like dt² (halving dt quarters it), and is small against |h|.
+#[test]
+fn the_momentum_correction_is_the_integrators_second_order_error() {
+    let worst = |dt: f64| {
+        let options = SimOptions { dt, gravity: Vec3::zeros(), joint_stops: false, ..SimOptions::default() };
+        let mut sim = Sim::new(nao(), options).unwrap();
+        let mut rng = Rng::new(3);
+        let mut q = standing_configuration(&sim.model);
+        q[2] = 10.0;
+        let v: Vec<f64> = (0..sim.model.nv).map(|_| rng.range(-1.0, 1.0)).collect();
+        sim.reset_to(&q, &v).unwrap();
+        let (q, v) = (sim.q().to_vec(), sim.v().to_vec());
+        let h = world_momentum(&sim.model, &mut sim.data, &q, &v).0.to_vec6().norm();
+        let tau = vec![0.0; sim.nu()];
+        let mut worst = 0.0f64;
+        for _ in 0..(0.2 / dt).round() as usize {
+            sim.step(&tau).unwrap();
+            worst = worst.max(sim.last_momentum_correction());
+        }
+        worst / h
+    };
+    let (coarse, fine) = (worst(1e-3), worst(5e-4));
+    eprintln!("largest momentum correction a step, relative to |h|: {coarse:.2e} at 1 ms, {fine:.2e} at 0.5 ms");
+    assert!(coarse > 0.0 && coarse < 1e-4, "{coarse:e}");
+    let order = (coarse / fine).log2();
+    assert!((1.7..2.3).contains(&order), "the correction shrinks as dt^{order:.2}, not dt^2");
 }
 
 #[test]
