@@ -355,3 +355,30 @@ def test_fuzz_never_crashes(seed):
                        timeout=300, env=dict(os.environ, RUST_BACKTRACE="0"))
     assert r.returncode == 0, f"exit {r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr[-3000:]}"
     assert "panicked" not in r.stderr, r.stderr[-3000:]
+
+
+def test_the_type_stub_names_what_the_extension_has():
+    """env/floatbase/_floatbase.pyi (shipped with py.typed, so type checkers trust it) declares every public
+    class, function and constant of the compiled module, and every public member of each class, and
+    nothing the module lacks."""
+    import ast
+    from pathlib import Path
+
+    import floatbase._floatbase as core
+
+    stub = ast.parse((Path(fb.__file__).parent / "_floatbase.pyi").read_text())
+    top: set[str] = set()
+    for node in stub.body:
+        if isinstance(node, ast.ClassDef):
+            top.add(node.name)
+            members = {n.name for n in node.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
+            members |= {n.target.id for n in node.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)}
+            cls = getattr(core, node.name)
+            inherited = set(dir(BaseException)) if issubclass(cls, BaseException) else set()
+            public = {n for n in dir(cls) if not n.startswith("_")} - inherited
+            assert members == public, (node.name, sorted(public - members), sorted(members - public))
+        elif isinstance(node, ast.FunctionDef):
+            top.add(node.name)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            top.add(node.target.id)
+    assert {n for n in top if not n.startswith("_")} == {n for n in dir(core) if not n.startswith("_")}
