@@ -280,6 +280,9 @@ def test_urdf_missing_file(tmp_path):
         ("bad_axis", GOOD_URDF.replace('xyz="0 0 1"', 'xyz="0 0"'), r"line \d+"),
         ("unknown_type", GOOD_URDF.replace('type="revolute"', 'type="weird"'), r"line \d+.*weird|weird.*line \d+"),
         ("no_robot", "<notarobot/>\n", r"robot"),
+        ("negative_effort", GOOD_URDF.replace('effort="1"', 'effort="-1"'), r"line \d+.*negative effort limit -1"),
+        ("negative_velocity", GOOD_URDF.replace('velocity="1"', 'velocity="-2"'), r"line \d+.*negative velocity limit -2"),
+        ("negative_inertia", GOOD_URDF.replace('ixx="1"', 'ixx="-5"', 1), r"line \d+.*link 'a': the inertia is not positive semi-definite"),
     ],
 )
 def test_urdf_malformed(tmp_path, name, text, pattern):

@@ -447,7 +447,8 @@ BAD_KWARGS = [
     (dict(push_impulse=(1.0, 2.0, 3.0)), "push_impulse must be a range .* got 3 entries"),
     (dict(push_interval=(0.0, 1.0)), "push_interval must be a range"),
     (dict(push_duration=0.0), "push_duration must be > 0"),
-    (dict(push_bodies=("torso", "tail")), "unknown push body 'tail'"),
+    (dict(push_bodies=("torso", "tail")), "^push_bodies: unknown push body 'tail'"),
+    (dict(push_bodies="universe"), "^push_bodies: 'universe' is fixed to the world and cannot be pushed"),
     (dict(push_bodies=()), "push_bodies must name at least one body"),
     (dict(push_phases=("balance", "swing")), "push_phases must be one of 'pause', 'shift', 'lift'"),
     (dict(push_phases=()), "push_phases must name at least one phase"),
@@ -492,6 +493,7 @@ BAD_OPTIONS = [
     ([("pushes", [])], "options must be a dict"),
     ({"pushes": {"time": 1.0}}, "pushes must be a list of dicts"),
     ({"pushes": [{"time": 1.0, "body": "tail", "impulse": [1, 0, 0]}]}, r"pushes\[0\]: unknown push body 'tail'"),
+    ({"pushes": [{"time": 0.05, "body": "universe", "impulse": [1, 0, 0]}]}, r"pushes\[0\]: push body 'universe' is fixed to the world"),
     ({"pushes": [{"time": 1.0, "body": "torso", "impulse": [1, 0, 0], "force": 3}]}, r"pushes\[0\]: unknown key 'force'"),
     ({"pushes": [{"time": 1.0, "body": "torso"}]}, r"pushes\[0\] is missing 'impulse'"),
     ({"pushes": [{"time": -1.0, "body": "torso", "impulse": [1, 0, 0]}]}, r"pushes\[0\]\['time'\] must be >= 0"),
@@ -909,3 +911,52 @@ def test_naobalance_v3_after_a_step_recentres_and_observes_the_new_target_and_v2
     assert first >= landed + 80, (landed, first)
     gap = lambda run: np.linalg.norm(run[-1][0][target] - run[-1][0][com])
     assert gap(new) < 2e-3 and gap(anchored) > 0.015, (gap(new), gap(anchored))
+
+
+@pytest.mark.parametrize("vector", [False, True], ids=["single", "vector"])
+def test_a_law_driven_out_of_its_range_ends_the_episode_as_diverged_not_nan(vector):
+    """A COG residual scaled so far (1e200) that the law's command is not finite: the step ends the episode
+    with the failure 'diverged', a finite observation and reward (the command is not applied), and the
+    env resets and runs again, instead of raising on this and every later step."""
+    kwargs = dict(residual="cog", residual_scale=1e200)
+    if vector:
+        env = gym.make_vec("floatbase/NaoBalance-v3", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+        shape = env.action_space.shape
+    else:
+        env = gym.make("floatbase/NaoBalance-v3", **kwargs)
+        shape = env.action_space.shape
+    env.reset(seed=0)
+    obs, reward, term, trunc, info = env.step(np.ones(shape, np.float32))
+    assert np.all(term) and not np.any(trunc)
+    assert np.isfinite(obs).all() and np.isfinite(reward).all()
+    failures = info["failure"] if vector else [info["failure"]]
+    assert list(failures) == ["diverged"] * len(failures)
+    env.reset(seed=1)
+    obs, reward, term, *_ = env.step(np.zeros(shape, np.float32))  # a zero action: the law alone
+    assert not np.any(term) and np.isfinite(obs).all()
+    env.close()
+
+
+def test_a_rejected_reset_changes_nothing_and_numpy_seeds_are_seeds():
+    """A bad seed in a vector reset's list is a ValueError naming it before any sub-env is reset; a numpy
+    integer seed is the same seed as the Python int."""
+    venvs = [gym.make_vec("floatbase/NaoBalance-v3", num_envs=2, vectorization_mode="vector_entry_point") for _ in range(2)]
+    zero = np.zeros(venvs[0].action_space.shape, np.float32)
+    for venv in venvs:
+        venv.reset(seed=5)
+        for _ in range(20):
+            venv.step(zero)
+    for bad, says in (([1, -1], r"seed\[1\] must be an integer in \[0, 2\*\*64\)"), ([1.5, 2], r"seed\[0\] must be an integer"),
+                      (True, "seed must be an integer")):
+        with pytest.raises(ValueError, match=says):
+            venvs[0].reset(seed=bad)
+    # The rejected resets left both sub-envs where they were: the next steps are the untouched twin's.
+    for _ in range(3):
+        assert venvs[0].step(zero)[0].tobytes() == venvs[1].step(zero)[0].tobytes()
+    for venv in venvs:
+        venv.close()
+    env = gym.make("floatbase/NaoBalance-v3")
+    assert np.array_equal(env.reset(seed=np.int64(3))[0], env.reset(seed=3)[0])
+    with pytest.raises(ValueError, match="seed must be an integer"):
+        env.reset(seed=np.float64(3.0))
+    env.close()

@@ -188,6 +188,8 @@ def test_bad_push(sim):
         ({"dt": 0.0}, "dt must be > 0, got 0"),
         ({"dt": float("nan")}, "dt must be finite, got NaN"),
         ({"dt": "fast"}, "dt must be a number, got str"),
+        ({"dt": 1e300}, r"dt must be in \(0, 1\] s, got 1e300"),
+        ({"dt": 2.0}, r"dt must be in \(0, 1\] s, got 2.0"),
         ({"friction": -0.1}, "friction must be >= 0, got -0.1"),
         ({"seed": -1}, r"seed must be an integer in \[0, 2\*\*64\), got -1"),
         ({"seed": 1.5}, "seed must be an integer, got float"),

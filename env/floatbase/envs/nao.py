@@ -38,6 +38,16 @@ def check_render(render_mode, width, height, modes) -> None:
             raise ValueError(f"{name} must be an integer in [16, 4096], got {v!r}")
 
 
+def reset_seed(seed: Any, name: str = "seed") -> int | None:
+    """A reset's seed as a Python int (a numpy integer too), checked before anything is reset: an integer
+    in [0, 2**64) or None, else a ``ValueError`` naming it."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**64:
+        raise ValueError(f"{name} must be an integer in [0, 2**64) or None, got {seed!r}")
+    return int(seed)
+
+
 def reset_pushes(options: Any) -> list | None:
     """The scripted pushes of ``reset(options=...)`` (validated further by the core)."""
     if options is None:
@@ -191,6 +201,7 @@ class NaoEnv(gym.Env[np.ndarray, np.ndarray]):
     # -- Gymnasium API ------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         pushes = reset_pushes(options)
+        seed = reset_seed(seed)
         if seed is not None:
             obs = self._core.reset(seed=seed, pushes=pushes)
             super().reset(seed=seed)

@@ -19,7 +19,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .._floatbase import VecEnvCore
-from .nao import PushTracker, check_render, render_fps, reset_pushes
+from .nao import PushTracker, check_render, render_fps, reset_pushes, reset_seed
 
 _FLOAT_INFO = ("reward_alive", "reward_com_margin", "reward_upright", "reward_effort", "reward_residual",
                "reward_fall", "time")
@@ -68,6 +68,10 @@ class NaoVectorEnv(VectorEnv):
         if isinstance(seed, (list, tuple)):
             if len(seed) != self.num_envs:
                 raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seed)}")
+            seed = [reset_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]  # all checked before any reset
+        else:
+            seed = reset_seed(seed)
+        if isinstance(seed, list):
             obs = np.empty((self.num_envs, self.core.observation_dim), np.float32)
             for i, s in enumerate(seed):
                 first = None if s is not None or self._seeded else int(self.np_random.integers(0, 2**63))

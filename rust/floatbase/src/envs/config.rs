@@ -729,8 +729,12 @@ impl ScriptedPush {
         let missing = |key: &str| SpecError::new(name, format!("{name} is missing '{key}'"));
         let time = spec::at_least(&entry("time"), k.time.ok_or_else(|| missing("time"))?, 0.0)?;
         let body = k.body.clone().ok_or_else(|| missing("body"))?;
-        if model.frame_id(&body).is_err() {
-            return Err(SpecError::new(name, format!("{name}: unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')")));
+        match model.frame_id(&body) {
+            Err(_) => return Err(SpecError::new(name, format!("{name}: unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"))),
+            Ok(f) if model.frames[f].parent_joint == 0 => {
+                return Err(SpecError::new(name, format!("{name}: push body '{body}' is fixed to the world and cannot be pushed")));
+            }
+            Ok(_) => {}
         }
         let impulse = k.impulse.ok_or_else(|| missing("impulse"))?;
         spec::finite_all(&entry("impulse"), &impulse)?;

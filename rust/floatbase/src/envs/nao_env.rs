@@ -135,7 +135,10 @@ impl NaoEnv {
         let sim = Sim::new(nominal.clone(), options).map_err(|e| e.to_string())?;
         let mut push_joints = Vec::new();
         for b in &config.pushes.bodies {
-            let f = nominal.frame_id(b).map_err(|_| format!("unknown push body '{b}'"))?;
+            let f = nominal.frame_id(b).map_err(|_| format!("push_bodies: unknown push body '{b}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"))?;
+            if nominal.frames[f].parent_joint == 0 {
+                return Err(format!("push_bodies: '{b}' is fixed to the world and cannot be pushed"));
+            }
             push_joints.push((b.clone(), nominal.frames[f].parent_joint));
         }
         let soles = [nominal.frame_id("l_sole").map_err(|e| e.to_string())?, nominal.frame_id("r_sole").map_err(|e| e.to_string())?];
@@ -365,8 +368,14 @@ impl NaoEnv {
 
     fn check_pushes(&self, pushes: &[ScriptedPush]) -> Result<(), String> {
         for push in pushes {
-            if !self.push_joints.iter().any(|(b, _)| *b == push.body) && self.nominal.frame_id(&push.body).is_err() {
-                return Err(format!("unknown push body '{}'", push.body));
+            if !self.push_joints.iter().any(|(b, _)| *b == push.body) {
+                match self.nominal.frame_id(&push.body) {
+                    Err(_) => return Err(format!("unknown push body '{}'", push.body)),
+                    Ok(f) if self.nominal.frames[f].parent_joint == 0 => {
+                        return Err(format!("push body '{}' is fixed to the world and cannot be pushed", push.body));
+                    }
+                    Ok(_) => {}
+                }
             }
             if !(push.time >= 0.0 && push.time.is_finite()) || !(push.duration > 0.0 && push.duration.is_finite()) || !push.impulse.iter().all(|x| x.is_finite()) {
                 return Err(format!("push at {} s: time must be >= 0, duration > 0 and the impulse finite", push.time));
@@ -476,7 +485,10 @@ impl NaoEnv {
                 Drive::Position => self.sim.drive_torques(),
             };
             for (tau, l) in torques.iter().zip(limits) {
-                effort += (tau / l).powi(2) / nu as f64;
+                if tau.is_finite() {
+                    // (a command that is not finite is a divergence, below: not a reward term)
+                    effort += (tau / l).powi(2) / nu as f64;
+                }
             }
             match result {
                 Ok(()) => {}

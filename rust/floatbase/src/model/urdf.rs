@@ -22,8 +22,9 @@
 //! (namespace [`FLOATBASE_NS`]): other parsers see the capsule's cylindrical part. A geometry is named
 //! after its link, with `_k` appended when the link has several.
 //!
-//! floatbase is stricter than urdfdom, which accepts these: a negative mass, a zero axis, `lower >
-//! upper` and an unknown collision geometry are errors. Every error names the element and its line.
+//! floatbase is stricter than urdfdom, which accepts these: a negative mass, an inertia that is not
+//! positive semi-definite, a negative effort or velocity limit, a zero axis, `lower > upper` and an
+//! unknown collision geometry are errors. Every error names the element and its line.
 //!
 //! The frame list equals Pinocchio's but for frame 0, which [`Model::new`] makes a `Joint` frame
 //! (Pinocchio: `FIXED_JOINT`).
@@ -218,6 +219,13 @@ fn parse_inertial(node: Node, owner: &str) -> Result<Inertia, ModelError> {
     }
     let [ixx, ixy, ixz, iyy, iyz, izz] = i;
     let rot_com = Mat3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
+    // A rotational inertia is positive semi-definite; a negative principal moment is no body's (and
+    // would turn the dynamics' results into NaN further on).
+    let moments = rot_com.symmetric_eigenvalues();
+    let scale = moments.iter().fold(1e-12f64, |m, x| m.max(x.abs()));
+    if moments.iter().any(|&x| x < -1e-9 * scale) {
+        return Err(error_at(inertia, format!("{owner}: the inertia is not positive semi-definite (principal moments {:.3e}, {:.3e}, {:.3e})", moments[0], moments[1], moments[2])));
+    }
     Ok(Inertia::from_com(mass, frame.trans, frame.rot * rot_com * frame.rot.transpose()))
 }
 
@@ -300,6 +308,11 @@ fn parse_limits(node: Node, kind: JointKind, owner: &str) -> Result<JointLimits,
     };
     limits.effort = required_number(l, "effort", owner)?;
     limits.velocity = required_number(l, "velocity", owner)?;
+    for (name, x) in [("effort", limits.effort), ("velocity", limits.velocity)] {
+        if x < 0.0 {
+            return Err(error_at(l, format!("{owner}: negative {name} limit {x}")));
+        }
+    }
     if bounded {
         limits.lower = numbers::<1>(l, "lower", owner)?.map_or(0.0, |[x]| x);
         limits.upper = numbers::<1>(l, "upper", owner)?.map_or(0.0, |[x]| x);

@@ -94,8 +94,8 @@ impl SimOptions {
     /// Checks every value: what [`Sim::new`] and [`Sim::set_options`] accept (an error naming the option).
     pub fn validate(&self) -> Result<(), SimError> {
         let bad = |m: String| Err(SimError::Invalid(m));
-        if !(self.dt > 0.0 && self.dt.is_finite()) {
-            return bad(format!("dt must be positive and finite, got {}", self.dt));
+        if !(self.dt > 0.0 && self.dt <= 1.0) {
+            return bad(format!("dt must be in (0, 1] s, got {:?}", self.dt));
         }
         let a = &self.actuators;
         for (name, x) in [

@@ -317,6 +317,11 @@ impl ClosedLoop {
     /// One tick: [`ClosedLoop::command`], then [`ClosedLoop::advance`].
     pub fn tick<P: Plan + ?Sized>(&mut self, sim: &mut Sim, plan: &mut P, residual: &Residual) -> Result<(), TickError> {
         self.command(sim, plan, residual)?;
+        // A command that is not finite (the law driven out of its range, e.g. by a huge residual) is the
+        // closed loop diverging, as a simulator state that is not finite would be: nothing is applied.
+        if self.command.iter().any(|x| !x.is_finite()) {
+            return Err(TickError::Sim(SimError::Diverged { time: sim.time() }));
+        }
         self.advance(sim)?;
         Ok(())
     }
