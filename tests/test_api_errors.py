@@ -216,6 +216,10 @@ def test_properties(m):
     assert q0.shape == (33,) and q0[6] == 1.0
     assert m.random_configuration(seed=5).tolist() == m.random_configuration(seed=5).tolist()
     assert m.random_configuration(seed=5).tolist() != m.random_configuration(seed=6).tolist()
+    for bad, says in ((-1, r"seed must be an integer in \[0, 2\*\*64\), got -1"), (2**64, "got 18446744073709551616"),
+                      (True, "seed must be an integer, got a bool"), (1.5, "seed must be an integer, got float")):
+        with pytest.raises(ValueError, match=says):  # not OverflowError
+            m.random_configuration(seed=bad)
 
 
 def test_pickle_and_independence(m, good):

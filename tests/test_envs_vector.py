@@ -268,6 +268,8 @@ def test_a_saved_episode_branches_into_push_trials_bit_for_bit(drive):
     assert runs[0][:57] == runs[2][:57] and runs[0][58:] != runs[2][58:]  # the push acted at 0.57 s
     with pytest.raises(ValueError, match="no saved environment 7"):
         core.restore(7, 0)
+    with pytest.raises(ValueError, match="handle must be one save\\(\\) returned, got -1"):  # not OverflowError
+        core.restore(-1, 0)
     with pytest.raises(IndexError, match="out of range"):
         core.save(5)
     core.clear_saved()

@@ -156,6 +156,8 @@ def test_bad_tau(sim):
         sim.step("abc")
     with pytest.raises(ValueError, match="^n must be >= 0, got -1"):
         sim.step(np.zeros(n), n=-1)
+    with pytest.raises(ValueError, match="^n must be at most"):  # not OverflowError
+        sim.step(np.zeros(n), n=2**64)
     assert sim.steps == 0
     still_works(sim)
 

@@ -596,7 +596,8 @@ impl VecEnvCore {
     /// would have; `pushes` (as in `reset`), when given, replaces the rest of its push schedule. Returns
     /// its observation.
     #[pyo3(signature = (handle, i, pushes = None))]
-    fn restore<'py>(&mut self, py: Python<'py>, handle: usize, i: i64, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn restore<'py>(&mut self, py: Python<'py>, handle: i128, i: i64, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let handle = usize::try_from(handle).map_err(|_| PyValueError::new_err(format!("handle must be one save() returned, got {handle}")))?;
         let i = self.index(i)?;
         let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
         let vec = &mut self.vec;

@@ -593,8 +593,9 @@ impl Model {
     fn random_configuration<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let seed = seed.filter(|s| !s.is_none()).map(crate::args::seed).transpose()?;
         let mut state = match seed {
             Some(s) => s,
             None => {

@@ -346,10 +346,11 @@ impl Sim {
     /// the reset posture). Raises `SimulationDiverged` if a step diverges (the state stays at the last
     /// finite one). With `n > 1` the GIL is released during the batch.
     #[pyo3(signature = (tau = None, n = 1))]
-    fn step(&mut self, py: Python<'_>, tau: Option<&Bound<'_, PyAny>>, n: i64) -> PyResult<()> {
+    fn step(&mut self, py: Python<'_>, tau: Option<&Bound<'_, PyAny>>, n: i128) -> PyResult<()> {
         if n < 0 {
             return Err(PyValueError::new_err(format!("n must be >= 0, got {n}")));
         }
+        let n = i64::try_from(n).map_err(|_| PyValueError::new_err(format!("n must be at most {}, got {n}", i64::MAX)))?;
         let nu = self.sim.nu();
         let position = self.sim.options().actuators.drive == Drive::Position;
         let sim = &mut self.sim;
