@@ -771,10 +771,20 @@ def test_evaluate_with_env_kwargs_deploys_a_policy_where_it_did_not_train(capsys
     assert saved["rows"][0]["impulse_50_per_seed"] == row["impulse_50_per_seed"]
     assert saved["evaluate"]["quick"] and saved["evaluate"]["protocol_seed"] == compare.Protocol.seed
     capsys.readouterr()
-    for bad, says in (("[1]", "must be a JSON object"), ("{x", "is not JSON"), ("{}", "goes with --evaluate")):
+    for bad, says in (("[1]", "must be a JSON object"), ("{x", "is not JSON"), ("{}", "goes with --evaluate"),
+                      ('{"foo": 1}', "unexpected keyword argument 'foo'"), ('{"residual_scale": -1}', "residual_scale must be >= 0"),
+                      ('{"push_impulse": [1, 2]}', "push_impulse would change nothing")):
         argv = ["--env-kwargs", bad] if bad == "{}" else ["--evaluate", str(d), "--quick", "--env-kwargs", bad]
         with pytest.raises(SystemExit):
             compare.main(argv)
+        assert says in capsys.readouterr().err
+    # A directory without a policy is a usage error too, before anything runs.
+    with pytest.raises(SystemExit):
+        compare.main(["--evaluate", str(tmp_path / "nothing"), "--quick"])
+    assert "holds no policy" in capsys.readouterr().err
+    for flag, value, says in (("--timesteps", "0", "--timesteps must be a positive step count"), ("--seed", "-1", "--seed must be >= 0")):
+        with pytest.raises(SystemExit):
+            train.main([str(TRAINING / "configs" / "balance_torque_ppo.toml"), flag, value])
         assert says in capsys.readouterr().err
 
 

@@ -995,6 +995,23 @@ def main(argv=None) -> None:
     if a.json is not None and not a.evaluate:
         p.error("--json goes with --evaluate (the comparison writes to --out)")
     if a.evaluate:
+        dropped = sorted(set(overrides or {}) & {"push_impulse", "push_interval", "push_phases"})
+        if dropped:
+            p.error(f"--env-kwargs: {', '.join(dropped)} would change nothing: the protocol's scripted pushes "
+                    "replace the random training pushes")
+        # Every directory holds a policy, and the deployment's env (its keywords and the overrides) is
+        # made once here, so that a bad directory, an unknown keyword or a bad value is a usage error
+        # before any evaluation runs.
+        import gymnasium as gym
+
+        for d in a.evaluate:
+            try:
+                seeds = load_seeds(Path(d))
+                if not seeds:
+                    raise ValueError(f"{d!r} holds no policy")
+                gym.make(seeds[0].env_id, **{**seeds[0].env_kwargs, **(overrides or {})}).close()
+            except (TypeError, ValueError, FileNotFoundError) as e:
+                p.error(f"--evaluate {d}: {e}")
         rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,
                         protocol_seed=a.protocol_seed, env_kwargs=overrides, jobs=a.jobs)
         if a.json is not None:

@@ -666,6 +666,10 @@ def main(argv=None) -> None:
     p.add_argument("--out", help="where to export the policy (default training/checkpoints/<name>/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
+    if a.timesteps is not None and a.timesteps < 1:
+        p.error(f"--timesteps must be a positive step count, got {a.timesteps}")
+    if a.seed is not None and a.seed < 0:
+        p.error(f"--seed must be >= 0, got {a.seed}")
     try:
         cfg = load_config(a.config)
         check_config(cfg)
