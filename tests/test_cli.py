@@ -27,3 +27,23 @@ def test_bench_quick(tmp_path):
     rows = json.loads(out.read_text())["results"]
     assert {row["kernel"] for row in rows} >= {"rnea", "crba", "aba", "com_jacobian"}
     assert all(row["floatbase_us"] > 0 and row["pinocchio_us"] > 0 for row in rows)
+
+
+import pytest  # noqa: E402
+
+
+@pytest.mark.parametrize("args, says", [
+    (("-m", "floatbase", "--seed", "-1"), "argument --seed: must be an integer >= 0, got -1"),
+    (("-m", "floatbase", "--states", "0"), "argument --states: must be an integer >= 1, got 0"),
+    (("-m", "floatbase.bench_sim", "--dt", "0"), "argument --dt: must be a number in (0, 1], got 0"),
+    (("-m", "floatbase.bench_sim", "--dt", "nan"), "argument --dt: must be a number in (0, 1], got nan"),
+    (("-m", "floatbase.completion", "--seeds", "0"), "argument --seeds: must be an integer >= 1, got 0"),
+    (("-m", "floatbase.completion", "--threads", "-1"), "argument --threads: must be an integer >= 1, got -1"),
+    (("-m", "floatbase.completion", "--env", "nope"), "--env: no environment 'nope'"),
+    (("-m", "floatbase.completion", "--random-pushes", "--push-impulse", "3", "1"), "push_impulse must be a range"),
+])
+def test_a_bad_flag_is_a_usage_error_naming_it(args, says):
+    """Exit status 2 with argparse's message naming the flag, before anything runs: no traceback, and no
+    vacuous success (`--states 0` used to check nothing and report all checks passed)."""
+    r = run(*args)
+    assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr

@@ -18,6 +18,7 @@ import sys
 import numpy as np
 
 import floatbase as fb
+from floatbase._cli import integer_at_least, number_in
 
 
 def rel_err(a, b) -> float:
@@ -41,8 +42,8 @@ def main(argv: list[str] | None = None) -> int:
         return balance_main(argv[1:])
     p = argparse.ArgumentParser(prog="python -m floatbase", description=__doc__.split("\n\n")[0],
                                 epilog="Subcommand: 'python -m floatbase balance --help' (the balance task).")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
-    p.add_argument("--states", type=int, default=20, help="number of random states checked (default 20)")
+    p.add_argument("--seed", type=integer_at_least(0), default=0, help="seed of the random states (default 0)")
+    p.add_argument("--states", type=integer_at_least(1), default=20, help="number of random states checked (default 20)")
     args = p.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     tol = 1e-9

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from floatbase._cli import integer_at_least, number_in
 
 import floatbase as fb
 
@@ -83,9 +84,9 @@ def time_mujoco(mujoco, m, d, steps: int) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m floatbase.bench_sim", description=__doc__.split("\n\n")[0])
-    p.add_argument("--dt", type=float, default=0.001, help="time step in s (default 0.001)")
-    p.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per repeat (default 5)")
-    p.add_argument("--repeat", type=int, default=5, help="repeats; the best is kept (default 5)")
+    p.add_argument("--dt", type=number_in(0.0, 1.0), default=0.001, help="time step in s (default 0.001)")
+    p.add_argument("--seconds", type=number_in(0.0, 1e6), default=5.0, help="simulated seconds per repeat (default 5)")
+    p.add_argument("--repeat", type=integer_at_least(1), default=5, help="repeats; the best is kept (default 5)")
     p.add_argument("--quick", action="store_true", help="a short run (a smoke test)")
     p.add_argument("--json", metavar="PATH", help="also write the results as JSON to PATH")
     args = p.parse_args(argv)

@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 
 import floatbase  # noqa: F401  (registers the environments)
+from floatbase._cli import integer_at_least, number_in
 
 
 def completion(env_id: str = "floatbase/NaoOneLeg-v4", seeds: int = 200, start: int = 10_000, seconds: float = 8.0,
@@ -61,10 +62,10 @@ def completion(env_id: str = "floatbase/NaoOneLeg-v4", seeds: int = 200, start: 
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--env", default="floatbase/NaoOneLeg-v4", help="environment id (default floatbase/NaoOneLeg-v4)")
-    p.add_argument("--seeds", type=int, default=200, help="robots (default 200)")
-    p.add_argument("--start", type=int, default=10_000, help="first seed (default 10000)")
-    p.add_argument("--seconds", type=float, default=8.0, help="simulated seconds per episode (default 8)")
-    p.add_argument("--threads", type=int, default=None, help="Rust threads (default: all cores)")
+    p.add_argument("--seeds", type=integer_at_least(1), default=200, help="robots (default 200)")
+    p.add_argument("--start", type=integer_at_least(0), default=10_000, help="first seed (default 10000)")
+    p.add_argument("--seconds", type=number_in(0.0, 1e4), default=8.0, help="simulated seconds per episode (default 8)")
+    p.add_argument("--threads", type=integer_at_least(1), default=None, help="Rust threads (default: all cores)")
     p.add_argument("--json", default=None, help="save the figures here")
     p.add_argument("--drive", choices=("torque", "position"), default="torque",
                    help="the env's drives (default torque; position: the NAO's targets with the law at 100 Hz)")
@@ -75,10 +76,17 @@ def main(argv=None) -> None:
     p.add_argument("--push-interval", type=float, nargs=2, metavar=("LO", "HI"), default=None,
                    help="the random pushes' interval range, s (default: the env's)")
     a = p.parse_args(argv)
+    if a.env not in gym.registry:
+        p.error(f"--env: no environment {a.env!r} (floatbase's: "
+                f"{', '.join(sorted(k for k in gym.registry if k.startswith('floatbase/')))})")
     kwargs = {"drive": a.drive, **({"stepping": True} if a.stepping else {})}
     for key, value in (("push_impulse", a.push_impulse), ("push_interval", a.push_interval)):
         if value is not None:
             kwargs[key] = tuple(value)
+    try:
+        gym.make(a.env, **kwargs).close()  # its keywords checked before the run: a usage error, named
+    except (TypeError, ValueError) as e:
+        p.error(f"{a.env}: {e}")
     r = completion(a.env, a.seeds, a.start, a.seconds, num_threads=a.threads, random_pushes=a.random_pushes, **kwargs)
     pushes = "random pushes" + "".join(f", {k} {v}" for k, v in kwargs.items() if k.startswith("push_")) if a.random_pushes else "no push"
     print(f"{a.env} ({', '.join(f'{k}={v}' for k, v in kwargs.items() if not k.startswith('push_'))}): {r['completed']} of "
