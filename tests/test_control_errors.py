@@ -113,6 +113,13 @@ def test_cog_ik_and_balance_controller_arguments(state):
         fb.CogIk(m, q, accel_filter=0.0)
     with pytest.raises(ValueError, match="com_gain must be"):
         fb.CogIk(m, q, com_gain=float("nan"))
+    # A bool is no gain or time step (it would be taken as 1.0 or 0.0).
+    for make, says in ((lambda: fb.CogIk(m, q, com_gain=True), "^com_gain must be a number, got a bool$"),
+                       (lambda: fb.CogIk(m, q, accel_filter=False), "^accel_filter must be a number, got a bool$"),
+                       (lambda: fb.CogIk(m, q).step(np.zeros(3), dt=True), "^dt must be a number, got a bool$"),
+                       (lambda: m.integrate(q, np.zeros(m.nv), True), "^dt must be a number, got a bool$")):
+        with pytest.raises(ValueError, match=says):
+            make()
     ik = fb.CogIk(m, q)
     c = m.com(q)
     with pytest.raises(ValueError, match=r"com must have shape \(3,\)"):

@@ -65,6 +65,32 @@ pub(crate) fn boolean(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
     obj.extract::<bool>().map_err(|_| PyValueError::new_err(format!("{name} must be True or False, got {}", type_name(obj))))
 }
 
+/// A number argument (int or float) that is not a bool: `True` is no gain or time step. Its range is
+/// the caller's to check (so a NaN keeps its own, range-naming message).
+fn number_not_bool(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<PyBool>() {
+        return err(format!("{name} must be a number, got a bool"));
+    }
+    obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be a number, got {}", type_name(obj))))
+}
+
+/// [`number_not_bool`] for the arguments named so (PyO3's `from_py_with` passes no name).
+pub(crate) fn dt_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number_not_bool(obj, "dt")
+}
+pub(crate) fn com_gain_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number_not_bool(obj, "com_gain")
+}
+pub(crate) fn posture_gain_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number_not_bool(obj, "posture_gain")
+}
+pub(crate) fn damping_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number_not_bool(obj, "damping")
+}
+pub(crate) fn accel_filter_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number_not_bool(obj, "accel_filter")
+}
+
 /// A real number (int or float, not bool), finite.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if obj.is_instance_of::<PyBool>() {

@@ -725,7 +725,14 @@ pub struct CogIk {
 impl CogIk {
     #[new]
     #[pyo3(signature = (model, q0, *, com_gain = 20.0, posture_gain = 2.0, damping = 1e-8, accel_filter = 0.02))]
-    fn new(model: PyRef<'_, Model>, q0: &Bound<'_, PyAny>, com_gain: f64, posture_gain: f64, damping: f64, accel_filter: f64) -> PyResult<CogIk> {
+    fn new(
+        model: PyRef<'_, Model>,
+        q0: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::args::com_gain_number)] com_gain: f64,
+        #[pyo3(from_py_with = crate::args::posture_gain_number)] posture_gain: f64,
+        #[pyo3(from_py_with = crate::args::damping_number)] damping: f64,
+        #[pyo3(from_py_with = crate::args::accel_filter_number)] accel_filter: f64,
+    ) -> PyResult<CogIk> {
         let q0 = model.config(q0, "q0")?;
         for (x, name) in [(com_gain, "com_gain"), (posture_gain, "posture_gain"), (damping, "damping")] {
             if !(x.is_finite() && x >= 0.0) {
@@ -754,7 +761,7 @@ impl CogIk {
         com: &Bound<'py, PyAny>,
         com_vel: Option<&Bound<'py, PyAny>>,
         contacts: Option<&Bound<'py, PyAny>>,
-        dt: f64,
+        #[pyo3(from_py_with = crate::args::dt_number)] dt: f64,
         joints: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = vec3(com, "com")?;
@@ -958,7 +965,7 @@ impl BalanceController {
         com_vel: Option<&Bound<'py, PyAny>>,
         contacts: Option<&Bound<'py, PyAny>>,
         joints: Option<&Bound<'py, PyAny>>,
-        dt: f64,
+        #[pyo3(from_py_with = crate::args::dt_number)] dt: f64,
         frames: Option<&Bound<'py, PyAny>>,
         law: Option<&Bound<'py, PyAny>>,
         measured: Option<&Bound<'py, PyAny>>,

@@ -782,7 +782,7 @@ impl Model {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
-        dt: f64,
+        #[pyo3(from_py_with = crate::args::dt_number)] dt: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v) = (self.config(q, "q")?, self.tangent(v, "v")?);
         let dt = finite_scalar(dt, "dt")?;
