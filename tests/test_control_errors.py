@@ -113,6 +113,14 @@ def test_cog_ik_and_balance_controller_arguments(state):
         fb.CogIk(m, q, accel_filter=0.0)
     with pytest.raises(ValueError, match="com_gain must be"):
         fb.CogIk(m, q, com_gain=float("nan"))
+    # Finite inputs so far out of range that the law overflows: an error, not NaN torques; reset() recovers.
+    sim = fb.Sim(m)
+    sim.reset()
+    ctrl = fb.BalanceController(m, sim.q)
+    with pytest.raises(ValueError, match="the law's torques are not finite: .* reset\\(q\\) the controller"):
+        ctrl.compute(sim.q, sim.v, np.full(3, 1e300))
+    ctrl.reset(sim.q)
+    assert np.isfinite(ctrl.compute(sim.q, sim.v, m.com(sim.q))).all()
     # A bool is no gain or time step (it would be taken as 1.0 or 0.0).
     for make, says in ((lambda: fb.CogIk(m, q, com_gain=True), "^com_gain must be a number, got a bool$"),
                        (lambda: fb.CogIk(m, q, accel_filter=False), "^accel_filter must be a number, got a bool$"),

@@ -1044,6 +1044,11 @@ impl BalanceController {
         let inputs = ctl::ControlInputs { targets: &targets, active: &flags, law, posture_offset: offset.as_ref().map(|o| o.slice()), dt };
         let ctrl = &mut self.ctrl;
         let tau = guard(|| ctrl.compute(q.slice(), v.slice(), &inputs).map(|s| s.tau.as_slice().to_vec()))?.map_err(|e| PyValueError::new_err(e.to_string()))?;
+        if tau.iter().any(|x| !x.is_finite()) {
+            // Finite inputs so far out of range that the law overflows (e.g. a COG target 1e300 m away):
+            // an error, not NaN torques handed on.
+            return err("the law's torques are not finite: its inputs (targets, offsets, joint rows, state) are out of range; the IK took them in, so reset(q) the controller before its next tick".to_string());
+        }
         Ok(PyArray1::from_vec(py, tau))
     }
 
