@@ -140,10 +140,14 @@ def env_id(stance: str, suite: str) -> str:
     return ids.pop()
 
 
+#: The env keywords of the random training pushes.
+TRAINING_PUSH_KEYWORDS = ("push_impulse", "push_interval", "push_phases")
+
+
 def without_training_pushes(env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """A setting's env keywords without its random training pushes (`push_impulse`, `push_interval`,
-    `push_phases`): the env a protocol, a probe or a trace meets with its own pushes, or none."""
-    return {k: v for k, v in env_kwargs.items() if k not in ("push_impulse", "push_interval", "push_phases")}
+    """A setting's env keywords without its random training pushes (`TRAINING_PUSH_KEYWORDS`): the env a
+    protocol, a probe or a trace meets with its own pushes, or none."""
+    return {k: v for k, v in env_kwargs.items() if k not in TRAINING_PUSH_KEYWORDS}
 
 
 @dataclass
@@ -906,9 +910,7 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     overrides = dict(env_kwargs or {})
     plan, rows, laws = [], [], {}  # laws: (env id, base keywords) -> index of its job in `plan`
     for d in directories:
-        seeds = load_seeds(d)
-        if not seeds:
-            raise ValueError(f"{str(d)!r} holds no policy")
+        seeds = load_seeds(d)  # (a ValueError if there is none)
         p0 = seeds[0]
         stance = next(s for s, (env, *_) in STANCES.items() if p0.env_id.startswith(env + "-"))
         proto = protos[stance]
@@ -995,7 +997,7 @@ def main(argv=None) -> None:
     if a.json is not None and not a.evaluate:
         p.error("--json goes with --evaluate (the comparison writes to --out)")
     if a.evaluate:
-        dropped = sorted(set(overrides or {}) & {"push_impulse", "push_interval", "push_phases"})
+        dropped = sorted(set(overrides or {}) & set(TRAINING_PUSH_KEYWORDS))
         if dropped:
             p.error(f"--env-kwargs: {', '.join(dropped)} would change nothing: the protocol's scripted pushes "
                     "replace the random training pushes")
@@ -1006,10 +1008,9 @@ def main(argv=None) -> None:
 
         for d in a.evaluate:
             try:
-                seeds = load_seeds(Path(d))
-                if not seeds:
-                    raise ValueError(f"{d!r} holds no policy")
-                gym.make(seeds[0].env_id, **{**seeds[0].env_kwargs, **(overrides or {})}).close()
+                dirs = seed_directories(d)  # one seed's policy is enough to make the deployment's env
+                first = load_policy(dirs[0]) if dirs else load_seeds(d)[0]  # (load_seeds raises: no policy in d)
+                gym.make(first.env_id, **{**first.env_kwargs, **(overrides or {})}).close()
             except (TypeError, ValueError, FileNotFoundError) as e:
                 p.error(f"--evaluate {d}: {e}")
         rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,

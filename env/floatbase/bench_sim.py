@@ -24,9 +24,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from floatbase._cli import integer_at_least, number_in
 
 import floatbase as fb
+from floatbase._cli import integer_at_least, number_in
 
 MJNAO = Path(__file__).resolve().parents[2] / ".." / "shared" / "tools" / "mjnao" / "mjnao.py"
 

@@ -69,16 +69,13 @@ class NaoVectorEnv(VectorEnv):
             if len(seed) != self.num_envs:
                 raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seed)}")
             seed = [reset_seed(s, f"seed[{i}]") for i, s in enumerate(seed)]  # all checked before any reset
-        else:
-            seed = reset_seed(seed)
-        if isinstance(seed, list):
             obs = np.empty((self.num_envs, self.core.observation_dim), np.float32)
             for i, s in enumerate(seed):
                 first = None if s is not None or self._seeded else int(self.np_random.integers(0, 2**63))
                 obs[i] = self.core.reset_one(i, seed=s if s is not None else first, pushes=pushes)
             if seed[0] is not None:
                 self._np_random, self._np_random_seed = seeding.np_random(seed[0])
-        elif seed is not None:
+        elif (seed := reset_seed(seed)) is not None:
             obs = self.core.reset(seed=seed, pushes=pushes)
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         else:

@@ -74,22 +74,16 @@ fn number_not_bool(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     obj.extract().map_err(|_| PyValueError::new_err(format!("{name} must be a number, got {}", type_name(obj))))
 }
 
-/// [`number_not_bool`] for the arguments named so (PyO3's `from_py_with` passes no name).
-pub(crate) fn dt_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number_not_bool(obj, "dt")
+/// [`number_not_bool`] for an argument of that name (PyO3's `from_py_with` passes no name).
+macro_rules! named_numbers {
+    ($($f:ident: $name:literal),* $(,)?) => {
+        $(pub(crate) fn $f(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+            number_not_bool(obj, $name)
+        })*
+    };
 }
-pub(crate) fn com_gain_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number_not_bool(obj, "com_gain")
-}
-pub(crate) fn posture_gain_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number_not_bool(obj, "posture_gain")
-}
-pub(crate) fn damping_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number_not_bool(obj, "damping")
-}
-pub(crate) fn accel_filter_number(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    number_not_bool(obj, "accel_filter")
-}
+named_numbers!(dt_number: "dt", com_gain_number: "com_gain", posture_gain_number: "posture_gain",
+               damping_number: "damping", accel_filter_number: "accel_filter");
 
 /// A real number (int or float, not bool), finite.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {

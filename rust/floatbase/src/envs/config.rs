@@ -721,6 +721,22 @@ impl PushKwargs {
     }
 }
 
+/// Why a body cannot take a push: no link or frame of that name, or one fixed to the world (joint 0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PushBodyError {
+    Unknown,
+    FixedToWorld,
+}
+
+/// The joint whose body a push on `body` (a link or frame of `model`) acts on.
+pub(crate) fn push_joint(model: &Model, body: &str) -> Result<usize, PushBodyError> {
+    let f = model.frame_id(body).map_err(|_| PushBodyError::Unknown)?;
+    match model.frames[f].parent_joint {
+        0 => Err(PushBodyError::FixedToWorld),
+        joint => Ok(joint),
+    }
+}
+
 impl ScriptedPush {
     /// The push of `k`, named `name` in errors (`"pushes[0]"`, its entries `"pushes[0]['time']"`), on a
     /// body of `model`; `duration` when `k` gives none.
@@ -729,9 +745,9 @@ impl ScriptedPush {
         let missing = |key: &str| SpecError::new(name, format!("{name} is missing '{key}'"));
         let time = spec::at_least(&entry("time"), k.time.ok_or_else(|| missing("time"))?, 0.0)?;
         let body = k.body.clone().ok_or_else(|| missing("body"))?;
-        match model.frame_id(&body) {
-            Err(_) => return Err(SpecError::new(name, format!("{name}: unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"))),
-            Ok(f) if model.frames[f].parent_joint == 0 => {
+        match push_joint(model, &body) {
+            Err(PushBodyError::Unknown) => return Err(SpecError::new(name, format!("{name}: unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"))),
+            Err(PushBodyError::FixedToWorld) => {
                 return Err(SpecError::new(name, format!("{name}: push body '{body}' is fixed to the world and cannot be pushed")));
             }
             Ok(_) => {}

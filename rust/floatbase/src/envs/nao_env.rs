@@ -1,7 +1,7 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
 use crate::spec::SpecError;
-use super::config::{BaseLaw, EnvConfig, RandomPushKwargs, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
+use super::config::{push_joint, BaseLaw, EnvConfig, PushBodyError, RandomPushKwargs, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
 use crate::algorithms::center_of_mass;
 use crate::control::BalanceGains;
 use crate::model::nao::nao_with;
@@ -135,11 +135,11 @@ impl NaoEnv {
         let sim = Sim::new(nominal.clone(), options).map_err(|e| e.to_string())?;
         let mut push_joints = Vec::new();
         for b in &config.pushes.bodies {
-            let f = nominal.frame_id(b).map_err(|_| format!("push_bodies: unknown push body '{b}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"))?;
-            if nominal.frames[f].parent_joint == 0 {
-                return Err(format!("push_bodies: '{b}' is fixed to the world and cannot be pushed"));
-            }
-            push_joints.push((b.clone(), nominal.frames[f].parent_joint));
+            let joint = push_joint(&nominal, b).map_err(|e| match e {
+                PushBodyError::Unknown => format!("push_bodies: unknown push body '{b}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"),
+                PushBodyError::FixedToWorld => format!("push_bodies: '{b}' is fixed to the world and cannot be pushed"),
+            })?;
+            push_joints.push((b.clone(), joint));
         }
         let soles = [nominal.frame_id("l_sole").map_err(|e| e.to_string())?, nominal.frame_id("r_sole").map_err(|e| e.to_string())?];
         let sole_geoms = ["l_sole", "r_sole"].map(|n| nominal.geometries.iter().position(|g| g.name == n));
@@ -369,11 +369,9 @@ impl NaoEnv {
     fn check_pushes(&self, pushes: &[ScriptedPush]) -> Result<(), String> {
         for push in pushes {
             if !self.push_joints.iter().any(|(b, _)| *b == push.body) {
-                match self.nominal.frame_id(&push.body) {
-                    Err(_) => return Err(format!("unknown push body '{}'", push.body)),
-                    Ok(f) if self.nominal.frames[f].parent_joint == 0 => {
-                        return Err(format!("push body '{}' is fixed to the world and cannot be pushed", push.body));
-                    }
+                match push_joint(&self.nominal, &push.body) {
+                    Err(PushBodyError::Unknown) => return Err(format!("unknown push body '{}'", push.body)),
+                    Err(PushBodyError::FixedToWorld) => return Err(format!("push body '{}' is fixed to the world and cannot be pushed", push.body)),
                     Ok(_) => {}
                 }
             }
@@ -413,8 +411,7 @@ impl NaoEnv {
             }
         }
         for p in due {
-            let f = self.nominal.frame_id(&p.body).map_err(|e| e.to_string())?;
-            let joint = self.nominal.frames[f].parent_joint;
+            let joint = push_joint(&self.nominal, &p.body).map_err(|e| format!("push body '{}': {e:?}", p.body))?;
             self.sim.push(joint, Vec3::new(p.impulse[0], p.impulse[1], p.impulse[2]), p.duration).map_err(|e| e.to_string())?;
             out.push(p);
         }
