@@ -1054,7 +1054,7 @@ def test_the_exploration_probe_under_training_pushes_ends_the_balance_pushes_set
 
 
 #: The shipped settings trained before the pin, with torch 2.15.0 (training/constraints.txt says so).
-TRAINED_WITH_TORCH_2_15 = {"balance_target_ppo", "balance_torque_ppo"}
+TRAINED_WITH_TORCH_2_15 = {"balance_target_ppo"}
 
 
 def test_each_shipped_setting_records_the_training_stack_it_was_trained_with():
