@@ -389,3 +389,53 @@ def test_the_type_stub_names_what_the_extension_has():
         elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             top.add(node.target.id)
     assert {n for n in top if not n.startswith("_")} == {n for n in dir(core) if not n.startswith("_")}
+
+
+def test_a_bool_is_no_index_count_time_or_factor(m, good):
+    """Python's bools are ints (and floats to PyO3): taken silently, `True` would be frame 1, one step,
+    sub-env 1, t = 1 s or a multiplier of 1. Each such argument refuses them with a ValueError naming it,
+    and still takes the ints (numpy's too) and floats it is for."""
+    import gymnasium as gym
+
+    q, v, a = good
+    with pytest.raises(ValueError, match="^a frame is a name or an index, got a bool$"):
+        m.frame_placement(q, True)
+    np.testing.assert_array_equal(m.frame_placement(q, np.int64(1)), m.frame_placement(q, 1))
+    sim = fb.Sim(m)
+    sim.reset()
+    with pytest.raises(ValueError, match="^n must be an integer, got a bool$"):
+        sim.step(n=True)
+    assert sim.steps == 0
+    sim.step(n=np.int64(2))
+    assert sim.steps == 2
+    task = fb.BalanceTask(m, sim.q)
+    with pytest.raises(ValueError, match="^t must be a number, got a bool$"):
+        task.phase_at(True)
+    with pytest.raises(ValueError, match="^t must be a number, got a bool$"):
+        task.targets(False, sim.q)
+    assert task.phase_at(1)[0] == task.phase_at(1.0)[0]
+    bare = fb.Model.from_urdf(fb.nao_urdf_path())
+    for kw in ({"multiplier": True}, {"offset": False}):
+        with pytest.raises(ValueError, match=f"^{next(iter(kw))} must be a number, got a bool$"):
+            bare.declare_coupling("LHipYawPitch", "RHipYawPitch", **kw)
+    assert bare.couplings == []
+    bare.declare_coupling("LHipYawPitch", "RHipYawPitch", multiplier=1, offset=0)
+    assert bare.couplings == [("LHipYawPitch", "RHipYawPitch", 1.0, 0.0)]
+    venv = gym.make_vec("floatbase/NaoBalance-v3", 2, vectorization_mode="vector_entry_point", num_threads=1)
+    core = venv.core
+    core.reset_one(1, seed=3)
+    for call in (lambda: core.reset_one(True), lambda: core.save(False), lambda: core.render_state(True),
+                 lambda: core.restore(0, True)):
+        with pytest.raises(ValueError, match="^i must be an integer, got a bool$"):
+            call()
+    handle = core.save(np.int64(1))
+    with pytest.raises(ValueError, match="^handle must be an integer, got a bool$"):
+        core.restore(True, 0)
+    core.restore(handle, 0)
+    assert core.observations()[0].tobytes() == core.observations()[1].tobytes()
+    act = np.zeros((1,) + venv.single_action_space.shape, np.float32)
+    for ids in ([True], np.array([True])):
+        with pytest.raises(ValueError, match="^env_ids must be a sequence of environment indices"):
+            core.step(act, env_ids=ids)
+    core.step(act, env_ids=np.array([1]))
+    venv.close()

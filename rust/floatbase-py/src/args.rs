@@ -83,7 +83,18 @@ macro_rules! named_numbers {
     };
 }
 named_numbers!(dt_number: "dt", com_gain_number: "com_gain", posture_gain_number: "posture_gain",
-               damping_number: "damping", accel_filter_number: "accel_filter");
+               damping_number: "damping", accel_filter_number: "accel_filter", t_number: "t",
+               multiplier_number: "multiplier", offset_number: "offset");
+
+/// [`integer`] for an argument of that name: `True` is no count or index.
+macro_rules! named_integers {
+    ($($f:ident: $name:literal),* $(,)?) => {
+        $(pub(crate) fn $f(obj: &Bound<'_, PyAny>) -> PyResult<i128> {
+            integer(obj, $name)
+        })*
+    };
+}
+named_integers!(n_integer: "n", i_integer: "i", handle_integer: "handle");
 
 /// A real number (int or float, not bool), finite.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {

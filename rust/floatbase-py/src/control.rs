@@ -1211,7 +1211,7 @@ impl BalanceTask {
         Ok(PyArray1::from_slice(py, self.task.stance_com(s).as_slice()))
     }
     /// `(phase name, time spent in it)` at time `t`.
-    fn phase_at(&self, t: f64) -> PyResult<(String, f64)> {
+    fn phase_at(&self, #[pyo3(from_py_with = crate::args::t_number)] t: f64) -> PyResult<(String, f64)> {
         if !t.is_finite() {
             return err("t must be finite");
         }
@@ -1224,7 +1224,7 @@ impl BalanceTask {
     /// `BalanceController.compute`: `com`, `com_vel`, `contacts` ({"l_sole": bool, "r_sole": bool}),
     /// `joints` ({name: (position, velocity)}), `frames` ({name: {position, rotation, velocity, ...}}).
     /// Call it once per tick, in time order (a lift remembers where it began).
-    fn targets<'py>(&mut self, py: Python<'py>, t: f64, q_des: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn targets<'py>(&mut self, py: Python<'py>, #[pyo3(from_py_with = crate::args::t_number)] t: f64, q_des: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         if !t.is_finite() {
             return err("t must be finite");
         }

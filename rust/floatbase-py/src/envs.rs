@@ -487,8 +487,8 @@ impl VecEnvCore {
         matrix_f32(py, &out, rows, d)
     }
 
-    fn index(&self, i: i64) -> PyResult<usize> {
-        let n = self.vec.len() as i64;
+    fn index(&self, i: i128) -> PyResult<usize> {
+        let n = self.vec.len() as i128;
         if i < -n || i >= n {
             return Err(PyIndexError::new_err(format!("environment index {i} out of range for {n} environments")));
         }
@@ -576,7 +576,7 @@ impl VecEnvCore {
     /// Resets environment `i` now (seeded when `seed` is given; `pushes` as in `reset`) and cancels its
     /// pending autoreset; returns its observation.
     #[pyo3(signature = (i, seed = None, pushes = None))]
-    fn reset_one<'py>(&mut self, py: Python<'py>, i: i64, seed: Option<&Bound<'py, PyAny>>, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn reset_one<'py>(&mut self, py: Python<'py>, #[pyo3(from_py_with = crate::args::i_integer)] i: i128, seed: Option<&Bound<'py, PyAny>>, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let i = self.index(i)?;
         let seed = seed_arg(seed)?;
         let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
@@ -586,7 +586,7 @@ impl VecEnvCore {
     }
 
     /// Keeps a copy of environment `i` as it is now (its whole state) and returns its handle (int).
-    fn save(&mut self, i: i64) -> PyResult<usize> {
+    fn save(&mut self, #[pyo3(from_py_with = crate::args::i_integer)] i: i128) -> PyResult<usize> {
         let i = self.index(i)?;
         let vec = &mut self.vec;
         guarded(|| vec.save(i))
@@ -596,7 +596,7 @@ impl VecEnvCore {
     /// would have; `pushes` (as in `reset`), when given, replaces the rest of its push schedule. Returns
     /// its observation.
     #[pyo3(signature = (handle, i, pushes = None))]
-    fn restore<'py>(&mut self, py: Python<'py>, handle: i128, i: i64, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    fn restore<'py>(&mut self, py: Python<'py>, #[pyo3(from_py_with = crate::args::handle_integer)] handle: i128, #[pyo3(from_py_with = crate::args::i_integer)] i: i128, pushes: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let handle = usize::try_from(handle).map_err(|_| PyValueError::new_err(format!("handle must be one save() returned, got {handle}")))?;
         let i = self.index(i)?;
         let pushes = parse_pushes(pushes, &self.vec.envs[0])?;
@@ -634,8 +634,15 @@ impl VecEnvCore {
                 if o.is_instance_of::<pyo3::types::PyString>() {
                     return Err(bad());
                 }
-                let raw: Vec<i64> = o.extract().map_err(|_| bad())?;
-                Some(raw.into_iter().map(|i| self.index(i)).collect::<PyResult<_>>()?)
+                let mut ids = Vec::new();
+                for item in o.try_iter().map_err(|_| bad())? {
+                    let item = item?;
+                    if item.is_instance_of::<pyo3::types::PyBool>() {
+                        return Err(bad());
+                    }
+                    ids.push(self.index(item.extract::<i128>().map_err(|_| bad())?)?);
+                }
+                Some(ids)
             }
             _ => None,
         };
@@ -685,7 +692,7 @@ impl VecEnvCore {
     }
 
     /// `{q, com, contacts, time}` of environment `i`'s simulated robot (for drawing it).
-    fn render_state<'py>(&mut self, py: Python<'py>, i: i64) -> PyResult<Bound<'py, PyDict>> {
+    fn render_state<'py>(&mut self, py: Python<'py>, #[pyo3(from_py_with = crate::args::i_integer)] i: i128) -> PyResult<Bound<'py, PyDict>> {
         let i = self.index(i)?;
         render_state(py, &self.vec.envs[i], &mut self.data)
     }

@@ -23,7 +23,7 @@ use numpy::{
 use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyString, PyTuple};
+use pyo3::types::{PyBool, PyString, PyTuple};
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -380,6 +380,9 @@ impl Model {
                 .get(s)
                 .copied()
                 .ok_or_else(|| PyValueError::new_err(format!("unknown frame '{s}'")));
+        }
+        if frame.is_instance_of::<PyBool>() {
+            return Err(PyValueError::new_err("a frame is a name or an index, got a bool"));
         }
         if let Ok(i) = frame.extract::<i64>() {
             let n = self.model.frames.len();
@@ -859,7 +862,7 @@ impl Model {
     /// both (the simulator holds the equality exactly, the controllers keep it, the pair has one
     /// actuator, on the primary).
     #[pyo3(signature = (primary, secondary, multiplier = 1.0, offset = 0.0))]
-    fn declare_coupling(&mut self, primary: String, secondary: String, multiplier: f64, offset: f64) -> PyResult<()> {
+    fn declare_coupling(&mut self, primary: String, secondary: String, #[pyo3(from_py_with = crate::args::multiplier_number)] multiplier: f64, #[pyo3(from_py_with = crate::args::offset_number)] offset: f64) -> PyResult<()> {
         self.model.declare_coupling(&primary, &secondary, multiplier, offset).map_err(|e| model_error(e, None))?;
         self.record(Declared::Coupling(primary, secondary, multiplier, offset));
         Ok(())

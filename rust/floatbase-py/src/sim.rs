@@ -346,7 +346,7 @@ impl Sim {
     /// the reset posture). Raises `SimulationDiverged` if a step diverges (the state stays at the last
     /// finite one). With `n > 1` the GIL is released during the batch.
     #[pyo3(signature = (tau = None, n = 1))]
-    fn step(&mut self, py: Python<'_>, tau: Option<&Bound<'_, PyAny>>, n: i128) -> PyResult<()> {
+    fn step(&mut self, py: Python<'_>, tau: Option<&Bound<'_, PyAny>>, #[pyo3(from_py_with = crate::args::n_integer)] n: i128) -> PyResult<()> {
         if n < 0 {
             return Err(PyValueError::new_err(format!("n must be >= 0, got {n}")));
         }
