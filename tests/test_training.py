@@ -459,19 +459,20 @@ def test_the_comparison_runs_each_stance_on_its_configs_env_version(tmp_path, mo
 
 def test_each_residual_meets_pure_rl_at_its_own_budget(tmp_path):
     """In both stances pure RL ships at 2.4 M steps with a snapshot at 1.2 M, the budget of the residuals
-    trained 1.2 M steps (on two feet the COG residual and on one foot the target residual train 2.4 M): each
-    residual is set against the pure RL of its own budget, and the snapshot is the 2.4 M runs' own."""
-    for stance, longer in (("double", "residual_cog"), ("single", "residual_target")):
+    trained 1.2 M steps (on two feet the COG and torque residuals and on one foot the target residual train
+    2.4 M): each residual is set against the pure RL of its own budget, and the snapshot is the 2.4 M runs'
+    own."""
+    for stance, longer in (("double", {"residual_cog", "residual_torque"}), ("single", {"residual_target"})):
         ctrl = compare.controllers(stance, TRAINING / "checkpoints")
         budgets = {name: compare.budget(seeds) for name, (eid, seeds) in ctrl.items()}
         assert budgets["pose_ff_rl"] == 2_400_000 and budgets["pose_ff_rl_1200k"] == 1_200_000
-        assert budgets["analytic"] is None and budgets[longer] == 2_400_000
+        assert budgets["analytic"] is None and all(budgets[n] == 2_400_000 for n in longer)
         residuals = [n for n in ctrl if n.startswith("residual_")]
         assert len(residuals) == (5 if stance == "double" else 3)
         for name in residuals:
             pure = compare.pure_rl_at_equal_steps(compare.SUITES[compare.SUITE_OF[name]], budgets[name], budgets)
             assert budgets[pure] == budgets[name], name
-            assert pure == ("pose_ff_rl" if name == longer else "pose_ff_rl_1200k"), name
+            assert pure == ("pose_ff_rl" if name in longer else "pose_ff_rl_1200k"), name
         for full, snap in zip(ctrl["pose_ff_rl"][1], ctrl["pose_ff_rl_1200k"][1], strict=True):
             assert snap.directory.parent == full.directory and snap.info["seed"] == full.info["seed"]
             # The 2.4 M run's training curve passes through the 1.2 M one's (the same run up to there).
