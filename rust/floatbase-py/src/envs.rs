@@ -636,11 +636,8 @@ impl VecEnvCore {
                 }
                 let mut ids = Vec::new();
                 for item in o.try_iter().map_err(|_| bad())? {
-                    let item = item?;
-                    if item.is_instance_of::<pyo3::types::PyBool>() {
-                        return Err(bad());
-                    }
-                    ids.push(self.index(item.extract::<i128>().map_err(|_| bad())?)?);
+                    let i = crate::args::integer(&item?, "env_ids").map_err(|_| bad())?; // (a bool is no index)
+                    ids.push(self.index(i)?);
                 }
                 Some(ids)
             }
