@@ -728,6 +728,17 @@ pub(crate) enum PushBodyError {
     FixedToWorld,
 }
 
+impl PushBodyError {
+    /// The one text of this error for `body`, wherever a push body is checked (the env's `push_bodies`,
+    /// a scripted push, a push set mid-episode); callers prefix the argument's name.
+    pub(crate) fn message(self, body: &str) -> String {
+        match self {
+            PushBodyError::Unknown => format!("unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"),
+            PushBodyError::FixedToWorld => format!("push body '{body}' is fixed to the world and cannot be pushed"),
+        }
+    }
+}
+
 /// The joint whose body a push on `body` (a link or frame of `model`) acts on.
 pub(crate) fn push_joint(model: &Model, body: &str) -> Result<usize, PushBodyError> {
     let f = model.frame_id(body).map_err(|_| PushBodyError::Unknown)?;
@@ -745,13 +756,7 @@ impl ScriptedPush {
         let missing = |key: &str| SpecError::new(name, format!("{name} is missing '{key}'"));
         let time = spec::at_least(&entry("time"), k.time.ok_or_else(|| missing("time"))?, 0.0)?;
         let body = k.body.clone().ok_or_else(|| missing("body"))?;
-        match push_joint(model, &body) {
-            Err(PushBodyError::Unknown) => return Err(SpecError::new(name, format!("{name}: unknown push body '{body}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"))),
-            Err(PushBodyError::FixedToWorld) => {
-                return Err(SpecError::new(name, format!("{name}: push body '{body}' is fixed to the world and cannot be pushed")));
-            }
-            Ok(_) => {}
-        }
+        push_joint(model, &body).map_err(|e| SpecError::new(name, format!("{name}: {}", e.message(&body))))?;
         let impulse = k.impulse.ok_or_else(|| missing("impulse"))?;
         spec::finite_all(&entry("impulse"), &impulse)?;
         if impulse.iter().any(|x| x.abs() > 1e3) {

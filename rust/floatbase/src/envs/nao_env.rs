@@ -1,7 +1,7 @@
 //! One NAO environment: reset, step at the control rate, observation, reward, termination.
 
 use crate::spec::SpecError;
-use super::config::{push_joint, BaseLaw, EnvConfig, PushBodyError, RandomPushKwargs, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
+use super::config::{push_joint, BaseLaw, EnvConfig, RandomPushKwargs, ResidualMode, ScriptedPush, TaskKind, PHASE_NAMES, TARGET_RANGE};
 use crate::algorithms::center_of_mass;
 use crate::control::BalanceGains;
 use crate::model::nao::nao_with;
@@ -135,10 +135,7 @@ impl NaoEnv {
         let sim = Sim::new(nominal.clone(), options).map_err(|e| e.to_string())?;
         let mut push_joints = Vec::new();
         for b in &config.pushes.bodies {
-            let joint = push_joint(&nominal, b).map_err(|e| match e {
-                PushBodyError::Unknown => format!("push_bodies: unknown push body '{b}' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')"),
-                PushBodyError::FixedToWorld => format!("push_bodies: '{b}' is fixed to the world and cannot be pushed"),
-            })?;
+            let joint = push_joint(&nominal, b).map_err(|e| format!("push_bodies: {}", e.message(b)))?;
             push_joints.push((b.clone(), joint));
         }
         let soles = [nominal.frame_id("l_sole").map_err(|e| e.to_string())?, nominal.frame_id("r_sole").map_err(|e| e.to_string())?];
@@ -369,11 +366,7 @@ impl NaoEnv {
     fn check_pushes(&self, pushes: &[ScriptedPush]) -> Result<(), String> {
         for push in pushes {
             if !self.push_joints.iter().any(|(b, _)| *b == push.body) {
-                match push_joint(&self.nominal, &push.body) {
-                    Err(PushBodyError::Unknown) => return Err(format!("unknown push body '{}'", push.body)),
-                    Err(PushBodyError::FixedToWorld) => return Err(format!("push body '{}' is fixed to the world and cannot be pushed", push.body)),
-                    Ok(_) => {}
-                }
+                push_joint(&self.nominal, &push.body).map_err(|e| format!("pushes: {}", e.message(&push.body)))?;
             }
             if !(push.time >= 0.0 && push.time.is_finite()) || !(push.duration > 0.0 && push.duration.is_finite()) || !push.impulse.iter().all(|x| x.is_finite()) {
                 return Err(format!("push at {} s: time must be >= 0, duration > 0 and the impulse finite", push.time));
@@ -411,7 +404,7 @@ impl NaoEnv {
             }
         }
         for p in due {
-            let joint = push_joint(&self.nominal, &p.body).map_err(|e| format!("push body '{}': {e:?}", p.body))?;
+            let joint = push_joint(&self.nominal, &p.body).map_err(|e| e.message(&p.body))?;
             self.sim.push(joint, Vec3::new(p.impulse[0], p.impulse[1], p.impulse[2]), p.duration).map_err(|e| e.to_string())?;
             out.push(p);
         }
@@ -834,6 +827,22 @@ mod tests {
             assert!(err.starts_with(&format!("push_phases{message}")), "{err}");
             let err = NaoEnv::new(EnvConfig { residual_phases: phases, ..base }).unwrap_err();
             assert!(err.starts_with(&format!("residual_phases{message}")), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_push_body_is_refused_in_the_same_words_by_the_config_a_reset_and_a_push_set_mid_episode() {
+        let fixed = "push body 'universe' is fixed to the world and cannot be pushed";
+        let unknown = "unknown push body 'tail' (a link or frame of the NAO, e.g. 'torso', 'Head', 'LTibia')";
+        let base = EnvConfig::balance();
+        for (body, text) in [("universe", fixed), ("tail", unknown)] {
+            let config = EnvConfig { pushes: PushConfig { bodies: vec![body.to_string()], ..base.pushes.clone() }, ..base.clone() };
+            assert_eq!(NaoEnv::new(config).unwrap_err(), format!("push_bodies: {text}"));
+            let mut env = NaoEnv::new(base.clone()).unwrap();
+            let push = ScriptedPush { time: 0.5, body: body.to_string(), impulse: [1.0, 0.0, 0.0], duration: 0.1 };
+            assert_eq!(env.reset(Some(0), Some(vec![push.clone()])).unwrap_err(), format!("pushes: {text}"));
+            env.reset(Some(0), None).unwrap();
+            assert_eq!(env.set_scripted_pushes(vec![push]).unwrap_err(), format!("pushes: {text}"));
         }
     }
 
