@@ -1,9 +1,12 @@
-//! Fingerprints of the closed loops, to check a refactor leaves every result bit for bit as it was:
-//! `cargo test -p floatbase --release --test fingerprints -- --ignored --nocapture` before and after,
-//! then diff the two files it writes (`FP_OUT`, default `/tmp/floatbase-fingerprints.txt`). Hashes of
-//! the public outputs only (golden values would be brittle across machines, so none are asserted): the
-//! environments' observations, rewards and states at every control step, the balance run's report with a
-//! sample (its `q`) at every tick, the push trials' outcomes (with their logs) and two bisections.
+//! Fingerprints of the closed loops: hashes of their public outputs (the environments' observations,
+//! rewards and states at every control step, the balance run's report with a sample (its `q`) at every
+//! tick, the push trials' outcomes (with their logs) and two bisections), checked against the stored
+//! `tests/fingerprints.txt` on every `cargo test`. A change that changes a line changes a result, so it
+//! registers the env under a new version (CHANGELOG.md) and adds its lines, keeping the old version's
+//! config beside them (as the v3 lift below), rather than editing a line in place. The hashes are of f64
+//! bits: the same from the test profile (opt-level 2) and the release profile (fat LTO), and on CI's
+//! machine as on the development one. `FP_UPDATE=1 cargo test -p floatbase --test fingerprints` rewrites
+//! the file; the diff shows which lines moved.
 use floatbase::control::{BalanceGains, SteppingParams};
 use floatbase::envs::{BaseLaw, EnvConfig, NaoEnv, ResidualMode, ScriptedPush};
 use floatbase::model::nao::nao;
@@ -46,9 +49,7 @@ fn env_episode(config: EnvConfig, seed: u64, scripted: bool) -> u64 {
     h.0
 }
 
-#[test]
-#[ignore]
-fn print_fingerprints() {
+fn fingerprints() -> Vec<String> {
     let mut lines = Vec::new();
     // The one-leg lines with NaoOneLeg-v3's lift (their lines before v4); v4's high lift has lines of its own.
     let one_leg_v3 = EnvConfig { lift_knee: 0.7, lift_roll: 0.0, arm_abduction: 0.9, ..EnvConfig::one_leg() };
@@ -148,7 +149,32 @@ fn print_fingerprints() {
     lines.push(format!("largest_survived_impulse_with stepping 2 rad: {best}"));
     let best = tasks::largest_survived_impulse(&o, g, Stance::SingleSupport, 1.0, 4.0, 0.1).unwrap();
     lines.push(format!("largest_survived_impulse single 1 rad: {best}"));
-    let text = lines.join("\n");
-    eprintln!("{text}");
-    std::fs::write(std::env::var("FP_OUT").unwrap_or("/tmp/floatbase-fingerprints.txt".into()), text + "\n").unwrap();
+    lines
+}
+
+#[test]
+fn the_closed_loops_reproduce_their_stored_fingerprints() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fingerprints.txt");
+    let now = fingerprints();
+    if std::env::var_os("FP_UPDATE").is_some() {
+        std::fs::write(&path, now.join("\n") + "\n").unwrap();
+        return;
+    }
+    let stored = std::fs::read_to_string(&path).unwrap();
+    let stored: Vec<&str> = stored.lines().collect();
+    let moved: Vec<String> = now
+        .iter()
+        .zip(&stored)
+        .filter(|(a, b)| a.as_str() != **b)
+        .map(|(a, b)| format!("  stored {b}\n  now    {a}"))
+        .collect();
+    assert!(
+        moved.is_empty() && now.len() == stored.len(),
+        "{} of {} fingerprints moved ({} lines now, {} stored):\n{}",
+        moved.len(),
+        stored.len(),
+        now.len(),
+        stored.len(),
+        moved.join("\n")
+    );
 }
