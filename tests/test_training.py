@@ -730,6 +730,34 @@ def test_the_comparison_on_other_cells_is_run_protocol_there_and_says_so(tmp_pat
     assert "another --out than training/results" in capsys.readouterr().err
 
 
+def test_evaluate_with_other_pushes_pushes_that_way_and_refuses_a_bad_one(capsys):
+    """`compare.py --evaluate DIR --push-duration S --push-body NAME`: conditions the policies never trained
+    on. Every protocol push lasts S on NAME (its episode's deadline moves with S); the figures are what
+    `run_protocol` gives on that protocol; the reported record keeps its keys (no `body` for the torso);
+    a duration outside (0, 1] s, an unknown body, or either flag without --evaluate is a usage error."""
+    proto = compare.protocols(quick=True, duration=0.05, body="Head")["double"]
+    pushes = [e for e in proto.episodes() if e["push"] is not None]
+    assert pushes and all(e["push"]["body"] == "Head" and e["push"]["duration"] == 0.05 for e in pushes)
+    assert all(e["deadline"] == pytest.approx(e["time"] + 0.05 + proto.watch) for e in pushes)
+    assert proto.describe()["body"] == "Head" and proto.describe()["duration"] == 0.05
+    assert "body" not in compare.protocols(quick=True)["double"].describe()
+    assert {e["push"]["body"] for e in compare.protocols(quick=True)["double"].episodes() if e["push"]} == {"torso"}
+    with pytest.raises(ValueError, match="push duration must be in"):
+        compare.Protocol([1.0], (1.0, 2.0), duration=0.0)
+    d = seed_directories(TRAINING / "checkpoints" / "one_leg_target_ppo")[0]
+    (row,) = compare.evaluate([d], quick=True, push_duration=0.2, push_body="Head")
+    single = compare.protocols(quick=True, duration=0.2, body="Head")["single"]
+    policy = load_policy(d)
+    assert row["impulse_50_per_seed"][0] == compare.seed_figures(compare.run_protocol(policy, policy.env_id, single, 1)[0], single)[0]
+    capsys.readouterr()
+    for argv, says in ((["--push-duration", "0.05"], "--push-duration goes with --evaluate"),
+                       (["--evaluate", str(d), "--push-duration", "0"], "--push-duration must be in (0, 1] s"),
+                       (["--evaluate", str(d), "--push-body", "tail"], "push_bodies: unknown push body 'tail'")):
+        with pytest.raises(SystemExit):
+            compare.main([*argv, "--quick"])
+        assert says in capsys.readouterr().err
+
+
 def test_evaluate_in_parallel_processes_gives_the_sequential_figures(tmp_path):
     """`compare.py --evaluate DIR --jobs 2`: the seeds and the law run in two processes, with the same
     figures as one after another in this one; the deployment keywords reach the workers (a zero residual

@@ -153,7 +153,8 @@ def without_training_pushes(env_kwargs: dict[str, Any]) -> dict[str, Any]:
 @dataclass
 class Protocol:
     """The push protocol of one stance: `cells` random draws (robot, direction, push time in `window`),
-    each meeting every impulse (N·s) and one no-push episode."""
+    each meeting every impulse (N·s) and one no-push episode. Every push lasts `duration` s on `body` (the
+    training pushes' 0.1 s on the torso; other values: conditions the policies never trained on)."""
 
     impulses: list[float]
     window: tuple[float, float]
@@ -161,11 +162,14 @@ class Protocol:
     duration: float = 0.1
     watch: float = 1.5
     seed: int = 20_261_215
+    body: str = "torso"
 
     def __post_init__(self):
         lo, hi = self.window
         if not (0.0 <= lo <= hi) or self.cells < 1 or not self.impulses or min(self.impulses) <= 0:
             raise ValueError(f"bad protocol: window {self.window}, cells {self.cells}, impulses {self.impulses}")
+        if not 0.0 < self.duration <= 1.0:
+            raise ValueError(f"bad protocol: push duration must be in (0, 1] s, got {self.duration}")
 
     def cell_draws(self) -> list[dict[str, Any]]:
         out = []
@@ -182,7 +186,7 @@ class Protocol:
         for d in self.cell_draws():
             out.append({**d, "impulse": 0.0, "push": None, "deadline": self.window[1] + self.duration + self.watch})
             for j in self.impulses:
-                push = {"time": d["time"], "body": "torso", "duration": self.duration,
+                push = {"time": d["time"], "body": self.body, "duration": self.duration,
                         "impulse": [float(j * np.cos(d["direction"])), float(j * np.sin(d["direction"])), 0.0]}
                 out.append({**d, "impulse": float(j), "push": push, "deadline": d["time"] + self.duration + self.watch})
         return out
@@ -191,9 +195,12 @@ class Protocol:
         return int(np.ceil((self.window[1] + self.duration + self.watch) * control_hz))
 
     def describe(self) -> dict[str, Any]:
-        return {"impulses": self.impulses, "window": list(self.window), "cells": self.cells,
-                "duration": self.duration, "watch": self.watch, "seed": self.seed,
-                "episodes_per_policy": self.cells * (len(self.impulses) + 1)}
+        out = {"impulses": self.impulses, "window": list(self.window), "cells": self.cells,
+               "duration": self.duration, "watch": self.watch, "seed": self.seed,
+               "episodes_per_policy": self.cells * (len(self.impulses) + 1)}
+        if self.body != "torso":  # (the reported comparison's record stays as it was)
+            out["body"] = self.body
+        return out
 
 
 #: The cells of the test set no decision was taken on (`--protocol-seed` with `--out
@@ -202,13 +209,20 @@ class Protocol:
 FRESH_CELLS_SEED = 30_000_000
 
 
-def protocols(quick: bool = False, seed: int | None = None) -> dict[str, Protocol]:
+def protocols(quick: bool = False, seed: int | None = None, duration: float | None = None,
+              body: str | None = None) -> dict[str, Protocol]:
     """Per stance, the comparison's protocol (`quick`: the coarse one); `seed`: its cells drawn from that
-    seed instead of the reported ones'."""
+    seed instead of the reported ones'; `duration` (s), `body`: every push that long, on that body, instead
+    of the training pushes' 0.1 s on the torso."""
     out = _protocols(quick)
-    if seed is not None:
-        for proto in out.values():
+    for proto in out.values():
+        if seed is not None:
             proto.seed = int(seed)
+        if duration is not None:
+            proto.duration = float(duration)
+        if body is not None:
+            proto.body = str(body)
+        proto.__post_init__()
     return out
 
 
@@ -892,7 +906,8 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
 
 def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1,
              protocol_seed: int | None = None, env_kwargs: dict[str, Any] | None = None,
-             jobs: int | None = 1) -> list[dict[str, Any]]:
+             jobs: int | None = 1, push_duration: float | None = None,
+             push_body: str | None = None) -> list[dict[str, Any]]:
     """Policies outside the shipped set (a probe, a recipe trial) on the comparison's protocol of the
     stance their env trains: per policy directory (a seed's, or a setting's with its seeds), its 50 %
     impulse per seed, their interquartile mean and its gain over the law with 95 % stratified-bootstrap
@@ -904,9 +919,10 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     `{"lift_knee": 1.5, "lift_roll": 0.2, "arm_abduction": 1.0}`: a `NaoOneLeg-v3` policy on `-v4`'s task),
     the law beside it then meeting the same env. `jobs`: evaluations (one seed, or one law, through the
     protocol) at a time, each in its own process as in `compare` (None: one per core); the figures do not
-    depend on it. Writes nothing."""
+    depend on it. `push_duration` (s), `push_body`: the protocol's pushes that long, on that body (pushes
+    unlike the training's; the law meets the same ones). Writes nothing."""
     jobs = jobs or os.cpu_count() or 1
-    protos = protocols(quick, protocol_seed)
+    protos = protocols(quick, protocol_seed, push_duration, push_body)
     overrides = dict(env_kwargs or {})
     plan, rows, laws = [], [], {}  # laws: (env id, base keywords) -> index of its job in `plan`
     for d in directories:
@@ -977,6 +993,10 @@ def main(argv=None) -> None:
                    help=f"the protocol's cells drawn from this seed (default {Protocol.seed}, the reported ones; 1: the "
                         f"validation cells the pre-set rules decide on; {FRESH_CELLS_SEED}: the fresh cells, "
                         f"training/results/fresh_cells/); without --evaluate only with an --out other than training/results")
+    p.add_argument("--push-duration", type=float, default=None, metavar="S",
+                   help="with --evaluate: every protocol push lasts S seconds, in (0, 1] (default 0.1, the training pushes')")
+    p.add_argument("--push-body", default=None, metavar="NAME",
+                   help="with --evaluate: the protocol pushes act on this link or frame of the NAO (default torso, the training pushes')")
     a = p.parse_args(argv)
     for flag, v in (("--jobs", a.jobs), ("--threads", a.threads)):
         if v is not None and v < 1:
@@ -996,6 +1016,11 @@ def main(argv=None) -> None:
             p.error(f"--env-kwargs must be a JSON object, got {a.env_kwargs!r}")
     if a.json is not None and not a.evaluate:
         p.error("--json goes with --evaluate (the comparison writes to --out)")
+    for flag, v in (("--push-duration", a.push_duration), ("--push-body", a.push_body)):
+        if v is not None and not a.evaluate:
+            p.error(f"{flag} goes with --evaluate (the reported comparison pushes as the training did)")
+    if a.push_duration is not None and not 0.0 < a.push_duration <= 1.0:
+        p.error(f"--push-duration must be in (0, 1] s, got {a.push_duration}")
     if a.evaluate:
         dropped = sorted(set(overrides or {}) & set(TRAINING_PUSH_KEYWORDS))
         if dropped:
@@ -1011,12 +1036,15 @@ def main(argv=None) -> None:
                 dirs = seed_directories(d)  # one seed's policy is enough to make the deployment's env
                 first = load_policy(dirs[0]) if dirs else load_seeds(d)[0]  # (load_seeds raises: no policy in d)
                 gym.make(first.env_id, **{**first.env_kwargs, **(overrides or {})}).close()
+                if a.push_body is not None:  # the env's own check of a push body, as a usage error
+                    gym.make(first.env_id, push_bodies=(a.push_body,)).close()
             except (TypeError, ValueError, FileNotFoundError) as e:
                 p.error(f"--evaluate {d}: {e}")
         rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,
-                        protocol_seed=a.protocol_seed, env_kwargs=overrides, jobs=a.jobs)
+                        protocol_seed=a.protocol_seed, env_kwargs=overrides, jobs=a.jobs,
+                        push_duration=a.push_duration, push_body=a.push_body)
         if a.json is not None:
-            protocol = protocols(a.quick, a.protocol_seed)
+            protocol = protocols(a.quick, a.protocol_seed, a.push_duration, a.push_body)
             meta = {"protocol_seed": protocol["double"].seed, "quick": a.quick,
                     "protocols": {k: v.describe() for k, v in protocol.items()}}
             Path(a.json).write_text(json.dumps({"evaluate": meta, "rows": rows}, indent=1) + "\n")
