@@ -758,6 +758,26 @@ def test_evaluate_with_other_pushes_pushes_that_way_and_refuses_a_bad_one(capsys
         assert says in capsys.readouterr().err
 
 
+def test_push_shapes_reference_is_the_committed_comparison_and_each_setting_is_shipped():
+    """training/push_shapes.py: every shipped setting is in its table (and nothing else); its reference
+    column is the committed comparison's figures (IQM and gain over the law, point for point, and the
+    robots lost with no push); pure RL's gain is over the position law, as the comparison reports it."""
+    import push_shapes
+
+    assert sorted(s for stance in push_shapes.SETTINGS.values() for s in stance) == sorted(train.SHIPPED)
+    table = push_shapes.collect(TRAINING / "checkpoints")
+    ref = table[push_shapes.REFERENCE]
+    report = json.loads((TRAINING / "results" / "comparison.json").read_text())["results"]
+    for stance, settings in push_shapes.SETTINGS.items():
+        for ctrl in settings.values():
+            row, got = report[stance][ctrl], ref[stance][ctrl]
+            assert got["iqm"]["iqm"] == pytest.approx(row["impulse_50"]["iqm"], abs=1e-12), (stance, ctrl)
+            assert got["gain"]["gain"] == pytest.approx(row["gain"]["gain"], abs=1e-12), (stance, ctrl)
+            assert got["lost"] == row["no_push_lost"]
+    md = push_shapes.markdown(table)
+    assert md.count("| pure RL, pose + feed-forward PPO, position |") == len(table) * len(push_shapes.SETTINGS)
+
+
 def test_evaluate_in_parallel_processes_gives_the_sequential_figures(tmp_path):
     """`compare.py --evaluate DIR --jobs 2`: the seeds and the law run in two processes, with the same
     figures as one after another in this one; the deployment keywords reach the workers (a zero residual
