@@ -117,14 +117,20 @@ def markdown(table: dict[str, dict[str, dict[str, Any]]]) -> str:
              "setting: 50 % impulse (N·s), IQM over 5 seeds [95 % CI]; gain over the law it rides on (pure RL: "
              "over the position law); robots lost with no push (of 160); P(better than pure RL after its 2.4 M steps: equal steps for the residuals trained 2.4 M, twice theirs for those trained 1.2 M).", ""]
     for stance, settings in SETTINGS.items():
+        top = max(compare.protocols()[stance].impulses)  # a 50 % impulse there is censored: all survive below it
         lines += [f"## {compare.STANCES[stance][2]}", "",
+                  f"(The protocol's largest impulse here is {top:g} N·s: a seed or law whose success rate stays at 50 % or more up to it scores "
+                  f"{top:g}, a bound from below, marked.)", "",
                   "| controller | pushes | law (N·s) | 50 % impulse, IQM | gain over the law | lost with no push | P(> pure RL at 2.4 M) |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
         for ctrl in settings.values():
             for cond, by_stance in table.items():
                 f = by_stance[stance][ctrl]
                 p = _ci(f["p_pure"], "p") if f["p_pure"] is not None else ""
-                lines.append(f"| {compare.LABELS[ctrl]} | {cond} | {f['law']:.2f} | {_ci(f['iqm'], 'iqm')} | "
+                capped = sum(x >= top for x in f["per_seed"])
+                law = f"{f['law']:.2f}" + (" (the top)" if f["law"] >= top else "")
+                iqm = _ci(f["iqm"], "iqm") + (f" ({capped} of {len(f['per_seed'])} seeds at the top)" if capped else "")
+                lines.append(f"| {compare.LABELS[ctrl]} | {cond} | {law} | {iqm} | "
                              f"{_ci(f['gain'], 'gain', '{:+.0f}', 100)} % | {f['lost']} | {p} |")
         lines.append("")
     return "\n".join(lines)
