@@ -54,7 +54,7 @@ import os
 import platform
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -150,6 +150,10 @@ def without_training_pushes(env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in env_kwargs.items() if k not in TRAINING_PUSH_KEYWORDS}
 
 
+#: The longest push a protocol takes (s).
+MAX_PUSH_DURATION = 1.0
+
+
 @dataclass
 class Protocol:
     """The push protocol of one stance: `cells` random draws (robot, direction, push time in `window`),
@@ -168,8 +172,8 @@ class Protocol:
         lo, hi = self.window
         if not (0.0 <= lo <= hi) or self.cells < 1 or not self.impulses or min(self.impulses) <= 0:
             raise ValueError(f"bad protocol: window {self.window}, cells {self.cells}, impulses {self.impulses}")
-        if not 0.0 < self.duration <= 1.0:
-            raise ValueError(f"bad protocol: push duration must be in (0, 1] s, got {self.duration}")
+        if not 0.0 < self.duration <= MAX_PUSH_DURATION:
+            raise ValueError(f"bad protocol: push duration must be in (0, {MAX_PUSH_DURATION:g}] s, got {self.duration}")
 
     def cell_draws(self) -> list[dict[str, Any]]:
         out = []
@@ -214,16 +218,18 @@ def protocols(quick: bool = False, seed: int | None = None, duration: float | No
     """Per stance, the comparison's protocol (`quick`: the coarse one); `seed`: its cells drawn from that
     seed instead of the reported ones'; `duration` (s), `body`: every push that long, on that body, instead
     of the training pushes' 0.1 s on the torso."""
-    out = _protocols(quick)
-    for proto in out.values():
-        if seed is not None:
-            proto.seed = int(seed)
-        if duration is not None:
-            proto.duration = float(duration)
-        if body is not None:
-            proto.body = str(body)
-        proto.__post_init__()
-    return out
+    changes = {k: f(v) for k, f, v in (("seed", int, seed), ("duration", float, duration), ("body", str, body)) if v is not None}
+    return {stance: replace(proto, **changes) for stance, proto in _protocols(quick).items()}  # (checked again)
+
+
+def evaluation_record(rows: list[dict[str, Any]], quick: bool = False, protocol_seed: int | None = None,
+                      push_duration: float | None = None, push_body: str | None = None, **extra: Any) -> dict[str, Any]:
+    """What `compare.py --evaluate ... --json` writes: `evaluate`'s rows and the protocols they ran on
+    (with `extra` keys beside them)."""
+    protos = protocols(quick, protocol_seed, push_duration, push_body)
+    meta = {"protocol_seed": protos["double"].seed, "quick": quick, **extra,
+            "protocols": {k: v.describe() for k, v in protos.items()}}
+    return {"evaluate": meta, "rows": rows}
 
 
 def _protocols(quick: bool) -> dict[str, Protocol]:
@@ -1019,8 +1025,8 @@ def main(argv=None) -> None:
     for flag, v in (("--push-duration", a.push_duration), ("--push-body", a.push_body)):
         if v is not None and not a.evaluate:
             p.error(f"{flag} goes with --evaluate (the reported comparison pushes as the training did)")
-    if a.push_duration is not None and not 0.0 < a.push_duration <= 1.0:
-        p.error(f"--push-duration must be in (0, 1] s, got {a.push_duration}")
+    if a.push_duration is not None and not 0.0 < a.push_duration <= MAX_PUSH_DURATION:
+        p.error(f"--push-duration must be in (0, {MAX_PUSH_DURATION:g}] s, got {a.push_duration}")
     if a.evaluate:
         dropped = sorted(set(overrides or {}) & set(TRAINING_PUSH_KEYWORDS))
         if dropped:
@@ -1044,10 +1050,8 @@ def main(argv=None) -> None:
                         protocol_seed=a.protocol_seed, env_kwargs=overrides, jobs=a.jobs,
                         push_duration=a.push_duration, push_body=a.push_body)
         if a.json is not None:
-            protocol = protocols(a.quick, a.protocol_seed, a.push_duration, a.push_body)
-            meta = {"protocol_seed": protocol["double"].seed, "quick": a.quick,
-                    "protocols": {k: v.describe() for k, v in protocol.items()}}
-            Path(a.json).write_text(json.dumps({"evaluate": meta, "rows": rows}, indent=1) + "\n")
+            record = evaluation_record(rows, a.quick, a.protocol_seed, a.push_duration, a.push_body)
+            Path(a.json).write_text(json.dumps(record, indent=1) + "\n")
         return
     if a.retrain:
         import sweep

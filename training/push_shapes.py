@@ -41,15 +41,11 @@ CONDITIONS = {
     "head": ("0.1 s on the head", {"push_body": "Head"}),
 }
 REFERENCE = "0.1 s on the torso (trained; the comparison)"
-#: per stance, the shipped settings as the comparison names them (its controllers), and pure RL's
-SETTINGS = {
-    "double": {"balance_torque_ppo": "residual_torque", "balance_cog_ppo": "residual_cog",
-               "balance_torque_stepping_ppo": "residual_torque_stepping", "balance_cog_stepping_ppo": "residual_cog_stepping",
-               "balance_target_ppo": "residual_target", "balance_pose_ff_ppo": "pose_ff_rl"},
-    "single": {"one_leg_torque_ppo": "residual_torque", "one_leg_cog_ppo": "residual_cog",
-               "one_leg_target_ppo": "residual_target", "one_leg_pose_ff_ppo": "pose_ff_rl"},
-}
-PURE_RL = "pose_ff_rl"
+#: per stance, setting (checkpoint directory) -> the comparison's controller, from the comparison's suites
+SETTINGS = {stance: {pattern.format(prefix): ctrl for suite in compare.SUITES.values() if stance in suite["stances"]
+                     for ctrl, pattern in suite["learned"].items()}
+            for stance, (_, prefix, _) in compare.STANCES.items()}
+PURE_RL = compare.SUITES["position"]["pure"]
 POSITION_LAW_OF = "residual_target"  # pure RL's gain is over the position law, the target residual's
 
 
@@ -59,11 +55,9 @@ def run_condition(name: str, checkpoints: Path, jobs: int | None) -> None:
     dirs = [checkpoints / s for stance in SETTINGS.values() for s in stance]
     start = time.time()
     rows = compare.evaluate(dirs, jobs=jobs, **kwargs)
-    protos = compare.protocols(seed=None, duration=kwargs.get("push_duration"), body=kwargs.get("push_body"))
-    meta = {"protocol_seed": protos["double"].seed, "quick": False, "condition": name,
-            "protocols": {k: v.describe() for k, v in protos.items()}, "wall_s": round(time.time() - start, 1)}
+    record = compare.evaluation_record(rows, **kwargs, condition=name, wall_s=round(time.time() - start, 1))
     OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / f"{name}.json").write_text(json.dumps({"evaluate": meta, "rows": rows}, indent=1) + "\n")
+    (OUT / f"{name}.json").write_text(json.dumps(record, indent=1) + "\n")
 
 
 def figures(per_seed: list[float], lost: list[int] | int, law: float, pure: list[float] | None) -> dict[str, Any]:
@@ -83,7 +77,7 @@ def collect(checkpoints: Path) -> dict[str, dict[str, dict[str, Any]]]:
         res = report[stance]
         ref[stance] = {}
         for ctrl in settings.values():
-            law = res[compare.SUITES[compare.SUITE_OF[POSITION_LAW_OF if ctrl == PURE_RL else ctrl]]["analytic"][0]]
+            law = res[compare.SUITES[res[ctrl]["suite"]]["analytic"][0]]  # (pure RL's: the position law)
             pure = res[PURE_RL]["impulse_50_per_seed"] if ctrl != PURE_RL else None
             ref[stance][ctrl] = figures(res[ctrl]["impulse_50_per_seed"], res[ctrl]["no_push_lost"],
                                         law["impulse_50_per_seed"][0], pure)
