@@ -175,6 +175,28 @@ def test_sb3_adapter_autoresets_in_the_same_step_with_terminal_observations():
     sb3.close()
 
 
+def test_sb3_adapter_checks_a_seed_when_it_is_given_and_a_failed_reset_leaves_it_usable():
+    """`SB3VecEnv.seed(s)`: a bad seed is a ValueError at `seed()` (it used to be accepted and then fail
+    every later `reset()`); a reset with a bad option raises once, and the next reset works; a good
+    seed still gives sub-environment i the reset of seed s + i."""
+    from floatbase.envs import SB3VecEnv
+
+    sb3 = SB3VecEnv("floatbase/NaoBalance-v3", num_envs=2)
+    for bad in (-1, 1.5, True, "3", 2**64 - 1):
+        with pytest.raises(ValueError, match="seed"):
+            sb3.seed(bad)
+    assert sb3.seed(np.int64(7)) == [7, 8]
+    single = gym.make("floatbase/NaoBalance-v3")
+    assert np.array_equal(sb3.reset()[1], single.reset(seed=8)[0])
+    sb3.set_options({"colour": 1})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        sb3.reset()
+    sb3.seed(3)
+    assert np.array_equal(sb3.reset()[0], single.reset(seed=3)[0])
+    sb3.close()
+    single.close()
+
+
 def test_sb3_ppo_and_sac_train_on_the_adapter():
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.vec_env import VecMonitor

@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
 
+from .nao import reset_seed
 from .vector import NaoVectorEnv
 
 
@@ -53,9 +54,22 @@ class SB3VecEnv(_SB3VecEnv):
         self.actions: np.ndarray | None = None
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        """As SB3's (sub-environment ``i`` gets ``seed + i`` at the next ``reset()``), with the seed checked
+        here rather than at that reset: an integer (a numpy one too) with ``seed + num_envs - 1`` below
+        2**64, or None, else a ``ValueError`` naming it, the pending seeds left as they were."""
+        if seed is not None:
+            reset_seed(seed)
+            reset_seed(int(seed) + self.num_envs - 1, f"seed + num_envs - 1 (num_envs {self.num_envs})")
+            seed = int(seed)
+        return super().seed(seed)
+
     def reset(self) -> np.ndarray:
-        seeds = self._seeds
-        options = self._options
+        """Resets every sub-environment with the pending seeds and options, which are used up whether or
+        not the reset succeeds (a bad option raises once; the next ``reset()`` is an unseeded one)."""
+        seeds, options = self._seeds, self._options
+        self._reset_seeds()
+        self._reset_options()
         pushes = [o.get("pushes") if o else None for o in options]
         unknown = sorted({k for o in options if o for k in o if k != "pushes"})
         if unknown:
@@ -69,8 +83,6 @@ class SB3VecEnv(_SB3VecEnv):
             for i in range(n):
                 obs[i] = self.core.reset_one(i, seed=seeds[i], pushes=pushes[i])
         self.reset_infos = [{} for _ in range(n)]
-        self._reset_seeds()
-        self._reset_options()
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
