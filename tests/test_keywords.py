@@ -158,6 +158,20 @@ def test_the_env_stays_usable_and_unchanged_after_rejected_calls():
     ref.close()
 
 
+@pytest.mark.parametrize("first", [dict(seed=-1), dict(options={"pushes": [None]}), dict(options={"push": []})])
+def test_a_rejected_first_reset_through_gym_make_leaves_the_env_usable(first):
+    """The first call on a `gym.make` env is a rejected reset (a bad seed or option): a ValueError, and the
+    env then resets and steps as a fresh one does (with gymnasium's passive checker on by default, every
+    later step raised `TypeError: cannot unpack non-iterable NoneType object`)."""
+    env, ref = gym.make("floatbase/NaoBalance-v3"), gym.make("floatbase/NaoBalance-v3")
+    with pytest.raises(ValueError):
+        env.reset(**first)
+    assert env.reset(seed=4)[0].tobytes() == ref.reset(seed=4)[0].tobytes()
+    assert _trajectory(env, 5).tobytes() == _trajectory(ref, 5).tobytes()
+    env.close()
+    ref.close()
+
+
 def test_the_vector_env_stays_usable_after_rejected_calls():
     venv, ref = NaoVectorEnv(2), NaoVectorEnv(2)
     venv.reset(seed=1), ref.reset(seed=1)

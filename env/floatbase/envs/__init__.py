@@ -60,11 +60,16 @@ def register_envs() -> None:
             extra = _LEGACY_KWARGS.get(env_id, {})
             # No `max_episode_steps` here: the core truncates episodes itself (`max_episode_steps`
             # keyword), so Gymnasium adds no TimeLimit (which would count the same limit twice).
+            # No passive env checker by default (`gym.make(..., disable_env_checker=False)` adds it): in
+            # gymnasium 1.4 a rejected first reset (a bad seed or option) leaves its wrapper marked as
+            # checked with no data, and every later step then raises TypeError. The envs pass Gymnasium's
+            # and SB3's full `check_env` in the tests instead.
             gym.register(
                 id=env_id,
                 entry_point="floatbase.envs.nao:NaoEnv",
                 vector_entry_point="floatbase.envs.vector:NaoVectorEnv",
                 kwargs={"task": task, **extra},
+                disable_env_checker=True,
             )
     # The retired versions: their keywords are checked as the successor's, then DeprecatedEnv names it.
     for retired, task in zip(RETIRED, ("balance", "one_leg")):
