@@ -35,6 +35,7 @@ from typing import Callable
 import numpy as np
 
 import floatbase as fb
+from floatbase._cli import integer_at_least
 
 #: Shorter phases for a smoke run (``--quick``): the whole task in 8.6 s of simulated time.
 QUICK_PARAMS = dict(start_pause=0.2, shift_time=0.8, lift_time=0.6, balance_time=1.0, down_time=0.6,
@@ -722,24 +723,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stepping-demo", action="store_true",
                     help="also show the stepping law on a forward, a lateral and a backward push: stepping_top.png and "
                          "a GIF each")
-    ap.add_argument("--directions", type=int, default=8, help="push directions for --robustness (default 8)")
-    ap.add_argument("--workers", type=int, default=2, help="threads for --robustness (default 2)")
-    ap.add_argument("--frames", type=int, default=None, help="animation frames (default 300; 40 with --quick)")
-    ap.add_argument("--fps", type=int, default=25, help="animation frame rate (default 25)")
+    ap.add_argument("--directions", type=integer_at_least(1), default=8, help="push directions for --robustness (default 8)")
+    ap.add_argument("--workers", type=integer_at_least(1), default=2, help="threads for --robustness (default 2)")
+    ap.add_argument("--frames", type=integer_at_least(1), default=None, help="animation frames (default 300; 40 with --quick)")
+    ap.add_argument("--fps", type=integer_at_least(1), default=25, help="animation frame rate (default 25)")
     ap.add_argument("--no-animation", action="store_true", help="skip the GIF")
-    ap.add_argument("--log-every", type=int, default=10, help="simulator ticks per logged sample (default 10)")
+    ap.add_argument("--log-every", type=integer_at_least(1), default=10, help="simulator ticks per logged sample (default 10)")
     ap.add_argument("--drive", choices=("torque", "position"), default="torque",
                     help="torque drives with the law at 1 kHz (default), or the NAO's position drives with the "
                          "law at 100 Hz")
     a = ap.parse_args(argv)
-    if a.frames is not None and a.frames < 1:
-        ap.error("--frames must be >= 1")
-    if a.fps < 1:
-        ap.error("--fps must be >= 1")
-    if a.directions < 1:
-        ap.error("--directions must be >= 1")
-    if a.log_every < 1:
-        ap.error("--log-every must be >= 1")
     s = run(a.out, quick=a.quick, robustness=a.robustness, animation=not a.no_animation, frames=a.frames,
             fps=a.fps, log_every=a.log_every, directions=a.directions, workers=a.workers, stepping=a.stepping,
             drive=a.drive)

@@ -17,6 +17,7 @@ import timeit
 import numpy as np
 
 import floatbase as fb
+from floatbase._cli import integer_at_least
 
 
 def _cases(m: fb.Model, pin, pm, pd, frame: str):
@@ -59,9 +60,9 @@ def _time(fn, states, number: int, repeat: int) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m floatbase.bench", description=__doc__.split("\n\n")[0])
-    p.add_argument("--states", type=int, default=64, help="random states cycled through (default 64)")
-    p.add_argument("--number", type=int, default=50, help="passes over the states per repeat (default 50)")
-    p.add_argument("--repeat", type=int, default=7, help="repeats; the best is kept (default 7)")
+    p.add_argument("--states", type=integer_at_least(1), default=64, help="random states cycled through (default 64)")
+    p.add_argument("--number", type=integer_at_least(1), default=50, help="passes over the states per repeat (default 50)")
+    p.add_argument("--repeat", type=integer_at_least(1), default=7, help="repeats; the best is kept (default 7)")
     p.add_argument("--frame", default="l_sole", help="frame for the frame kernels (default l_sole)")
     p.add_argument("--quick", action="store_true", help="a few iterations only (a smoke test)")
     p.add_argument("--json", metavar="PATH", help="also write the results as JSON to PATH")

@@ -32,6 +32,7 @@ import time
 import numpy as np
 
 import floatbase as fb
+from floatbase._cli import integer_at_least, number_in
 from floatbase.bench_sim import load_mjnao
 
 
@@ -91,9 +92,9 @@ def vector_rates(vec: dict, bursts: int, steps: int) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m floatbase.bench_env", description=__doc__.split("\n\n")[0])
-    p.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per repeat (default 5)")
-    p.add_argument("--repeat", type=int, default=3, help="repeats; the best is kept (default 3)")
-    p.add_argument("--envs", type=int, default=8, help="sub-environments of the vector env (default 8)")
+    p.add_argument("--seconds", type=number_in(0.0, 3600.0), default=5.0, help="simulated seconds per repeat (default 5)")
+    p.add_argument("--repeat", type=integer_at_least(1), default=3, help="repeats; the best is kept (default 3)")
+    p.add_argument("--envs", type=integer_at_least(1), default=8, help="sub-environments of the vector env (default 8)")
     p.add_argument("--quick", action="store_true", help="a short run (a smoke test)")
     p.add_argument("--json", metavar="PATH", help="also write the results as JSON to PATH")
     args = p.parse_args(argv)
