@@ -728,6 +728,11 @@ def test_the_comparison_on_other_cells_is_run_protocol_there_and_says_so(tmp_pat
     with pytest.raises(SystemExit):
         compare.main(["--protocol-seed", str(seed), "--quick"])
     assert "another --out than training/results" in capsys.readouterr().err
+    # A seed whose cells' robots would be seeded outside [0, 2**64) is a usage error before any work.
+    for bad in (-1, 2**64 - 3):
+        with pytest.raises(SystemExit):
+            compare.main(["--protocol-seed", str(bad), "--quick", "--out", "/nonexistent/never-written"])
+        assert "--protocol-seed must be in [0, 2**64 - 4]" in capsys.readouterr().err
 
 
 def test_evaluate_with_other_pushes_pushes_that_way_and_refuses_a_bad_one(capsys):
@@ -758,9 +763,44 @@ def test_evaluate_with_other_pushes_pushes_that_way_and_refuses_a_bad_one(capsys
         assert says in capsys.readouterr().err
 
 
+def test_an_impulse_grid_continued_to_a_top_keeps_its_episodes_below_and_refuses_a_bad_top(capsys):
+    """`compare.py --evaluate DIR --impulse-top N`: each stance's grid continues at its spacing until it
+    reaches N (a grid already there is unchanged); the episodes below the old top are the same episodes
+    with the same outcomes, so only what the old top censored is new; a top outside (0, 40] N·s, or the
+    flag without --evaluate, is refused."""
+    quick = compare.protocols(quick=True)
+    wide = compare.protocols(quick=True, impulse_top=5.0)
+    assert wide["single"].impulses == [0.5, 1.5, 2.5, 3.5, 4.5, 5.5]
+    assert wide["double"].impulses == [1.0, 2.5, 4.0, 5.5]
+    assert compare.protocols(quick=True, impulse_top=2.0)["single"].impulses == quick["single"].impulses
+    full = compare.protocols(impulse_top=5.0)["single"]
+    assert full.impulses == [round(0.25 * k, 2) for k in range(1, 21)]
+    assert compare.protocols(impulse_top=5.0)["double"] == compare.protocols()["double"]
+    old, new = quick["single"], wide["single"]
+    kept = [e for e in new.episodes() if e["impulse"] in old.impulses or e["push"] is None]
+    assert kept == old.episodes()
+    policy = AnalyticPolicy("floatbase/NaoOneLeg-v4")
+    a = compare.run_protocol(policy, policy.env_id, old, 1)[0]
+    b = compare.run_protocol(policy, policy.env_id, new, 1)[0]
+    per_cell_old, per_cell_new = len(old.impulses) + 1, len(new.impulses) + 1
+    assert all((a[c * per_cell_old:(c + 1) * per_cell_old] == b[c * per_cell_new:c * per_cell_new + per_cell_old]).all()
+               for c in range(old.cells))
+    assert b.reshape(old.cells, per_cell_new)[:, per_cell_old:].sum() < b.reshape(old.cells, per_cell_new)[:, 1:per_cell_old].sum()
+    for top in (0.0, -1.0, 41.0, float("nan")):
+        with pytest.raises(ValueError, match="impulse top must be in"):
+            compare.protocols(impulse_top=top)
+    d = seed_directories(TRAINING / "checkpoints" / "one_leg_target_ppo")[0]
+    capsys.readouterr()
+    for argv, says in ((["--impulse-top", "5"], "--impulse-top goes with --evaluate"),
+                       (["--evaluate", str(d), "--impulse-top", "0"], "--impulse-top must be in (0, 40] N·s")):
+        with pytest.raises(SystemExit):
+            compare.main([*argv, "--quick"])
+        assert says in capsys.readouterr().err
+
+
 def test_push_shapes_reference_is_the_committed_comparison_and_each_setting_is_shipped():
     """training/push_shapes.py: every shipped setting is in its table (and nothing else); its reference
-    column is the committed comparison's figures (IQM and gain over the law, point for point, and the
+    column is the committed comparison's figures (IQM and gain over the law with their intervals, and the
     robots lost with no push); pure RL's gain is over the position law, as the comparison reports it."""
     import push_shapes
 
@@ -771,8 +811,10 @@ def test_push_shapes_reference_is_the_committed_comparison_and_each_setting_is_s
     for stance, settings in push_shapes.SETTINGS.items():
         for ctrl in settings.values():
             row, got = report[stance][ctrl], ref[stance][ctrl]
-            assert got["iqm"]["iqm"] == pytest.approx(row["impulse_50"]["iqm"], abs=1e-12), (stance, ctrl)
-            assert got["gain"]["gain"] == pytest.approx(row["gain"]["gain"], abs=1e-12), (stance, ctrl)
+            for key in ("iqm", "low", "high"):  # (the intervals too: the table prints them)
+                assert got["iqm"][key] == row["impulse_50"][key], (stance, ctrl, key)
+            for key in ("gain", "low", "high"):
+                assert got["gain"][key] == row["gain"][key], (stance, ctrl, key)
             assert got["lost"] == row["no_push_lost"]
     md = push_shapes.markdown(table)
     assert md.count("| pure RL, pose + feed-forward PPO, position |") == len(table) * len(push_shapes.SETTINGS)

@@ -152,6 +152,8 @@ def without_training_pushes(env_kwargs: dict[str, Any]) -> dict[str, Any]:
 
 #: The longest push a protocol takes (s).
 MAX_PUSH_DURATION = 1.0
+#: The largest impulse a protocol's grid may be extended to (N·s): ≈ 8× the NAO's weight times 0.1 s.
+MAX_IMPULSE_TOP = 40.0
 
 
 @dataclass
@@ -174,6 +176,21 @@ class Protocol:
             raise ValueError(f"bad protocol: window {self.window}, cells {self.cells}, impulses {self.impulses}")
         if not 0.0 < self.duration <= MAX_PUSH_DURATION:
             raise ValueError(f"bad protocol: push duration must be in (0, {MAX_PUSH_DURATION:g}] s, got {self.duration}")
+
+    def extended_to(self, top: float) -> "Protocol":
+        """The same protocol with its impulse grid continued at its last spacing until it reaches `top`
+        N·s (unchanged if it already does): the same cells and the same lower impulses, so the figures
+        below the old top are the same episodes, and a 50 % impulse the old top censored is measured."""
+        top = float(top)
+        if not 0.0 < top <= MAX_IMPULSE_TOP:
+            raise ValueError(f"bad protocol: impulse top must be in (0, {MAX_IMPULSE_TOP:g}] N·s, got {top}")
+        grid = list(self.impulses)
+        step = grid[-1] - grid[-2] if len(grid) > 1 else grid[-1]
+        k = 1
+        while grid[-1] < top - 1e-9:
+            grid.append(round(self.impulses[-1] + k * step, 6))
+            k += 1
+        return replace(self, impulses=grid)
 
     def cell_draws(self) -> list[dict[str, Any]]:
         out = []
@@ -214,19 +231,22 @@ FRESH_CELLS_SEED = 30_000_000
 
 
 def protocols(quick: bool = False, seed: int | None = None, duration: float | None = None,
-              body: str | None = None) -> dict[str, Protocol]:
+              body: str | None = None, impulse_top: float | None = None) -> dict[str, Protocol]:
     """Per stance, the comparison's protocol (`quick`: the coarse one); `seed`: its cells drawn from that
     seed instead of the reported ones'; `duration` (s), `body`: every push that long, on that body, instead
-    of the training pushes' 0.1 s on the torso."""
+    of the training pushes' 0.1 s on the torso; `impulse_top` (N·s): each stance's impulse grid continued
+    at its spacing until it reaches that (`Protocol.extended_to`), for pushes the standard grid's top censors."""
     changes = {k: f(v) for k, f, v in (("seed", int, seed), ("duration", float, duration), ("body", str, body)) if v is not None}
-    return {stance: replace(proto, **changes) for stance, proto in _protocols(quick).items()}  # (checked again)
+    out = {stance: replace(proto, **changes) for stance, proto in _protocols(quick).items()}  # (checked again)
+    return out if impulse_top is None else {stance: proto.extended_to(impulse_top) for stance, proto in out.items()}
 
 
 def evaluation_record(rows: list[dict[str, Any]], quick: bool = False, protocol_seed: int | None = None,
-                      push_duration: float | None = None, push_body: str | None = None, **extra: Any) -> dict[str, Any]:
+                      push_duration: float | None = None, push_body: str | None = None,
+                      impulse_top: float | None = None, **extra: Any) -> dict[str, Any]:
     """What `compare.py --evaluate ... --json` writes: `evaluate`'s rows and the protocols they ran on
     (with `extra` keys beside them)."""
-    protos = protocols(quick, protocol_seed, push_duration, push_body)
+    protos = protocols(quick, protocol_seed, push_duration, push_body, impulse_top)
     meta = {"protocol_seed": protos["double"].seed, "quick": quick, **extra,
             "protocols": {k: v.describe() for k, v in protos.items()}}
     return {"evaluate": meta, "rows": rows}
@@ -913,7 +933,7 @@ def plot_learning_curves(checkpoints: Path, path: Path) -> None:
 def evaluate(directories: list[Path], quick: bool = False, num_threads: int | None = 1,
              protocol_seed: int | None = None, env_kwargs: dict[str, Any] | None = None,
              jobs: int | None = 1, push_duration: float | None = None,
-             push_body: str | None = None) -> list[dict[str, Any]]:
+             push_body: str | None = None, impulse_top: float | None = None) -> list[dict[str, Any]]:
     """Policies outside the shipped set (a probe, a recipe trial) on the comparison's protocol of the
     stance their env trains: per policy directory (a seed's, or a setting's with its seeds), its 50 %
     impulse per seed, their interquartile mean and its gain over the law with 95 % stratified-bootstrap
@@ -926,9 +946,10 @@ def evaluate(directories: list[Path], quick: bool = False, num_threads: int | No
     the law beside it then meeting the same env. `jobs`: evaluations (one seed, or one law, through the
     protocol) at a time, each in its own process as in `compare` (None: one per core); the figures do not
     depend on it. `push_duration` (s), `push_body`: the protocol's pushes that long, on that body (pushes
-    unlike the training's; the law meets the same ones). Writes nothing."""
+    unlike the training's; the law meets the same ones); `impulse_top` (N·s): the impulse grids continued
+    until they reach that (for pushes the standard grid's top would censor). Writes nothing."""
     jobs = jobs or os.cpu_count() or 1
-    protos = protocols(quick, protocol_seed, push_duration, push_body)
+    protos = protocols(quick, protocol_seed, push_duration, push_body, impulse_top)
     overrides = dict(env_kwargs or {})
     plan, rows, laws = [], [], {}  # laws: (env id, base keywords) -> index of its job in `plan`
     for d in directories:
@@ -1003,10 +1024,16 @@ def main(argv=None) -> None:
                    help="with --evaluate: every protocol push lasts S seconds, in (0, 1] (default 0.1, the training pushes')")
     p.add_argument("--push-body", default=None, metavar="NAME",
                    help="with --evaluate: the protocol pushes act on this link or frame of the NAO (default torso, the training pushes')")
+    p.add_argument("--impulse-top", type=float, default=None, metavar="N",
+                   help=f"with --evaluate: each stance's impulse grid continued at its spacing until it reaches N N·s, in (0, "
+                        f"{MAX_IMPULSE_TOP:g}] (default: the comparison's grids, to 5 N·s on two feet and 3 on one foot)")
     a = p.parse_args(argv)
     for flag, v in (("--jobs", a.jobs), ("--threads", a.threads)):
         if v is not None and v < 1:
             p.error(f"{flag} must be at least 1, got {v}")
+    cells = max(pr.cells for pr in _protocols(a.quick).values())  # the robots are seeded protocol_seed + cell
+    if a.protocol_seed is not None and not 0 <= a.protocol_seed <= 2**64 - cells:
+        p.error(f"--protocol-seed must be in [0, 2**64 - {cells}] (the robots of its {cells} cells are seeded from it on), got {a.protocol_seed}")
     if a.protocol_seed is not None and not a.evaluate and Path(a.out).resolve() == (HERE / "results").resolve():
         p.error("--protocol-seed writes the comparison to another --out than training/results (the reported "
                 "comparison keeps its cells)")
@@ -1022,11 +1049,13 @@ def main(argv=None) -> None:
             p.error(f"--env-kwargs must be a JSON object, got {a.env_kwargs!r}")
     if a.json is not None and not a.evaluate:
         p.error("--json goes with --evaluate (the comparison writes to --out)")
-    for flag, v in (("--push-duration", a.push_duration), ("--push-body", a.push_body)):
+    for flag, v in (("--push-duration", a.push_duration), ("--push-body", a.push_body), ("--impulse-top", a.impulse_top)):
         if v is not None and not a.evaluate:
             p.error(f"{flag} goes with --evaluate (the reported comparison pushes as the training did)")
     if a.push_duration is not None and not 0.0 < a.push_duration <= MAX_PUSH_DURATION:
         p.error(f"--push-duration must be in (0, {MAX_PUSH_DURATION:g}] s, got {a.push_duration}")
+    if a.impulse_top is not None and not 0.0 < a.impulse_top <= MAX_IMPULSE_TOP:
+        p.error(f"--impulse-top must be in (0, {MAX_IMPULSE_TOP:g}] N·s, got {a.impulse_top}")
     if a.evaluate:
         dropped = sorted(set(overrides or {}) & set(TRAINING_PUSH_KEYWORDS))
         if dropped:
@@ -1048,9 +1077,9 @@ def main(argv=None) -> None:
                 p.error(f"--evaluate {d}: {e}")
         rows = evaluate([Path(d) for d in a.evaluate], quick=a.quick, num_threads=a.threads,
                         protocol_seed=a.protocol_seed, env_kwargs=overrides, jobs=a.jobs,
-                        push_duration=a.push_duration, push_body=a.push_body)
+                        push_duration=a.push_duration, push_body=a.push_body, impulse_top=a.impulse_top)
         if a.json is not None:
-            record = evaluation_record(rows, a.quick, a.protocol_seed, a.push_duration, a.push_body)
+            record = evaluation_record(rows, a.quick, a.protocol_seed, a.push_duration, a.push_body, a.impulse_top)
             Path(a.json).write_text(json.dumps(record, indent=1) + "\n")
         return
     if a.retrain:

@@ -37,7 +37,9 @@ OUT = HERE / "results" / "push_shapes"
 #: condition -> (label, `compare.evaluate` keywords); the reference, 0.1 s on the torso, is the comparison's.
 CONDITIONS = {
     "duration_0.05s": ("0.05 s on the torso", {"push_duration": 0.05}),
-    "duration_0.3s": ("0.3 s on the torso", {"push_duration": 0.3}),
+    # 0.3 s pushes are soft enough that on one foot most seeds and laws survive the grid's top (3 N·s):
+    # the grid is continued at its spacing to 5 N·s (two feet: its own top), so nothing is censored.
+    "duration_0.3s": ("0.3 s on the torso", {"push_duration": 0.3, "impulse_top": 5.0}),
     "head": ("0.1 s on the head", {"push_body": "Head"}),
 }
 REFERENCE = "0.1 s on the torso (trained; the comparison)"
@@ -60,33 +62,51 @@ def run_condition(name: str, checkpoints: Path, jobs: int | None) -> None:
     (OUT / f"{name}.json").write_text(json.dumps(record, indent=1) + "\n")
 
 
-def figures(per_seed: list[float], lost: list[int] | int, law: float, pure: list[float] | None) -> dict[str, Any]:
-    """One setting under one condition: IQM, gain over `law`, lost with no push, P over pure RL."""
+def protocols_of(name: str) -> dict[str, dict[str, Any]]:
+    """The protocols (as recorded) condition `name` runs on."""
+    return compare.evaluation_record([], **CONDITIONS[name][1])["evaluate"]["protocols"]
+
+
+def is_done(name: str) -> bool:
+    """Condition `name` has its JSON, run on the protocols it asks for now (else it is run again)."""
+    path = OUT / f"{name}.json"
+    return path.is_file() and json.loads(path.read_text())["evaluate"]["protocols"] == protocols_of(name)
+
+
+def figures(per_seed: list[float], lost: list[int] | int, law: float, pure: list[float] | None,
+            top: float) -> dict[str, Any]:
+    """One setting under one condition: IQM, gain over `law`, lost with no push, P over pure RL; `top`:
+    the largest impulse of its protocol (a 50 % impulse there is a bound from below)."""
     out = {"per_seed": per_seed, "iqm": stats.iqm(per_seed, seed=0), "gain": stats.ratio_iqm(per_seed, law, seed=0),
-           "lost": int(np.sum(lost)), "law": law}
+           "lost": int(np.sum(lost)), "law": law, "top": top}
     out["p_pure"] = stats.probability_of_improvement(per_seed, pure, seed=0) if pure is not None else None
     return out
 
 
 def collect(checkpoints: Path) -> dict[str, dict[str, dict[str, Any]]]:
     """condition -> stance -> controller -> figures, for the reference and every condition run."""
-    report = json.loads((HERE / "results" / "comparison.json").read_text())["results"]
+    comparison = json.loads((HERE / "results" / "comparison.json").read_text())
+    report = comparison["results"]
     table: dict[str, dict[str, dict[str, Any]]] = {}
     ref: dict[str, dict[str, Any]] = {}
     for stance, settings in SETTINGS.items():
         res = report[stance]
+        top = max(comparison["protocol"][stance]["impulses"])
         ref[stance] = {}
         for ctrl in settings.values():
             law = res[compare.SUITES[res[ctrl]["suite"]]["analytic"][0]]  # (pure RL's: the position law)
             pure = res[PURE_RL]["impulse_50_per_seed"] if ctrl != PURE_RL else None
             ref[stance][ctrl] = figures(res[ctrl]["impulse_50_per_seed"], res[ctrl]["no_push_lost"],
-                                        law["impulse_50_per_seed"][0], pure)
+                                        law["impulse_50_per_seed"][0], pure, top)
+            # The comparison's own IQM and gain, intervals and all (its bootstrap seeds are its own); only
+            # P over pure RL is this table's (against pure RL after 2.4 M steps, not at equal steps).
+            ref[stance][ctrl].update(iqm=res[ctrl]["impulse_50"], gain=res[ctrl]["gain"])
     table[REFERENCE] = ref
     for name, (label, _) in CONDITIONS.items():
-        path = OUT / f"{name}.json"
-        if not path.is_file():
+        if not is_done(name):
             continue
-        rows = {Path(r["directory"]).name: r for r in json.loads(path.read_text())["rows"]}
+        record = json.loads((OUT / f"{name}.json").read_text())
+        rows = {Path(r["directory"]).name: r for r in record["rows"]}
         table[label] = {}
         for stance, settings in SETTINGS.items():
             pure_row = rows[next(s for s, c in settings.items() if c == PURE_RL)]
@@ -96,7 +116,8 @@ def collect(checkpoints: Path) -> dict[str, dict[str, dict[str, Any]]]:
                 r = rows[setting]
                 law = target_row["law_impulse_50"] if ctrl == PURE_RL else r["law_impulse_50"]
                 pure = pure_row["impulse_50_per_seed"] if ctrl != PURE_RL else None
-                table[label][stance][ctrl] = figures(r["impulse_50_per_seed"], r["no_push_lost"], law, pure)
+                top = max(record["evaluate"]["protocols"][stance]["impulses"])
+                table[label][stance][ctrl] = figures(r["impulse_50_per_seed"], r["no_push_lost"], law, pure, top)
     return table
 
 
@@ -111,18 +132,22 @@ def markdown(table: dict[str, dict[str, dict[str, Any]]]) -> str:
              "setting: 50 % impulse (N·s), IQM over 5 seeds [95 % CI]; gain over the law it rides on (pure RL: "
              "over the position law); robots lost with no push (of 160); P(better than pure RL after its 2.4 M steps: equal steps for the residuals trained 2.4 M, twice theirs for those trained 1.2 M).", ""]
     for stance, settings in SETTINGS.items():
-        top = max(compare.protocols()[stance].impulses)  # a 50 % impulse there is censored: all survive below it
+        # A 50 % impulse at a grid's top is censored: the success rate stays at 50 % or more up to it.
+        tops = {cond: next(iter(by_stance[stance].values()))["top"] for cond, by_stance in table.items()}
+        top = tops[REFERENCE]
+        wider = [f"{cond}: {t:g} N·s, the grid continued at its spacing" for cond, t in tops.items() if t != top]
         lines += [f"## {compare.STANCES[stance][2]}", "",
-                  f"(The protocol's largest impulse here is {top:g} N·s: a seed or law whose success rate stays at 50 % or more up to it scores "
-                  f"{top:g}, a bound from below, marked.)", "",
+                  f"(The protocol's largest impulse here is {top:g} N·s" + (f" ({'; '.join(wider)})" if wider else "")
+                  + ": a seed or law whose success rate stays at 50 % or more up to its grid's top scores "
+                  "the top, a bound from below, marked.)", "",
                   "| controller | pushes | law (N·s) | 50 % impulse, IQM | gain over the law | lost with no push | P(> pure RL at 2.4 M) |",
                   "| --- | --- | --- | --- | --- | --- | --- |"]
         for ctrl in settings.values():
             for cond, by_stance in table.items():
                 f = by_stance[stance][ctrl]
                 p = _ci(f["p_pure"], "p") if f["p_pure"] is not None else ""
-                capped = sum(x >= top for x in f["per_seed"])
-                law = f"{f['law']:.2f}" + (" (the top)" if f["law"] >= top else "")
+                capped = sum(x >= f["top"] for x in f["per_seed"])
+                law = f"{f['law']:.2f}" + (" (the top)" if f["law"] >= f["top"] else "")
                 iqm = _ci(f["iqm"], "iqm") + (f" ({capped} of {len(f['per_seed'])} seeds at the top)" if capped else "")
                 lines.append(f"| {compare.LABELS[ctrl]} | {cond} | {law} | {iqm} | "
                              f"{_ci(f['gain'], 'gain', '{:+.0f}', 100)} % | {f['lost']} | {p} |")
@@ -171,9 +196,11 @@ def main(argv=None) -> None:
         p.error(f"--jobs must be at least 1, got {a.jobs}")
     if not a.report:
         for name in a.condition or CONDITIONS:
-            if (OUT / f"{name}.json").is_file():
+            if is_done(name):
                 print(f"[push_shapes] {name}: done before, kept", flush=True)
                 continue
+            if (OUT / f"{name}.json").is_file():
+                print(f"[push_shapes] {name}: run before on other protocols (its impulse grid or pushes changed): again", flush=True)
             print(f"[push_shapes] {name}: every shipped setting and its law ...", flush=True)
             run_condition(name, Path(a.checkpoints), a.jobs)
     table = collect(Path(a.checkpoints))
