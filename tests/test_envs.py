@@ -18,7 +18,7 @@ import pytest
 
 import floatbase as fb
 from floatbase.balance import NOMINAL_ROBOT
-from floatbase.envs import ENV_IDS, NaoEnv
+from floatbase.envs import ENV_IDS, NaoEnv, NaoVectorEnv
 from env_modes import MODE_KWARGS, MODES, action_dim
 
 #: Nothing random in the simulated robot or its sensors: the env with residual_scale=0 is the analytic
@@ -48,12 +48,26 @@ def rollout(env, seed, n, action_seed=0, options=None):
 # Registration, spaces, checkers
 # ---------------------------------------------------------------------------------------------------------
 
-def test_registered_on_import_with_both_entry_points():
+def test_registered_on_import_with_both_entry_points_and_the_id_names_the_task():
+    """Each id makes its task in both entry points, and `task` is not one of its keywords (it made the
+    one-leg task under the balance id)."""
     for env_id in ENV_IDS:
         spec = gym.spec(env_id)
-        assert spec.entry_point == "floatbase.envs.nao:NaoEnv"
-        assert spec.vector_entry_point == "floatbase.envs.vector:NaoVectorEnv"
+        task = "one_leg" if "NaoOneLeg" in env_id else "balance"
+        assert spec.entry_point == f"floatbase.envs:{task}_env"
+        assert spec.vector_entry_point == f"floatbase.envs:{task}_vector_env"
         assert spec.max_episode_steps is None  # the core truncates: no TimeLimit on top
+        env = gym.make(env_id)
+        venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+        assert type(env.unwrapped) is NaoEnv and env.unwrapped.config["task"] == task
+        assert type(venv) is NaoVectorEnv and venv.config["task"] == task
+        other = "balance" if task == "one_leg" else "one_leg"
+        with pytest.raises(TypeError, match="unexpected keyword argument 'task'"):
+            gym.make(env_id, task=other)
+        with pytest.raises(TypeError, match="unexpected keyword argument 'task'"):
+            gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", task=other)
+        env.close()
+        venv.close()
 
 
 @pytest.mark.parametrize("env_id,mode", MODES)

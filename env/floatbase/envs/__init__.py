@@ -50,6 +50,34 @@ LEGACY_IDS = tuple(_LEGACY_KWARGS)
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]
 
 
+def _refuse_task(env_id_kind: str, kwargs: dict) -> None:
+    if "task" in kwargs:
+        raise TypeError(f"{env_id_kind}() got an unexpected keyword argument 'task' (the environment id names its "
+                        "task; NaoEnv(task=...) and NaoVectorEnv(task=...) take one)")
+
+
+# The registered ids' entry points: the id names the task, so `gym.make("floatbase/NaoBalance-v3",
+# task="one_leg")` is refused rather than making the one-leg task under the balance id.
+def balance_env(**kwargs) -> NaoEnv:
+    _refuse_task("NaoBalance", kwargs)
+    return NaoEnv(task="balance", **kwargs)
+
+
+def one_leg_env(**kwargs) -> NaoEnv:
+    _refuse_task("NaoOneLeg", kwargs)
+    return NaoEnv(task="one_leg", **kwargs)
+
+
+def balance_vector_env(num_envs: int = 1, **kwargs) -> NaoVectorEnv:
+    _refuse_task("NaoBalance", kwargs)
+    return NaoVectorEnv(num_envs, task="balance", **kwargs)
+
+
+def one_leg_vector_env(num_envs: int = 1, **kwargs) -> NaoVectorEnv:
+    _refuse_task("NaoOneLeg", kwargs)
+    return NaoVectorEnv(num_envs, task="one_leg", **kwargs)
+
+
 def register_envs() -> None:
     """Registers the environments with Gymnasium (idempotent)."""
     import gymnasium as gym
@@ -57,7 +85,7 @@ def register_envs() -> None:
     for env_id in ENV_IDS + LEGACY_IDS:
         if env_id not in gym.registry:
             task = "one_leg" if "/NaoOneLeg-" in env_id else "balance"
-            extra = _LEGACY_KWARGS.get(env_id, {})
+            extra = _LEGACY_KWARGS.get(env_id, {})  # (every registered id names its task: no `task` keyword)
             # No `max_episode_steps` here: the core truncates episodes itself (`max_episode_steps`
             # keyword), so Gymnasium adds no TimeLimit (which would count the same limit twice).
             # No passive env checker by default (`gym.make(..., disable_env_checker=False)` adds it): in
@@ -66,9 +94,9 @@ def register_envs() -> None:
             # and SB3's full `check_env` in the tests instead.
             gym.register(
                 id=env_id,
-                entry_point="floatbase.envs.nao:NaoEnv",
-                vector_entry_point="floatbase.envs.vector:NaoVectorEnv",
-                kwargs={"task": task, **extra},
+                entry_point=f"floatbase.envs:{task}_env",
+                vector_entry_point=f"floatbase.envs:{task}_vector_env",
+                kwargs=dict(extra),
                 disable_env_checker=True,
             )
     # The retired versions: their keywords are checked as the successor's, then DeprecatedEnv names it.
