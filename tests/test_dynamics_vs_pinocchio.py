@@ -71,13 +71,23 @@ def test_neutral(robot):
     np.testing.assert_array_equal(robot.fb.neutral(), pin.neutral(robot.pm))
 
 
-def test_nao_builtin_equals_its_urdf():
-    """`Model.nao()` is exactly the model of its URDF text (which the NAO comparisons load in Pinocchio)."""
+def test_nao_builtin_is_its_urdf_plus_what_it_declares():
+    """`Model.nao()` has exactly the kinematic tree and inertias of its URDF text (which the NAO
+    comparisons load in Pinocchio: names, mass, RNEA and CRBA bit for bit), and on top of it declares the
+    one hip yaw-pitch motor (25 actuators of the URDF's 26), the IMU, the force pads and the standing pose:
+    the URDF's model with those declarations has the same sensors, coupling and actuators."""
     import floatbase as fb
 
     m, m2 = fb.Model.nao(), fb.Model.from_urdf(fb.nao_urdf_path())
     assert m2.joint_names == m.joint_names and m2.frame_names == m.frame_names
     assert m2.total_mass == m.total_mass
+    assert (m.nu, m2.nu) == (25, 26) and m2.couplings == [] and m2.sensors["imu"] is None
+    declared = fb.Model.from_urdf(fb.nao_urdf_path())
+    declared.declare_coupling("LHipYawPitch", "RHipYawPitch", multiplier=1.0, offset=0.0)
+    declared.declare_nao_sensors()
+    assert declared.nu == m.nu and declared.couplings == m.couplings
+    assert declared.sensors["imu"] == m.sensors["imu"] and declared.sensors["force_pads"] == m.sensors["force_pads"]
+    np.testing.assert_array_equal(declared.sensors["standing"], m.sensors["standing"])
     for seed in range(10):
         q = m.random_configuration(seed=seed)
         v = np.linspace(-1, 1, m.nv)

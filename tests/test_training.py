@@ -339,10 +339,11 @@ def test_shipped_checkpoints_load_and_match_their_configs(name):
         assert policy.act(batch).tobytes() == np.asarray(expect, np.float32).tobytes()
 
 
-def test_the_comparison_rerun_writes_the_same_tracked_files_and_its_wall_times_aside(tmp_path):
-    """Reproducing the results leaves the tracked files byte for byte as they were, in one process on two
-    Rust threads as in two worker processes on one each: every run-dependent figure (wall times, the
-    machine) goes to the untracked run.json."""
+def test_two_comparison_runs_write_the_same_bytes_in_one_process_or_two_and_their_wall_times_aside(tmp_path):
+    """Two quick runs of the comparison write the same bytes to every file the repository tracks, one in
+    one process on two Rust threads, the other in two worker processes on one each: every run-dependent
+    figure (wall times, the machine) goes to the untracked run.json. (That a rerun reproduces the
+    committed files is checked for the laws' rows, by the next test.)"""
     outs = [tmp_path / "a", tmp_path / "b"]
     for out, jobs, threads in zip(outs, (1, 2), (2, 1)):
         compare.compare(TRAINING / "checkpoints", out, quick=True, num_threads=threads, jobs=jobs, stances=("double",),
