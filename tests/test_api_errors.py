@@ -391,6 +391,22 @@ def test_the_type_stub_names_what_the_extension_has():
     assert {n for n in top if not n.startswith("_")} == {n for n in dir(core) if not n.startswith("_")}
 
 
+@pytest.mark.parametrize("call, name", [
+    (lambda bad: fb.Model.nao(shared_hip_yaw_pitch=bad), "shared_hip_yaw_pitch"),
+    (lambda bad: fb.Model.from_urdf(fb.nao_urdf_path(), floating_base=bad), "floating_base"),
+    (lambda bad: fb.Model.from_urdf_string(fb.nao_urdf(), floating_base=bad), "floating_base"),
+    (lambda bad: fb.push_survives("double", (1, 0, 0), stepping=bad), "stepping"),
+    (lambda bad: fb.largest_survived_impulse("double", 0.0, stepping=bad), "stepping"),
+    (lambda bad: fb.run_balance_task(fb.Sim(fb.Model.nao()), reset=bad), "reset"),
+])
+@pytest.mark.parametrize("bad", [1, 0, "yes", None, 1.0])
+def test_a_flag_takes_a_bool_only_and_names_itself_otherwise(call, name, bad):
+    """A flag given an int, a string, None or a float is a ValueError naming it, worded as the envs' and
+    `Sim`'s flags are (PyO3's own extraction raised a TypeError for these, and the envs a ValueError)."""
+    with pytest.raises(ValueError, match=f"^{name} must be True or False, got "):
+        call(bad)
+
+
 def test_a_bool_is_no_index_count_time_or_factor(m, good):
     """Python's bools are ints (and floats to PyO3): taken silently, `True` would be frame 1, one step,
     sub-env 1, t = 1 s or a multiplier of 1. Each such argument refuses them with a ValueError naming it,

@@ -17,10 +17,10 @@ def test_a_backward_push_is_survived_only_with_stepping():
     assert fb.push_survives("double", push, stepping=True)
 
 
-def test_small_pushes_are_the_same_with_and_without_stepping():
+def test_a_small_push_is_survived_both_ways_without_a_step_and_stepping_is_no_worse_backward():
     assert fb.push_survives("double", (1.5, 0.0, 0.0), stepping=True)
     assert fb.push_survives("double", (1.5, 0.0, 0.0), stepping=False)
-    # The same: the stepping law lifts no foot for it.
+    # The stepping law lifts no foot for it (its standing feedback is not the no-step law's, though).
     assert pushed_episode(True, "torque", 1.5, 0.0) == (True, 0)
     j = fb.largest_survived_impulse("double", math.pi, high=3.0, tolerance=0.1, stepping=True)
     j0 = fb.largest_survived_impulse("double", math.pi, high=3.0, tolerance=0.1)
@@ -32,11 +32,11 @@ def test_small_pushes_are_the_same_with_and_without_stepping():
 @pytest.mark.parametrize(
     "call, error, match",
     [
-        (lambda: fb.push_survives("double", (1, 0, 0), stepping="yes"), TypeError, "stepping"),
-        (lambda: fb.push_survives("double", (1, 0, 0), stepping=1), TypeError, "stepping"),
+        (lambda: fb.push_survives("double", (1, 0, 0), stepping="yes"), ValueError, "stepping must be True or False"),
+        (lambda: fb.push_survives("double", (1, 0, 0), stepping=1), ValueError, "stepping must be True or False"),
         (lambda: fb.push_survives("single", (1, 0, 0), stepping=True), ValueError, "stepping=True needs stance=\"double\""),
         (lambda: fb.largest_survived_impulse("single", 0.0, stepping=True), ValueError, "stepping=True needs stance"),
-        (lambda: fb.largest_survived_impulse("double", 0.0, stepping=None), TypeError, "stepping"),
+        (lambda: fb.largest_survived_impulse("double", 0.0, stepping=None), ValueError, "stepping must be True or False"),
     ],
 )
 def test_bad_stepping_values_raise_a_named_error(call, error, match):

@@ -96,6 +96,18 @@ macro_rules! named_integers {
 }
 named_integers!(n_integer: "n", i_integer: "i", handle_integer: "handle");
 
+/// [`boolean`] for an argument of that name: `1` or `"yes"` is a `ValueError` naming it, as the envs'
+/// and `Sim`'s flags are (PyO3's own extraction raises a `TypeError`).
+macro_rules! named_booleans {
+    ($($f:ident: $name:literal),* $(,)?) => {
+        $(pub(crate) fn $f(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+            boolean(obj, $name)
+        })*
+    };
+}
+named_booleans!(stepping_bool: "stepping", shared_hip_yaw_pitch_bool: "shared_hip_yaw_pitch",
+                floating_base_bool: "floating_base", reset_bool: "reset");
+
 /// A real number (int or float, not bool), finite.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if obj.is_instance_of::<PyBool>() {

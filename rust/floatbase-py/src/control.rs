@@ -1278,7 +1278,7 @@ fn flat3(it: impl Iterator<Item = Vec3>) -> Vec<f64> {
 /// each sole, `tau` (N, nu), `soles` (N, 2, 3) sole frame positions, `q` (N, nq).
 #[pyfunction]
 #[pyo3(signature = (sim, log_every = None, *, reset = true, **kwargs))]
-fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every: Option<&Bound<'py, PyAny>>, reset: bool, kwargs: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyDict>> {
+fn run_balance_task<'py>(py: Python<'py>, mut sim: PyRefMut<'py, Sim>, log_every: Option<&Bound<'py, PyAny>>, #[pyo3(from_py_with = crate::args::reset_bool)] reset: bool, kwargs: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyDict>> {
     let every = match present(log_every) {
         Some(x) => int_arg(x, "log_every")?,
         None => 10,
@@ -1397,7 +1397,7 @@ fn push_survives(
     duration: f64,
     horizon: f64,
     options: Option<&Bound<'_, PyAny>>,
-    stepping: bool,
+    #[pyo3(from_py_with = crate::args::stepping_bool)] stepping: bool,
     gains: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<bool> {
     let stance = stance_arg(stance)?;
@@ -1427,7 +1427,7 @@ fn largest_survived_impulse(
     high: f64,
     tolerance: f64,
     options: Option<&Bound<'_, PyAny>>,
-    stepping: bool,
+    #[pyo3(from_py_with = crate::args::stepping_bool)] stepping: bool,
     gains: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<f64> {
     let stance = stance_arg(stance)?;

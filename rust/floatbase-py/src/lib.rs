@@ -423,7 +423,7 @@ impl Model {
     /// keeps them independent (26 actuators), as the URDF alone describes them.
     #[staticmethod]
     #[pyo3(signature = (*, shared_hip_yaw_pitch = true))]
-    fn nao(shared_hip_yaw_pitch: bool) -> PyResult<Model> {
+    fn nao(#[pyo3(from_py_with = crate::args::shared_hip_yaw_pitch_bool)] shared_hip_yaw_pitch: bool) -> PyResult<Model> {
         let m = catch_unwind(|| nao::nao_with(shared_hip_yaw_pitch)).map_err(|p| {
             PyRuntimeError::new_err(format!("floatbase internal error: {}", panic_message(p)))
         })?;
@@ -439,7 +439,7 @@ impl Model {
     /// Loads a URDF file; `floating_base=True` puts a free flyer at the root.
     #[staticmethod]
     #[pyo3(signature = (path, floating_base = true))]
-    fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool) -> PyResult<Model> {
+    fn from_urdf(py: Python<'_>, path: PathBuf, #[pyo3(from_py_with = crate::args::floating_base_bool)] floating_base: bool) -> PyResult<Model> {
         let shown = path.display().to_string();
         let xml = match std::fs::read_to_string(&path) {
             Ok(x) => x,
@@ -471,7 +471,7 @@ impl Model {
     /// Parses URDF text; `floating_base=True` puts a free flyer at the root.
     #[staticmethod]
     #[pyo3(signature = (xml, floating_base = true))]
-    fn from_urdf_string(py: Python<'_>, xml: String, floating_base: bool) -> PyResult<Model> {
+    fn from_urdf_string(py: Python<'_>, xml: String, #[pyo3(from_py_with = crate::args::floating_base_bool)] floating_base: bool) -> PyResult<Model> {
         let model = py
             .detach(|| catch_unwind(AssertUnwindSafe(|| urdf::parse_urdf(&xml, floating_base))))
             .map_err(|p| {
