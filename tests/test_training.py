@@ -799,26 +799,40 @@ def test_an_impulse_grid_continued_to_a_top_keeps_its_episodes_below_and_refuses
         assert says in capsys.readouterr().err
 
 
-def test_push_shapes_reference_is_the_committed_comparison_and_each_setting_is_shipped():
-    """training/push_shapes.py: every shipped setting is in its table (and nothing else); its reference
-    column is the committed comparison's figures (IQM and gain over the law with their intervals, and the
-    robots lost with no push); pure RL's gain is over the position law, as the comparison reports it."""
-    import push_shapes
+def test_unseen_conditions_reference_is_the_committed_comparison_and_each_setting_is_shipped(tmp_path, monkeypatch):
+    """training/unseen_conditions.py: every shipped setting is in its tables (and nothing else); each
+    family's reference rows are the committed comparison's figures (IQM and gain over the law with their
+    intervals, and the robots lost with no push); pure RL's gain is over the position law, as the comparison
+    reports it; a condition's JSON counts as run only on the protocols and keywords it asks for now."""
+    import unseen_conditions as uc
 
-    assert sorted(s for stance in push_shapes.SETTINGS.values() for s in stance) == sorted(train.SHIPPED)
-    table = push_shapes.collect(TRAINING / "checkpoints")
-    ref = table[push_shapes.REFERENCE]
+    assert sorted(s for stance in uc.SETTINGS.values() for s in stance) == sorted(train.SHIPPED)
+    table = uc.collect(TRAINING / "checkpoints")
     report = json.loads((TRAINING / "results" / "comparison.json").read_text())["results"]
-    for stance, settings in push_shapes.SETTINGS.items():
-        for ctrl in settings.values():
-            row, got = report[stance][ctrl], ref[stance][ctrl]
-            for key in ("iqm", "low", "high"):  # (the intervals too: the table prints them)
-                assert got["iqm"][key] == row["impulse_50"][key], (stance, ctrl, key)
-            for key in ("gain", "low", "high"):
-                assert got["gain"][key] == row["gain"][key], (stance, ctrl, key)
-            assert got["lost"] == row["no_push_lost"]
-    md = push_shapes.markdown(table)
-    assert md.count("| pure RL, pose + feed-forward PPO, position |") == len(table) * len(push_shapes.SETTINGS)
+    for family, (_, label) in uc.FAMILIES.items():
+        ref = table[family][label]
+        for stance, settings in uc.SETTINGS.items():
+            for ctrl in settings.values():
+                row, got = report[stance][ctrl], ref[stance][ctrl]
+                for key in ("iqm", "low", "high"):  # (the intervals too: the table prints them)
+                    assert got["iqm"][key] == row["impulse_50"][key], (stance, ctrl, key)
+                for key in ("gain", "low", "high"):
+                    assert got["gain"][key] == row["gain"][key], (stance, ctrl, key)
+                assert got["lost"] == row["no_push_lost"]
+    md = uc.markdown(table)
+    rows = sum(len(conds) for conds in table.values()) * len(uc.SETTINGS)
+    assert md.count("| pure RL, pose + feed-forward PPO, position |") == rows
+    # A condition recorded on another grid (0.3 s on the standard grid, as in session 31) or with other
+    # env keywords is not done; one recorded as it asks now is (whatever its wall time).
+    monkeypatch.setattr(uc, "OUT", tmp_path)
+    for name, record in (("duration_0.3s", uc.compare.evaluation_record([], push_duration=0.3, condition="duration_0.3s")),
+                         ("low_friction", uc.compare.evaluation_record([], env_kwargs={"friction": [0.5, 0.6]}, condition="low_friction"))):
+        (tmp_path / f"{name}.json").write_text(json.dumps(record))
+        assert not uc.is_done(name)
+        now = uc.record_of(name, [])
+        now["evaluate"]["wall_s"] = 1.0
+        (tmp_path / f"{name}.json").write_text(json.dumps(now))
+        assert uc.is_done(name)
 
 
 def test_evaluate_in_parallel_processes_gives_the_sequential_figures(tmp_path):
