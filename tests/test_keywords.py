@@ -144,8 +144,9 @@ def test_the_env_stays_usable_and_unchanged_after_rejected_calls():
         (ValueError, lambda: gym.make("floatbase/NaoBalance-v3", residual_scale=-1.0)),
         (ValueError, lambda: env.step(np.full(env.action_space.shape, np.nan, np.float32))),
         (ValueError, lambda: env.step(np.zeros(3, np.float32))),
-        (ValueError, lambda: env.unwrapped.reset(options={"pushes": [{"time": 1.0, "body": "tail", "impulse": [1, 0, 0]}]})),
-        (ValueError, lambda: env.unwrapped.reset(options={"push": []})),
+        (ValueError, lambda: env.reset(options={"pushes": [{"time": 1.0, "body": "tail", "impulse": [1, 0, 0]}]})),
+        (ValueError, lambda: env.reset(options={"push": []})),
+        (ValueError, lambda: env.reset(seed=-1)),
     ]
     for exc, call in rejected:
         with pytest.raises(exc):
