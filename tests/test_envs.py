@@ -494,6 +494,10 @@ BAD_KWARGS = [
 def test_bad_kwargs_raise_value_error_naming_them(kwargs, message):
     with pytest.raises(ValueError, match=message):
         NaoEnv(**kwargs)
+    with pytest.raises(ValueError, match=message):
+        NaoVectorEnv(2, **kwargs)
+    if "task" in kwargs:  # the registered ids name their task: not one of their keywords (a TypeError)
+        return
     if "max_episode_steps" not in kwargs:  # gym.make takes that name for its own TimeLimit wrapper
         with pytest.raises(ValueError, match=message):
             gym.make("floatbase/NaoBalance-v3", **kwargs)

@@ -835,6 +835,30 @@ def test_unseen_conditions_reference_is_the_committed_comparison_and_each_settin
         assert uc.is_done(name)
 
 
+def test_each_unseen_robot_condition_makes_every_shipped_settings_env_and_changes_its_robots():
+    """Every robot condition of training/unseen_conditions.py is a valid deployment of every shipped
+    setting (its env keywords over the policy's own make the env, as `compare.evaluate` will), and it does
+    change the robot: the env's config carries the condition's values, not the training's."""
+    import unseen_conditions as uc
+
+    for name, (family, _, kwargs) in uc.CONDITIONS.items():
+        if family != "robots":
+            assert "env_kwargs" not in kwargs
+            continue
+        overrides = kwargs["env_kwargs"]
+        for stance in uc.SETTINGS.values():
+            for setting in stance:
+                policy = load_policy(seed_directories(TRAINING / "checkpoints" / setting)[0])
+                env = gym.make(policy.env_id, **{**policy.env_kwargs, **overrides})
+                shipped = gym.make(policy.env_id, **policy.env_kwargs)
+                for key, value in overrides.items():
+                    got = env.unwrapped.config[key]
+                    assert (list(got) if isinstance(got, tuple) else got) == value, (name, setting, key)
+                    assert shipped.unwrapped.config[key] != got, (name, setting, key)
+                env.close()
+                shipped.close()
+
+
 def test_evaluate_in_parallel_processes_gives_the_sequential_figures(tmp_path):
     """`compare.py --evaluate DIR --jobs 2`: the seeds and the law run in two processes, with the same
     figures as one after another in this one; the deployment keywords reach the workers (a zero residual
