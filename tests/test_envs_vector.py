@@ -87,6 +87,10 @@ def test_seed_lists_and_scripted_pushes_in_the_vector_env():
     obs, _ = venv.reset(seed=[7, 3])
     assert obs[0].tobytes() == NaoEnv().reset(seed=7)[0].tobytes()
     assert obs[1].tobytes() == NaoEnv().reset(seed=3)[0].tobytes()
+    # A numpy array of seeds is a list of them (it was refused as "not an integer").
+    assert venv.reset(seed=np.array([7, 3]))[0].tobytes() == obs.tobytes()
+    with pytest.raises(ValueError, match=r"seed\[0\] must be an integer"):
+        venv.reset(seed=np.array([1.5, 2.0]))
     push = {"time": 0.0, "body": "Head", "impulse": [0.0, 0.3, 0.0], "duration": 0.02}
     venv.reset(seed=0, options={"pushes": [push]})
     _, _, _, _, info = venv.step(np.zeros((2, 25), np.float32))

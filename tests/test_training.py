@@ -67,6 +67,8 @@ def test_bad_configs_are_rejected(tmp_path):
     bad.write_text('extends = "x.toml"\n')
     with pytest.raises(ValueError, match="does not exist"):
         train.load_config(bad)
+    with pytest.raises(ValueError, match="is a directory, not a TOML file"):
+        train.load_config(tmp_path)
     bad.write_text("algorithm = \n")
     with pytest.raises(ValueError, match="not valid TOML"):
         train.load_config(bad)

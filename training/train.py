@@ -72,7 +72,7 @@ def load_config(path: str | Path, _seen: tuple = ()) -> dict[str, Any]:
     """Reads a config, following `extends`; checks its keys and values (ValueError naming the problem)."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"config {str(path)!r} does not exist")
+        raise ValueError(f"config {str(path)!r} " + ("is a directory, not a TOML file" if path.is_dir() else "does not exist"))
     if path.resolve() in _seen:
         raise ValueError(f"config {str(path)!r} extends itself")
     try:

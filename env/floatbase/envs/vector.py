@@ -65,6 +65,8 @@ class NaoVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         pushes = reset_pushes(options)
+        if isinstance(seed, np.ndarray) and seed.ndim == 1:  # a numpy array of seeds, as a list is
+            seed = seed.tolist()
         if isinstance(seed, (list, tuple)):
             if len(seed) != self.num_envs:
                 raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seed)}")
