@@ -10,8 +10,8 @@ directions, push times and robot seeds, protocol seed 20261215) meet
   third of it; its impulse grid continued to 5 N·s, since on one foot the standard grid's top, 3 N·s,
   censors it), or 0.1 s on the head instead of the torso (higher up, it pitches the body more);
 - *robots* outside the training's ranges: every motor 10–20 % weaker (strength 0.8–0.9), links' masses and
-  COMs randomised twice as widely (×[0.8, 1.2], ±10 mm), a slipperier floor (friction 0.4–0.6), or up to
-  4 simulator steps of latency (the training's 2).
+  COMs randomised twice as widely (×[0.8, 1.2], ±10 mm), a slipperier floor (friction 0.4–0.6), up to
+  4 simulator steps of latency (the training's 2), or three times the training's sensor noise.
 
 Each policy and each law meets the same conditions (`compare.evaluate`: `--push-duration`, `--push-body`,
 `--impulse-top`, `--env-kwargs`). Per condition and setting: the 50 % impulse's IQM over the five seeds
@@ -57,6 +57,11 @@ CONDITIONS = {
                   {"env_kwargs": {"mass_randomization": 0.2, "com_randomization": 0.01}}),
     "low_friction": ("robots", "friction 0.4-0.6", {"env_kwargs": {"friction": [0.4, 0.6]}}),
     "long_latency": ("robots", "latency 0-4 steps", {"env_kwargs": {"latency": 4}}),
+    # (Added after the four above had run, under the same five checks: sensor noise, three times the
+    # training's on every sensor.)
+    "noisy_sensors": ("robots", "sensor noise x3", {"env_kwargs": {
+        "gyro_noise": 0.03, "accelerometer_noise": 0.15, "encoder_noise": 0.003, "encoder_velocity_noise": 0.06,
+        "fsr_noise": 0.6}}),
 }
 FAMILIES = {"pushes": ("pushes unlike the training's", "0.1 s on the torso (trained; the comparison)"),
             "robots": ("robots outside the training's randomisation",
