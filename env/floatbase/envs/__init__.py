@@ -50,32 +50,29 @@ LEGACY_IDS = tuple(_LEGACY_KWARGS)
 __all__ = ["NaoEnv", "NaoVectorEnv", "SB3VecEnv", "ENV_IDS", "LEGACY_IDS", "RETIRED", "register_envs"]
 
 
-def _refuse_task(env_id_kind: str, kwargs: dict) -> None:
-    if "task" in kwargs:
-        raise TypeError(f"{env_id_kind}() got an unexpected keyword argument 'task' (the environment id names its "
-                        "task; NaoEnv(task=...) and NaoVectorEnv(task=...) take one)")
+def _entry_points(task: str, kind: str):
+    """The single and vector entry points of the ids of `task`: the id names the task, so
+    `gym.make("floatbase/NaoBalance-v3", task="one_leg")` is a TypeError rather than the one-leg task
+    under the balance id."""
+
+    def refuse_task(kwargs: dict) -> None:
+        if "task" in kwargs:
+            raise TypeError(f"{kind}() got an unexpected keyword argument 'task' (the environment id names its "
+                            "task; NaoEnv(task=...) and NaoVectorEnv(task=...) take one)")
+
+    def single(**kwargs) -> NaoEnv:
+        refuse_task(kwargs)
+        return NaoEnv(task=task, **kwargs)
+
+    def vector(num_envs: int = 1, **kwargs) -> NaoVectorEnv:
+        refuse_task(kwargs)
+        return NaoVectorEnv(num_envs, task=task, **kwargs)
+
+    return single, vector
 
 
-# The registered ids' entry points: the id names the task, so `gym.make("floatbase/NaoBalance-v3",
-# task="one_leg")` is refused rather than making the one-leg task under the balance id.
-def balance_env(**kwargs) -> NaoEnv:
-    _refuse_task("NaoBalance", kwargs)
-    return NaoEnv(task="balance", **kwargs)
-
-
-def one_leg_env(**kwargs) -> NaoEnv:
-    _refuse_task("NaoOneLeg", kwargs)
-    return NaoEnv(task="one_leg", **kwargs)
-
-
-def balance_vector_env(num_envs: int = 1, **kwargs) -> NaoVectorEnv:
-    _refuse_task("NaoBalance", kwargs)
-    return NaoVectorEnv(num_envs, task="balance", **kwargs)
-
-
-def one_leg_vector_env(num_envs: int = 1, **kwargs) -> NaoVectorEnv:
-    _refuse_task("NaoOneLeg", kwargs)
-    return NaoVectorEnv(num_envs, task="one_leg", **kwargs)
+balance_env, balance_vector_env = _entry_points("balance", "NaoBalance")
+one_leg_env, one_leg_vector_env = _entry_points("one_leg", "NaoOneLeg")
 
 
 def register_envs() -> None:
